@@ -1,0 +1,5 @@
+import sys
+
+from dragfit.cli import main
+
+sys.exit(main())

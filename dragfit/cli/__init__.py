@@ -1,0 +1,72 @@
+"""The ``dragfit`` command line: a thin layer over the Python API (CLI.md).
+
+Each subcommand lives in its own module of this package, exposing
+``register(subparsers)`` that adds its parser and sets ``func(args) -> int``.
+Exit codes: 0 success; 2 bad input or usage (one line on stderr, no traceback);
+1 an internal error (traceback with ``--debug``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+import traceback
+
+from dragfit import __version__
+from dragfit.errors import DragfitError, InputError
+
+#: Subcommand modules, in the order of the data flow.
+COMMANDS = ("mesh",)
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are one line, as CLI.md asks."""
+
+    def error(self, message):  # noqa: D401 - argparse API
+        where = self.prog.removeprefix("dragfit").strip()
+        raise InputError(f"{where}: {message}" if where else message)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Return the full ``dragfit`` argument parser with every subcommand registered."""
+    parser = _Parser(prog="dragfit", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"dragfit {__version__}")
+    parser.add_argument("--debug", action="store_true", help="show tracebacks of internal errors")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+    for name in COMMANDS:
+        importlib.import_module(f"dragfit.cli.{name}").register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the command line; return the exit code (also used as the console script)."""
+    argv = sys.argv[1:] if argv is None else argv
+    debug = "--debug" in argv
+    try:
+        args = build_parser().parse_args(argv)
+        return int(args.func(args) or 0)
+    except InputError as exc:
+        print(f"dragfit: error: {_one_line(exc)}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("dragfit: interrupted", file=sys.stderr)
+        return 130
+    except DragfitError as exc:  # a known failure that is not the user's input (e.g. solver missing)
+        print(f"dragfit: error: {_one_line(exc)}", file=sys.stderr)
+        return 2
+    except Exception as exc:  # a bug
+        if debug:
+            traceback.print_exc()
+        print(f"dragfit: internal error: {type(exc).__name__}: {_one_line(exc)}"
+              + ("" if debug else " (rerun with --debug for the traceback)"), file=sys.stderr)
+        return 1
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split())
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,39 @@
+"""Helpers shared by the subcommands: JSON output, progress, value parsing."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import numpy as np
+
+from dragfit.errors import InputError
+
+
+def emit_json(obj) -> None:
+    """Print exactly one JSON object on stdout (numpy scalars and arrays converted)."""
+    print(json.dumps(obj, default=_to_builtin, allow_nan=False))
+
+
+def _to_builtin(value):
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    return str(value)
+
+
+def progress(message: str) -> None:
+    """Write one progress line on stderr."""
+    print(message, file=sys.stderr, flush=True)
+
+
+def parse_float(text: str, field: str) -> float:
+    """Return ``text`` as a finite float, or raise an InputError naming ``field``."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise InputError(f"{field}: expected a number, got {text!r}") from None
+    if not np.isfinite(value):
+        raise InputError(f"{field}: expected a finite number, got {text!r}")
+    return value

@@ -1,0 +1,26 @@
+"""Typed errors of dragfit.
+
+Every error caused by a user's input (a file, a field, a command-line value) is an
+:class:`InputError`; the command line prints its message as one line and exits with 2.
+Anything else that escapes is a bug (exit 1).
+"""
+
+
+class DragfitError(Exception):
+    """Base class of all dragfit errors."""
+
+
+class InputError(DragfitError, ValueError):
+    """Bad user input: the message names the file, line or field, what was found and what was expected."""
+
+
+class FormatError(InputError):
+    """A file whose content does not match the format it is read as."""
+
+
+class FitError(DragfitError, ValueError):
+    """An identification that cannot be done (no usable samples, a zero velocity, an ill-conditioned system)."""
+
+
+class SolverNotFoundError(DragfitError, RuntimeError):
+    """An external solver (OpenFOAM) that is needed but not installed."""
