@@ -5,10 +5,9 @@ from __future__ import annotations
 
 import time
 
-import trimesh
 
 from dragfit.geometry import ArmParameters, build_arm
-from dragfit.geometry.arm import frustum_mesh, sucker_cylinders
+from dragfit.geometry.arm import frustum_mesh, sucker_cylinders, union
 
 
 def _best(fn, repeat: int = 5) -> float:
@@ -24,7 +23,7 @@ def main() -> dict:
     params = ArmParameters()
     body, suckers = frustum_mesh(params), sucker_cylinders(params)
     result = {"target_s": 1.0,
-              "boolean_union_s": _best(lambda: trimesh.boolean.union([body, *suckers], engine="manifold"))}
+              "boolean_union_s": _best(lambda: union([body, *suckers]))}
     for configuration in ("straight", "concave", "convex"):
         result[f"build_{configuration}_s"] = _best(lambda: build_arm(configuration, params))
     result["n_faces"] = int(len(build_arm("straight", params).mesh.faces))

@@ -16,7 +16,7 @@ import pandas as pd
 import trimesh
 
 from dragfit.errors import InputError
-from dragfit.geometry.centreline import bend_points
+from dragfit.geometry.centreline import bend_points, curvature
 from dragfit.geometry.parameters import CONFIGURATIONS, DEFAULT_BENDS, ArmParameters, Bend
 from dragfit.geometry.segments import segment_table
 
@@ -76,14 +76,23 @@ def build_arm(configuration: str = "straight", params: ArmParameters | None = No
     if configuration == "straight" and bend.angle != 0.0:
         raise InputError("bend_angle: the straight configuration has no bend; use concave or convex")
     straight = straight_arm_mesh(params)
+    _check_no_fold(straight.vertices, params, bend, configuration)
     labels = label_faces(straight, params)
     mesh = trimesh.Trimesh(bend_points(straight.vertices, bend, params.L), straight.faces, process=False)
-    if not mesh.is_volume:  # a bend too tight for the arm's thickness folds the surface
-        raise InputError(f"bend_angle: the {configuration} bend of {math.degrees(bend.angle):.4g} deg "
-                         f"from {bend.start:g} L folds the arm surface; use a gentler bend")
     areas = np.bincount(labels, weights=mesh.area_faces, minlength=params.n_segments + 1)
     table = segment_table(params, bend, areas[1:])
     return SegmentedArm(configuration, params, bend, mesh, labels, table)
+
+
+def _check_no_fold(points, params: ArmParameters, bend: Bend, configuration: str) -> None:
+    """Raise if the bend is tighter than the arm is thick: a point at offset y on the inner side
+    of a bend of curvature kappa maps through a factor (1 - kappa y), which folds at kappa y >= 1."""
+    kappa = curvature(bend, params.L)
+    bent = points[:, 0] > bend.start * params.L
+    if kappa != 0.0 and bent.any() and np.max(kappa * points[bent, 1]) >= 0.9:
+        raise InputError(f"bend_angle: the {configuration} bend of {math.degrees(bend.angle):.4g} deg "
+                         f"from {bend.start:g} L has a radius {abs(1 / kappa):.3g} m, too tight for the arm's "
+                         f"thickness there (it would fold the surface); use a gentler bend")
 
 
 def straight_arm_mesh(params: ArmParameters) -> trimesh.Trimesh:
@@ -92,10 +101,30 @@ def straight_arm_mesh(params: ArmParameters) -> trimesh.Trimesh:
     suckers = sucker_cylinders(params)
     if not suckers:
         return body
-    arm = trimesh.boolean.union([body, *suckers], engine="manifold")
+    arm = union([body, *suckers])
     if not arm.is_volume:
         raise InputError("sucker parameters: the union of the frustum and the suckers is not a closed volume")
     return arm
+
+
+def union(meshes) -> trimesh.Trimesh:
+    """Return the boolean union of closed trimesh meshes, computed by manifold3d in float64.
+
+    trimesh's ``boolean.union(engine="manifold")`` rounds vertices to float32 (errors of
+    ~3e-9 m on a 0.2 m arm, enough to move faces across a segment boundary); manifold3d's
+    ``Mesh64`` keeps double precision.
+    """
+    import manifold3d
+
+    solids = [manifold3d.Manifold(mesh=manifold3d.Mesh64(
+        vert_properties=np.ascontiguousarray(m.vertices, dtype=np.float64),
+        tri_verts=np.ascontiguousarray(m.faces, dtype=np.uint64))) for m in meshes]
+    result = manifold3d.Manifold.batch_boolean(solids, manifold3d.OpType.Add)
+    if result.status() != manifold3d.Error.NoError:
+        raise InputError(f"arm parameters: the sucker union failed in manifold3d ({result.status()})")
+    out = result.to_mesh64()
+    return trimesh.Trimesh(np.asarray(out.vert_properties)[:, :3], np.asarray(out.tri_verts, dtype=np.int64),
+                           process=False)
 
 
 def frustum_mesh(params: ArmParameters) -> trimesh.Trimesh:
