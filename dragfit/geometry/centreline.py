@@ -40,14 +40,14 @@ def centreline(s, bend: Bend, L: float):
     kappa = curvature(bend, L)
     s0 = bend.start * L
     u = np.clip(s - s0, 0.0, None)  # arclength into the bent part
-    a = kappa * u  # tangent angle
+    a = kappa * u + 0.0  # tangent angle; + 0.0 turns -0.0 into 0.0 for tidy tables
     straight = np.minimum(s, s0)
     if kappa == 0.0:
         px, py = s, np.zeros_like(s)
     else:
         px = straight + np.sin(a) / kappa
         py = (1.0 - np.cos(a)) / kappa
-    points = np.column_stack([px, py, np.zeros_like(s)])
+    points = np.column_stack([px, py, np.zeros_like(s)]) + 0.0
     tangents = np.column_stack([np.cos(a), np.sin(a), np.zeros_like(s)])
     return points, tangents
 
@@ -61,7 +61,7 @@ def in_plane_normals(tangents):
     For the CFD case's rotation about +z, n points in the direction of motion (MODEL.md 1).
     """
     t = np.asanyarray(tangents, dtype=float)
-    return np.column_stack([-t[:, 1], t[:, 0], np.zeros(len(t))])
+    return np.column_stack([0.0 - t[:, 1], t[:, 0], np.zeros(len(t))])
 
 
 def bend_points(points, bend: Bend, L: float):
