@@ -1,0 +1,552 @@
+"""OpenFOAM v1912 case of the paper's rotating-arm experiment (MODEL.md section 2).
+
+:func:`write_case` turns a configuration and an angular speed into a complete, self-contained
+case folder: the arm's multi-solid STL (``constant/triSurface/arm.stl``, solids ``seg01``..
+``segNN`` and ``base``), a blockMesh background box of the paper's proportions, feature edges,
+snappyHexMesh with one wall patch per segment and the base, rigid rotation of the whole mesh
+about the base axis (+z through the origin) or, with ``motion="mrf"``, a static mesh with a
+multiple-reference-frame zone, still water, laminar pimpleFoam, one ``forces`` function object
+per patch, ``decomposeParDict``, an ``Allrun`` script and the manifest ``dragfit-case.json``
+(docs/data-model.md section 2).
+
+The frame is the CFD frame of MODEL.md section 2: base centre at the origin, arm along +x at
+theta = 0, rotation about +z, oral side toward +y. Domain (default, the paper's 46 D x 31 D x
+20 D): x in [-15 D, 31 D] (the base 15 D from the upstream end of the axial extent),
+y in [-15 D, 16 D] (15 D from the lateral edge behind the arm), z in [-10 D, 10 D]; the swept
+quarter disc (x, y in [0, 10 D]) and the wake behind the arm (the quadrant x > 0, y < 0 of the
+rotating mesh) lie inside.
+
+Resolution levels form one ladder of constant ratio: level ``k`` has background cells of
+``D * 2**(-k/3)`` (a ratio of 2**(1/3) = 1.26 in cell size between neighbours) and the same
+refinement levels on top, so every cell size of the mesh scales together. Named levels:
+
+========  ===  ============  ===========  ====================================================
+name       k   background    tip cells    cells (suckered arm / plain frustum), cost on 2 ranks
+========  ===  ============  ===========  ====================================================
+smoke     -3   2 D           1.25 mm      see :data:`RESOLUTIONS` and cfd_data/README.md
+coarse     0   1 D           0.625 mm
+medium     1   0.79 D        0.50 mm
+fine       2   0.63 D        0.39 mm
+========  ===  ============  ===========  ====================================================
+
+Any integer ``k`` is accepted too (``--resolution -1``). Measured cell counts and run costs are
+in :data:`RESOLUTIONS` and in the table of ``cfd_data/README.md``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from dragfit import __version__
+from dragfit.atomic import atomic_write
+from dragfit.errors import InputError
+from dragfit.geometry import CONFIGURATIONS, DEFAULT_BENDS, ArmParameters, Bend, build_arm, geometry_record
+from dragfit.geometry.export import write_stl
+
+SCHEMA = "dragfit.case/1"
+MANIFEST = "dragfit-case.json"
+MOTIONS = ("mesh-rotation", "mrf")
+RHO = 1000.0  # [kg/m^3] water (MODEL.md section 2)
+NU = 1.0e-6  # [m^2/s] mu / rho = 1.0e-3 / 1000
+FARFIELD = "farfield"
+OPENFOAM_VERSION = "v1912"
+
+#: Named resolution levels -> ladder index k (background cell D * 2**(-k/3)), with the
+#: measured size and cost (suckered straight arm, omega 1 rad/s, 90 deg, 2 ranks, shared machine).
+RESOLUTIONS = {
+    "smoke": -3,   # ~13k cells (plain frustum), ~40k (suckered); ~30 s serial for 90 deg (plain)
+    "coarse": 0,   # ~115k cells (plain frustum); suckered: see cfd_data/README.md
+    "medium": 1,
+    "fine": 2,
+}
+
+
+@dataclass(frozen=True)
+class Domain:
+    """The background box in units of the base diameter D, CFD frame. [D]
+
+    The defaults are the paper's 46 D x 31 D x 20 D with the base 15 D from the upstream
+    (x) and lateral (y) edges.
+    """
+
+    x_min: float = -15.0
+    x_max: float = 31.0
+    y_min: float = -15.0
+    y_max: float = 16.0
+    z_min: float = -10.0
+    z_max: float = 10.0
+
+    def bounds(self, D: float) -> tuple[np.ndarray, np.ndarray]:
+        """Return the box corners ``(lo, hi)``, each (3,) float. [m]"""
+        return (D * np.array([self.x_min, self.y_min, self.z_min]),
+                D * np.array([self.x_max, self.y_max, self.z_max]))
+
+
+@dataclass(frozen=True)
+class Mesh:
+    """Mesh settings of one resolution level (lengths in units of D where named ``_D``).
+
+    k : int
+        Ladder index; background cell size D * 2**(-k/3). [-]
+    surface_level, tip_level : int
+        snappyHexMesh surface refinement on the segments (and base) / on the thin tip
+        segments (centre diameter below ``tip_diameter_D``). [-]
+    near_level, near_distance_D : int, float
+        Refinement level within a distance of the arm. [-], [D]
+    box_level, wake_level : int
+        Levels of the box around the arm and of the wake box behind it. [-]
+    """
+
+    k: int
+    surface_level: int = 4
+    tip_level: int = 5
+    tip_diameter_D: float = 0.4
+    near_level: int = 3
+    near_distance_D: float = 0.2
+    box_level: int = 2
+    wake_level: int = 1
+    cells_between_levels: int = 3
+
+    @property
+    def background_D(self) -> float:
+        """Background cell size. [D]"""
+        return 2.0 ** (-self.k / 3.0)
+
+
+def resolution_mesh(resolution) -> Mesh:
+    """Return the :class:`Mesh` of a level name (``smoke``, ``coarse``, ...) or ladder index."""
+    if isinstance(resolution, str) and resolution in RESOLUTIONS:
+        return Mesh(RESOLUTIONS[resolution])
+    try:
+        k = int(str(resolution))
+    except ValueError:
+        raise InputError(f"--resolution: expected one of {', '.join(RESOLUTIONS)} or an integer "
+                         f"ladder index, got {resolution!r}") from None
+    if not -6 <= k <= 9:
+        raise InputError(f"--resolution: ladder index {k} out of range; expected -6..9")
+    return Mesh(k)
+
+
+def resolution_name(mesh: Mesh) -> str:
+    """Return the level's name, or ``"k<index>"`` for an unnamed ladder index."""
+    names = {k: name for name, k in RESOLUTIONS.items()}
+    return names.get(mesh.k, f"k{mesh.k}")
+
+
+# --- OpenFOAM dictionary text -------------------------------------------------------------
+
+def foam_value(value, indent: int = 0) -> str:
+    """Return an OpenFOAM dictionary value: numbers, verbatim strings, lists ``( )``, dicts ``{ }``."""
+    pad = "    " * indent
+    if isinstance(value, dict):
+        return "\n" + pad + "{\n" + foam_entries(value, indent + 1) + pad + "}"
+    if isinstance(value, (list, tuple, np.ndarray)):
+        items = list(value)
+        if any(isinstance(v, (dict, list, tuple)) for v in items):
+            inner = "".join(f"{pad}    {foam_value(v, indent + 1).lstrip()}\n" for v in items)
+            return "\n" + pad + "(\n" + inner + pad + ")"
+        return "(" + " ".join(foam_value(v) for v in items) + ")"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    if isinstance(value, (float, np.floating)):
+        return repr(float(value))
+    return str(value)
+
+
+def foam_entries(entries: dict, indent: int = 0) -> str:
+    """Return the ``key value;`` lines of a dictionary (sub-dicts without the semicolon)."""
+    pad = "    " * indent
+    lines = []
+    for key, value in entries.items():
+        text = foam_value(value, indent)
+        if isinstance(value, dict):
+            lines.append(f"{pad}{key}{text}\n")
+        elif text.startswith("\n"):
+            lines.append(f"{pad}{key}{text};\n")
+        else:
+            lines.append(f"{pad}{key:<16s}{text};\n" if len(key) < 16 else f"{pad}{key} {text};\n")
+    return "".join(lines)
+
+
+def foam_file(obj: str, entries: dict, cls: str = "dictionary", location: str | None = None) -> str:
+    """Return a complete dictionary file: banner, ``FoamFile`` header and entries."""
+    header = {"version": "2.0", "format": "ascii", "class": cls}
+    if location:
+        header["location"] = f'"{location}"'
+    header["object"] = obj
+    return (f"// Written by dragfit {__version__} for OpenFOAM {OPENFOAM_VERSION} (ESI)\n"
+            + "FoamFile" + foam_value(header) + "\n\n" + foam_entries(entries))
+
+
+def vec(v) -> str:
+    """Return a vector as ``(x y z)``."""
+    return "(" + " ".join(f"{float(c):.9g}" for c in v) + ")"
+
+
+# --- the dictionaries -----------------------------------------------------------------------
+
+def block_mesh_dict(lo, hi, cell: float) -> dict:
+    """Return blockMeshDict entries: one hex block of about ``cell``-sized cells. [m]"""
+    n = np.maximum(1, np.ceil((hi - lo) / cell - 1e-9)).astype(int)
+    x0, y0, z0 = lo
+    x1, y1, z1 = hi
+    corners = [(x0, y0, z0), (x1, y0, z0), (x1, y1, z0), (x0, y1, z0),
+               (x0, y0, z1), (x1, y0, z1), (x1, y1, z1), (x0, y1, z1)]
+    return {
+        "scale": 1,
+        "vertices": "\n(\n" + "".join(f"    {vec(c)}\n" for c in corners) + ")",
+        "blocks": f"\n(\n    hex (0 1 2 3 4 5 6 7) ({n[0]} {n[1]} {n[2]}) simpleGrading (1 1 1)\n)",
+        "edges": "()",
+        "boundary": "\n(\n    " + FARFIELD + "\n    {\n        type patch;\n        faces\n        (\n"
+                    "            (0 3 2 1) (4 5 6 7) (0 4 7 3) (1 2 6 5) (0 1 5 4) (3 7 6 2)\n"
+                    "        );\n    }\n)",
+        "mergePatchPairs": "()",
+    }
+
+
+def surface_feature_dict() -> dict:
+    """Return surfaceFeatureExtractDict entries (feature edges of the arm and its region edges)."""
+    return {"arm.stl": {
+        "extractionMethod": "extractFromSurface",
+        # 150 deg keeps the ring edges between segments (region edges) and the sucker rims
+        "extractFromSurfaceCoeffs": {"includedAngle": 150},
+        "subsetFeatures": {"nonManifoldEdges": "no", "openEdges": "yes"},
+        "writeObj": "no",
+    }}
+
+
+def snappy_dict(arm, mesh: Mesh, lo, hi, location) -> dict:
+    """Return snappyHexMeshDict entries: one wall patch per STL region, no layers."""
+    D, L = arm.params.D, arm.params.L
+    names = arm.patch_names
+    seg = arm.segments
+    tip = {patch: mesh.tip_level for patch, d in zip(names, seg["d_m"]) if d < mesh.tip_diameter_D * D}
+    reach = np.abs(seg[["centre_x_m", "centre_y_m"]].to_numpy()).max() + D
+    xy = arm.mesh.bounds
+    pad = 0.5 * D
+    box_lo = np.minimum(xy[0] - pad, [-pad, -2.5 * D, -1.0 * D])
+    box_hi = np.maximum(xy[1] + pad, [pad, pad, 1.0 * D])
+    # wake of the rotating arm: the quarter disc it has left behind (clockwise, y < 0)
+    wake_lo = np.maximum(np.array([-1.5 * D, -reach - 1.5 * D, -2.0 * D]), lo + D)
+    wake_hi = np.minimum(np.array([reach + 1.5 * D, max(box_hi[1], 0) + D, 2.0 * D]), hi - D)
+    geometry = {
+        "arm.stl": {"type": "triSurfaceMesh", "name": "arm",
+                    "regions": {n: {"name": n} for n in names}},
+        "armBox": {"type": "searchableBox", "min": vec(box_lo), "max": vec(box_hi)},
+        "wakeBox": {"type": "searchableBox", "min": vec(wake_lo), "max": vec(wake_hi)},
+    }
+    surface_regions = {n: {"level": f"({lv} {lv})", "patchInfo": {"type": "wall"}}
+                       for n, lv in ((n, tip.get(n, mesh.surface_level)) for n in names)}
+    castellated = {
+        "maxLocalCells": 5000000, "maxGlobalCells": 50000000, "minRefinementCells": 0,
+        "maxLoadUnbalance": 0.10, "nCellsBetweenLevels": mesh.cells_between_levels,
+        "features": [{"file": '"arm.eMesh"', "level": max(tip.values(), default=mesh.surface_level)}],
+        "refinementSurfaces": {"arm": {"level": f"({mesh.surface_level} {mesh.surface_level})",
+                                       "patchInfo": {"type": "wall"}, "regions": surface_regions}},
+        "resolveFeatureAngle": 30,
+        "refinementRegions": {
+            "arm": {"mode": "distance", "levels": f"(({mesh.near_distance_D * D:.9g} {mesh.near_level}))"},
+            "armBox": {"mode": "inside", "levels": f"((1e15 {mesh.box_level}))"},
+            "wakeBox": {"mode": "inside", "levels": f"((1e15 {mesh.wake_level}))"},
+        },
+        "locationInMesh": vec(location),
+        "allowFreeStandingZoneFaces": "true",
+    }
+    snap = {"nSmoothPatch": 3, "tolerance": 2.0, "nSolveIter": 50, "nRelaxIter": 5,
+            "nFeatureSnapIter": 10, "implicitFeatureSnap": "false", "explicitFeatureSnap": "true",
+            "multiRegionFeatureSnap": "true"}
+    layers = {"relativeSizes": "true", "layers": {}, "expansionRatio": 1.2, "finalLayerThickness": 0.5,
+              "minThickness": 0.1, "nGrow": 0, "featureAngle": 60, "nRelaxIter": 3,
+              "nSmoothSurfaceNormals": 1, "nSmoothNormals": 3, "nSmoothThickness": 10,
+              "maxFaceThicknessRatio": 0.5, "maxThicknessToMedialRatio": 0.3, "minMedialAxisAngle": 90,
+              "nBufferCellsNoExtrude": 0, "nLayerIter": 50}
+    # skewness limits below checkMesh's 4 (for all faces), so a snapped mesh passes checkMesh
+    quality = {"maxNonOrtho": 65, "maxBoundarySkewness": 3.8, "maxInternalSkewness": 3.8, "maxConcave": 80,
+               "minVol": 1e-13, "minTetQuality": 1e-15, "minArea": -1, "minTwist": 0.02,
+               "minDeterminant": 0.001, "minFaceWeight": 0.05, "minVolRatio": 0.01,
+               "minTriangleTwist": -1, "nSmoothScale": 4, "errorReduction": 0.75,
+               "relaxed": {"maxNonOrtho": 75}}
+    return {"castellatedMesh": "true", "snap": "true", "addLayers": "false", "geometry": geometry,
+            "castellatedMeshControls": castellated, "snapControls": snap, "addLayersControls": layers,
+            "meshQualityControls": quality, "mergeTolerance": 1e-6}
+
+
+def control_dict(names, end_time: float, delta_t: float, max_delta_t: float) -> dict:
+    """Return controlDict entries with one ``forces`` function object per patch. [s]"""
+    functions = {f"forces_{n}": {
+        "type": "forces", "libs": '("libforces.so")', "writeControl": "timeStep", "writeInterval": 1,
+        "log": "false", "patches": f"({n})", "rho": "rhoInf", "rhoInf": RHO, "CofR": "(0 0 0)",
+    } for n in names}
+    return {
+        "application": "pimpleFoam", "startFrom": "startTime", "startTime": 0, "stopAt": "endTime",
+        "endTime": f"{end_time:.9g}", "deltaT": f"{delta_t:.6g}", "writeControl": "adjustableRunTime",
+        "writeInterval": f"{end_time:.9g}", "purgeWrite": 0, "writeFormat": "binary", "writePrecision": 8,
+        "writeCompression": "off", "timeFormat": "general", "timePrecision": 8, "runTimeModifiable": "false",
+        "adjustTimeStep": "yes", "maxCo": 0.9, "maxDeltaT": f"{max_delta_t:.6g}", "functions": functions,
+    }
+
+
+def fv_schemes() -> dict:
+    """Return fvSchemes entries: second order in time (backward) and space (linearUpwind)."""
+    return {
+        "ddtSchemes": {"default": "backward"},
+        "gradSchemes": {"default": "Gauss linear"},
+        "divSchemes": {"default": "none", "div(phi,U)": "Gauss linearUpwind grad(U)",
+                       "div((nuEff*dev2(T(grad(U)))))": "Gauss linear"},
+        # snappy meshes reach non-orthogonality ~50-65: limit the explicit correction
+        "laplacianSchemes": {"default": "Gauss linear limited corrected 0.5"},
+        "interpolationSchemes": {"default": "linear"},
+        "snGradSchemes": {"default": "limited corrected 0.5"},
+        "wallDist": {"method": "meshWave"},
+    }
+
+
+def fv_solution(pref_point) -> dict:
+    """Return fvSolution entries: GAMG pressure, smooth-solver velocity, PIMPLE (OPENFOAM.md)."""
+    p = {"solver": "GAMG", "smoother": "GaussSeidel", "tolerance": 1e-6, "relTol": 0.01}
+    return {
+        "solvers": {
+            "p": p, "pFinal": {**p, "relTol": 0},
+            '"pcorr.*"': {**p, "tolerance": 1e-5, "relTol": 0},
+            '"(U|UFinal)"': {"solver": "smoothSolver", "smoother": "symGaussSeidel",
+                             "tolerance": 1e-7, "relTol": 0},
+        },
+        "PIMPLE": {"correctPhi": "no", "nOuterCorrectors": 1, "nCorrectors": 2,
+                   "nNonOrthogonalCorrectors": 1, "pRefPoint": vec(pref_point), "pRefValue": 0},
+        "relaxationFactors": {"equations": {'".*"': 1}},
+    }
+
+
+def decompose_dict(n_ranks: int) -> dict:
+    """Return decomposeParDict entries: ``hierarchical`` (scotch is a dummy in the Debian build)."""
+    return {"numberOfSubdomains": n_ranks, "method": "hierarchical",
+            "hierarchicalCoeffs": {"n": f"({n_ranks} 1 1)", "order": "xyz"},
+            "coeffs": {"n": f"({n_ranks} 1 1)", "order": "xyz"}}
+
+
+def dynamic_mesh_dict(omega: float, motion: str) -> dict:
+    """Return dynamicMeshDict entries: solid-body rotation about +z through the origin. [rad/s]"""
+    if motion == "mrf":
+        return {"dynamicFvMesh": "staticFvMesh"}
+    return {"dynamicFvMesh": "dynamicMotionSolverFvMesh", "motionSolverLibs": '("libfvMotionSolvers.so")',
+            "motionSolver": "solidBody", "solidBodyMotionFunction": "rotatingMotion",
+            "origin": "(0 0 0)", "axis": "(0 0 1)", "omega": f"{omega:.12g}"}
+
+
+def mrf_properties(omega: float) -> dict:
+    """Return MRFProperties: all cells rotate, the far field does not. [rad/s]"""
+    return {"MRF1": {"cellZone": "all", "active": "yes", "nonRotatingPatches": f"({FARFIELD})",
+                     "origin": "(0 0 0)", "axis": "(0 0 1)", "omega": f"{omega:.12g}"}}
+
+
+def topo_set_dict(lo, hi) -> dict:
+    """Return topoSetDict entries making the cellZone ``all`` of every cell (for MRF). [m]"""
+    box = f"{vec(lo - 1.0)} {vec(hi + 1.0)}"
+    return {"actions": [
+        {"name": "all", "type": "cellSet", "action": "new", "source": "boxToCell", "box": box},
+        {"name": "all", "type": "cellZoneSet", "action": "new", "source": "setToCellZone", "set": "all"},
+    ]}
+
+
+def field_u(names, motion: str) -> dict:
+    """Return the U field: still water, walls moving with the arm (mesh rotation) or MRF-corrected. [m/s]"""
+    wall = ({"type": "movingWallVelocity", "value": "uniform (0 0 0)"} if motion == "mesh-rotation"
+            else {"type": "fixedValue", "value": "uniform (0 0 0)"})  # MRF sets omega x r on the walls
+    boundary = {FARFIELD: {"type": "fixedValue", "value": "uniform (0 0 0)"}}
+    boundary.update({n: dict(wall) for n in names})
+    return {"dimensions": "[0 1 -1 0 0 0 0]", "internalField": "uniform (0 0 0)", "boundaryField": boundary}
+
+
+def field_p(names) -> dict:
+    """Return the kinematic pressure field p: zero gradient everywhere, reference in the far field. [m^2/s^2]"""
+    boundary = {FARFIELD: {"type": "zeroGradient"}}
+    boundary.update({n: {"type": "zeroGradient"} for n in names})
+    return {"dimensions": "[0 2 -2 0 0 0 0]", "internalField": "uniform 0", "boundaryField": boundary}
+
+
+ALLRUN = """#!/bin/sh
+# Runs this case with plain OpenFOAM v1912 tools (what `dragfit cfd run` does).
+# Usage: ./Allrun [N]   N MPI ranks (default 1). On a cluster, run the meshing steps once, then
+# e.g. `mpirun -np 64 pimpleFoam -parallel` after setting numberOfSubdomains/n in
+# system/decomposeParDict to 64 (or `foamDictionary -entry numberOfSubdomains -set 64 ...`).
+set -e
+cd "$(dirname "$0")"
+export WM_PROJECT_DIR="${WM_PROJECT_DIR:-/usr/share/openfoam}"
+N="${1:-1}"
+blockMesh > log.blockMesh 2>&1
+surfaceFeatureExtract > log.surfaceFeatureExtract 2>&1
+snappyHexMesh -overwrite > log.snappyHexMesh 2>&1
+%(topo)s
+checkMesh > log.checkMesh 2>&1
+rm -rf 0 && cp -r 0.orig 0
+if [ "$N" -gt 1 ]; then
+    foamDictionary -entry numberOfSubdomains -set "$N" system/decomposeParDict > /dev/null
+    foamDictionary -entry hierarchicalCoeffs/n -set "($N 1 1)" system/decomposeParDict > /dev/null
+    foamDictionary -entry coeffs/n -set "($N 1 1)" system/decomposeParDict > /dev/null
+    decomposePar -force > log.decomposePar 2>&1
+    mpirun -np "$N" pimpleFoam -parallel > log.pimpleFoam 2>&1
+else
+    pimpleFoam > log.pimpleFoam 2>&1
+fi
+"""
+
+
+# --- the case -------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class CaseSpec:
+    """Everything that defines a case. Angles in rad, speeds in rad/s, lengths in m."""
+
+    configuration: str
+    omega: float
+    params: ArmParameters
+    bend: Bend
+    mesh: Mesh
+    motion: str = "mesh-rotation"
+    sweep: float = math.pi / 2
+    domain: Domain = Domain()
+    n_ranks: int = 2
+    name: str = "case"
+
+    @property
+    def end_time(self) -> float:
+        """Simulated time of the sweep, sweep / omega. [s]"""
+        return self.sweep / self.omega
+
+
+def make_spec(configuration: str, omega: float, *, params: ArmParameters | None = None,
+              bend: Bend | None = None, resolution="coarse", motion: str = "mesh-rotation",
+              sweep: float = math.pi / 2, domain: Domain | None = None, n_ranks: int = 2,
+              name: str = "case") -> CaseSpec:
+    """Return a checked :class:`CaseSpec`; bad values raise :class:`InputError` naming the option."""
+    if configuration not in CONFIGURATIONS:
+        raise InputError(f"configuration: expected one of {', '.join(CONFIGURATIONS)}, got {configuration!r}")
+    if not (isinstance(omega, (int, float)) and math.isfinite(omega) and omega > 0):
+        raise InputError(f"--omega: expected a positive angular speed in rad/s, got {omega!r}")
+    if motion not in MOTIONS:
+        raise InputError(f"motion: expected one of {', '.join(MOTIONS)}, got {motion!r}")
+    if not (math.isfinite(sweep) and 0 < sweep <= 2 * math.pi):
+        raise InputError(f"--sweep: expected a rotation angle in (0, 360] deg, got {math.degrees(sweep):.6g} deg")
+    if int(n_ranks) != n_ranks or n_ranks < 1:
+        raise InputError(f"--np: expected a whole number >= 1, got {n_ranks!r}")
+    params = params or ArmParameters()
+    bend = DEFAULT_BENDS[configuration] if bend is None else bend
+    domain = domain or Domain()
+    mesh = resolution if isinstance(resolution, Mesh) else resolution_mesh(resolution)
+    return CaseSpec(configuration, float(omega), params, bend, mesh, motion, float(sweep), domain, int(n_ranks), name)
+
+
+def location_in_mesh(lo, hi, D: float) -> np.ndarray:
+    """Return a point in the water, away from the arm and from every background-cell face. [m]"""
+    # irrational-looking fractions keep the point off the faces of every refinement level
+    return lo + np.array([0.5 * 0.2137, 0.5 * 0.1791, 0.5 * 0.6313]) * (hi - lo) + 0.01234 * D
+
+
+def case_files(spec: CaseSpec, arm) -> dict[str, str]:
+    """Return ``{relative path: text}`` of every dictionary and field of the case (no STL)."""
+    D = spec.params.D
+    lo, hi = spec.domain.bounds(D)
+    cell = spec.mesh.background_D * D
+    names = arm.patch_names
+    finest = cell / 2 ** max(spec.mesh.tip_level, spec.mesh.surface_level)
+    tip_speed = spec.omega * float(np.linalg.norm(arm.mesh.vertices[:, :2], axis=1).max())
+    delta_t = 0.2 * finest / tip_speed  # Co ~ 0.2 on the first step; adjustTimeStep takes over
+    location = location_in_mesh(lo, hi, D)
+    pref = hi - 0.37 * cell  # a far-field corner cell
+    files = {
+        "system/controlDict": foam_file("controlDict", control_dict(names, spec.end_time, delta_t, spec.end_time / 50)),
+        "system/fvSchemes": foam_file("fvSchemes", fv_schemes()),
+        "system/fvSolution": foam_file("fvSolution", fv_solution(pref)),
+        "system/blockMeshDict": foam_file("blockMeshDict", block_mesh_dict(lo, hi, cell)),
+        "system/surfaceFeatureExtractDict": foam_file("surfaceFeatureExtractDict", surface_feature_dict()),
+        "system/snappyHexMeshDict": foam_file("snappyHexMeshDict", snappy_dict(arm, spec.mesh, lo, hi, location)),
+        "system/decomposeParDict": foam_file("decomposeParDict", decompose_dict(spec.n_ranks)),
+        "constant/dynamicMeshDict": foam_file("dynamicMeshDict", dynamic_mesh_dict(spec.omega, spec.motion),
+                                              location="constant"),
+        "constant/transportProperties": foam_file("transportProperties", {
+            "transportModel": "Newtonian", "nu": f"{NU:g}"}, location="constant"),
+        "constant/turbulenceProperties": foam_file("turbulenceProperties", {"simulationType": "laminar"},
+                                                   location="constant"),
+        "0.orig/U": foam_file("U", field_u(names, spec.motion), cls="volVectorField", location="0"),
+        "0.orig/p": foam_file("p", field_p(names), cls="volScalarField", location="0"),
+        "Allrun": ALLRUN % {"topo": "topoSet > log.topoSet 2>&1" if spec.motion == "mrf" else ""},
+    }
+    if spec.motion == "mrf":
+        files["constant/MRFProperties"] = foam_file("MRFProperties", mrf_properties(spec.omega), location="constant")
+        files["system/topoSetDict"] = foam_file("topoSetDict", topo_set_dict(lo, hi))
+    return files
+
+
+def case_manifest(spec: CaseSpec, arm) -> dict:
+    """Return the case manifest of docs/data-model.md section 2."""
+    patches = {name: (label if label != 0 else None) for name, label in arm.patch_labels().items()}
+    return {
+        "schema": SCHEMA, "case": spec.name, "configuration": spec.configuration,
+        "omega_rad_s": spec.omega, "frame": "inertial" if spec.motion == "mesh-rotation" else "rotating",
+        "motion": spec.motion,
+        "rotation_axis": {"origin_m": [0.0, 0.0, 0.0], "direction": [0.0, 0.0, 1.0]},
+        "density_kg_m3": RHO, "kinematic_viscosity_m2_s": NU,
+        "end_time_s": spec.end_time, "resolution": resolution_name(spec.mesh),
+        "patches": patches,
+        "function_objects": {f"forces_{name}": name for name in arm.patch_names},
+        "geometry": geometry_record(spec.configuration, spec.params, spec.bend),
+        "dragfit_version": __version__, "openfoam": OPENFOAM_VERSION,
+    }
+
+
+def write_case(spec: CaseSpec, out, force: bool = False) -> Path:
+    """Write the complete case folder ``out``; return its path.
+
+    A folder that exists and is not empty is refused (:class:`InputError`) unless ``force``,
+    which replaces it. The case is written into a temporary sibling and renamed into place,
+    so a failure never leaves a half-written case.
+    """
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {out}: exists and is not a folder")
+    if out.is_dir() and any(out.iterdir()) and not force:
+        raise InputError(f"--out {out}: folder exists and is not empty; use --force to replace it")
+    arm = build_arm(spec.configuration, spec.params, spec.bend)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.parent / f".{out.name}.tmp-{os.getpid()}"
+    shutil.rmtree(tmp, ignore_errors=True)
+    try:
+        for rel, text in case_files(spec, arm).items():
+            path = tmp / rel
+            path.parent.mkdir(parents=True, exist_ok=True)
+            with atomic_write(path) as handle:
+                handle.write(text)
+        (tmp / "Allrun").chmod(0o755)
+        write_stl(arm, tmp / "constant" / "triSurface" / "arm.stl")
+        with atomic_write(tmp / MANIFEST) as handle:
+            json.dump(case_manifest(spec, arm), handle, indent=1)
+            handle.write("\n")
+        if out.exists():
+            shutil.rmtree(out)
+        os.replace(tmp, out)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return out
+
+
+def read_manifest(case) -> dict:
+    """Return the manifest of a case folder, or raise :class:`InputError` naming the file."""
+    path = Path(case) / MANIFEST
+    try:
+        manifest = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such file; expected a case written by `dragfit cfd setup`") from None
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise InputError(f"{path}: not a JSON manifest ({exc})") from None
+    if not isinstance(manifest, dict) or manifest.get("schema") != SCHEMA:
+        raise InputError(f"{path}: field 'schema': expected {SCHEMA!r}, got {manifest.get('schema') if isinstance(manifest, dict) else manifest!r}")
+    return manifest

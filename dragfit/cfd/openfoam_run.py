@@ -1,0 +1,227 @@
+"""Running a case written by :mod:`dragfit.cfd.openfoam_case` with the OpenFOAM v1912 tools.
+
+:func:`run_case` runs blockMesh, surfaceFeatureExtract, snappyHexMesh, (topoSet for MRF),
+checkMesh, (decomposePar) and pimpleFoam in the case folder, keeps every tool's output as
+``CASE/log.<tool>``, streams the solver's progress (simulated time, step, Courant number) to
+a callback, stops with a clear error when checkMesh fails, and writes a summary
+``CASE/dragfit-run.json`` (cells, checkMesh result, steps, wall times).
+
+``WM_PROJECT_DIR`` is set to ``/usr/share/openfoam`` (the Debian package) unless the
+environment already has one; the package's ``etc/bashrc`` is not needed.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import resource
+import shutil
+import subprocess
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from dragfit.atomic import atomic_write
+from dragfit.cfd.openfoam_case import decompose_dict, foam_file, read_manifest
+from dragfit.errors import DragfitError, InputError, SolverNotFoundError
+
+INSTALL = "sudo apt-get install -y --no-install-recommends openfoam"
+DEBIAN_PROJECT_DIR = "/usr/share/openfoam"
+RUN_SUMMARY = "dragfit-run.json"
+MESH_TOOLS = ("blockMesh", "surfaceFeatureExtract", "snappyHexMesh", "checkMesh")
+
+_TIME = re.compile(r"^Time = (\S+)")
+_COURANT = re.compile(r"^Courant Number mean: (\S+) max: (\S+)")
+_DELTA_T = re.compile(r"^deltaT = (\S+)")
+_CELLS = re.compile(r"^\s*cells:\s+(\d+)", re.M)
+_FAILED = re.compile(r"Failed (\d+) mesh checks")
+_NON_ORTHO = re.compile(r"Mesh non-orthogonality Max: (\S+)")
+_SKEW = re.compile(r"Max skewness = (\S+)")
+
+
+class SolverRunError(DragfitError, RuntimeError):
+    """An OpenFOAM tool that failed, or a mesh that failed checkMesh; the message names the log."""
+
+
+def openfoam_env(base: dict | None = None) -> dict:
+    """Return the environment for OpenFOAM tools: ``WM_PROJECT_DIR`` set when missing."""
+    env = dict(os.environ if base is None else base)
+    env.setdefault("WM_PROJECT_DIR", DEBIAN_PROJECT_DIR)
+    return env
+
+
+def require_tools(names, env: dict | None = None) -> dict[str, str]:
+    """Return ``{tool: path}``; raise :class:`SolverNotFoundError` with the install command if one is missing."""
+    env = openfoam_env(env)
+    found = {name: shutil.which(name, path=env.get("PATH")) for name in names}
+    missing = [name for name, path in found.items() if path is None]
+    if missing:
+        raise SolverNotFoundError(
+            f"OpenFOAM not found: {', '.join(missing)} not on PATH; install OpenFOAM v1912 (ESI) with "
+            f"`{INSTALL}` (Debian/Ubuntu), or source your OpenFOAM installation's etc/bashrc")
+    return found
+
+
+@dataclass
+class SolverProgress:
+    """Progress of a pimpleFoam log, fed line by line. Times in s, Courant numbers [-]."""
+
+    end_time: float
+    report: object = None  # callable(str) or None
+    interval: float = 2.0  # [s] wall time between reports
+    steps: int = 0
+    time: float = 0.0
+    courant_mean: float = float("nan")
+    courant_max: float = float("nan")
+    delta_t: float = float("nan")
+    _last: float = field(default=0.0, repr=False)
+
+    def feed(self, line: str) -> None:
+        """Update from one log line; report at most every ``interval`` seconds."""
+        if m := _COURANT.match(line):
+            self.courant_mean, self.courant_max = float(m.group(1)), float(m.group(2))
+        elif m := _DELTA_T.match(line):
+            self.delta_t = float(m.group(1))
+        elif m := _TIME.match(line):
+            self.time = float(m.group(1))
+            self.steps += 1
+            now = time.monotonic()
+            if self.report and now - self._last >= self.interval:
+                self._last = now
+                self.report(self.line())
+
+    def line(self) -> str:
+        """Return the one-line progress message."""
+        pct = 100.0 * self.time / self.end_time if self.end_time else float("nan")
+        return (f"pimpleFoam: t = {self.time:.5g} s of {self.end_time:.5g} s ({pct:.0f}%), "
+                f"step {self.steps}, Courant max {self.courant_max:.3g}, deltaT {self.delta_t:.3g} s")
+
+
+def parse_check_mesh(text: str) -> dict:
+    """Return checkMesh's verdict: ``cells``, ``ok``, ``failed_checks``, ``max_non_orthogonality`` [deg], ``max_skewness``."""
+    cells = _CELLS.search(text)
+    failed = _FAILED.search(text)
+    non_ortho = _NON_ORTHO.search(text)
+    skew = _SKEW.search(text)
+    ok = "Mesh OK." in text and failed is None
+    return {"cells": int(cells.group(1)) if cells else None, "ok": ok,
+            "failed_checks": int(failed.group(1)) if failed else (0 if ok else None),
+            "max_non_orthogonality": float(non_ortho.group(1)) if non_ortho else None,
+            "max_skewness": float(skew.group(1)) if skew else None}
+
+
+def run_tool(case: Path, argv: list[str], log: str, env: dict, on_line=None) -> float:
+    """Run one tool in ``case`` with output to ``case/log``; return its wall time [s].
+
+    Raises :class:`SolverRunError` naming the log and its fatal message when the tool fails.
+    """
+    start = time.monotonic()
+    with open(case / log, "w", encoding="utf-8") as handle:
+        proc = subprocess.Popen(argv, cwd=case, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                text=True, errors="replace", bufsize=1)
+        try:
+            for line in proc.stdout:
+                handle.write(line)
+                if on_line:
+                    on_line(line)
+            code = proc.wait()
+        except BaseException:
+            proc.kill()
+            proc.wait()
+            raise
+    if code != 0:
+        raise SolverRunError(f"{argv[0]} failed (exit {code}): {fatal_message(case / log)} (see {case / log})")
+    return time.monotonic() - start
+
+
+def fatal_message(log: Path) -> str:
+    """Return the first line of the FOAM FATAL message in a log, or its last non-empty line."""
+    lines = [ln.strip() for ln in log.read_text(encoding="utf-8", errors="replace").splitlines() if ln.strip()]
+    for i, line in enumerate(lines):
+        if "FOAM FATAL" in line:
+            return " ".join(lines[i:i + 3])
+    return lines[-1] if lines else "no output"
+
+
+def clean_results(case: Path) -> None:
+    """Remove earlier solver output (time folders, processor folders, postProcessing, 0)."""
+    for child in case.iterdir():
+        if not child.is_dir():
+            continue
+        name = child.name
+        if name.startswith("processor") or name in ("postProcessing", "0", "dynamicCode"):
+            shutil.rmtree(child)
+        else:
+            try:
+                float(name)
+            except ValueError:
+                continue
+            shutil.rmtree(child)
+
+
+def run_case(case, n_ranks: int = 1, report=None, mesh_only: bool = False) -> dict:
+    """Mesh and run a case; return (and write as ``CASE/dragfit-run.json``) the run summary.
+
+    case : path
+        A folder written by ``dragfit cfd setup`` (it holds ``dragfit-case.json``).
+    n_ranks : int
+        MPI ranks for pimpleFoam; above 1 the case is decomposed (hierarchical) and run with
+        ``mpirun --allow-run-as-root --oversubscribe -np N``.
+    report : callable(str), optional
+        Receives progress lines (the CLI prints them on stderr).
+    """
+    case = Path(case).resolve()
+    if not case.is_dir():
+        raise InputError(f"CASE {case}: no such folder")
+    manifest = read_manifest(case)
+    if int(n_ranks) != n_ranks or n_ranks < 1:
+        raise InputError(f"--np: expected a whole number >= 1, got {n_ranks!r}")
+    say = report or (lambda message: None)
+    env = openfoam_env()
+    tools = list(MESH_TOOLS) + (["topoSet"] if manifest["motion"] == "mrf" else []) + ["pimpleFoam"]
+    if n_ranks > 1:
+        tools += ["decomposePar", "mpirun"]
+    require_tools(tools, env)
+    wall = {}
+    started = time.monotonic()
+    clean_results(case)
+    for argv in (["blockMesh"], ["surfaceFeatureExtract"], ["snappyHexMesh", "-overwrite"]):
+        say(f"{argv[0]}: running (log.{argv[0]})")
+        wall[argv[0]] = run_tool(case, argv, f"log.{argv[0]}", env)
+    if manifest["motion"] == "mrf":
+        wall["topoSet"] = run_tool(case, ["topoSet"], "log.topoSet", env)
+    wall["checkMesh"] = run_tool(case, ["checkMesh"], "log.checkMesh", env)
+    check = parse_check_mesh((case / "log.checkMesh").read_text(encoding="utf-8", errors="replace"))
+    if not check["ok"]:
+        raise SolverRunError(f"checkMesh: the mesh failed {check['failed_checks'] or 'some'} mesh checks "
+                             f"({check['cells']} cells); see {case / 'log.checkMesh'}; try another --resolution")
+    say(f"checkMesh: {check['cells']} cells, mesh OK (non-orthogonality {check['max_non_orthogonality']:.3g}, "
+        f"skewness {check['max_skewness']:.3g}) in {sum(wall.values()):.0f} s")
+    summary = {"schema": "dragfit.run/1", "case": manifest.get("case"), "resolution": manifest.get("resolution"),
+               "motion": manifest.get("motion"), "n_ranks": int(n_ranks), "cells": check["cells"],
+               "check_mesh": check}
+    if not mesh_only:
+        shutil.copytree(case / "0.orig", case / "0")
+        progress = SolverProgress(float(manifest["end_time_s"]), say)
+        if n_ranks > 1:
+            with atomic_write(case / "system" / "decomposeParDict") as handle:
+                handle.write(foam_file("decomposeParDict", decompose_dict(int(n_ranks))))
+            wall["decomposePar"] = run_tool(case, ["decomposePar", "-force"], "log.decomposePar", env)
+            argv = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-np", str(int(n_ranks)),
+                    "pimpleFoam", "-parallel"]
+        else:
+            argv = ["pimpleFoam"]
+        say(f"pimpleFoam: running on {n_ranks} rank(s) to t = {progress.end_time:.5g} s (log.pimpleFoam)")
+        wall["pimpleFoam"] = run_tool(case, argv, "log.pimpleFoam", env, progress.feed)
+        say(progress.line() + f"; done in {wall['pimpleFoam']:.0f} s")
+        summary.update({"steps": progress.steps, "end_time_s": progress.time,
+                        "courant_max_last": progress.courant_max})
+    summary.update({"wall_s": {k: round(v, 2) for k, v in wall.items()},
+                    "wall_total_s": round(time.monotonic() - started, 2),
+                    "peak_rss_mb": round(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0, 1),
+                    "logs": sorted(p.name for p in case.glob("log.*"))})
+    with atomic_write(case / RUN_SUMMARY) as handle:
+        json.dump(summary, handle, indent=1)
+        handle.write("\n")
+    return summary
