@@ -1,0 +1,237 @@
+"""The forces dataset (docs/data-model.md section 3): build, validate, write, read, rotate.
+
+``force(time, segment, component)`` [N] in the frame named by the ``frame`` attribute,
+``theta(time)`` [rad] = omega t, the parts and moments where the files give them, and
+``unmapped_force(time, zone, component)`` for zones that are no segment.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import xarray as xr
+
+from dragfit import __version__
+from dragfit.atomic import atomic_path
+from dragfit.cfd.mapping import Target
+from dragfit.cfd.raw import COMPONENTS, QUANTITIES
+from dragfit.errors import FormatError, InputError
+
+SCHEMA = "dragfit.forces/1"
+FRAMES = ("inertial", "rotating")
+UNITS = {"force": "N", "moment": "N m"}
+_REQUIRED_ATTRS = ("schema", "case", "configuration", "omega_rad_s", "arm_geometry", "frame", "solver",
+                   "format", "inputs")
+
+
+def _assign(table: pd.DataFrame, targets: dict[tuple, Target], n_segments: int, source: str):
+    """Return ``(cells, unmapped, scalars)``: column keys by (quantity, segment, component) and the rest."""
+    cells: dict[tuple[str, int, str], tuple] = {}
+    unmapped: dict[tuple[str, str, str], tuple] = {}
+    scalars: dict[str, tuple] = {}
+    for key in table.columns:
+        target = targets[key]
+        if target.segment is None:
+            if target.component is None:
+                scalars[target.zone] = key
+            else:
+                unmapped.setdefault((target.quantity, target.zone, target.component), key)
+            continue
+        if target.component is None:
+            raise InputError(f"{source}: column {key[0]!r} maps to segment {target.segment} but its name gives no "
+                             f"force component; expected a name such as fx-seg01, or --map {key[0]}="
+                             f"{target.segment}:x")
+        if target.segment > n_segments:
+            raise InputError(f"{source}: column {key[0]!r} maps to segment {target.segment}; the arm has segments "
+                             f"1..{n_segments}")
+        cell = (target.quantity, target.segment, target.component)
+        if cell in cells:
+            raise InputError(f"{source}: segment {target.segment} {target.quantity} {target.component} appears twice: "
+                             f"columns {_name(cells[cell])!r} and {_name(key)!r}; expected one column per segment "
+                             "and component (use --map)")
+        cells[cell] = key
+    return cells, unmapped, scalars
+
+
+def _name(key: tuple) -> str:
+    return "/".join(part for part in key if part)
+
+
+def _stack(table: pd.DataFrame, cells: dict, quantity: str, n_segments: int, source: str) -> np.ndarray | None:
+    """Return ``(n_time, n_segment, 3)`` of one quantity, or None if absent; a partial set is an error."""
+    present = {(s, c) for (q, s, c) in cells if q == quantity}
+    if not present:
+        return None
+    wanted = {(s, c) for s in range(1, n_segments + 1) for c in COMPONENTS}
+    missing = sorted(wanted - present)
+    if missing:
+        found = sorted({s for s, _ in present})
+        raise InputError(f"{source}: {quantity}: missing segment/component {_pairs(missing)}; found segments "
+                         f"{found} of 1..{n_segments}; expected x, y, z of every segment")
+    out = np.empty((len(table), n_segments, 3))
+    for s in range(1, n_segments + 1):
+        for j, c in enumerate(COMPONENTS):
+            out[:, s - 1, j] = table[cells[(quantity, s, c)]].to_numpy(dtype=float)
+    return out
+
+
+def _pairs(pairs) -> str:
+    text = ", ".join(f"{s}{c}" for s, c in pairs[:12])
+    return text + (f" (+{len(pairs) - 12} more)" if len(pairs) > 12 else "")
+
+
+def build_dataset(table: pd.DataFrame, targets: dict[tuple, Target], *, n_segments: int, omega: float,
+                  attrs: dict, source: str = "input", scale: float = 1.0) -> xr.Dataset:
+    """Return the forces dataset from a merged raw table and the target of each of its columns.
+
+    table : (n_time, n_column) float, index time [s]
+    scale : factor applied to every force and moment (rho [kg/m^3] for kinematic input, else 1).
+    """
+    cells, unmapped, scalars = _assign(table, targets, n_segments, source)
+    if not cells:
+        zones = sorted({k[0] for k in table.columns})
+        raise InputError(f"{source}: no column maps to a segment; zones found: {', '.join(zones)}; expected names "
+                         "such as seg01, segment_1, arm-seg-1, fx-seg01, or --map ZONE=SEGMENT")
+    used = [cells[k] for k in cells]
+    mask = table[used].notna().all(axis=1).to_numpy()
+    if not mask.all():
+        bad = [k for k in used if table[k].isna().any()]
+        raise InputError(f"{source}: column {_name(bad[0])!r} lacks {int(table[bad[0]].isna().sum())} of the "
+                         f"{len(table)} times the other inputs have; expected every segment sampled at the same times")
+    time = table.index.to_numpy(dtype=float)
+    data = {}
+    for quantity in QUANTITIES:
+        arr = _stack(table, cells, quantity, n_segments, source)
+        if arr is not None:
+            data[quantity] = arr * scale
+    for base in ("force", "moment"):
+        parts = [data[f"{base}_{p}"] for p in ("pressure", "viscous", "porous") if f"{base}_{p}" in data]
+        if base not in data and len(parts) >= 2:
+            data[base] = np.sum(parts, axis=0)  # Foundation files give only the parts
+    if "force" not in data:
+        raise InputError(f"{source}: no total force: found {sorted(data)}; expected total forces, or both "
+                         "pressure and viscous parts")
+    coords = {"time": ("time", time, {"units": "s", "long_name": "flow time"}),
+              "segment": ("segment", np.arange(1, n_segments + 1), {"long_name": "segment index, base to tip"}),
+              "component": ("component", np.array(COMPONENTS, dtype=object))}
+    ds = xr.Dataset(coords={k: xr.Variable(*v) for k, v in coords.items()})
+    for name, arr in data.items():
+        unit = UNITS[name.split("_")[0]]
+        ds[name] = xr.Variable(("time", "segment", "component"), arr, {"units": unit})
+    ds["theta"] = xr.Variable("time", omega * time, {"units": "rad", "long_name": "rotation angle omega t"})
+    _add_unmapped(ds, table, unmapped, scalars, scale)
+    ds.attrs.update(attrs)
+    ds.attrs.setdefault("schema", SCHEMA)
+    ds.attrs.setdefault("dragfit_version", __version__)
+    ds.attrs.setdefault("created", _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"))
+    validate(ds, source)
+    return ds
+
+
+def _add_unmapped(ds, table, unmapped, scalars, scale) -> None:
+    """Add ``unmapped_<quantity>(time, zone, component)`` and ``unmapped_report(time, report)``."""
+    zones = sorted({z for (q, z, c) in unmapped})
+    if zones:
+        ds.coords["zone"] = xr.Variable("zone", np.array(zones, dtype=object))
+    for quantity in [q for q in QUANTITIES if any(k[0] == q for k in unmapped)]:
+        arr = np.full((len(table), len(zones), 3), np.nan)  # NaN: a part this zone's file does not give
+        for (q, z, c), key in unmapped.items():
+            if q == quantity:
+                arr[:, zones.index(z), COMPONENTS.index(c)] = table[key].to_numpy(dtype=float) * scale
+        ds[f"unmapped_{quantity}"] = xr.Variable(
+            ("time", "zone", "component"), arr,
+            {"units": UNITS[quantity.split("_")[0]], "long_name": f"{quantity} on zones mapped to no segment"})
+    if scalars:
+        ds.coords["report"] = xr.Variable("report", np.array(sorted(scalars), dtype=object))
+        ds["unmapped_report"] = xr.Variable(
+            ("time", "report"), np.column_stack([table[scalars[r]].to_numpy(dtype=float) for r in sorted(scalars)]),
+            {"long_name": "scalar reports mapped to no segment or component, as written (units unknown)"})
+
+
+def unmapped_zones(ds: xr.Dataset) -> list[str]:
+    """Return the names of the zones and reports kept apart because they map to no segment."""
+    names = [str(z) for z in ds["zone"].values] if "zone" in ds.coords else []
+    names += [str(r) for r in ds["report"].values] if "report" in ds.coords else []
+    return sorted(set(names))
+
+
+def validate(ds: xr.Dataset, source: str = "dataset") -> xr.Dataset:
+    """Return ``ds`` if it is a forces dataset of schema ``dragfit.forces/1``; raise FormatError naming the field."""
+    if ds.attrs.get("schema") != SCHEMA:
+        raise FormatError(f"{source}: attribute 'schema' is {ds.attrs.get('schema')!r}; expected {SCHEMA!r}")
+    missing = [a for a in _REQUIRED_ATTRS if a not in ds.attrs]
+    if missing:
+        raise FormatError(f"{source}: attributes {missing} missing; expected {list(_REQUIRED_ATTRS)}")
+    if ds.attrs["frame"] not in FRAMES:
+        raise FormatError(f"{source}: attribute 'frame' is {ds.attrs['frame']!r}; expected one of {FRAMES}")
+    if "force" not in ds or ds["force"].dims != ("time", "segment", "component"):
+        raise FormatError(f"{source}: variable 'force' missing or not (time, segment, component)")
+    time = ds["time"].values
+    if time.size == 0 or not np.all(np.isfinite(time)) or np.any(np.diff(time) <= 0):
+        raise FormatError(f"{source}: coordinate 'time' empty, not finite or not strictly increasing")
+    n = ds.sizes["segment"]
+    if not np.array_equal(ds["segment"].values, np.arange(1, n + 1)):
+        raise FormatError(f"{source}: coordinate 'segment' is {ds['segment'].values.tolist()}; expected 1..{n}")
+    if [str(c) for c in ds["component"].values] != list(COMPONENTS):
+        raise FormatError(f"{source}: coordinate 'component' is {ds['component'].values.tolist()}; expected x, y, z")
+    for name in ("force", "force_pressure", "force_viscous", "moment", "theta"):
+        if name in ds and not np.all(np.isfinite(ds[name].values)):
+            raise FormatError(f"{source}: variable {name!r} holds NaN or inf; expected finite values")
+    try:
+        inputs = json.loads(ds.attrs["inputs"])
+    except (TypeError, json.JSONDecodeError):
+        raise FormatError(f"{source}: attribute 'inputs' is not JSON; expected a list of {{path, sha256}}") from None
+    if not isinstance(inputs, list) or not all(isinstance(i, dict) and {"path", "sha256"} <= set(i) for i in inputs):
+        raise FormatError(f"{source}: attribute 'inputs': expected a list of {{path, sha256}}")
+    return ds
+
+
+def write_forces(ds: xr.Dataset, path) -> Path:
+    """Write the dataset to NetCDF (h5netcdf) atomically; return the path. Validates first."""
+    validate(ds, str(path))
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        ds.to_netcdf(tmp, engine="h5netcdf")
+    return path
+
+
+def read_forces(path) -> xr.Dataset:
+    """Return a forces dataset read from NetCDF, loaded into memory and validated."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"{path}: no such file; expected a forces dataset (NetCDF) written by dragfit ingest")
+    try:
+        with xr.open_dataset(path, engine="h5netcdf") as ds:
+            ds = ds.load()
+    except (OSError, ValueError) as exc:
+        raise FormatError(f"{path}: not a NetCDF forces dataset ({type(exc).__name__}: {exc})") from None
+    for name in ("component", "zone", "report"):
+        if name in ds.coords:  # NetCDF gives back fixed or variable strings; make them plain str objects
+            ds.coords[name] = ds[name].astype(object)
+    return validate(ds, str(path))
+
+
+def to_arm_frame(ds: xr.Dataset, variable: str = "force") -> xr.DataArray:
+    """Return ``force_arm(time, segment, component)``: the force in the arm (rotating) frame [N].
+
+    For ``frame = inertial`` the components are rotated by -theta(t) about +z (MODEL.md
+    section 2); for ``rotating`` (MRF) they already are in the arm frame.
+    """
+    force = ds[variable]
+    frame = ds.attrs.get("frame")
+    if frame == "rotating":
+        out = force.copy()
+    elif frame == "inertial":
+        theta = ds["theta"].values[:, None]
+        c, s = np.cos(theta), np.sin(theta)
+        fx, fy, fz = (force.sel(component=k).values for k in COMPONENTS)
+        out = force.copy(data=np.stack([c * fx + s * fy, -s * fx + c * fy, fz], axis=-1))
+    else:
+        raise FormatError(f"dataset: attribute 'frame' is {frame!r}; expected one of {FRAMES}")
+    out.name = f"{variable}_arm"
+    out.attrs = {**force.attrs, "frame": "arm (rotating with theta)"}
+    return out

@@ -1,0 +1,216 @@
+"""Fluent report files (``*.out``) and legacy force-monitor history files (FORMATS.md).
+
+A report file is a quoted title line, a redundant two-name line, then the column list in
+parentheses, then space-separated rows. Column 0 is ``Iteration`` (steady) or ``Time Step``
+(transient); ``flow-time`` may be anywhere. Transient files start with a time-step-0 row of
+initial values (dropped); runs resumed from an older autosave repeat steps (the last
+occurrence wins, rows sorted by step); numbered siblings ``name_2.out`` continue ``name.out``.
+Legacy history files (``cd-1-history``) have two quoted lines and ``%.5e`` values.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from dragfit.atomic import atomic_write
+from dragfit.cfd._text import line_of, parse_numeric_block, read_text_bytes
+from dragfit.cfd.raw import RawForces, make_table
+from dragfit.errors import FormatError
+
+NAME = "fluent-report"
+SUFFIXES = (".out",)
+STEP_COLUMNS = ("Time Step", "Iteration")
+TIME_COLUMNS = ("flow-time", "Flow Time", "flow time", "Flow-Time")
+_QUOTED = re.compile(rb'"([^"]*)"')
+_SIBLING = re.compile(r"^(?P<base>.+?)_(?P<n>\d+)$")
+
+
+def sniff(head: bytes) -> bool:
+    """Return True if the first bytes look like a Fluent report or history file."""
+    first = head.lstrip(b"\xef\xbb\xbf").split(b"\n", 1)[0].strip()
+    return first.startswith(b'"') and first.endswith(b'"')
+
+
+def _header_blocks(data: bytes) -> list[tuple[int, int]]:
+    """Return ``[(start, end)]`` byte ranges of header blocks (runs of lines starting with ``"`` or ``(``)."""
+    starts = [0] if data[:1] in (b'"', b"(") else []
+    for marker in (b'\n"', b"\n("):
+        pos = data.find(marker)
+        while pos >= 0:
+            starts.append(pos + 1)
+            pos = data.find(marker, pos + 1)
+    starts.sort()
+    blocks: list[list[int]] = []
+    for start in starts:
+        end = data.find(b"\n", start)
+        end = len(data) if end < 0 else end + 1
+        if blocks and blocks[-1][1] == start:
+            blocks[-1][1] = end
+        else:
+            blocks.append([start, end])
+    return [tuple(b) for b in blocks]
+
+
+def _columns(header: bytes, path: Path, line: int) -> list[str]:
+    lines = [ln.strip() for ln in header.split(b"\n") if ln.strip()]
+    listed = [ln for ln in lines if ln.startswith(b"(")]
+    if listed:
+        names = [n.decode("utf-8", "replace") for n in _QUOTED.findall(listed[-1])]
+    elif len(lines) >= 2:  # legacy history file: title, then the column names
+        names = [n.decode("utf-8", "replace").replace(" etc..", "") for n in _QUOTED.findall(lines[1])]
+    else:
+        raise FormatError(f"{path}: line {line}: header has no column list; expected a line "
+                          '("Time Step" "report-1" ...) or a line of quoted column names')
+    if len(names) < 2:
+        raise FormatError(f"{path}: line {line}: header lists {names}; expected a step or time column and reports")
+    duplicates = sorted({n for n in names if names.count(n) > 1})
+    if duplicates:
+        raise FormatError(f"{path}: line {line}: duplicate column names {duplicates}; expected unique report names")
+    return names
+
+
+def read_file(path) -> tuple[list[str], np.ndarray, np.ndarray]:
+    """Return ``(columns, values, lines)`` of one report file, rows in file order.
+
+    values : (n_row, n_column) float; lines : (n_row,) int, the file line of each row
+    (for the error messages of the checks that come after).
+    """
+    path = Path(path)
+    data = read_text_bytes(path)
+    blocks = _header_blocks(data)
+    if not blocks or blocks[0][0] != 0:
+        raise FormatError(f"{path}: line 1: expected a quoted title line (Fluent report file)")
+    columns = _columns(data[blocks[0][0]:blocks[0][1]], path, 1)
+    chunks, lines = [], []
+    for i, (start, end) in enumerate(blocks):
+        if i:
+            again = _columns(data[start:end], path, line_of(data, start))
+            if again != columns:
+                raise FormatError(f"{path}: line {line_of(data, start)}: repeated header lists columns {again}; "
+                                  f"expected the same columns as line 1 {columns}")
+        stop = blocks[i + 1][0] if i + 1 < len(blocks) else len(data)
+        first = line_of(data, end) if end < len(data) else line_of(data, len(data))
+        values = parse_numeric_block(data[end:stop], len(columns), path, first)
+        chunks.append(values)
+        lines.append(_row_lines(data[end:stop], first, len(values)))
+    values = np.concatenate(chunks) if chunks else np.empty((0, len(columns)))
+    if not len(values):
+        raise FormatError(f"{path}: header but no data rows; expected rows of {len(columns)} numbers")
+    return columns, values, np.concatenate(lines)
+
+
+def _row_lines(block: bytes, first: int, n: int) -> np.ndarray:
+    if b"\n\n" not in block and not block.startswith(b"\n"):
+        return np.arange(first, first + n)
+    offsets = [i for i, ln in enumerate(block.split(b"\n")) if ln.strip()]  # rare: blank lines between rows
+    return first + np.asarray(offsets[:n], dtype=int)
+
+
+def sibling_key(path: Path) -> tuple[Path, str, int]:
+    """Return ``(folder, base name, number)``: ``name_2.out`` -> (folder, "name", 2); ``name.out`` -> 1."""
+    stem, suffix = path.stem if path.suffix else path.name, path.suffix
+    match = _SIBLING.match(stem)
+    if match:
+        return path.parent, match["base"] + suffix, int(match["n"])
+    return path.parent, stem + suffix, 1
+
+
+def read(paths, *, group: str | None = None) -> RawForces:
+    """Return the report columns of one report (a file and its numbered siblings, in order).
+
+    Transient (``Time Step``): the time-step-0 row is dropped, repeated steps keep their last
+    occurrence, rows are sorted by step, and the time is the ``flow-time`` column, which must
+    increase with the step. Steady (``Iteration``): the last iteration, as one sample at t = 0.
+    """
+    paths = [Path(p) for p in ([paths] if isinstance(paths, (str, Path)) else paths)]
+    columns = None
+    stacks, lines, origin = [], [], []
+    for k, path in enumerate(paths):
+        cols, values, rows = read_file(path)
+        if columns is None:
+            columns = cols
+        elif cols != columns:
+            raise FormatError(f"{path}: columns {cols} differ from those of {paths[0]} {columns}; expected numbered "
+                              "siblings of one report to list the same columns")
+        stacks.append(values)
+        lines.append(rows)
+        origin.append(np.full(len(values), k))
+    values, lines, origin = np.concatenate(stacks), np.concatenate(lines), np.concatenate(origin)
+    step_name = columns[0]
+    time_name = next((c for c in columns if c in TIME_COLUMNS), None)
+    if step_name == "Time Step" or (time_name is not None and step_name not in STEP_COLUMNS):
+        table = _transient(paths, columns, values, lines, origin, time_name)
+    else:
+        table = _steady(columns, values, time_name)
+    return RawForces(table=table, files=paths, format=NAME, solver="Fluent")
+
+
+def _transient(paths, columns, values, lines, origin, time_name) -> pd.DataFrame:
+    where = paths[0] if len(paths) == 1 else f"{paths[0]} (+{len(paths) - 1} siblings)"
+    if time_name is None:
+        raise FormatError(f"{where}: transient report without a 'flow-time' column; expected one of "
+                          f"{list(TIME_COLUMNS)} for the time axis")
+    step = values[:, 0]
+    keep = step != 0  # the time-step-0 row holds initial values, not a solution
+    if columns[0] not in STEP_COLUMNS:  # legacy history file: "Flow Time" first; there is no step
+        step = values[:, columns.index(time_name)]
+        keep = np.ones(len(step), dtype=bool)
+    frame = pd.DataFrame(values[keep], columns=columns)
+    frame["_line"], frame["_file"], frame["_step"] = lines[keep], origin[keep], step[keep]
+    frame = frame.drop_duplicates("_step", keep="last").sort_values("_step", kind="stable")
+    time = frame[time_name].to_numpy()
+    back = np.flatnonzero(np.diff(time) <= 0)
+    if back.size:
+        i = back[0] + 1
+        raise FormatError(f"{paths[int(frame['_file'].iloc[i])]}: line {int(frame['_line'].iloc[i])}: flow time "
+                          f"{time[i]!r} at step {frame['_step'].iloc[i]:g} does not exceed {time[i - 1]!r} of the "
+                          "step before; expected time to increase with the step index (a restart repeats steps)")
+    reports = [c for c in columns[1:] if c != time_name] if columns[0] in STEP_COLUMNS else \
+        [c for c in columns if c != time_name]
+    return make_table(time, {(c, "", ""): frame[c].to_numpy() for c in reports})
+
+
+def _steady(columns, values, time_name) -> pd.DataFrame:
+    last = values[np.argmax(values[:, 0])]  # the converged (highest) iteration
+    reports = [c for c in columns[1:] if c != time_name]
+    return make_table([0.0], {(c, "", ""): last[[columns.index(c)]] for c in reports})
+
+
+def write(path, time, forces_by_zone: dict, *, moments_by_zone: dict | None = None, steps=None,
+          name: str = "f{c}-{zone}", moment_name: str = "m{c}-{zone}", title: str | None = None,
+          initial_row: bool = True, number_format=repr) -> Path:
+    """Write a transient Fluent report file with one column per zone and component; return the path.
+
+    time : (n_time,) float
+        Flow times [s], increasing.
+    forces_by_zone : {zone: (n_time, 3) float}
+        Force on each zone [N]; columns are named ``name.format(c=x|y|z, zone=zone)``
+        (``fx-seg01``). ``moments_by_zone`` likewise [N m].
+    steps : (n_time,) int, optional
+        Time-step indices (default 1..n_time). ``initial_row`` writes the step-0 row Fluent writes.
+    number_format : callable float -> str (default ``repr``, the shortest round-trip form).
+    """
+    time = np.asarray(time, dtype=float)
+    steps = np.arange(1, len(time) + 1) if steps is None else np.asarray(steps)
+    cols, series = [], []
+    for pattern, mapping in ((name, forces_by_zone), (moment_name, moments_by_zone or {})):
+        for zone, arr in mapping.items():
+            arr = np.asarray(arr, dtype=float).reshape(len(time), 3)
+            for j, c in enumerate("xyz"):
+                cols.append(pattern.format(c=c, zone=zone))
+                series.append(arr[:, j])
+    names = ["Time Step", *cols, "flow-time"]
+    with atomic_write(path) as out:
+        out.write(f'"{title or Path(path).stem}"\n')
+        out.write(f'"Time Step" "{cols[0]}{" etc.." if len(cols) > 1 else ""}"\n')
+        out.write("(" + " ".join(f'"{n}"' for n in names) + ")\n")
+        if initial_row:
+            out.write("0 " + " ".join("0" for _ in cols) + " 0\n")
+        for i in range(len(time)):
+            out.write(" ".join([str(int(steps[i])), *(number_format(float(s[i])) for s in series),
+                                number_format(float(time[i]))]) + "\n")
+    return Path(path)

@@ -1,0 +1,129 @@
+"""Zone-to-segment mapping: which column of an export is which segment, quantity and component.
+
+Automatic for the common names (``seg01``, ``segment_1``, ``arm-seg-1``, ``forces_seg01``,
+and per-component Fluent reports ``fx-seg01``, ``seg01-fy``, ``force-z-segment3``); explicit
+with ``ZONE=SEGMENT`` (``ZONE=SEGMENT:COMPONENT`` for a scalar report whose name does not
+say its direction, ``ZONE=none`` for a zone that is no segment). Zones that map to no
+segment are kept apart, never mixed into one.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+
+from dragfit.errors import InputError
+
+_SEGMENT = re.compile(r"(?<![a-z0-9])(?:arm[-_ ]?)?seg(?:ment)?[-_ ]?0*(\d+)(?![0-9])")
+_TOKEN_SPLIT = re.compile(r"[-_ .:/]+")
+_FORCE_TOKENS = {"force", "forces", "f"}
+_MOMENT_TOKENS = {"moment", "moments", "m", "torque"}
+_PART_TOKENS = {"pressure": "pressure", "viscous": "viscous", "porous": "porous"}
+_BIN = re.compile(r"^(?P<object>.+):bin(?P<k>\d+)$")
+_NO_SEGMENT = {"none", "-", "unmapped", ""}
+
+
+@dataclasses.dataclass(frozen=True)
+class Target:
+    """Where one column goes: ``segment`` (1..n) or ``None`` for an unmapped ``zone``."""
+
+    segment: int | None
+    zone: str
+    quantity: str
+    component: str | None
+
+
+def parse_map(items: list[str] | dict | None) -> dict[str, tuple[int | None, str | None]]:
+    """Return ``{zone: (segment or None, component or None)}`` from ``ZONE=SEGMENT[:COMPONENT]`` items."""
+    if items is None:
+        return {}
+    if isinstance(items, dict):
+        items = [f"{k}={'none' if v is None else v}" for k, v in items.items()]
+    result: dict[str, tuple[int | None, str | None]] = {}
+    for item in items:
+        zone, sep, target = str(item).rpartition("=")
+        if not sep or not zone:
+            raise InputError(f"--map {item!r}: expected ZONE=SEGMENT, ZONE=SEGMENT:COMPONENT or ZONE=none")
+        segment_text, _, component = target.partition(":")
+        component = component.strip().lower() or None
+        if component is not None and component not in ("x", "y", "z"):
+            raise InputError(f"--map {item!r}: component {component!r}: expected x, y or z")
+        if segment_text.strip().lower() in _NO_SEGMENT:
+            segment = None
+        else:
+            try:
+                segment = int(segment_text)
+            except ValueError:
+                raise InputError(f"--map {item!r}: segment {segment_text!r}: expected an integer 1..n or 'none'") from None
+            if segment < 1:
+                raise InputError(f"--map {item!r}: segment {segment}: expected 1..n (1 = base segment)")
+        if zone in result:
+            raise InputError(f"--map: zone {zone!r} given twice")
+        result[zone] = (segment, component)
+    return result
+
+
+def auto_segment(name: str) -> int | None:
+    """Return the segment number a zone name carries (``seg01`` -> 1), or None."""
+    found = {int(m) for m in _SEGMENT.findall(name.lower())}
+    if len(found) > 1:
+        raise InputError(f"zone {name!r}: names several segments {sorted(found)}; give it with --map")
+    return found.pop() if found else None
+
+
+def split_report_name(name: str) -> tuple[str | None, str | None, str]:
+    """Return ``(quantity, component, zone)`` read from a scalar report's name.
+
+    ``fx-seg01`` -> ("force", "x", "seg01"); ``seg02_pressure_y`` -> ("force_pressure", "y",
+    "seg02"); ``mz-base`` -> ("moment", "z", "base"); ``drag-seg01`` -> (None, None, "drag-seg01").
+    """
+    tokens = [t for t in _TOKEN_SPLIT.split(name.strip().lower()) if t]
+    kind = part = component = None
+    rest = []
+    for token in tokens:
+        if component is None and len(token) == 2 and token[0] in "fm" and token[1] in "xyz":
+            kind, component = ("force" if token[0] == "f" else "moment"), token[1]
+        elif component is None and token in ("x", "y", "z"):
+            component = token
+        elif token in _FORCE_TOKENS and kind is None:
+            kind = "force"
+        elif token in _MOMENT_TOKENS and kind is None:
+            kind = "moment"
+        elif token in _PART_TOKENS and part is None:
+            part = _PART_TOKENS[token]
+        else:
+            rest.append(token)
+    if component is None:
+        return None, None, name
+    quantity = (kind or "force") + (f"_{part}" if part else "")
+    return quantity, component, "-".join(rest) or name
+
+
+def resolve_column(key: tuple[str, str, str], explicit: dict[str, tuple[int | None, str | None]],
+                   auto: bool = True) -> Target:
+    """Return the target of one column ``(zone, quantity, component)`` of a :class:`RawForces` table.
+
+    The explicit map is looked up by the column's full zone name, then by the zone name left
+    once the component tokens are removed (``--map fx-wall7=3`` or ``--map wall7=3``).
+    """
+    zone, quantity, component = key
+    if not quantity:
+        q, c, bare = split_report_name(zone)
+        quantity, component, bare_zone = q, c, bare
+    else:
+        bare_zone = zone
+    segment = None
+    for name in (zone, bare_zone):
+        if name in explicit:
+            segment, forced_component = explicit[name]
+            if forced_component is not None:
+                component = forced_component
+                quantity = quantity or "force"
+            return Target(segment, bare_zone if segment is None else zone, quantity or "", component)
+    if auto:
+        binned = _BIN.match(zone)
+        if binned:  # bins of a whole-arm object are the segments; bins of one segment's patch are its parts
+            segment = None if auto_segment(binned["object"]) is not None else int(binned["k"])
+        else:
+            segment = auto_segment(zone)
+    return Target(segment, bare_zone, quantity or "", component)

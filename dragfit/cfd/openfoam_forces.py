@@ -1,0 +1,278 @@
+"""OpenFOAM ``forces`` function-object files (FORMATS.md), every fork and version, with restarts.
+
+- ESI v1612-v2112 (v1912 is the Debian package): ``force.dat``/``moment.dat``, rows of a time
+  and parenthesised vectors; the header ``# Time (total_x ...) (pressure_x ...) (viscous_x ...)``
+  names them (a 4th ``porous`` group with ``porosity yes``). Binned ``forceBin.dat``: groups
+  ``0:(total_x ...)`` per bin.
+- ESI v2206+: the same names without parentheses, flat rows.
+- Foundation 5-8 and 9+: ``forces.dat``, header ``forces(pressure viscous [porous])
+  moments(...)``, rows of nested parentheses.
+
+Columns are always named from the header, never by position. Files live in
+``postProcessing/<object>/<startTime>/``; a restart writes a new ``<startTime>`` folder or, in
+ESI, ``force_<startTime>.dat``; runs are applied in start-time order, a later run replacing the
+earlier rows from its first time on. OpenFOAM writes kinematic forces (divided by rho) when
+``rho rhoInf`` is not set; the files cannot tell, so the caller says so (``kinematic``).
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+
+from dragfit.atomic import atomic_write
+from dragfit.cfd._text import line_of, parse_numeric_block, read_text_bytes
+from dragfit.cfd.raw import RawForces, make_table
+from dragfit.errors import FormatError
+
+NAME = "openfoam"
+SUFFIXES = (".dat",)
+#: file stems that hold integrated forces / moments / both (Foundation), and binned data
+FORCE_STEMS = ("force", "moment", "forces", "forceBin", "momentBin")
+_FILE = re.compile(r"^(?P<stem>force|moment|forces|forceBin|momentBin)(?:_(?P<start>[-+0-9.eE]+))?\.dat$")
+_GROUP = re.compile(r"(?:(\d+):)?\(([^()]*)\)")
+_FOUNDATION = re.compile(r"(forces|moments)\(([^()]*)\)")
+_PARTS = {"total": "", "pressure": "_pressure", "viscous": "_viscous", "porous": "_porous"}
+
+
+def sniff(head: bytes) -> bool:
+    """Return True if the first bytes look like an OpenFOAM forces file."""
+    lines = [ln.strip() for ln in head.split(b"\n")[:40]]
+    return bool(lines) and lines[0].startswith(b"#") and any(
+        ln.startswith(b"#") and b"Time" in ln for ln in lines)
+
+
+def _header(data: bytes, path: Path) -> tuple[str, str, int]:
+    """Return ``(kind, names line, offset of the data)``: kind ``Force``/``Moment``/``Forces`` from line 1."""
+    pos, names, kind = 0, None, ""
+    while pos < len(data):
+        end = data.find(b"\n", pos)
+        end = len(data) if end < 0 else end + 1
+        line = data[pos:end].decode("utf-8", "replace").strip()
+        if line and not line.startswith("#"):
+            break
+        body = line.lstrip("#").strip()
+        if body and not kind:
+            kind = body.split()[0]
+        if re.match(r"Time\b", body):
+            names = body
+        pos = end
+    if names is None:
+        raise FormatError(f"{path}: no '# Time ...' header line; expected the OpenFOAM forces header naming the columns")
+    return kind, names, pos
+
+
+def column_names(names_line: str, kind: str, path: Path) -> list[tuple[str, str, str]]:
+    """Return ``(bin, quantity, component)`` for each data column after time, from the header line."""
+    rest = names_line[len("Time"):].strip()
+    base = "moment" if kind.lower().startswith("moment") else "force"
+    found = _FOUNDATION.findall(rest)
+    if found:  # Foundation: forces(pressure viscous porous) moments(...), each part a vector
+        cols = []
+        for group, parts in found:
+            for part in parts.split():
+                cols += [("", ("force" if group == "forces" else "moment") + _part(part, path), c) for c in "xyz"]
+        return cols
+    groups = _GROUP.findall(rest)
+    tokens = [(b, t) for b, body in groups for t in body.split()] if groups else [("", t) for t in rest.split()]
+    cols = []
+    for bin_, token in tokens:
+        match = re.fullmatch(r"(?:(\d+):)?([a-z]+)_([xyz])(?::(\d+))?", token)
+        if not match:
+            raise FormatError(f"{path}: header column {token!r}: expected names such as total_x, pressure_y, "
+                              "viscous_z (ESI) or forces(pressure viscous) (Foundation)")
+        b = bin_ or match[1] or match[4] or ""
+        cols.append((b, base + _part(match[2], path), match[3]))
+    return cols
+
+
+def _part(part: str, path: Path) -> str:
+    if part not in _PARTS:
+        raise FormatError(f"{path}: header names a force part {part!r}; expected {', '.join(_PARTS)}")
+    return _PARTS[part]
+
+
+def read_file(path) -> tuple[np.ndarray, np.ndarray, list[tuple[str, str, str]], str]:
+    """Return ``(time, values, columns, layout)`` of one file; time strictly increasing.
+
+    time : (n_time,) float [s]; values : (n_time, n_column) float, as written (N or N/(kg/m^3)).
+    """
+    path = Path(path)
+    data = read_text_bytes(path)
+    kind, names, start = _header(data, path)
+    columns = column_names(names, kind, path)
+    body = data[start:]
+    layout = "ESI v1612-v2112" if b"(" in body[:4096] else "ESI v2206+"
+    if _FOUNDATION.search(names):
+        layout = "Foundation"
+    if b"(" in body:
+        body = body.translate(None, b"()")
+    values = parse_numeric_block(body, len(columns) + 1, path, line_of(data, start), "numbers (time and components)")
+    if not len(values):
+        raise FormatError(f"{path}: header but no data rows; expected rows of a time and {len(columns)} numbers")
+    time = values[:, 0]
+    back = np.flatnonzero(np.diff(time) <= 0)
+    if back.size:
+        raise FormatError(f"{path}: line {line_of(data, start) + int(back[0]) + 1}: time {time[back[0] + 1]!r} does "
+                          f"not exceed {time[back[0]]!r}; expected increasing times within one file")
+    return time, values[:, 1:], columns, layout
+
+
+def _start_of(path: Path) -> tuple[float, float]:
+    """Return the order key of a file: (start-time folder, ``_<t>`` suffix or the folder time)."""
+    try:
+        folder = float(path.parent.name)
+    except ValueError:
+        folder = 0.0
+    match = _FILE.match(path.name)
+    start = float(match["start"]) if match and match["start"] else folder
+    return folder, start
+
+
+def find_objects(root) -> dict[str, list[Path]]:
+    """Return ``{function object name: [force files]}`` under a case, ``postProcessing`` or object folder."""
+    root = Path(root)
+    if (root / "postProcessing").is_dir():
+        root = root / "postProcessing"
+    objects: dict[str, list[Path]] = {}
+    candidates = [p for p in root.rglob("*.dat") if _FILE.match(p.name)]
+    for path in sorted(candidates):
+        rel = path.relative_to(root).parts
+        name = rel[0] if len(rel) >= 3 else root.name  # <object>/<startTime>/file, else root is the object
+        objects.setdefault(name, []).append(path)
+    return objects
+
+
+def merge_runs(runs: list[tuple[Path, np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
+    """Return ``(time, values)`` of runs applied in order, each replacing earlier rows from its first time on."""
+    time, values = np.empty(0), None
+    for _, t, v in runs:
+        if values is None:
+            time, values = t, v
+            continue
+        keep = time < t[0]
+        time, values = np.concatenate([time[keep], t]), np.concatenate([values[keep], v])
+    return time, values
+
+
+def read_object(name: str, files: list[Path], *, cumulative_bins: bool = False) -> RawForces:
+    """Return the columns of one function object (all its restarts); zones ``name`` or ``name:bin<k>``."""
+    by_stem: dict[str, list[Path]] = {}
+    for path in files:
+        by_stem.setdefault(_FILE.match(path.name)["stem"], []).append(path)
+    columns: dict[tuple[str, str, str], np.ndarray] = {}
+    time_ref, layouts = None, set()
+    for stem, paths in sorted(by_stem.items()):
+        runs, cols = [], None
+        for path in sorted(paths, key=_start_of):
+            t, v, c, layout = read_file(path)
+            if cols is not None and c != cols:
+                raise FormatError(f"{path}: columns differ from those of {paths[0]}; expected every restart of "
+                                  f"{name}/{stem} to write the same columns")
+            cols = c
+            layouts.add(layout)
+            runs.append((path, t, v))
+        time, values = merge_runs(runs)
+        if time_ref is None:
+            time_ref = time
+        elif not np.array_equal(time, time_ref):
+            raise FormatError(f"{paths[0]}: times differ from the other files of function object {name!r}; "
+                              "expected force and moment files written at the same times")
+        if stem.endswith("Bin") and cumulative_bins:
+            values = _uncumulate(values, cols)
+        for j, (bin_, quantity, component) in enumerate(cols):
+            zone = f"{name}:bin{int(bin_) + 1}" if bin_ != "" else name
+            columns[(zone, quantity, component)] = values[:, j]
+    layout = " / ".join(sorted(layouts))
+    return RawForces(table=make_table(time_ref, columns), files=sorted(files), format=NAME,
+                     solver=f"OpenFOAM ({layout})")
+
+
+def _uncumulate(values: np.ndarray, cols) -> np.ndarray:
+    """Return per-bin values from running sums over the bins (``cumulative yes``)."""
+    out = values.copy()
+    for j, (bin_, quantity, component) in enumerate(cols):
+        if bin_ not in ("", "0"):
+            prev = cols.index((str(int(bin_) - 1), quantity, component))
+            out[:, j] = values[:, j] - values[:, prev]
+    return out
+
+
+def read(path, *, cumulative_bins: bool = False) -> list[RawForces]:
+    """Return one :class:`RawForces` per function object found under ``path`` (case, postProcessing, object, file)."""
+    path = Path(path)
+    if path.is_file():
+        name = path.parent.parent.name if _FILE.match(path.name) else path.stem
+        return [read_object(name, [path], cumulative_bins=cumulative_bins)]
+    objects = find_objects(path)
+    if not objects:
+        raise FormatError(f"{path}: no OpenFOAM force files; expected postProcessing/<object>/<startTime>/"
+                          "force.dat (ESI), forces.dat (Foundation) or force_<t>.dat")
+    return [read_object(name, files, cumulative_bins=cumulative_bins) for name, files in sorted(objects.items())]
+
+
+def _vec(arr: np.ndarray, fmt) -> list[str]:
+    return ["(" + " ".join(fmt(float(v)) for v in row) + ")" for row in arr]
+
+
+def write(path, time, forces_by_zone: dict, *, pressure_by_zone: dict | None = None,
+          moments_by_zone: dict | None = None, layout: str = "v1912", start_time: str = "0",
+          object_name: str = "forces_{zone}", cofr=(0.0, 0.0, 0.0), number_format=repr) -> list[Path]:
+    """Write one ``forces`` function object per zone under ``path/postProcessing``; return the files.
+
+    time : (n_time,) float
+        Times [s], increasing.
+    forces_by_zone : {zone: (n_time, 3) float}
+        Total force per zone (patch name, ``seg01``) [N, or N/(kg/m^3) for a kinematic case].
+    pressure_by_zone : {zone: (n_time, 3) float}, optional
+        Pressure part [N]; the viscous part is total - pressure (default: all pressure).
+    moments_by_zone : {zone: (n_time, 3) float}, optional
+        Total moment about ``cofr`` [N m] (default zero), written as pressure.
+    layout : ``v1912`` (ESI v1612-v2112, parenthesised), ``v2206`` (ESI flat) or ``foundation`` (forces.dat).
+    start_time : the ``<startTime>`` folder name (a restart: write again with a later one).
+    """
+    time = np.asarray(time, dtype=float)
+    written = []
+    for zone, total in forces_by_zone.items():
+        total = np.asarray(total, dtype=float).reshape(len(time), 3)
+        pressure = np.asarray((pressure_by_zone or {}).get(zone, total), dtype=float).reshape(len(time), 3)
+        moment = np.asarray((moments_by_zone or {}).get(zone, np.zeros((len(time), 3))), dtype=float)
+        moment = moment.reshape(len(time), 3)
+        folder = Path(path) / "postProcessing" / object_name.format(zone=zone) / start_time
+        folder.mkdir(parents=True, exist_ok=True)
+        groups = {"Force": (total, pressure, total - pressure), "Moment": (moment, moment, moment - moment)}
+        if layout == "foundation":
+            written.append(_write_foundation(folder / "forces.dat", time, groups, cofr, number_format))
+            continue
+        for kind, parts in groups.items():
+            written.append(_write_esi(folder / f"{kind.lower()}.dat", time, kind, parts, cofr, layout, number_format))
+    return written
+
+
+def _write_esi(path, time, kind, parts, cofr, layout, fmt) -> Path:
+    names = [f"{p}_x {p}_y {p}_z" for p in ("total", "pressure", "viscous")]
+    paren = layout == "v1912"
+    if layout not in ("v1912", "v2206"):
+        raise ValueError(f"layout {layout!r}: expected v1912, v2206 or foundation")
+    with atomic_write(path) as out:
+        out.write(f"# {kind}\n# CofR                : ({' '.join(fmt(float(c)) for c in cofr)})\n#\n")
+        out.write("# Time" + "".join(f"\t({n})" if paren else f"\t{n}" for n in names) + "\n")
+        vecs = [_vec(p, fmt) if paren else [" ".join(fmt(float(v)) for v in row) for row in p] for p in parts]
+        sep = "\t" if paren else " "
+        for i, t in enumerate(time):
+            out.write(f"{fmt(float(t)):<16}" + "".join(sep + v[i] for v in vecs) + "\n")
+    return Path(path)
+
+
+def _write_foundation(path, time, groups, cofr, fmt) -> Path:
+    (_, fp, fv), (_, mp, mv) = groups["Force"], groups["Moment"]
+    with atomic_write(path) as out:
+        out.write(f"# Force\n# CofR                : ({' '.join(fmt(float(c)) for c in cofr)})\n")
+        out.write("# Time                forces(pressure viscous) moments(pressure viscous)\n")
+        for i, t in enumerate(time):
+            out.write(f"{fmt(float(t))}\t(({' '.join(fmt(float(v)) for v in fp[i])}) "
+                      f"({' '.join(fmt(float(v)) for v in fv[i])})) "
+                      f"(({' '.join(fmt(float(v)) for v in mp[i])}) ({' '.join(fmt(float(v)) for v in mv[i])}))\n")
+    return Path(path)

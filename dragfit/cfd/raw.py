@@ -1,0 +1,78 @@
+"""The intermediate every reader returns: per-zone force columns over time, before mapping.
+
+A reader translates a file's layout into :class:`RawForces` and stops there; which zone is
+which segment, and which column is which force component, is decided once, in
+:mod:`dragfit.cfd.mapping`, for every format alike.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from dragfit.errors import FormatError
+
+#: Quantities a column can carry; parts are summed into ``force``/``moment`` where no total is given.
+QUANTITIES = ("force", "force_pressure", "force_viscous", "force_porous",
+              "moment", "moment_pressure", "moment_viscous", "moment_porous")
+COMPONENTS = ("x", "y", "z")
+LEVELS = ("zone", "quantity", "component")
+
+
+@dataclasses.dataclass
+class RawForces:
+    """Columns of one input read as written: ``table`` indexed by time [s].
+
+    ``table.columns`` is a MultiIndex (zone, quantity, component). ``quantity`` and
+    ``component`` are ``""`` when the layout does not say (a Fluent scalar report such as
+    ``fx-seg01``); the mapping then reads them from the name. ``density_kg_m3`` is set only
+    when the files state it.
+    """
+
+    table: pd.DataFrame
+    files: list[Path]
+    format: str
+    solver: str
+    density_kg_m3: float | None = None
+    notes: list[str] = dataclasses.field(default_factory=list)
+
+
+def make_table(time, columns: dict[tuple[str, str, str], np.ndarray]) -> pd.DataFrame:
+    """Return the standard table: index ``time`` [s], MultiIndex columns (zone, quantity, component).
+
+    time : (n_time,) float
+        Sample times [s].
+    columns : {(zone, quantity, component): (n_time,) float}
+        The columns, in the order given.
+    """
+    index = pd.Index(np.asarray(time, dtype=float), name="time")
+    keys = list(columns)
+    frame = pd.DataFrame({i: np.asarray(columns[k], dtype=float) for i, k in enumerate(keys)}, index=index)
+    frame.columns = pd.MultiIndex.from_tuples(keys, names=LEVELS) if keys else pd.MultiIndex.from_tuples([], names=LEVELS)
+    return frame
+
+
+def merge_tables(raws: list[RawForces]) -> pd.DataFrame:
+    """Return the outer join on time of the inputs' tables; a column given twice is an error.
+
+    Missing samples become NaN here; the dataset builder rejects them in mapped columns.
+    """
+    seen: dict[tuple, Path] = {}
+    for raw in raws:
+        for key in raw.table.columns:
+            if key in seen:
+                raise FormatError(f"{raw.files[0]}: column {_label(key)!r} also comes from {seen[key]}; "
+                                  "expected each zone's force in one input only")
+            seen[key] = raw.files[0]
+    tables = [raw.table for raw in raws if raw.table.shape[1]]
+    if not tables:
+        raise FormatError(f"{raws[0].files[0] if raws and raws[0].files else 'input'}: no force columns found")
+    merged = pd.concat(tables, axis=1, join="outer", sort=True)
+    return merged
+
+
+def _label(key: tuple) -> str:
+    return "/".join(part for part in key if part)

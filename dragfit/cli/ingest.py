@@ -1,0 +1,64 @@
+"""``dragfit ingest``: per-zone CFD force exports -> the forces dataset (NetCDF), CLI.md."""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+from dragfit.cli._common import emit_json, parse_float, progress
+from dragfit.geometry import CONFIGURATIONS
+
+
+def register(sub) -> None:
+    p = sub.add_parser("ingest", help="read Fluent/OpenFOAM per-zone forces into a forces dataset (NetCDF)",
+                       description="Read per-zone force exports (files, or an OpenFOAM case / postProcessing "
+                                   "folder) into force(time, segment, component) [N], theta(time) [rad] and the "
+                                   "case metadata. A case written by 'dragfit cfd setup' supplies --config, "
+                                   "--omega, --frame, the geometry and the patch map from its dragfit-case.json.")
+    p.add_argument("paths", nargs="+", metavar="PATH", help="force files, or an OpenFOAM case/postProcessing folder")
+    p.add_argument("--case", metavar="NAME", help="case name (default: the manifest's, else the first path's name)")
+    p.add_argument("--config", choices=CONFIGURATIONS, help="arm configuration (required without a case manifest)")
+    p.add_argument("--omega", metavar="RAD_PER_S", help="rotation rate [rad/s] (required without a case manifest)")
+    from dragfit.cfd.registry import FORMATS
+    p.add_argument("--format", default="auto", choices=FORMATS, help="input layout (default: sniff the header)")
+    p.add_argument("--map", action="append", default=[], metavar="ZONE=SEGMENT",
+                   help="zone (patch, function object, report or curve name) to segment 1..n; "
+                        "ZONE=SEGMENT:x|y|z for a scalar report, ZONE=none for a zone that is no segment")
+    p.add_argument("--frame", choices=("inertial", "rotating"),
+                   help="frame of the force components: inertial (moving mesh) or rotating (MRF); "
+                        "default: the manifest's, else inertial")
+    p.add_argument("--geometry", metavar="MANIFEST.json", help="mesh or case manifest of the arm")
+    p.add_argument("--kinematic", action="store_true",
+                   help="the OpenFOAM forces are kinematic (run without 'rho rhoInf'): multiply by --rho once")
+    p.add_argument("--rho", metavar="KG_PER_M3", help="density for --kinematic [kg/m^3] (default: manifest, else 1000)")
+    p.add_argument("--cumulative-bins", action="store_true",
+                   help="OpenFOAM forceBin.dat was written with 'cumulative yes' (running sums over the bins)")
+    p.add_argument("--out", required=True, metavar="FORCES.nc", help="output NetCDF file")
+    p.add_argument("--json", action="store_true", help="print one JSON object summarising the dataset")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from dragfit.cfd import ingest, write_forces
+    from dragfit.cfd.dataset import unmapped_zones
+
+    omega = None if args.omega is None else parse_float(args.omega, "--omega")
+    rho = None if args.rho is None else parse_float(args.rho, "--rho")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        ds = ingest(args.paths, case=args.case, config=args.config, omega=omega, fmt=args.format,
+                    mapping=args.map, frame=args.frame, geometry=args.geometry, rho=rho,
+                    kinematic=args.kinematic, cumulative_bins=args.cumulative_bins)
+    for w in caught:
+        progress(f"dragfit ingest: warning: {w.message}")
+    out = write_forces(ds, Path(args.out))
+    progress(f"dragfit ingest: {ds.attrs['case']}: {ds.sizes['time']} times x {ds.sizes['segment']} segments "
+             f"({ds.attrs['format']}, frame {ds.attrs['frame']}) -> {out}")
+    if args.json:
+        time = ds["time"].values
+        emit_json({"out": str(out), "case": ds.attrs["case"], "configuration": ds.attrs["configuration"],
+                   "omega_rad_s": ds.attrs["omega_rad_s"], "frame": ds.attrs["frame"], "format": ds.attrs["format"],
+                   "solver": ds.attrs["solver"], "n_time": int(time.size), "n_segments": int(ds.sizes["segment"]),
+                   "time_s": [float(time[0]), float(time[-1])], "variables": sorted(ds.data_vars),
+                   "unmapped": unmapped_zones(ds)})
+    return 0
