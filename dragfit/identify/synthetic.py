@@ -1,0 +1,103 @@
+"""Forces datasets of rotation cases that follow a known coefficient table (for tests and demos).
+
+The forward model is the drag law (1) of MODEL.md section 4 at each segment centre, plus the
+straight arm's normal-to-tangential coupling that Section IV-A reports:
+
+    F_N,i = -lambda_N,i sgn(v_N,i) v_N,i^2
+    F_T,i = -lambda_T,i sgn(v_T,i) v_T,i^2 + kappa_i v_N,i^2
+
+optionally with an impulsive-start transient that vanishes after ``transient_s`` and with
+Gaussian noise, written in the inertial (moving-mesh) or rotating (MRF) frame of a forces
+dataset (docs/data-model.md section 3).
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import xarray as xr
+
+from dragfit.identify.kinematics import rotation_about_z, segment_velocities
+
+
+def drag_law_forces(lambda_N, lambda_T, v_N, v_T, kappa=None):
+    """Return ``(F_N, F_T)`` : (n,) float of law (1) plus the coupling kappa v_N^2. [N]
+
+    lambda_N, lambda_T : (n,) float
+        Drag coefficients. [kg/m]
+    v_N, v_T : (n,) float
+        Segment centre velocities. [m/s]
+    kappa : (n,) float, optional
+        Tangential force per normal velocity squared (Section IV-A). [kg/m] Default 0.
+    """
+    v_N, v_T = np.asanyarray(v_N, dtype=float), np.asanyarray(v_T, dtype=float)
+    F_N = -np.asanyarray(lambda_N) * np.sign(v_N) * v_N ** 2
+    F_T = -np.asanyarray(lambda_T) * np.sign(v_T) * v_T ** 2
+    if kappa is not None:
+        F_T = F_T + np.asanyarray(kappa) * v_N ** 2
+    return F_N, F_T
+
+
+def synthetic_case(lambda_N, lambda_T, configuration: str, omega: float, *, params=None, bend=None, kappa=None,
+                   time=None, frame: str = "inertial", theta0: float = 0.0, transient_s: float = 0.0,
+                   transient_amplitude: float = 0.0, noise: float = 0.0, seed=None, case: str | None = None,
+                   density: float = 1000.0) -> xr.Dataset:
+    """Return a forces dataset of one rotation case that follows the drag law exactly (plus options).
+
+    lambda_N, lambda_T : (n,) float
+        The true coefficients of the arm's segments. [kg/m]
+    configuration : str
+        ``straight``, ``concave`` or ``convex``; ``bend`` defaults to its default bend.
+    omega : float
+        Angular speed about +z. [rad/s]
+    kappa : (n,) float, optional
+        Normal-to-tangential coupling of Section IV-A. [kg/m]
+    time : (n_time,) float, optional
+        Sample times. [s] Default: 400 samples through 90 deg of rotation.
+    frame : str
+        ``inertial`` (components in the fixed CFD frame) or ``rotating`` (arm frame).
+    theta0 : float
+        Rotation of the CFD frame about +z (the arm's angle at t = 0). [rad]
+    transient_s, transient_amplitude : float
+        An impulsive-start force along each segment's normal, amplitude times that segment's
+        steady normal force, shaped (1 - t/transient_s)^2 and exactly zero after transient_s. [s], [-]
+    noise : float
+        Standard deviation of Gaussian noise on each component, relative to each segment's
+        steady force magnitude. [-]
+    """
+    from dragfit.geometry import DEFAULT_BENDS, ArmParameters, geometry_to_attrs, segment_frames
+
+    params = params or ArmParameters()
+    bend = DEFAULT_BENDS[configuration] if bend is None else bend
+    if time is None:
+        time = np.linspace(0.0, (np.pi / 2) / abs(omega), 401)[1:]
+    time = np.asarray(time, dtype=float)
+    theta = theta0 + omega * time
+    centres, tangents, normals = segment_frames(params, bend)
+    v_N, v_T = segment_velocities(omega, centres, tangents, normals)
+    F_N, F_T = drag_law_forces(lambda_N, lambda_T, v_N, v_T, kappa)
+    steady = tangents * F_T[:, None] + normals * F_N[:, None]  # (n, 3), arm frame
+    force = np.broadcast_to(steady, (time.size, *steady.shape)).copy()
+    if transient_s > 0 and transient_amplitude:
+        shape = np.clip(1.0 - time / transient_s, 0.0, None) ** 2
+        force += transient_amplitude * shape[:, None, None] * (normals * F_N[:, None])[None]
+    if noise:
+        rng = np.random.default_rng(seed)
+        scale = np.linalg.norm(steady, axis=1)[None, :, None]
+        force += noise * scale * rng.standard_normal(force.shape)
+    if frame == "inertial":
+        force = np.einsum("kab,kib->kia", rotation_about_z(theta), force)
+    elif frame != "rotating":
+        raise ValueError(f"frame: expected 'inertial' or 'rotating', got {frame!r}")
+    n = params.n_segments
+    name = case or f"{configuration}-{omega:g}rad"
+    ds = xr.Dataset(
+        {"force": (("time", "segment", "component"), force, {"units": "N"}),
+         "theta": ("time", theta, {"units": "rad"})},
+        coords={"time": ("time", time, {"units": "s"}), "segment": np.arange(1, n + 1),
+                "component": np.array(["x", "y", "z"], dtype=object)})
+    ds.attrs.update({"schema": "dragfit.forces/1", "case": name, "omega_rad_s": float(omega), "frame": frame,
+                     "solver": "synthetic (drag law 1)", "format": "synthetic", "inputs": json.dumps([]),
+                     "density_kg_m3": float(density), **geometry_to_attrs(configuration, params, bend)})
+    return ds
