@@ -1,0 +1,156 @@
+"""Prescribed joint trajectories (MODEL.md section 6): sculling (eq. 3) and sculling with
+undulation (eq. 4).
+
+A gait is any object with
+
+- ``period`` [s]: the gait is periodic, phi(t + period) = phi(t);
+- ``n_joints`` [-];
+- ``breakpoints`` : tuple of times in [0, period) [s] where phi_dot may jump (phi is continuous);
+- ``phi(t)`` -> (n_t, n_joints) joint angles [rad] for t : (n_t,) [s];
+- ``phi_dot(t)`` -> (n_t, n_joints) joint rates [rad/s], right-continuous at the breakpoints.
+
+The angles are outward-positive (MODEL.md section 5) and every arm gets the same values
+(mirror symmetry); a gait may instead return (n_t, n_arm, n_joints) arrays.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from dragfit.errors import InputError
+
+
+def _check(name, value, positive=False):
+    if not (isinstance(value, (int, float)) and math.isfinite(value)) or (positive and value <= 0):
+        raise InputError(f"{name}: expected a {'positive ' if positive else ''}finite number, got {value!r}")
+
+
+@dataclass(frozen=True)
+class Sculling:
+    """Sculling, eq. 3: phi_1 sweeps +-A about psi, fast inward power stroke (T/7), slow
+    outward recovery (6T/7) at rate omega; phi_i = 0 for i >= 2.
+
+    amplitude : float   A [rad]
+    offset : float      psi [rad]
+    omega : float       recovery-stroke angular speed [rad/s]; the power stroke is 6 omega.
+    n_joints : int      n [-] Default 10.
+
+    phi_1 goes from psi + A down to psi - A in T/7, then back up in 6T/7, T = 7A / (3 omega)
+    (the paper's text; eq. 3 read literally has the opposite sign, MODEL.md section 6).
+    """
+
+    amplitude: float
+    offset: float
+    omega: float
+    n_joints: int = 10
+
+    def __post_init__(self):
+        _check("amplitude", self.amplitude, positive=True)
+        _check("offset", self.offset)
+        _check("omega", self.omega, positive=True)
+        if int(self.n_joints) != self.n_joints or self.n_joints < 1:
+            raise InputError(f"n_joints: expected a whole number >= 1, got {self.n_joints!r}")
+
+    @property
+    def period(self) -> float:
+        """T_s = 7 A / (3 omega). [s]"""
+        return 7.0 * self.amplitude / (3.0 * self.omega)
+
+    @property
+    def breakpoints(self) -> tuple[float, ...]:
+        """Stroke reversals: start of the power stroke (0) and of the recovery (T/7). [s]"""
+        return (0.0, self.period / 7.0)
+
+    def _phi1(self, t):
+        T, A = self.period, self.amplitude
+        tau = np.mod(np.asarray(t, dtype=float), T)
+        power = tau < T / 7.0
+        phi = np.where(power, self.offset + A - 2.0 * A * tau / (T / 7.0),
+                       self.offset - A + 2.0 * A * (tau - T / 7.0) / (6.0 * T / 7.0))
+        rate = np.where(power, -6.0 * self.omega, self.omega)
+        return phi, rate
+
+    def phi(self, t) -> np.ndarray:
+        """Joint angles. [rad]  phi : (n_t, n_joints) float"""
+        out = np.zeros(np.shape(t) + (self.n_joints,))
+        out[..., 0] = self._phi1(t)[0]
+        return out
+
+    def phi_dot(self, t) -> np.ndarray:
+        """Joint rates, right-continuous at the reversals. [rad/s]  (n_t, n_joints) float"""
+        out = np.zeros(np.shape(t) + (self.n_joints,))
+        out[..., 0] = self._phi1(t)[1]
+        return out
+
+    def describe(self) -> dict:
+        """Return the gait parameters (SI) for result metadata."""
+        return {"gait": "sculling", "amplitude_rad": self.amplitude, "offset_rad": self.offset,
+                "omega_rad_s": self.omega, "period_s": self.period}
+
+
+@dataclass(frozen=True)
+class Undulation:
+    """Sculling with undulation, eq. 4: phi_1 as :class:`Sculling`, and for i = 2..n
+    phi_i = B sin(2 pi t / T -+ (i - 2) k 2 pi / n + chi), T_u = T_s.
+
+    amplitude, offset, omega : as :class:`Sculling`. [rad], [rad], [rad/s]
+    B : float     undulation amplitude, common to all joints. [rad]
+    k : float     wavelengths along the arm. [-]
+    chi : float   phase of the undulation relative to the sculling. [rad]
+    direction : "tip" or "base"
+        Wave travelling toward the tips (the paper's text, minus sign, default) or toward the
+        base (eq. 4 as printed, plus sign).
+    """
+
+    amplitude: float
+    offset: float
+    omega: float
+    B: float
+    k: float
+    chi: float = 0.0
+    direction: str = "tip"
+    n_joints: int = 10
+
+    def __post_init__(self):
+        for name in ("B", "k", "chi"):
+            _check(name, getattr(self, name))
+        if self.direction not in ("tip", "base"):
+            raise InputError(f"direction: expected 'tip' or 'base', got {self.direction!r}")
+        Sculling(self.amplitude, self.offset, self.omega, self.n_joints)  # validates the rest
+
+    @property
+    def _sculling(self) -> Sculling:
+        return Sculling(self.amplitude, self.offset, self.omega, self.n_joints)
+
+    @property
+    def period(self) -> float:
+        return self._sculling.period
+
+    @property
+    def breakpoints(self) -> tuple[float, ...]:
+        return self._sculling.breakpoints
+
+    def _phase(self, t):
+        i = np.arange(2, self.n_joints + 1)
+        sign = -1.0 if self.direction == "tip" else 1.0
+        t = np.asarray(t, dtype=float)[..., None]
+        return 2.0 * math.pi * t / self.period + sign * (i - 2) * self.k * 2.0 * math.pi / self.n_joints + self.chi
+
+    def phi(self, t) -> np.ndarray:
+        """Joint angles. [rad]  (n_t, n_joints) float"""
+        out = self._sculling.phi(t)
+        out[..., 1:] = self.B * np.sin(self._phase(t))
+        return out
+
+    def phi_dot(self, t) -> np.ndarray:
+        """Joint rates. [rad/s]  (n_t, n_joints) float"""
+        out = self._sculling.phi_dot(t)
+        out[..., 1:] = self.B * 2.0 * math.pi / self.period * np.cos(self._phase(t))
+        return out
+
+    def describe(self) -> dict:
+        return {**self._sculling.describe(), "gait": "undulation", "B_rad": self.B, "k": self.k,
+                "chi_rad": self.chi, "direction": self.direction}

@@ -1,0 +1,199 @@
+"""Momentum-formulation integrator of the swimmer, vectorised over a batch of runs.
+
+State per run: the body pose (x, y, theta) in the world frame and the total linear momentum
+P and angular momentum H_O of swimmer (plus added fluid impulse) about the world origin O.
+Their rates are the external fluid forces, dP/dt = sum F_k and dH_O/dt = sum (r_k x F_k + tau_k);
+the body twist is recovered at every stage from the momentum and the prescribed shape through
+the locked inertia (a 3x3 solve). Nothing needs phi_ddot, so the velocity jumps of the sculling
+law are exact: the momentum is continuous across them, the twist jumps.
+
+Integrator: classic RK4 with a fixed step h = T / steps_per_cycle, the gait's breakpoints
+(stroke reversals) on step boundaries, so that the right-hand side is smooth inside each step.
+phi_dot is evaluated a hair (1e-9 h) inside the step at its two ends, so each step sees the
+one-sided limits of its own stroke, and floating-point rounding of t cannot pick the wrong one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from dragfit.errors import InputError
+from dragfit.sim.model import body_masses, chain_kinematics, momentum_map
+
+#: RK4 sample points inside a step (c = 0, 1/2, 1).
+_C = np.array([0.0, 0.5, 1.0])
+_INSIDE = 1e-9
+
+
+@dataclass
+class CycleShape:
+    """The prescribed shape of a batch of runs at the RK4 sample times of one period.
+
+    Arrays are laid out (step, sample, run, ...) with sample 0, 1, 2 at t_n, t_n + h/2, t_n + h.
+
+    centre, centre_dot, tangent, rot_centre : (N, 3, R, n_body, 2) float
+        Body-frame centres [m], their shape velocity [m/s], unit axes [-], J centre [m].
+    angle_dot : (N, 3, R, n_body) float  [rad/s]
+    inv_inertia : (N, 3, R, 3, 3) float  inverse locked inertia [1/kg, ...]
+    shape_momentum : (N, 3, R, 3) float  momentum of the shape change, body frame [kg m/s, kg m^2/s]
+    period, step : (R,) float  [s]
+    """
+
+    centre: np.ndarray
+    centre_dot: np.ndarray
+    tangent: np.ndarray
+    rot_centre: np.ndarray
+    angle_dot: np.ndarray
+    inv_inertia: np.ndarray
+    shape_momentum: np.ndarray
+    period: np.ndarray
+    step: np.ndarray
+
+    @property
+    def steps_per_cycle(self) -> int:
+        return self.centre.shape[0]
+
+    def subset(self, index) -> "CycleShape":
+        """Return the shape of the runs ``index`` only."""
+        return CycleShape(*(getattr(self, f)[:, :, index] for f in
+                            ("centre", "centre_dot", "tangent", "rot_centre", "angle_dot",
+                             "inv_inertia", "shape_momentum")), self.period[index], self.step[index])
+
+
+def check_steps(gait, steps_per_cycle: int) -> None:
+    """Raise InputError unless every breakpoint of ``gait`` falls on a step boundary."""
+    if int(steps_per_cycle) != steps_per_cycle or steps_per_cycle < 1:
+        raise InputError(f"steps_per_cycle: expected a whole number >= 1, got {steps_per_cycle!r}")
+    for b in getattr(gait, "breakpoints", ()):
+        k = b / gait.period * steps_per_cycle
+        if abs(k - round(k)) > 1e-9:
+            raise InputError(f"steps_per_cycle: {steps_per_cycle} puts the gait's breakpoint at t = {b:.6g} s "
+                             f"between steps; use a multiple of {_multiple(gait)}")
+
+
+def _multiple(gait) -> int:
+    for m in range(1, 1001):
+        if all(abs(b / gait.period * m - round(b / gait.period * m)) < 1e-9 for b in gait.breakpoints):
+            return m
+    return 1
+
+
+def cycle_shape(params, gaits, fluid, steps_per_cycle: int) -> CycleShape:
+    """Return the shape samples of one period for every gait of ``gaits`` (a batch of runs)."""
+    N = int(steps_per_cycle)
+    for gait in gaits:
+        check_steps(gait, N)
+    mass, inertia = body_masses(params)
+    aT, aN, aJ = fluid.added_inertia(params.n_bodies)
+    period = np.array([g.period for g in gaits], dtype=float)
+    step = period / N
+    t = (np.arange(N)[:, None, None] + _C[:, None]) * step                # (N, 3, R)
+    t_rate = t + np.array([_INSIDE, 0.0, -_INSIDE])[:, None] * step
+    phi = np.stack([np.asarray(g.phi(t[:, :, r].ravel())).reshape(N, 3, *np.shape(g.phi(t[:1, 0, r]))[1:])
+                    for r, g in enumerate(gaits)], axis=2)
+    phi_dot = np.stack([np.asarray(g.phi_dot(t_rate[:, :, r].ravel())).reshape(phi.shape[:2] + phi.shape[3:])
+                        for r, g in enumerate(gaits)], axis=2)
+    c, cd, tg, ad = chain_kinematics(params, phi, phi_dot)
+    matrix, g = momentum_map(c, tg, cd, ad, mass, inertia, aT, aN, aJ)
+    return CycleShape(c, cd, tg, np.stack([-c[..., 1], c[..., 0]], axis=-1), ad, np.linalg.inv(matrix), g,
+                      period, step)
+
+
+def body_twist(X, inv_inertia, shape_momentum):
+    """Return the body twist (u_x, u_y, omega) in the body frame from the momentum state.
+
+    X : (R, 6) float  x, y [m], theta [rad], P_x, P_y [kg m/s], H_O [kg m^2/s]
+    Returns (R, 3) float  [m/s, m/s, rad/s]
+    """
+    c, s = np.cos(X[:, 2]), np.sin(X[:, 2])
+    px = c * X[:, 3] + s * X[:, 4]
+    py = -s * X[:, 3] + c * X[:, 4]
+    hb = X[:, 5] - (X[:, 0] * X[:, 4] - X[:, 1] * X[:, 3])   # about the body centre
+    rhs = np.stack([px, py, hb], axis=-1) - shape_momentum
+    return np.einsum("rij,rj->ri", inv_inertia, rhs)
+
+
+def body_velocities(xi, rot_centre, centre_dot, angle_dot):
+    """Return each body's centre velocity [m/s] (R, n_body, 2) and angular velocity [rad/s]
+    (R, n_body), body frame, from the body twist xi (R, 3)."""
+    w = xi[:, None, :2] + xi[:, 2, None, None] * rot_centre + centre_dot
+    return w, xi[:, 2, None] + angle_dot
+
+
+def external_load(f, tau, centre):
+    """Return the total fluid force (R, 2) [N] and moment about the body centre (R,) [N m],
+    body frame, from the per-body forces f (R, n_body, 2) and moments tau (R, n_body)."""
+    F = f.sum(axis=1)
+    M = (centre[..., 0] * f[..., 1] - centre[..., 1] * f[..., 0]).sum(axis=1) + tau.sum(axis=1)
+    return F, M
+
+
+def rates(X, shape: CycleShape, n: int, s: int, fluid):
+    """Return dX/dt (R, 6) and the body twist (R, 3) at step ``n``, sample ``s``."""
+    xi = body_twist(X, shape.inv_inertia[n, s], shape.shape_momentum[n, s])
+    w, Om = body_velocities(xi, shape.rot_centre[n, s], shape.centre_dot[n, s], shape.angle_dot[n, s])
+    f, tau = fluid.forces(w, shape.tangent[n, s], Om)
+    Fb, Mb = external_load(f, tau, shape.centre[n, s])
+    c, si = np.cos(X[:, 2]), np.sin(X[:, 2])
+    Fx, Fy = c * Fb[:, 0] - si * Fb[:, 1], si * Fb[:, 0] + c * Fb[:, 1]
+    dX = np.empty_like(X)
+    dX[:, 0] = c * xi[:, 0] - si * xi[:, 1]
+    dX[:, 1] = si * xi[:, 0] + c * xi[:, 1]
+    dX[:, 2] = xi[:, 2]
+    dX[:, 3], dX[:, 4] = Fx, Fy
+    dX[:, 5] = X[:, 0] * Fy - X[:, 1] * Fx + Mb
+    return dX, xi
+
+
+def rk4_cycle(X, shape: CycleShape, fluid, record=None):
+    """Advance the state X (R, 6) by one period; return the new state.
+
+    record : callable(n, X, xi) or None, called at the start of every step with the state and
+    the body twist there (right limit at a velocity jump).
+    """
+    h = shape.step[:, None]
+    for n in range(shape.steps_per_cycle):
+        k1, xi = rates(X, shape, n, 0, fluid)
+        if record is not None:
+            record(n, X, xi)
+        k2, _ = rates(X + 0.5 * h * k1, shape, n, 1, fluid)
+        k3, _ = rates(X + 0.5 * h * k2, shape, n, 1, fluid)
+        k4, _ = rates(X + h * k3, shape, n, 2, fluid)
+        X = X + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    return X
+
+
+def initial_state(shape: CycleShape) -> np.ndarray:
+    """Return the state at rest: body at the origin, theta = 0, zero momentum. (R, 6) float"""
+    return np.zeros((shape.period.shape[0], 6))
+
+
+def tethered_loads(shape: CycleShape, fluid):
+    """Return the fluid load on the held swimmer at the sample times of one period.
+
+    Returns (F, M): (N, 3, R, 2) float [N] body frame (= world frame, theta = 0) and
+    (N, 3, R) float [N m] about the body centre.
+    """
+    N = shape.steps_per_cycle
+    R = shape.period.shape[0]
+    F = np.empty((N, 3, R, 2))
+    M = np.empty((N, 3, R))
+    zero = np.zeros((R, 3))
+    for n in range(N):
+        for s in range(3):
+            w, Om = body_velocities(zero, shape.rot_centre[n, s], shape.centre_dot[n, s], shape.angle_dot[n, s])
+            f, tau = fluid.forces(w, shape.tangent[n, s], Om)
+            F[n, s], M[n, s] = external_load(f, tau, shape.centre[n, s])
+    return F, M
+
+
+def simpson_mean(values, step, period):
+    """Return the period mean of samples at (t_n, t_n + h/2, t_n + h) by Simpson's rule per step.
+
+    values : (N, 3, R, ...) float;  step, period : (R,) float [s]
+    """
+    per_step = (values[:, 0] + 4.0 * values[:, 1] + values[:, 2]) / 6.0
+    scale = (step / period).reshape((-1,) + (1,) * (per_step.ndim - 2))
+    return per_step.sum(axis=0) * scale

@@ -1,0 +1,305 @@
+"""Free swimming and tethered runs of the swimmer to steady state, with a results object.
+
+Free run (MODEL.md section 5): from rest, the cycle-mean forward velocity
+V_k = (x(kT) - x((k-1)T)) / T along the world x axis (the initial heading) is tracked until
+|V_k - V_{k-1}| <= rtol |V_k| + atol; V is that V_k, reported with k (the cycle count).
+
+Tethered run: the body is held at rest, so the arms' motion alone sets the flow velocities and
+one period is exactly periodic. The force on the support has the fluid part and the inertial
+part -dP/dt; over a period P returns to its start value, impulses at the velocity jumps
+included, so the mean axial force (thrust, positive forward) is the period mean of the fluid
+force on the mechanism, sum of F_x over all bodies, taken with Simpson's rule per step.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from dragfit.errors import InputError
+from dragfit.sim import integrate as _int
+from dragfit.sim.forces import Combined, cylinder_added_mass, drag_from_table, quadratic_drag
+from dragfit.sim.model import SwimmerParameters, chain_kinematics
+
+#: Default RK4 steps per period: a multiple of 7 (stroke reversals on step boundaries) at which
+#: halving the step changes V/L by ~1e-8 relative for the Fig. 9 and 12 gaits (tests/sim).
+DEFAULT_STEPS = 140
+DEFAULT_RTOL = 1e-6
+DEFAULT_ATOL = 1e-9        # [m/s]
+DEFAULT_MAX_CYCLES = 200
+
+
+def resolve_fluid(params: SwimmerParameters, coefficients="bundled", fluid=None, added_mass: bool = False):
+    """Return ``(fluid_model, coefficients_name)`` from a fluid model, a table or a table name.
+
+    coefficients : CoefficientTable, str or path
+        A table (duck-typed: .lambda_N, .lambda_T [kg/m], .body_lambda_N/T) or a name for
+        ``dragfit.coefficients.load_table`` ("bundled", "strip", or a file).
+    fluid : fluid model or None
+        Used as given when not None (see :mod:`dragfit.sim.forces`); coefficients is ignored.
+    added_mass : bool
+        Add the strip-theory added mass of the segments (off in the reference model).
+    """
+    if fluid is not None:
+        return fluid, getattr(fluid, "name", type(fluid).__name__)
+    if isinstance(coefficients, str) or hasattr(coefficients, "__fspath__"):
+        from dragfit.coefficients import load_table
+
+        table = load_table(coefficients)
+    else:
+        table = coefficients
+    model = drag_from_table(params, table)
+    if added_mass:
+        model = Combined(model, cylinder_added_mass(params))
+    return model, str(getattr(table, "name", "table"))
+
+
+@dataclass
+class SwimResult:
+    """One run of the swimmer. Units SI; time series sampled at the start of every RK4 step.
+
+    time : (n_t,) float  [s]
+    pose : (n_t, 3) float  x, y [m], theta [rad], world frame
+    velocity : (n_t, 3) float  body centre v_x, v_y [m/s] (world) and yaw rate [rad/s]; right
+        limits at the stroke reversals
+    drag_power : (n_t, 2) float  sum of F . v over all bodies, right and left limit at each
+        sample time (the left one from the end of the previous step) [W]
+    cycle_velocity : (n_cycle,) float  V_k [m/s] (free runs)
+    force : (n_t, 3) float  tethered: fluid force F_x, F_y [N] and moment about the body
+        centre [N m] on the held swimmer
+    """
+
+    gait: object
+    params: SwimmerParameters
+    tethered: bool
+    steps_per_cycle: int
+    coefficients: str
+    time: np.ndarray
+    pose: np.ndarray
+    velocity: np.ndarray
+    drag_power: np.ndarray
+    cycle_velocity: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    converged: bool = True
+    rtol: float = DEFAULT_RTOL
+    atol: float = DEFAULT_ATOL
+    force: np.ndarray | None = None
+    mean_force: tuple[float, float, float] | None = None
+
+    @property
+    def V(self) -> float:
+        """Mean steady forward velocity. [m/s] (0 for a tethered run)"""
+        return float(self.cycle_velocity[-1]) if len(self.cycle_velocity) else 0.0
+
+    @property
+    def V_over_L(self) -> float:
+        """V / L. [1/s]"""
+        return self.V / self.params.L
+
+    @property
+    def cycles(self) -> int:
+        return int(len(self.cycle_velocity)) if not self.tethered else 1
+
+    @property
+    def mean_axial_force(self) -> float | None:
+        """Tethered: period-mean axial force on the support, positive forward. [N]"""
+        return None if self.mean_force is None else float(self.mean_force[0])
+
+    def summary(self) -> dict:
+        """Return the JSON-ready figures of CLI.md (V_over_L, V, cycles, converged, ...)."""
+        out = {"V_over_L": self.V_over_L, "V": self.V, "cycles": self.cycles, "converged": bool(self.converged),
+               "tethered": self.tethered, "period_s": self.gait.period, "steps_per_cycle": self.steps_per_cycle,
+               "coefficients": self.coefficients, **_describe(self.gait)}
+        if self.tethered:
+            out.update(mean_axial_force=self.mean_force[0], mean_lateral_force=self.mean_force[1],
+                       mean_yaw_moment=self.mean_force[2])
+        return out
+
+    def to_xarray(self):
+        """Return the run as an xarray Dataset (dims time, cycle; units in attrs)."""
+        import xarray as xr
+
+        v = {"x": (("time",), self.pose[:, 0], {"units": "m"}),
+             "y": (("time",), self.pose[:, 1], {"units": "m"}),
+             "theta": (("time",), self.pose[:, 2], {"units": "rad"}),
+             "v_x": (("time",), self.velocity[:, 0], {"units": "m/s", "long_name": "body axial velocity v_b"}),
+             "v_y": (("time",), self.velocity[:, 1], {"units": "m/s"}),
+             "yaw_rate": (("time",), self.velocity[:, 2], {"units": "rad/s"}),
+             "drag_power": (("time", "limit"), self.drag_power, {"units": "W"}),
+             "cycle_velocity": (("cycle",), self.cycle_velocity, {"units": "m/s", "long_name": "V_k"})}
+        if self.force is not None:
+            v["force_x"] = (("time",), self.force[:, 0], {"units": "N"})
+            v["force_y"] = (("time",), self.force[:, 1], {"units": "N"})
+            v["moment"] = (("time",), self.force[:, 2], {"units": "N m"})
+        phi = np.asarray(self.gait.phi(self.time))
+        v["phi"] = (("time", "joint"), phi.reshape(len(self.time), -1)[:, :phi.shape[-1]], {"units": "rad"})
+        attrs = {k: (json.dumps(x) if isinstance(x, (dict, list)) else (int(x) if isinstance(x, bool) else x))
+                 for k, x in self.summary().items() if x is not None}
+        attrs.update(schema="dragfit.run/1", L_m=self.params.L, rtol=self.rtol, atol_m_s=self.atol)
+        return xr.Dataset(v, coords={"time": (("time",), self.time, {"units": "s"}),
+                                     "cycle": np.arange(1, len(self.cycle_velocity) + 1),
+                                     "joint": np.arange(1, phi.shape[-1] + 1), "limit": ["right", "left"]},
+                          attrs=attrs)
+
+
+def _describe(gait) -> dict:
+    return gait.describe() if hasattr(gait, "describe") else {"gait": type(gait).__name__, "period_s": gait.period}
+
+
+def converged_at(x_ends, period, rtol, atol):
+    """Return (V, k, converged) from the positions x(kT), k = 0..K, of one run. [m/s]"""
+    V = np.diff(x_ends) / period
+    for k in range(1, len(V)):
+        if abs(V[k] - V[k - 1]) <= rtol * abs(V[k]) + atol:
+            return V[k], k + 1, True
+    return (V[-1] if len(V) else float("nan")), len(V), False
+
+
+def swim(gait, params: SwimmerParameters | None = None, coefficients="bundled", fluid=None, *,
+         added_mass: bool = False, steps_per_cycle: int = DEFAULT_STEPS, rtol: float = DEFAULT_RTOL,
+         atol: float = DEFAULT_ATOL, max_cycles: int = DEFAULT_MAX_CYCLES, min_cycles: int = 2) -> SwimResult:
+    """Return the free-swimming run of ``gait`` from rest to steady state (or ``max_cycles``)."""
+    params = params or SwimmerParameters()
+    model, name = resolve_fluid(params, coefficients, fluid, added_mass)
+    _check_run(rtol, atol, max_cycles)
+    shape = _int.cycle_shape(params, [gait], model, steps_per_cycle)
+    X = _int.initial_state(shape)
+    states, twists, x_ends = [], [], [0.0]
+    rec = lambda n, Xn, xi: (states.append(Xn[0].copy()), twists.append(xi[0].copy()))
+    converged = False
+    for k in range(1, max_cycles + 1):
+        X = _int.rk4_cycle(X, shape, model, record=rec)
+        x_ends.append(X[0, 0])
+        V, cycles, converged = converged_at(np.array(x_ends), gait.period, rtol, atol)
+        if converged and k >= min_cycles:
+            break
+    states.append(X[0].copy())
+    S, W = np.array(states), np.array(twists)
+    N = shape.steps_per_cycle
+    power = _drag_power(S, W, shape, model)
+    c, s = np.cos(S[:-1, 2]), np.sin(S[:-1, 2])
+    vel = np.stack([c * W[:, 0] - s * W[:, 1], s * W[:, 0] + c * W[:, 1], W[:, 2]], axis=-1)
+    cyc = np.diff(np.array(x_ends)) / gait.period
+    return SwimResult(gait, params, False, N, name, np.arange(len(W)) * shape.step[0], S[:-1, :3], vel, power,
+                      cyc[:cycles], converged, rtol, atol)
+
+
+def _drag_power(S, W, shape, model):
+    """Return the drag power [W] (n_t, 2): right limit at each step start, left limit at its
+    end (from the state after the step), n_t = len(W)."""
+    N = shape.steps_per_cycle
+    out = np.empty((len(W), 2))
+    for i in range(len(W)):
+        n = i % N
+        for j, (X, s) in enumerate(((S[i], 0), (S[i + 1], 2))):
+            xi = _int.body_twist(X[None], shape.inv_inertia[n, s, :1], shape.shape_momentum[n, s, :1])
+            w, Om = _int.body_velocities(xi, shape.rot_centre[n, s, :1], shape.centre_dot[n, s, :1],
+                                         shape.angle_dot[n, s, :1])
+            f, tau = model.forces(w, shape.tangent[n, s, :1], Om)
+            out[i, j] = float((f * w).sum() + (tau * Om).sum())
+    out[1:, 1] = out[:-1, 1].copy()     # the left limit at t_i comes from the end of step i-1
+    out[0, 1] = out[0, 0]
+    return out
+
+
+def tether(gait, params: SwimmerParameters | None = None, coefficients="bundled", fluid=None, *,
+           added_mass: bool = False, steps_per_cycle: int = DEFAULT_STEPS) -> SwimResult:
+    """Return the tethered run of ``gait`` (body held at rest): one period of fluid loads."""
+    params = params or SwimmerParameters()
+    model, name = resolve_fluid(params, coefficients, fluid, added_mass)
+    shape = _int.cycle_shape(params, [gait], model, steps_per_cycle)
+    F, M = _int.tethered_loads(shape, model)
+    mean = _int.simpson_mean(np.concatenate([F, M[..., None]], axis=-1), shape.step, shape.period)[0]
+    N = shape.steps_per_cycle
+    loads = np.concatenate([F[:, 0, 0], M[:, 0, 0, None]], axis=-1)
+    zeros = np.zeros((N, 3))
+    return SwimResult(gait, params, True, N, name, np.arange(N) * shape.step[0], zeros, zeros, np.zeros((N, 2)),
+                      np.zeros(0), True, force=loads, mean_force=tuple(float(m) for m in mean))
+
+
+def steady_state_batch(gaits, params: SwimmerParameters | None = None, coefficients="bundled", fluid=None, *,
+                       tethered: bool = False, added_mass: bool = False, steps_per_cycle: int = DEFAULT_STEPS,
+                       rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL,
+                       max_cycles: int = DEFAULT_MAX_CYCLES, chunk: int = 50, min_cycles: int = 2) -> dict:
+    """Return the steady state of many runs, integrated together (vectorised over runs).
+
+    Returns a dict of (n_run,) arrays: ``V`` [m/s], ``V_over_L`` [1/s], ``cycles``,
+    ``converged``, and ``mean_axial_force``, ``mean_lateral_force`` [N], ``mean_yaw_moment``
+    [N m] (tethered: the free-run fields are 0 / 1 / True).
+    """
+    params = params or SwimmerParameters()
+    model, _ = resolve_fluid(params, coefficients, fluid, added_mass)
+    _check_run(rtol, atol, max_cycles)
+    gaits = list(gaits)
+    R = len(gaits)
+    out = {"V": np.zeros(R), "cycles": np.ones(R, dtype=int), "converged": np.ones(R, dtype=bool),
+           "mean_axial_force": np.full(R, np.nan), "mean_lateral_force": np.full(R, np.nan),
+           "mean_yaw_moment": np.full(R, np.nan)}
+    for start in range(0, R, chunk):
+        idx = np.arange(start, min(R, start + chunk))
+        shape = _int.cycle_shape(params, [gaits[i] for i in idx], model, steps_per_cycle)
+        if tethered:
+            F, M = _int.tethered_loads(shape, model)
+            mean = _int.simpson_mean(np.concatenate([F, M[..., None]], axis=-1), shape.step, shape.period)
+            out["mean_axial_force"][idx], out["mean_lateral_force"][idx], out["mean_yaw_moment"][idx] = mean.T
+        else:
+            _free_batch(shape, model, idx, out, rtol, atol, max_cycles, min_cycles)
+    out["V_over_L"] = out["V"] / params.L
+    return out
+
+
+def _free_batch(shape, model, idx, out, rtol, atol, max_cycles, min_cycles):
+    X = _int.initial_state(shape)
+    active = np.arange(len(idx))
+    x_prev = np.zeros(len(idx))
+    V_prev = np.full(len(idx), np.nan)
+    out["converged"][idx] = False
+    for k in range(1, max_cycles + 1):
+        X = _int.rk4_cycle(X, shape, model)
+        V = (X[:, 0] - x_prev) / shape.period
+        done = (np.abs(V - V_prev) <= rtol * np.abs(V) + atol) & (k >= min_cycles)
+        if k == max_cycles:
+            out["V"][idx[active]], out["cycles"][idx[active]] = V, k
+            break
+        out["V"][idx[active[done]]], out["cycles"][idx[active[done]]] = V[done], k
+        out["converged"][idx[active[done]]] = True
+        keep = ~done
+        if not keep.any():
+            break
+        if keep.sum() < len(keep):
+            active, X, x_prev, V_prev = active[keep], X[keep], X[keep, 0], V[keep]
+            shape = shape.subset(keep)
+        else:
+            x_prev, V_prev = X[:, 0].copy(), V
+
+
+def _check_run(rtol, atol, max_cycles):
+    if not (math.isfinite(rtol) and rtol >= 0 and math.isfinite(atol) and atol >= 0 and rtol + atol > 0):
+        raise InputError(f"tolerance: expected rtol, atol >= 0, not both 0, got {rtol}, {atol}")
+    if int(max_cycles) != max_cycles or max_cycles < 2:
+        raise InputError(f"max_cycles: expected a whole number >= 2, got {max_cycles!r}")
+
+
+def snapshot(result: SwimResult, times) -> dict:
+    """Return the mechanism's world-frame geometry and velocities at ``times`` of a free run.
+
+    times : (k,) float  [s], within the run. Returns a dict of arrays: ``centre``, ``velocity``,
+    ``tangent`` (k, n_body, 2) [m], [m/s], [-], ``length`` (n_body,) [m] and ``body`` (k, 3)
+    pose. Velocities are interpolated from the recorded body velocity (nearest sample).
+    """
+    times = np.atleast_1d(np.asarray(times, dtype=float))
+    i = np.clip(np.searchsorted(result.time, times - 1e-12), 0, len(result.time) - 1)
+    t = result.time[i]
+    phi, phi_dot = result.gait.phi(t), result.gait.phi_dot(t)
+    c, cd, tg, _ = chain_kinematics(result.params, phi, phi_dot)
+    pose, vel = result.pose[i], result.velocity[i]
+    cs, sn = np.cos(pose[:, 2])[:, None], np.sin(pose[:, 2])[:, None]
+    rot = lambda v: np.stack([cs * v[..., 0] - sn * v[..., 1], sn * v[..., 0] + cs * v[..., 1]], axis=-1)
+    rc = rot(c)
+    world_c = pose[:, None, :2] + rc
+    w = vel[:, None, :2] + vel[:, 2, None, None] * np.stack([-rc[..., 1], rc[..., 0]], axis=-1) + rot(cd)
+    length = np.concatenate([[result.params.body_length], np.full(result.params.n_bodies - 1,
+                                                                   result.params.arm.segment_length)])
+    return {"time": t, "centre": world_c, "velocity": w, "tangent": rot(tg), "length": length, "body": pose}
