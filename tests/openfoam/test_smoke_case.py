@@ -1,0 +1,90 @@
+"""One smoke case end to end: dragfit cfd setup, dragfit cfd run (mesh, checkMesh, 2 ranks), forces.
+
+About 30 s on 2 cores: the smoke level (background 2 D, about 31k cells, plain frustum) run
+through 8 deg of the rotation at 1 rad/s, about 50 time steps.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+
+import numpy as np
+import pytest
+
+from dragfit.cli import main
+from dragfit.geometry import ArmParameters, build_arm
+
+OMEGA = 1.0  # [rad/s]
+RHO = 1000.0  # [kg/m^3]
+PATCHES = [f"seg{i:02d}" for i in range(1, 11)] + ["base"]
+
+
+@pytest.fixture(scope="module")
+def smoke_case(tmp_path_factory):
+    case = tmp_path_factory.mktemp("smoke") / "straight-smoke"
+    assert main(["cfd", "setup", "straight", "--omega", str(OMEGA), "--out", str(case), "--resolution", "smoke",
+                 "--sweep", "8", "--set", "n_sucker_pairs=0"]) == 0
+    assert main(["cfd", "run", str(case), "--np", "2"]) == 0
+    return case
+
+
+def read_force_dat(path) -> np.ndarray:
+    """Return (n_rows, 10) float: time, total, pressure, viscous (v1912 layout of FORMATS.md)."""
+    rows = []
+    for line in path.read_text().splitlines():
+        if line.startswith("#") or not line.strip():
+            continue
+        rows.append([float(v) for v in re.sub(r"[()]", " ", line).split()])
+    return np.array(rows)
+
+
+def boundary_patches(case) -> list[str]:
+    text = (case / "constant/polyMesh/boundary").read_text(errors="replace")
+    return re.findall(r"^    (\w+)\s*\n    \{", text, re.M)
+
+
+@pytest.mark.openfoam
+def test_smoke_mesh_has_one_wall_patch_per_segment(smoke_case):
+    summary = json.loads((smoke_case / "dragfit-run.json").read_text())
+    assert summary["check_mesh"]["ok"] and summary["cells"] > 10_000
+    assert boundary_patches(smoke_case) == ["farfield", *PATCHES]
+    for log in ("log.blockMesh", "log.snappyHexMesh", "log.checkMesh", "log.decomposePar", "log.pimpleFoam"):
+        assert (smoke_case / log).stat().st_size > 0
+
+
+@pytest.mark.openfoam
+def test_smoke_force_files_have_one_row_per_step(smoke_case):
+    summary = json.loads((smoke_case / "dragfit-run.json").read_text())
+    steps = len(re.findall(r"^Time = ", (smoke_case / "log.pimpleFoam").read_text(), re.M))
+    assert summary["steps"] == steps and 30 <= steps <= 120
+    end = math.radians(8) / OMEGA
+    for name in PATCHES:
+        for kind in ("force", "moment"):
+            data = read_force_dat(smoke_case / "postProcessing" / f"forces_{name}" / "0" / f"{kind}.dat")
+            assert data.shape == (steps, 10)  # every time step writes one row of 3 vectors
+            assert np.all(np.diff(data[:, 0]) > 0) and data[-1, 0] == pytest.approx(end, rel=1e-6)
+            # total = pressure + viscous, to the 9 digits the file keeps
+            np.testing.assert_allclose(data[:, 1:4], data[:, 4:7] + data[:, 7:10], rtol=0, atol=1e-7)
+
+
+@pytest.mark.openfoam
+def test_smoke_drag_has_the_sign_and_size_of_strip_theory(smoke_case):
+    # reference: strip theory F_N,i = -1/2 rho C_d d_i l_i (omega z_c,i)^2 with C_d in 0.4-2.5 (the
+    # issue's band: a circular cylinder at Re 200-2000 has C_d ~1, finite length and the impulsive
+    # start move it within the band). Mean over the second half of the run, after the start-up
+    # added-mass spike; segment 1 barely moves (Re ~ 200, viscous) and is held to the sign only.
+    arm = build_arm("straight", ArmParameters(n_sucker_pairs=0))
+    seg = arm.segments
+    for i in range(1, 11):
+        data = read_force_dat(smoke_case / "postProcessing" / f"forces_seg{i:02d}" / "0" / "force.dat")
+        t, F = data[:, 0], data[:, 1:4]
+        theta = OMEGA * t  # moving-mesh run: global components, the arm's normal is (-sin, cos, 0)
+        F_N = -F[:, 0] * np.sin(theta) + F[:, 1] * np.cos(theta)
+        late = t > 0.5 * t[-1]
+        mean_F_N = F_N[late].mean()
+        q = 0.5 * RHO * seg.d_m[i - 1] * seg.l_m[i - 1] * (OMEGA * seg.centre_x_m[i - 1]) ** 2
+        assert mean_F_N < 0, f"segment {i}: the drag must oppose the motion (+n)"
+        if i >= 2:
+            assert 0.4 <= -mean_F_N / q <= 2.5, f"segment {i}: C_d = {-mean_F_N / q:.3g}"
