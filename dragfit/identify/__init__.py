@@ -12,7 +12,7 @@ makes forces datasets that follow a known table.
 """
 
 from dragfit.identify.kinematics import (case_kinematics, rotated_frames, rotation_about_z, rotation_velocity,
-                                         segment_velocities, to_arm_frame)
+                                         segment_velocities)
 from dragfit.identify.lsq import LeastSquaresResult, block_bootstrap_weights, joint_least_squares
 from dragfit.identify.normal import after_window, lambda_N_per_angle
 from dragfit.identify.pipeline import DEFAULT_WINDOW, CaseResult, Identification, identify
@@ -22,7 +22,7 @@ from dragfit.identify.tangential import (DEFAULT_THRESHOLD, coupling_per_angle, 
 
 __all__ = [
     "case_kinematics", "rotated_frames", "rotation_about_z", "rotation_velocity", "segment_velocities",
-    "to_arm_frame", "LeastSquaresResult", "block_bootstrap_weights", "joint_least_squares", "after_window",
+    "LeastSquaresResult", "block_bootstrap_weights", "joint_least_squares", "after_window",
     "lambda_N_per_angle", "DEFAULT_WINDOW", "CaseResult", "Identification", "identify", "drag_law_forces",
     "synthetic_case", "DEFAULT_THRESHOLD", "coupling_per_angle", "lambda_T_per_angle", "tangential_ratio",
     "tangential_segments",

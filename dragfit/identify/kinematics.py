@@ -10,8 +10,8 @@ by theta(t). Its velocity is v_i = omega e_z x r_i, and
 
 Velocities and frames rotate together, so v_N, v_T are constant in time, and F_N, F_T are the
 same whether one projects the inertial components onto the rotated frames or rotates the forces
-into the arm frame first (:func:`segment_forces` does the latter; :func:`rotated_frames` gives
-the time-resolved frames for the former).
+into the arm frame first (:func:`case_kinematics` does the latter with
+:func:`dragfit.cfd.to_arm_frame`; :func:`rotated_frames` gives the time-resolved frames for the former).
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ import json
 import numpy as np
 import xarray as xr
 
+from dragfit.cfd import to_arm_frame
 from dragfit.errors import InputError
 
 E_Z = np.array([0.0, 0.0, 1.0])
@@ -68,24 +69,6 @@ def segment_velocities(omega: float, centres, tangents, normals):
     """
     v = rotation_velocity(omega, centres)
     return np.einsum("ia,ia->i", v, normals), np.einsum("ia,ia->i", v, tangents)
-
-
-def to_arm_frame(ds: xr.Dataset, variable: str = "force") -> xr.DataArray:
-    """Return ``ds[variable]`` (time, segment, component) in the arm frame. [N]
-
-    ``frame = inertial``: rotated by -theta(t) about +z; ``rotating`` (MRF): unchanged
-    (docs/data-model.md section 3).
-    """
-    force = ds[variable]
-    frame = ds.attrs.get("frame")
-    if frame == "rotating":
-        return force.copy()
-    if frame != "inertial":
-        raise InputError(f"{ds.attrs.get('case', 'dataset')}: attribute 'frame' is {frame!r}; "
-                         "expected 'inertial' or 'rotating'")
-    R = rotation_about_z(-ds["theta"].values)
-    values = force.transpose("time", "segment", "component").values
-    return force.transpose("time", "segment", "component").copy(data=np.einsum("kab,kib->kia", R, values))
 
 
 def _check_rotation_axis(attrs: dict, source: str) -> None:
@@ -140,7 +123,8 @@ def case_kinematics(ds: xr.Dataset, source: str | None = None) -> xr.Dataset:
                          "expected theta = omega t")
     centres, tangents, normals = segment_frames(params, bend)
     v_N, v_T = segment_velocities(omega, centres, tangents, normals)
-    force = to_arm_frame(ds).values  # (n_time, n, 3), arm frame = CFD frame at theta = 0
+    # the ingest stage's rotation into the arm frame (= the CFD frame at theta = 0)
+    force = to_arm_frame(ds).transpose("time", "segment", "component").values  # (n_time, n, 3) [N]
     F_N = np.einsum("kia,ia->ki", force, normals)
     F_T = np.einsum("kia,ia->ki", force, tangents)
     s_mid = (np.arange(n) + 0.5) * params.segment_length
