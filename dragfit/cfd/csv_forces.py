@@ -48,8 +48,8 @@ def read(path) -> RawForces:
     time = values[:, 0]
     back = np.flatnonzero(np.diff(time) <= 0)
     if back.size:
-        raise FormatError(f"{path}: line {int(back[0]) + 3}: time {time[back[0] + 1]!r} does not exceed "
-                          f"{time[back[0]]!r}; expected strictly increasing times")
+        raise FormatError(f"{path}: line {int(back[0]) + 3}: time {float(time[back[0] + 1])!r} does not exceed "
+                          f"{float(time[back[0]])!r}; expected strictly increasing times")
     return RawForces(table=make_table(time, {(n, "", ""): values[:, j + 1] for j, n in enumerate(names[1:])}),
                      files=[path], format=NAME, solver="unknown (CSV)")
 

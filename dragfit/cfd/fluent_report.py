@@ -56,12 +56,14 @@ def _header_blocks(data: bytes) -> list[tuple[int, int]]:
 
 
 def _columns(header: bytes, path: Path, line: int) -> list[str]:
-    lines = [ln.strip() for ln in header.split(b"\n") if ln.strip()]
-    listed = [ln for ln in lines if ln.startswith(b"(")]
+    numbered = [(line + i, ln.strip()) for i, ln in enumerate(header.split(b"\n")) if ln.strip()]
+    listed = [(n, ln) for n, ln in numbered if ln.startswith(b"(")]
     if listed:
-        names = [n.decode("utf-8", "replace") for n in _QUOTED.findall(listed[-1])]
-    elif len(lines) >= 2:  # legacy history file: title, then the column names
-        names = [n.decode("utf-8", "replace").replace(" etc..", "") for n in _QUOTED.findall(lines[1])]
+        line, text = listed[-1]
+        names = [n.decode("utf-8", "replace") for n in _QUOTED.findall(text)]
+    elif len(numbered) >= 2:  # legacy history file: title, then the column names
+        line, text = numbered[1]
+        names = [n.decode("utf-8", "replace").replace(" etc..", "") for n in _QUOTED.findall(text)]
     else:
         raise FormatError(f"{path}: line {line}: header has no column list; expected a line "
                           '("Time Step" "report-1" ...) or a line of quoted column names')
@@ -167,7 +169,7 @@ def _transient(paths, columns, values, lines, origin, time_name) -> pd.DataFrame
     if back.size:
         i = back[0] + 1
         raise FormatError(f"{paths[int(frame['_file'].iloc[i])]}: line {int(frame['_line'].iloc[i])}: flow time "
-                          f"{time[i]!r} at step {frame['_step'].iloc[i]:g} does not exceed {time[i - 1]!r} of the "
+                          f"{float(time[i])!r} at step {frame['_step'].iloc[i]:g} does not exceed {float(time[i - 1])!r} of the "
                           "step before; expected time to increase with the step index (a restart repeats steps)")
     reports = [c for c in columns[1:] if c != time_name] if columns[0] in STEP_COLUMNS else \
         [c for c in columns if c != time_name]

@@ -53,7 +53,7 @@ def read(path) -> RawForces:
             raise FormatError(f"{path}: line {line_of(data, match.start())}: curve {label!r} has no points")
         series = pd.Series(values[:, 1], index=values[:, 0]).sort_index(kind="stable")
         if series.index.has_duplicates:
-            raise FormatError(f"{path}: curve {label!r}: x value {series.index[series.index.duplicated()][0]!r} "
+            raise FormatError(f"{path}: curve {label!r}: x value {float(series.index[series.index.duplicated()][0])!r} "
                               "appears twice; expected one point per time")
         curves[label] = series
     table = pd.concat(curves.values(), axis=1, join="outer", sort=True)

@@ -115,8 +115,8 @@ def read_file(path) -> tuple[np.ndarray, np.ndarray, list[tuple[str, str, str]],
     time = values[:, 0]
     back = np.flatnonzero(np.diff(time) <= 0)
     if back.size:
-        raise FormatError(f"{path}: line {line_of(data, start) + int(back[0]) + 1}: time {time[back[0] + 1]!r} does "
-                          f"not exceed {time[back[0]]!r}; expected increasing times within one file")
+        raise FormatError(f"{path}: line {line_of(data, start) + int(back[0]) + 1}: time {float(time[back[0] + 1])!r} does "
+                          f"not exceed {float(time[back[0]])!r}; expected increasing times within one file")
     return time, values[:, 1:], columns, layout
 
 
