@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dragfit.errors import InputError
-from dragfit.sim.model import body_masses, chain_kinematics, momentum_map
+from dragfit.sim.model import arm_angles, body_masses, chain_kinematics, momentum_map
 
 #: RK4 sample points inside a step (c = 0, 1/2, 1).
 _C = np.array([0.0, 0.5, 1.0])
@@ -91,10 +91,9 @@ def cycle_shape(params, gaits, fluid, steps_per_cycle: int) -> CycleShape:
     step = period / N
     t = (np.arange(N)[:, None, None] + _C[:, None]) * step                # (N, 3, R)
     t_rate = t + np.array([_INSIDE, 0.0, -_INSIDE])[:, None] * step
-    phi = np.stack([np.asarray(g.phi(t[:, :, r].ravel())).reshape(N, 3, *np.shape(g.phi(t[:1, 0, r]))[1:])
-                    for r, g in enumerate(gaits)], axis=2)
-    phi_dot = np.stack([np.asarray(g.phi_dot(t_rate[:, :, r].ravel())).reshape(phi.shape[:2] + phi.shape[3:])
-                        for r, g in enumerate(gaits)], axis=2)
+    per_run = lambda f, times: arm_angles(params, f(times.ravel())).reshape(N, 3, params.n_arms, -1)
+    phi = np.stack([per_run(g.phi, t[:, :, r]) for r, g in enumerate(gaits)], axis=2)
+    phi_dot = np.stack([per_run(g.phi_dot, t_rate[:, :, r]) for r, g in enumerate(gaits)], axis=2)
     c, cd, tg, ad = chain_kinematics(params, phi, phi_dot)
     matrix, g = momentum_map(c, tg, cd, ad, mass, inertia, aT, aN, aJ)
     return CycleShape(c, cd, tg, np.stack([-c[..., 1], c[..., 0]], axis=-1), ad, np.linalg.inv(matrix), g,

@@ -120,12 +120,24 @@ def body_masses(params: SwimmerParameters) -> tuple[np.ndarray, np.ndarray]:
     return mass, inertia
 
 
+def arm_angles(params: SwimmerParameters, values, n_time_dims: int = 1) -> np.ndarray:
+    """Return a gait's joint values as (..., n_arm, n): a (t..., n) array (the same values on
+    every arm, mirror symmetry) is repeated over the arms, a (t..., n_arm, n) one is kept."""
+    values = np.asarray(values, dtype=float)
+    if values.ndim == n_time_dims + 1:
+        return np.repeat(values[..., None, :], params.n_arms, axis=-2)
+    if values.ndim == n_time_dims + 2 and values.shape[-2] == params.n_arms:
+        return values
+    raise InputError(f"gait: expected joint values of shape (n_t, {params.n_segments}) or "
+                     f"(n_t, {params.n_arms}, {params.n_segments}), got {values.shape}")
+
+
 def chain_kinematics(params: SwimmerParameters, phi, phi_dot):
     """Return the shape of the swimmer in its body frame for given joint angles and rates.
 
-    phi, phi_dot : (..., n_arm, n) or (..., n) float
+    phi, phi_dot : (..., n_arm, n) float
         Joint angles [rad] and rates [rad/s]; phi_1 is body to segment 1, phi_i segment i-1 to i.
-        A trailing (..., n) array gives every arm the same values (mirror symmetry).
+        (:func:`arm_angles` spreads a gait's per-joint values over the arms.)
 
     Returns ``(centre, centre_dot, tangent, angle_dot)``:
 
@@ -140,12 +152,9 @@ def chain_kinematics(params: SwimmerParameters, phi, phi_dot):
     """
     n = params.n_segments
     phi, phi_dot = np.asarray(phi, dtype=float), np.asarray(phi_dot, dtype=float)
-    if phi.shape[-1] != n or phi.shape != phi_dot.shape:
-        raise InputError(f"joint angles: expected (..., {n}) or (..., {params.n_arms}, {n}) arrays of equal shape, "
+    if phi.ndim < 2 or phi.shape[-2:] != (params.n_arms, n) or phi.shape != phi_dot.shape:
+        raise InputError(f"joint angles: expected (..., {params.n_arms}, {n}) arrays of equal shape, "
                          f"got {phi.shape} and {phi_dot.shape}")
-    if phi.ndim == 1 or phi.shape[-2] != params.n_arms:
-        phi = np.repeat(phi[..., None, :], params.n_arms, axis=-2)
-        phi_dot = np.repeat(phi_dot[..., None, :], params.n_arms, axis=-2)
     rest = np.array([m.rest_angle for m in params.mounts])[:, None]
     sense = np.array([m.sense for m in params.mounts], dtype=float)[:, None]
     anchor = np.array([m.anchor for m in params.mounts], dtype=float)          # (n_arm, 2)

@@ -20,9 +20,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from dragfit.errors import InputError
-from dragfit.sim import integrate as _int
+from dragfit.sim import _kernel, integrate as _int
 from dragfit.sim.forces import Combined, cylinder_added_mass, drag_from_table, quadratic_drag
-from dragfit.sim.model import SwimmerParameters, chain_kinematics
+from dragfit.sim.model import SwimmerParameters, arm_angles, chain_kinematics
 
 #: Default RK4 steps per period: a multiple of 7 (stroke reversals on step boundaries) at which
 #: halving the step changes V/L by ~1e-8 relative for the Fig. 9 and 12 gaits (tests/sim).
@@ -159,7 +159,7 @@ def converged_at(x_ends, period, rtol, atol):
 
 def swim(gait, params: SwimmerParameters | None = None, coefficients="bundled", fluid=None, *,
          added_mass: bool = False, steps_per_cycle: int = DEFAULT_STEPS, rtol: float = DEFAULT_RTOL,
-         atol: float = DEFAULT_ATOL, max_cycles: int = DEFAULT_MAX_CYCLES, min_cycles: int = 2) -> SwimResult:
+         atol: float = DEFAULT_ATOL, max_cycles: int = DEFAULT_MAX_CYCLES) -> SwimResult:
     """Return the free-swimming run of ``gait`` from rest to steady state (or ``max_cycles``)."""
     params = params or SwimmerParameters()
     model, name = resolve_fluid(params, coefficients, fluid, added_mass)
@@ -173,7 +173,7 @@ def swim(gait, params: SwimmerParameters | None = None, coefficients="bundled", 
         X = _int.rk4_cycle(X, shape, model, record=rec)
         x_ends.append(X[0, 0])
         V, cycles, converged = converged_at(np.array(x_ends), gait.period, rtol, atol)
-        if converged and k >= min_cycles:
+        if converged:
             break
     states.append(X[0].copy())
     S, W = np.array(states), np.array(twists)
@@ -222,18 +222,28 @@ def tether(gait, params: SwimmerParameters | None = None, coefficients="bundled"
 def steady_state_batch(gaits, params: SwimmerParameters | None = None, coefficients="bundled", fluid=None, *,
                        tethered: bool = False, added_mass: bool = False, steps_per_cycle: int = DEFAULT_STEPS,
                        rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL,
-                       max_cycles: int = DEFAULT_MAX_CYCLES, chunk: int = 50, min_cycles: int = 2) -> dict:
+                       max_cycles: int = DEFAULT_MAX_CYCLES, chunk: int = 50, engine: str = "auto") -> dict:
     """Return the steady state of many runs, integrated together (vectorised over runs).
 
     Returns a dict of (n_run,) arrays: ``V`` [m/s], ``V_over_L`` [1/s], ``cycles``,
     ``converged``, and ``mean_axial_force``, ``mean_lateral_force`` [N], ``mean_yaw_moment``
     [N m] (tethered: the free-run fields are 0 / 1 / True).
+
+    engine : "auto", "numba" or "numpy"
+        Free runs with the quadratic drag (and optional added mass) use the compiled kernel of
+        :mod:`dragfit.sim._kernel` under "auto"; any other fluid model, or "numpy", uses the
+        reference numpy integrator. Both give the same numbers to rounding.
     """
+    if engine not in ("auto", "numba", "numpy"):
+        raise InputError(f"engine: expected 'auto', 'numba' or 'numpy', got {engine!r}")
     params = params or SwimmerParameters()
     model, _ = resolve_fluid(params, coefficients, fluid, added_mass)
     _check_run(rtol, atol, max_cycles)
     gaits = list(gaits)
     R = len(gaits)
+    lam = _kernel.drag_lambdas(model) if engine != "numpy" and _kernel.numba is not None else None
+    if engine == "numba" and lam is None:
+        raise InputError("engine 'numba': needs numba and a QuadraticDrag fluid model (optionally with AddedMass)")
     out = {"V": np.zeros(R), "cycles": np.ones(R, dtype=int), "converged": np.ones(R, dtype=bool),
            "mean_axial_force": np.full(R, np.nan), "mean_lateral_force": np.full(R, np.nan),
            "mean_yaw_moment": np.full(R, np.nan)}
@@ -244,13 +254,16 @@ def steady_state_batch(gaits, params: SwimmerParameters | None = None, coefficie
             F, M = _int.tethered_loads(shape, model)
             mean = _int.simpson_mean(np.concatenate([F, M[..., None]], axis=-1), shape.step, shape.period)
             out["mean_axial_force"][idx], out["mean_lateral_force"][idx], out["mean_yaw_moment"][idx] = mean.T
+        elif lam is not None:
+            out["V"][idx], out["cycles"][idx], out["converged"][idx] = _kernel.run_free(shape, lam, rtol, atol,
+                                                                                      max_cycles)
         else:
-            _free_batch(shape, model, idx, out, rtol, atol, max_cycles, min_cycles)
+            _free_batch(shape, model, idx, out, rtol, atol, max_cycles)
     out["V_over_L"] = out["V"] / params.L
     return out
 
 
-def _free_batch(shape, model, idx, out, rtol, atol, max_cycles, min_cycles):
+def _free_batch(shape, model, idx, out, rtol, atol, max_cycles):
     X = _int.initial_state(shape)
     active = np.arange(len(idx))
     x_prev = np.zeros(len(idx))
@@ -259,7 +272,7 @@ def _free_batch(shape, model, idx, out, rtol, atol, max_cycles, min_cycles):
     for k in range(1, max_cycles + 1):
         X = _int.rk4_cycle(X, shape, model)
         V = (X[:, 0] - x_prev) / shape.period
-        done = (np.abs(V - V_prev) <= rtol * np.abs(V) + atol) & (k >= min_cycles)
+        done = np.abs(V - V_prev) <= rtol * np.abs(V) + atol
         if k == max_cycles:
             out["V"][idx[active]], out["cycles"][idx[active]] = V, k
             break
@@ -292,7 +305,7 @@ def snapshot(result: SwimResult, times) -> dict:
     times = np.atleast_1d(np.asarray(times, dtype=float))
     i = np.clip(np.searchsorted(result.time, times - 1e-12), 0, len(result.time) - 1)
     t = result.time[i]
-    phi, phi_dot = result.gait.phi(t), result.gait.phi_dot(t)
+    phi, phi_dot = arm_angles(result.params, result.gait.phi(t)), arm_angles(result.params, result.gait.phi_dot(t))
     c, cd, tg, _ = chain_kinematics(result.params, phi, phi_dot)
     pose, vel = result.pose[i], result.velocity[i]
     cs, sn = np.cos(pose[:, 2])[:, None], np.sin(pose[:, 2])[:, None]
