@@ -88,3 +88,24 @@ def test_smoke_drag_has_the_sign_and_size_of_strip_theory(smoke_case):
         assert mean_F_N < 0, f"segment {i}: the drag must oppose the motion (+n)"
         if i >= 2:
             assert 0.4 <= -mean_F_N / q <= 2.5, f"segment {i}: C_d = {-mean_F_N / q:.3g}"
+
+
+@pytest.mark.openfoam
+def test_smoke_case_ingests_from_its_manifest(smoke_case, tmp_path):
+    # the ingest reader (dragfit ingest) takes configuration, omega and frame from dragfit-case.json;
+    # its arm-frame normal force must equal the projection computed above from the raw file
+    import xarray as xr
+
+    from dragfit.cfd import to_arm_frame
+
+    out = tmp_path / "smoke.nc"
+    assert main(["ingest", str(smoke_case), "--out", str(out)]) == 0
+    with xr.open_dataset(out, engine="h5netcdf") as ds:
+        assert (ds.attrs["configuration"], ds.attrs["omega_rad_s"], ds.attrs["frame"]) == ("straight", OMEGA, "inertial")
+        assert ds.sizes["segment"] == 10
+        arm_force = to_arm_frame(ds).sel(component="y").values  # (n_time, n_segment), along the normal at theta=0
+        raw = read_force_dat(smoke_case / "postProcessing" / "forces_seg07" / "0" / "force.dat")
+        theta = OMEGA * raw[:, 0]
+        expected = -raw[:, 1] * np.sin(theta) + raw[:, 2] * np.cos(theta)
+        np.testing.assert_allclose(ds["time"].values, raw[:, 0], rtol=1e-12)
+        np.testing.assert_allclose(arm_force[:, 6], expected, rtol=1e-9, atol=1e-12)  # float64 round-off
