@@ -68,14 +68,14 @@ def _stack(table: pd.DataFrame, cells: dict, quantity: str, n_segments: int, sou
         return None
     wanted = {(s, c) for s in range(1, n_segments + 1) for c in COMPONENTS}
     missing = sorted(wanted - present)
-    if missing:
+    partial = quantity.startswith("moment")  # a planar report may give only M_z: NaN for the others
+    if missing and not partial:
         found = sorted({s for s, _ in present})
         raise InputError(f"{source}: {quantity}: missing segment/component {_pairs(missing)}; found segments "
                          f"{found} of 1..{n_segments}; expected x, y, z of every segment")
-    out = np.empty((len(table), n_segments, 3))
-    for s in range(1, n_segments + 1):
-        for j, c in enumerate(COMPONENTS):
-            out[:, s - 1, j] = table[cells[(quantity, s, c)]].to_numpy(dtype=float)
+    out = np.full((len(table), n_segments, 3), np.nan)
+    for s, c in present:
+        out[:, s - 1, COMPONENTS.index(c)] = table[cells[(quantity, s, c)]].to_numpy(dtype=float)
     return out
 
 
@@ -120,8 +120,10 @@ def build_dataset(table: pd.DataFrame, targets: dict[tuple, Target], *, n_segmen
               "component": ("component", np.array(COMPONENTS, dtype=object))}
     ds = xr.Dataset(coords={k: xr.Variable(*v) for k, v in coords.items()})
     for name, arr in data.items():
-        unit = UNITS[name.split("_")[0]]
-        ds[name] = xr.Variable(("time", "segment", "component"), arr, {"units": unit})
+        meta = {"units": UNITS[name.split("_")[0]]}
+        if name.startswith("moment"):
+            meta["comment"] = "about the solver's centre of rotation; NaN for components the files do not give"
+        ds[name] = xr.Variable(("time", "segment", "component"), arr, meta)
     ds["theta"] = xr.Variable("time", omega * time, {"units": "rad", "long_name": "rotation angle omega t"})
     _add_unmapped(ds, table, unmapped, scalars, scale)
     ds.attrs.update(attrs)
@@ -178,9 +180,11 @@ def validate(ds: xr.Dataset, source: str = "dataset") -> xr.Dataset:
         raise FormatError(f"{source}: coordinate 'segment' is {ds['segment'].values.tolist()}; expected 1..{n}")
     if [str(c) for c in ds["component"].values] != list(COMPONENTS):
         raise FormatError(f"{source}: coordinate 'component' is {ds['component'].values.tolist()}; expected x, y, z")
-    for name in ("force", "force_pressure", "force_viscous", "moment", "theta"):
+    for name in ("force", "force_pressure", "force_viscous", "theta"):
         if name in ds and not np.all(np.isfinite(ds[name].values)):
             raise FormatError(f"{source}: variable {name!r} holds NaN or inf; expected finite values")
+    if "moment" in ds and np.isinf(ds["moment"].values).any():
+        raise FormatError(f"{source}: variable 'moment' holds inf; expected finite values (NaN: not given)")
     try:
         inputs = json.loads(ds.attrs["inputs"])
     except (TypeError, json.JSONDecodeError):
