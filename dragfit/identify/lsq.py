@@ -13,7 +13,7 @@ subtracts nothing). Where the per-angle method averages ratios with equal weight
 least squares weights each sample by v^4: the two agree on data that follow the law and part
 ways where the data do not, which is what the comparison is for.
 
-Confidence intervals: a moving-block bootstrap of the time samples within each case (blocks keep
+Confidence intervals: a circular block bootstrap of the time samples within each case (blocks keep
 the serial correlation of CFD time series; resampling within cases keeps every case in every
 replica), percentile intervals.
 """
@@ -69,15 +69,19 @@ def block_bootstrap_weights(sizes, n_boot: int, rng, block=None) -> np.ndarray:
     """Return W : (n_boot, sum(sizes)) float, the count of each sample in each replica. [-]
 
     sizes : (k,) int
-        Samples per case; each case is resampled on its own, in blocks of ``block`` consecutive
-        samples (default ceil(sqrt(size))), so every replica keeps every case's sample count.
+        Samples per case; each case is resampled on its own, in circular blocks of ``block``
+        consecutive samples (default ceil(size^(1/3)), the usual rate for variance estimation: longer blocks
+        follow longer correlations but bias the variance low by about block / size), so every
+        replica keeps every case's sample count.
     """
     parts = []
     for m in sizes:
-        b = min(m, block or int(np.ceil(np.sqrt(m))))
+        b = min(m, block or int(np.ceil(m ** (1.0 / 3.0))))
         n_blocks = int(np.ceil(m / b))
-        starts = rng.integers(0, m - b + 1, size=(n_boot, n_blocks))
-        idx = (starts[:, :, None] + np.arange(b)[None, None, :]).reshape(n_boot, -1)[:, :m]
+        # circular blocks: every sample is equally likely to be drawn (plain moving blocks
+        # under-sample both ends and so underestimate the variance)
+        starts = rng.integers(0, m, size=(n_boot, n_blocks))
+        idx = ((starts[:, :, None] + np.arange(b)[None, None, :]) % m).reshape(n_boot, -1)[:, :m]
         counts = np.zeros((n_boot, m))
         np.add.at(counts, (np.repeat(np.arange(n_boot), m), idx.reshape(-1)), 1.0)
         parts.append(counts)

@@ -264,7 +264,7 @@ def identify(datasets, *, transient_window: float = DEFAULT_WINDOW, tangential_t
             "lambda_N_ci": (lsq.lambda_N_norm_ci * c[:, None]).tolist(),
             "lambda_T_ci": (lsq.lambda_T_norm_ci * c[:, None]).tolist(),
             "tangential_ratio": lsq.ratio, "tangential_ratio_ci": lsq.ratio_ci.tolist(),
-            "confidence": confidence, "n_boot": int(n_boot), "bootstrap": "moving blocks of ceil(sqrt(m)) "
+            "confidence": confidence, "n_boot": int(n_boot), "bootstrap": "circular blocks of ceil(m^(1/3)) "
             "samples within each case, percentile intervals"},
         "disagreements": disagreements,
     }

@@ -1,0 +1,179 @@
+"""Identification through the real pipeline: known table -> geometry -> rotation kinematics -> forces
+in OpenFOAM / Fluent / CSV files -> the cfd readers -> NetCDF -> identify.
+
+The independent reference is the table the synthetic forces were made from (conftest.py): law (1)
+plus the straight-arm coupling, so the paper's method (MODEL.md 3, Section IV) must give it back.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from dragfit.errors import FitError, InputError
+from dragfit.geometry import ArmParameters
+from dragfit.identify import identify, synthetic_case
+
+
+def test_known_table_is_recovered_through_export_files(paper_cases, truth, relative_error):
+    # No noise; the transient (gone at 0.15 s) lies inside the default 0.2 s window; files are written
+    # in shortest round-trip form: the only error left is float rounding. 1e-6 is the issue's bound.
+    result = identify(paper_cases)
+    table = result.table
+    assert relative_error(table.lambda_N, truth["lambda_N"]) < 1e-6
+    assert relative_error(table.lambda_T, truth["lambda_T"]) < 1e-6
+    assert result.ratio == pytest.approx(truth["ratio"], rel=1e-6)  # measured, not the paper's 3.2
+    assert "data" in table.method["tangential_ratio_source"]
+    # concave: |v_T|/|v| = sin(a/2) > 0.3 at 5-10; convex (60 deg over the last 30 %): 9-10 (test_kinematics)
+    tangential = {c["case"]: c["tangential_segments"] for c in table.method["cases"]}
+    assert tangential == {"straight-1rad": [], "concave-1rad": [5, 6, 7, 8, 9, 10],
+                          "convex-1rad": [9, 10], "convex-2rad": [9, 10]}
+    assert list(table.segments["lambda_T_source"]) == ["extrapolated"] * 4 + ["cfd"] * 6
+    # the straight arm's coupling is measured: kappa / c = 0.1 lambda_N / c
+    np.testing.assert_allclose(result.kappa_norm * table.c, truth["kappa"], rtol=1e-6)
+    # the second estimator agrees with the truth and with the first: no disagreements
+    np.testing.assert_allclose(result.lsq.lambda_N_norm * table.c, truth["lambda_N"], rtol=1e-6)
+    np.testing.assert_allclose(result.lsq.lambda_T_norm * table.c, truth["lambda_T"], rtol=1e-6)
+    assert result.disagreements == []
+    # lambda~ = lambda / c collapses the cases (Fig. 7): every case's normalised values are equal
+    for case in result.cases:
+        np.testing.assert_allclose(case.lambda_N_norm, result.lambda_N_norm, rtol=1e-6)
+
+
+def test_noisy_cases_fall_within_the_bootstrap_intervals(truth, tmp_path, cases_factory):
+    # 2 % Gaussian noise per sample (relative to each segment's force), fixed seeds. With correct
+    # 95 % intervals, each of the 20 coefficients is covered with probability 0.95; at least 17 of 20
+    # fails by chance with probability < 2 % (binomial), so a real under-coverage is caught.
+    cases = cases_factory(truth, tmp_path, noise=0.02, seed=11)
+    result = identify(cases, n_boot=300, seed=5)
+    c = result.table.c
+    covered = 0
+    for estimate_ci, true in ((result.lsq.lambda_N_norm_ci, truth["lambda_N"] / c),
+                              (result.lsq.lambda_T_norm_ci, truth["lambda_T"] / c)):
+        covered += int(np.sum((estimate_ci[:, 0] <= true) & (true <= estimate_ci[:, 1])))
+    assert covered >= 17, covered
+    # the intervals are not vacuous: half-widths below 5 % (2 % noise averaged over about 360 samples)
+    width = (result.lsq.lambda_N_norm_ci[:, 1] - result.lsq.lambda_N_norm_ci[:, 0]) / result.lsq.lambda_N_norm
+    assert np.all(width < 0.1) and np.all(width > 0)
+    # the per-angle (paper) estimate of lambda_N is within 2 % too (the same noise averaged per case)
+    np.testing.assert_allclose(result.table.lambda_N, truth["lambda_N"], rtol=0.02)
+
+
+def test_coefficients_do_not_depend_on_omega(truth, relative_error):
+    # Law (1) scales every force with omega^2 and every v^2 with omega^2: lambda is the same at 1 and
+    # 2 rad/s. Rounding only (1e-9).
+    slow = identify([synthetic_case(truth["lambda_N"], truth["lambda_T"], cfg, 1.0, kappa=truth["kappa"])
+                     for cfg in ("straight", "convex")])
+    fast = identify([synthetic_case(truth["lambda_N"], truth["lambda_T"], cfg, 2.0, kappa=truth["kappa"])
+                     for cfg in ("straight", "convex")])
+    assert relative_error(fast.table.lambda_N, slow.table.lambda_N) < 1e-9
+    assert relative_error(fast.table.lambda_T, slow.table.lambda_T) < 1e-9
+
+
+def test_a_rigid_rotation_of_the_cfd_frame_changes_nothing(truth, relative_error):
+    # The same flow seen in a CFD frame turned by 0.7 rad about the rotation axis (the arm starts at
+    # theta = 0.7), or given in the rotating (MRF) frame instead of the inertial one: identical results.
+    def run(**kwargs):
+        return identify([synthetic_case(truth["lambda_N"], truth["lambda_T"], cfg, 1.0, kappa=truth["kappa"],
+                                        noise=0.01, seed=k, **kwargs)
+                         for k, cfg in enumerate(("straight", "concave"))], n_boot=20)
+    base, turned, rotating = run(), run(theta0=0.7), run(frame="rotating")
+    for other in (turned, rotating):
+        assert relative_error(other.table.lambda_N, base.table.lambda_N) < 1e-9
+        assert relative_error(other.table.lambda_T, base.table.lambda_T) < 1e-9
+
+
+def test_the_transient_window_excludes_the_impulsive_start(paper_cases, truth, relative_error):
+    # The synthetic transient triples the normal force at t = 0 and vanishes at 0.15 s: with no window
+    # it biases lambda_N by several percent, with any window >= 0.15 s it is gone (rounding, 1e-6).
+    biased = identify(paper_cases, transient_window=0.0, n_boot=20)
+    assert relative_error(biased.table.lambda_N, truth["lambda_N"]) > 0.01
+    clean = identify(paper_cases, transient_window=0.15, n_boot=20)
+    assert relative_error(clean.table.lambda_N, truth["lambda_N"]) < 1e-6
+    assert clean.table.method["transient_window_s"] == 0.15
+
+
+def test_without_bent_arms_the_ratio_falls_back_to_the_papers(paper_cases, truth):
+    # Only the straight arm: no tangential data, r = 3.2 (Section IV-B) and the method says so
+    result = identify(paper_cases[:1], n_boot=20)
+    assert result.ratio == 3.2
+    assert "3.2" in result.table.method["tangential_ratio_source"]
+    assert set(result.table.segments["lambda_T_source"]) == {"extrapolated"}
+    np.testing.assert_allclose(result.table.lambda_T, truth["lambda_N"] / 3.2, rtol=1e-6)
+
+
+def test_without_the_straight_arm_nothing_is_subtracted(paper_cases, truth):
+    # Leaving out the straight case leaves the coupling kappa v_N^2 in the bent arms' F_T. With the
+    # coupling along -t it adds to the drag: lambda_T comes out far too large (by more than 10 % at
+    # segment 5, where v_T is smallest), which is why the paper subtracts it; the method records it.
+    bent = [synthetic_case(truth["lambda_N"], truth["lambda_T"], cfg, w, kappa=-truth["kappa"])
+            for cfg, w in (("concave", 1.0), ("convex", 1.0))]
+    result = identify(bent, n_boot=20)
+    assert result.table.method["coupling_subtracted"] is False
+    assert result.table.lambda_T[4] / truth["lambda_T"][4] - 1 > 0.1
+    # with the coupling along +t it outweighs the drag at segment 5: the fit cannot be done there,
+    # and the error names the segment and the case
+    with pytest.raises(FitError, match="segment 5, case concave-1rad: mean lambda_T"):
+        identify(paper_cases[1:], n_boot=20)
+
+
+def test_fit_errors_name_segment_and_case(truth):
+    ds = synthetic_case(truth["lambda_N"], truth["lambda_T"], "straight", 1.0)
+    with pytest.raises(FitError, match="case straight-1rad: no samples after the transient window 5 s"):
+        identify([ds], transient_window=5.0)
+    pushed = ds.copy(deep=True)
+    pushed["force"].values[:, 2, :] *= -1.0  # segment 3 pushed forward by the fluid
+    with pytest.raises(FitError, match="segment 3, case straight-1rad: mean lambda_N"):
+        identify([pushed])
+
+
+def test_cases_of_different_arms_are_rejected(truth):
+    a = synthetic_case(truth["lambda_N"], truth["lambda_T"], "straight", 1.0)
+    b = synthetic_case(truth["lambda_N"], truth["lambda_T"], "concave", 1.0,
+                       params=ArmParameters(D=0.03), case="thick")
+    with pytest.raises(InputError, match="case thick: arm parameter D"):
+        identify([a, b])
+    with pytest.raises(InputError, match="repeat"):
+        identify([a, a])
+
+
+@pytest.mark.parametrize("kwargs, field", [({"transient_window": -1.0}, "transient window"),
+                                           ({"tangential_threshold": 1.5}, "tangential threshold"),
+                                           ({"n_boot": 3}, "n_boot")])
+def test_bad_options_are_rejected(truth, kwargs, field):
+    ds = synthetic_case(truth["lambda_N"], truth["lambda_T"], "straight", 1.0)
+    with pytest.raises(InputError, match=field):
+        identify([ds], **kwargs)
+
+
+def test_disagreement_between_the_estimators_is_reported(truth):
+    # Data that break law (1): a normal force growing with the angle at segment 6. The per-angle mean
+    # weights every angle alike, least squares weights by v^4 (equal here, v is constant) - so make
+    # the two cases differ in speed: the 2 rad/s case then dominates the least squares, and the
+    # per-angle average of the two cases falls outside the least-squares interval.
+    slow = synthetic_case(truth["lambda_N"], truth["lambda_T"], "straight", 1.0, noise=0.001, seed=1)
+    fast = synthetic_case(truth["lambda_N"], truth["lambda_T"], "straight", 2.0, noise=0.001, seed=2)
+    fast["force"].values[:, 5, :] *= 1.5  # segment 6 of the fast case: 50 % more force than law (1) gives
+    result = identify([slow, fast], n_boot=50)
+    flagged = [(d["segment"], d["coefficient"]) for d in result.disagreements]
+    assert (6, "lambda_N_norm") in flagged
+    assert all(segment == 6 for segment, _ in flagged if _ == "lambda_N_norm")
+    assert result.table.method["disagreements"] == result.disagreements
+
+
+
+def test_block_bootstrap_keeps_case_sizes_and_the_standard_error_of_a_mean():
+    # Reference: the standard error sigma / sqrt(m) of the mean of iid samples. Circular blocks of
+    # m^(1/3) bias the variance low by about block / m (3 % here); averaged over 200 data sets the
+    # bootstrap standard error must land within 6 % of the analytic one.
+    from dragfit.identify import block_bootstrap_weights
+
+    rng = np.random.default_rng(0)
+    W = block_bootstrap_weights([300, 50], 40, rng)
+    np.testing.assert_array_equal(W[:, :300].sum(axis=1), 300)
+    np.testing.assert_array_equal(W[:, 300:].sum(axis=1), 50)
+    ratios = []
+    for _ in range(200):
+        y = rng.standard_normal(300)
+        ratios.append(np.std(block_bootstrap_weights([300], 200, rng) @ y / 300) * np.sqrt(300))
+    assert np.mean(ratios) == pytest.approx(1.0, abs=0.06)
