@@ -154,3 +154,15 @@ class Undulation:
     def describe(self) -> dict:
         return {**self._sculling.describe(), "gait": "undulation", "B_rad": self.B, "k": self.k,
                 "chi_rad": self.chi, "direction": self.direction}
+
+
+#: The paper's parameter sets (MODEL.md section 7), SI.
+FIG9 = Sculling(math.radians(20), math.radians(30), math.radians(40))
+FIG12 = Undulation(math.radians(5), math.radians(20), math.radians(40), math.radians(10), 0.8, math.radians(20))
+#: Fig. 10 grid: A 5..25 step 5, psi 10..30 step 5, omega 40..75 step 5 (200 runs). [rad], [rad/s]
+FIG10_GRID = {"amplitude": np.radians(np.arange(5, 26, 5.0)), "offset": np.radians(np.arange(10, 31, 5.0)),
+              "omega": np.radians(np.arange(40, 76, 5.0))}
+#: Fig. 11: A = 5 deg, psi = 20 deg, omega = 40 deg/s, chi = 20 deg; k 0..2, B 5..20 deg.
+FIG11_GRID = {"amplitude": np.radians([5.0]), "offset": np.radians([20.0]), "omega": np.radians([40.0]),
+              "B": np.radians(np.arange(5, 21, 5.0)), "k": np.round(np.arange(0, 2.01, 0.2), 10),
+              "chi": np.radians([20.0])}
