@@ -147,17 +147,22 @@ def test_bad_options_are_rejected(truth, kwargs, field):
 
 
 def test_disagreement_between_the_estimators_is_reported(truth):
-    # Data that break law (1): a normal force growing with the angle at segment 6. The per-angle mean
-    # weights every angle alike, least squares weights by v^4 (equal here, v is constant) - so make
-    # the two cases differ in speed: the 2 rad/s case then dominates the least squares, and the
-    # per-angle average of the two cases falls outside the least-squares interval.
-    slow = synthetic_case(truth["lambda_N"], truth["lambda_T"], "straight", 1.0, noise=0.001, seed=1)
-    fast = synthetic_case(truth["lambda_N"], truth["lambda_T"], "straight", 2.0, noise=0.001, seed=2)
+    # Data that break law (1) at segment 6: the 2 rad/s case has 50 % more force there than the
+    # 1 rad/s case. The per-angle method averages the two cases alike (1.25 x), least squares weights
+    # by v^4, so the fast case dominates it (16:1, about 1.47 x): the per-angle value falls outside
+    # the least-squares interval at segment 6 and nowhere else (the rest follows the law exactly).
+    slow = synthetic_case(truth["lambda_N"], truth["lambda_T"], "straight", 1.0)
+    fast = synthetic_case(truth["lambda_N"], truth["lambda_T"], "straight", 2.0)
     fast["force"].values[:, 5, :] *= 1.5  # segment 6 of the fast case: 50 % more force than law (1) gives
     result = identify([slow, fast], n_boot=50)
-    flagged = [(d["segment"], d["coefficient"]) for d in result.disagreements]
-    assert (6, "lambda_N_norm") in flagged
-    assert all(segment == 6 for segment, _ in flagged if _ == "lambda_N_norm")
+    assert [(d["segment"], d["coefficient"]) for d in result.disagreements] == [(6, "lambda_N_norm")]
+    # weights m v^4 (m samples after the window): (m_s + 16 m_f 1.5) / (m_s + 16 m_f) of the truth,
+    # exact up to rounding
+    m_s, m_f = (c["samples_used"] for c in result.table.method["cases"])
+    assert result.disagreements[0]["least_squares"] == pytest.approx(
+        (m_s + 16 * m_f * 1.5) / (m_s + 16 * m_f) * truth["lambda_N"][5] / result.table.c[5], rel=1e-9)
+    assert result.disagreements[0]["per_angle"] == pytest.approx(1.25 * truth["lambda_N"][5] / result.table.c[5],
+                                                                 rel=1e-9)
     assert result.table.method["disagreements"] == result.disagreements
 
 
