@@ -109,3 +109,23 @@ def test_smoke_case_ingests_from_its_manifest(smoke_case, tmp_path):
         expected = -raw[:, 1] * np.sin(theta) + raw[:, 2] * np.cos(theta)
         np.testing.assert_allclose(ds["time"].values, raw[:, 0], rtol=1e-12)
         np.testing.assert_allclose(arm_force[:, 6], expected, rtol=1e-9, atol=1e-12)  # float64 round-off
+
+
+@pytest.mark.openfoam
+def test_mrf_variant_agrees_with_the_moving_mesh(smoke_case, tmp_path):
+    # second method: the MRF case (static mesh, rotating frame) on the same mesh settings gives the
+    # same drag as the moving mesh within 20 % (OPENFOAM.md measured 1-12 % on the 114k mesh; the
+    # smoke mesh and the 8 deg start-up, where the frames' far fields differ most, widen that)
+    case = tmp_path / "straight-smoke-mrf"
+    assert main(["cfd", "setup", "straight", "--omega", str(OMEGA), "--out", str(case), "--resolution", "smoke",
+                 "--sweep", "8", "--set", "n_sucker_pairs=0", "--mrf"]) == 0
+    assert main(["cfd", "run", str(case), "--np", "1"]) == 0
+    assert "creating MRF zone: MRF1" in (case / "log.pimpleFoam").read_text()
+    for i in range(2, 11):
+        moving = read_force_dat(smoke_case / "postProcessing" / f"forces_seg{i:02d}" / "0" / "force.dat")
+        mrf = read_force_dat(case / "postProcessing" / f"forces_seg{i:02d}" / "0" / "force.dat")
+        theta = OMEGA * moving[:, 0]
+        f_moving = -moving[:, 1] * np.sin(theta) + moving[:, 2] * np.cos(theta)
+        f_mrf = mrf[:, 2]  # MRF: already the arm frame, the normal is +y
+        late_moving, late_mrf = moving[:, 0] > 0.5 * moving[-1, 0], mrf[:, 0] > 0.5 * mrf[-1, 0]
+        assert f_mrf[late_mrf].mean() == pytest.approx(f_moving[late_moving].mean(), rel=0.2), f"segment {i}"
