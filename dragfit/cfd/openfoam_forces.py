@@ -120,11 +120,14 @@ def read_file(path) -> tuple[np.ndarray, np.ndarray, list[tuple[str, str, str]],
     return time, values[:, 1:], columns, layout
 
 
-def _start_of(path: Path) -> tuple[float, float]:
+def _start_of(path: Path, strict: bool = True) -> tuple[float, float]:
     """Return the order key of a file: (start-time folder, ``_<t>`` suffix or the folder time)."""
     try:
         folder = float(path.parent.name)
     except ValueError:
+        if strict:
+            raise FormatError(f"{path}: folder {path.parent.name!r} is not a start time; expected "
+                              "postProcessing/<object>/<startTime>/ to order the restarts") from None
         folder = 0.0
     match = _FILE.match(path.name)
     start = float(match["start"]) if match and match["start"] else folder
@@ -166,7 +169,7 @@ def read_object(name: str, files: list[Path], *, cumulative_bins: bool = False) 
     time_ref, layouts = None, set()
     for stem, paths in sorted(by_stem.items()):
         runs, cols = [], None
-        for path in sorted(paths, key=_start_of):
+        for path in sorted(paths, key=lambda p: _start_of(p, strict=len(paths) > 1)):
             t, v, c, layout = read_file(path)
             if cols is not None and c != cols:
                 raise FormatError(f"{path}: columns differ from those of {paths[0]}; expected every restart of "
@@ -218,7 +221,7 @@ def _vec(arr: np.ndarray, fmt) -> list[str]:
 
 
 def write(path, time, forces_by_zone: dict, *, pressure_by_zone: dict | None = None,
-          moments_by_zone: dict | None = None, layout: str = "v1912", start_time: str = "0",
+          moments_by_zone: dict | None = None, layout: str = "v1912", start_time: str | float = "0",
           object_name: str = "forces_{zone}", cofr=(0.0, 0.0, 0.0), number_format=repr) -> list[Path]:
     """Write one ``forces`` function object per zone under ``path/postProcessing``; return the files.
 
@@ -231,7 +234,7 @@ def write(path, time, forces_by_zone: dict, *, pressure_by_zone: dict | None = N
     moments_by_zone : {zone: (n_time, 3) float}, optional
         Total moment about ``cofr`` [N m] (default zero), written as pressure.
     layout : ``v1912`` (ESI v1612-v2112, parenthesised), ``v2206`` (ESI flat) or ``foundation`` (forces.dat).
-    start_time : the ``<startTime>`` folder name (a restart: write again with a later one).
+    start_time : the ``<startTime>`` folder name, or a time [s] (a restart: write again with a later one).
     """
     time = np.asarray(time, dtype=float)
     written = []
@@ -240,7 +243,8 @@ def write(path, time, forces_by_zone: dict, *, pressure_by_zone: dict | None = N
         pressure = np.asarray((pressure_by_zone or {}).get(zone, total), dtype=float).reshape(len(time), 3)
         moment = np.asarray((moments_by_zone or {}).get(zone, np.zeros((len(time), 3))), dtype=float)
         moment = moment.reshape(len(time), 3)
-        folder = Path(path) / "postProcessing" / object_name.format(zone=zone) / start_time
+        start = start_time if isinstance(start_time, str) else repr(float(start_time))
+        folder = Path(path) / "postProcessing" / object_name.format(zone=zone) / start
         folder.mkdir(parents=True, exist_ok=True)
         groups = {"Force": (total, pressure, total - pressure), "Moment": (moment, moment, moment - moment)}
         if layout == "foundation":
