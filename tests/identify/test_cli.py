@@ -1,0 +1,89 @@
+"""``dragfit identify`` end to end (CLI.md): files in, the coefficient table and Figs. 5-8 out.
+
+Reference: the known table behind the synthetic cases (conftest.py), and CLI.md's error contract
+(exit 2, one line, no output file).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+
+import numpy as np
+import pytest
+
+from dragfit.atomic import sha256_file
+from dragfit.cfd import write_forces
+from dragfit.cli import main
+from dragfit.coefficients import read_csv, read_netcdf, read_table
+
+
+@pytest.fixture(scope="module")
+def forces_files(paper_cases, tmp_path_factory):
+    folder = tmp_path_factory.mktemp("forces")
+    return [str(write_forces(ds, folder / f"{ds.attrs['case']}.nc")) for ds in paper_cases]
+
+
+@pytest.fixture(scope="module")
+def cli_run(forces_files, tmp_path_factory):
+    """One full ``dragfit identify`` run: exit code, stdout, stderr and the output folder."""
+    folder = tmp_path_factory.mktemp("identify")
+    stdout, stderr = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
+        code = main(["identify", *forces_files, "--out", str(folder / "coefficients.json"),
+                     "--csv", str(folder / "t.csv"), "--netcdf", str(folder / "t.nc"),
+                     "--plots", str(folder / "plots"), "--json"])
+    return code, stdout.getvalue(), stderr.getvalue(), folder
+
+
+def test_identify_writes_table_and_exports(cli_run, forces_files, truth):
+    code, stdout, stderr, folder = cli_run
+    assert code == 0, stderr
+    out = folder / "coefficients.json"
+    summary = json.loads(stdout)  # exactly one JSON object on stdout (CLI.md)
+    assert summary["coefficients"] == str(out) and len(summary["segments"]) == 10
+    table = read_table(out)
+    # the known table back to 1e-6 (rounding only, as in test_identify)
+    np.testing.assert_allclose(table.lambda_N, truth["lambda_N"], rtol=1e-6)
+    np.testing.assert_allclose(table.lambda_T, truth["lambda_T"], rtol=1e-6)
+    assert read_csv(folder / "t.csv").to_dict() == table.to_dict()
+    assert read_netcdf(folder / "t.nc").to_dict() == table.to_dict()
+    inputs = table.provenance["inputs"]
+    assert [i["sha256"] for i in inputs] == [sha256_file(p) for p in forces_files]
+    assert {i["case"] for i in inputs} == {"straight-1rad", "concave-1rad", "convex-1rad", "convex-2rad"}
+    assert table.method["transient_window_s"] == 0.2
+    assert "r = 2.5" in stderr  # the measured ratio is reported on stderr
+
+
+def test_figures_are_print_resolution_pngs(cli_run):
+    from PIL import Image
+
+    plots = cli_run[3] / "plots"
+    names = sorted(p.name for p in plots.iterdir())
+    # Figs. 5 and 6 per case, 7 and 8 once
+    assert len(names) == 10 and "fig7_lambda_N_norm.png" in names and "fig8_lambda_T_norm.png" in names
+    assert "fig5_forces_straight-1rad.png" in names and "fig6_lambda_N_convex-2rad.png" in names
+    for name in names:
+        with Image.open(plots / name) as image:
+            assert image.format == "PNG"
+            # PNG stores pixels per metre: 300 dpi comes back as 299.9994
+            assert image.info["dpi"] == pytest.approx((300, 300), abs=0.01)
+            assert min(image.size) >= 1000  # 300 dpi on a figure several inches wide
+
+
+@pytest.mark.parametrize("extra, message", [(["--transient-window", "abc"], "--transient-window"),
+                                            (["--transient-window", "9"], "no samples after the transient window")])
+def test_bad_input_exits_2_with_one_line_and_no_output(forces_files, tmp_path, capsys, extra, message):
+    out = tmp_path / "c.json"
+    assert main(["identify", *forces_files, "--out", str(out), *extra]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("dragfit: error: ") and message in err and err.count("\n") == 1
+    assert not out.exists()
+
+
+def test_missing_forces_file_exits_2(tmp_path, capsys):
+    out = tmp_path / "c.json"
+    assert main(["identify", str(tmp_path / "absent.nc"), "--out", str(out)]) == 2
+    assert "absent.nc" in capsys.readouterr().err
+    assert not out.exists()
