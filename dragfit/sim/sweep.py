@@ -1,0 +1,254 @@
+"""Sweeps over grids of gait parameters: vectorised batches, a local process pool or a Dask
+cluster, results as an xarray Dataset with one dimension per gait parameter.
+
+Grid values are SI (rad, rad/s); :func:`parse_values` reads the command line's degree lists.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import sys
+from dataclasses import dataclass
+
+import numpy as np
+
+from dragfit.errors import InputError
+from dragfit.sim.gaits import Sculling, Undulation
+from dragfit.sim.swim import DEFAULT_ATOL, DEFAULT_MAX_CYCLES, DEFAULT_RTOL, DEFAULT_STEPS, steady_state_batch
+
+#: Parameters of each gait, in dimension order, with units (SI) for the Dataset.
+GAIT_PARAMETERS = {"sculling": ("amplitude", "offset", "omega"),
+                   "undulation": ("amplitude", "offset", "omega", "B", "k", "chi")}
+UNITS = {"amplitude": "rad", "offset": "rad", "omega": "rad/s", "B": "rad", "k": "1", "chi": "rad"}
+RESULTS = {"V": "m/s", "V_over_L": "1/s", "cycles": "1", "converged": "1",
+           "mean_axial_force": "N", "mean_lateral_force": "N", "mean_yaw_moment": "N m"}
+
+
+def parse_values(text: str, field: str) -> np.ndarray:
+    """Return the numbers of ``text``: comma-separated values or START:STOP:STEP (inclusive).
+
+    Units are whatever the caller's are (the CLI passes degrees and converts). Raises
+    InputError naming ``field`` on anything else.
+    """
+    text = str(text).strip()
+    if not text:
+        raise InputError(f"{field}: expected a comma-separated list or START:STOP:STEP, got an empty value")
+    if ":" in text:
+        parts = text.split(":")
+        if len(parts) != 3:
+            raise InputError(f"{field}: expected START:STOP:STEP, got {text!r}")
+        start, stop, step = (_number(p, field, text) for p in parts)
+        if step <= 0 or stop < start:
+            raise InputError(f"{field}: expected STEP > 0 and STOP >= START in {text!r}")
+        count = int(math.floor((stop - start) / step + 1e-9)) + 1
+        if count > 100000:
+            raise InputError(f"{field}: {text!r} gives {count} values; expected at most 100000")
+        return start + step * np.arange(count)
+    values = np.array([_number(p, field, text) for p in text.split(",")])
+    if len(np.unique(values)) != len(values):
+        raise InputError(f"{field}: repeated values in {text!r}")
+    return values
+
+
+def _number(part, field, text):
+    try:
+        value = float(part)
+    except ValueError:
+        raise InputError(f"{field}: expected numbers in {text!r}, got {part.strip()!r}") from None
+    if not math.isfinite(value):
+        raise InputError(f"{field}: expected finite numbers in {text!r}, got {part.strip()!r}")
+    return value
+
+
+def make_gait(kind: str, values: dict, direction: str = "tip", n_joints: int = 10):
+    """Return the gait ``kind`` ("sculling" or "undulation") for one point of the grid (SI)."""
+    if kind == "sculling":
+        return Sculling(values["amplitude"], values["offset"], values["omega"], n_joints)
+    if kind == "undulation":
+        return Undulation(values["amplitude"], values["offset"], values["omega"], values["B"], values["k"],
+                          values.get("chi", 0.0), direction, n_joints)
+    raise InputError(f"gait: expected one of {', '.join(GAIT_PARAMETERS)}, got {kind!r}")
+
+
+@dataclass(frozen=True)
+class SweepJob:
+    """One chunk of a sweep, picklable for a process pool or a Dask worker."""
+
+    kind: str
+    points: tuple                # tuple of dicts of SI values
+    direction: str
+    params: object
+    coefficients: object          # a table (picklable) or a name
+    tethered: bool
+    steps_per_cycle: int
+    rtol: float
+    atol: float
+    max_cycles: int
+    threads: int = 0              # numba threads in a worker (0: leave as is)
+
+
+def run_job(job: SweepJob) -> dict:
+    """Return the steady states of one chunk (dict of (n,) arrays, as steady_state_batch)."""
+    from dragfit.sim import _kernel
+
+    gaits = [make_gait(job.kind, p, job.direction, job.params.n_segments) for p in job.points]
+    before = _kernel.numba.get_num_threads() if (job.threads and _kernel.numba is not None) else None
+    if before is not None:
+        _kernel.numba.set_num_threads(job.threads)     # one thread per worker: the pool is the parallelism
+    try:
+        return steady_state_batch(gaits, job.params, job.coefficients, tethered=job.tethered,
+                                  steps_per_cycle=job.steps_per_cycle, rtol=job.rtol, atol=job.atol,
+                                  max_cycles=job.max_cycles)
+    finally:
+        if before is not None:
+            _kernel.numba.set_num_threads(before)
+
+
+def run_sweep(grid: dict, gait: str = "sculling", params=None, coefficients="bundled", *, tethered: bool = False,
+              direction: str = "tip", steps_per_cycle: int = DEFAULT_STEPS, rtol: float = DEFAULT_RTOL,
+              atol: float = DEFAULT_ATOL, max_cycles: int = DEFAULT_MAX_CYCLES, workers: int = 1,
+              scheduler: str | None = None, chunk: int = 50, progress=None):
+    """Return the sweep over every combination of ``grid`` as an xarray Dataset.
+
+    grid : dict name -> (k,) float
+        Values of the gait's parameters (GAIT_PARAMETERS[gait]) in SI; chi defaults to [0] for
+        undulation; every parameter becomes a dimension (of length 1 when not swept).
+    workers : int
+        Processes of a local pool (1: in this process, numba threads over runs).
+    scheduler : str or None
+        Address of a Dask distributed scheduler; the chunks run there (needs dask[distributed]).
+    progress : callable(done, total) or None
+        Called as chunks complete (the CLI prints to stderr).
+    """
+    from dragfit.sim.model import SwimmerParameters
+    from dragfit.sim.swim import resolve_fluid
+
+    params = params or SwimmerParameters()
+    names = GAIT_PARAMETERS.get(gait)
+    if names is None:
+        raise InputError(f"gait: expected one of {', '.join(GAIT_PARAMETERS)}, got {gait!r}")
+    grid = {k: np.atleast_1d(np.asarray(v, dtype=float)) for k, v in grid.items()}
+    if gait == "undulation":
+        grid.setdefault("chi", np.zeros(1))
+    unknown = sorted(set(grid) - set(names))
+    if unknown:
+        raise InputError(f"{', '.join(unknown)}: not a parameter of the {gait} gait ({', '.join(names)})")
+    missing = [n for n in names if n not in grid]
+    if missing:
+        raise InputError(f"{', '.join(missing)}: needed by the {gait} gait")
+    if int(workers) != workers or workers < 1:
+        raise InputError(f"workers: expected a whole number >= 1, got {workers!r}")
+    table = _table(params, coefficients)
+    resolve_fluid(params, table)                         # fail early on a mismatched table
+    points = [dict(zip(names, combo)) for combo in itertools.product(*(grid[n] for n in names))]
+    for p in points[:1] + points[-1:]:
+        make_gait(gait, p, direction)                    # validate (e.g. A > 0) before any work
+    jobs = [SweepJob(gait, tuple(points[i:i + chunk]), direction, params, table, tethered, steps_per_cycle,
+                     rtol, atol, max_cycles, threads=1 if (workers > 1 or scheduler) else 0)
+            for i in range(0, len(points), chunk)]
+    results = _execute(jobs, workers, scheduler, progress, len(points))
+    merged = {k: np.concatenate([r[k] for r in results]) for k in results[0]}
+    return _dataset(grid, names, merged, gait, direction, tethered, params, table, steps_per_cycle, rtol, atol)
+
+
+def _table(params, coefficients):
+    if isinstance(coefficients, str) or hasattr(coefficients, "__fspath__"):
+        from dragfit.coefficients import load_table
+
+        return load_table(coefficients)
+    return coefficients
+
+
+def _execute(jobs, workers, scheduler, progress, total):
+    done = 0
+    results = [None] * len(jobs)
+
+    def report(i, res):
+        nonlocal done
+        results[i] = res
+        done += len(jobs[i].points)
+        if progress is not None:
+            progress(done, total)
+
+    if scheduler:
+        try:
+            from dask.distributed import Client, as_completed
+        except ImportError:
+            raise InputError("--scheduler: needs dask[distributed] (pip install 'dragfit[dask]')") from None
+        try:
+            client = Client(scheduler, timeout=30)
+        except (OSError, TimeoutError) as exc:
+            raise InputError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
+        try:
+            futures = client.map(run_job, jobs, pure=False)
+            index = {f.key: i for i, f in enumerate(futures)}
+            for future in as_completed(futures):
+                report(index[future.key], future.result())
+        finally:
+            client.close()
+    elif workers > 1:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor, as_completed as done_order
+
+        # spawn, not fork: numba's OpenMP threads in this process make fork unsafe
+        with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+            futures = {pool.submit(run_job, job): i for i, job in enumerate(jobs)}
+            for future in done_order(futures):
+                report(futures[future], future.result())
+    else:
+        for i, job in enumerate(jobs):
+            report(i, run_job(job))
+    return results
+
+
+def _dataset(grid, names, merged, gait, direction, tethered, params, table, steps, rtol, atol):
+    import xarray as xr
+
+    shape = tuple(len(grid[n]) for n in names)
+    keys = [k for k in RESULTS if k in merged and (tethered or not k.startswith("mean_"))]
+    if tethered:
+        keys = [k for k in keys if k.startswith("mean_")]
+    data = {}
+    for k in keys:
+        values = merged[k].reshape(shape)
+        if values.dtype == bool:
+            values = values.astype(np.int8)
+        data[k] = (names, values, {"units": RESULTS[k]})
+    coords = {n: (n, grid[n], {"units": UNITS[n]}) for n in names}
+    attrs = {"schema": "dragfit.sweep/1", "gait": gait, "tethered": int(tethered), "L_m": params.L,
+             "steps_per_cycle": int(steps), "rtol": rtol, "atol_m_s": atol,
+             "coefficients": str(getattr(table, "name", "table"))}
+    if gait == "undulation":
+        attrs["direction"] = direction
+    return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def runs_list(ds) -> list[dict]:
+    """Return the sweep as a list of per-run dicts (parameters in SI and in degrees, results)."""
+    names = [d for d in ds.dims]
+    out = []
+    for idx in itertools.product(*(range(ds.sizes[n]) for n in names)):
+        sel = dict(zip(names, idx))
+        row = {}
+        for n in names:
+            value = float(ds[n].values[sel[n]])
+            row[n] = value
+            if ds[n].attrs.get("units") == "rad":
+                row[f"{n}_deg"] = math.degrees(value)
+            elif ds[n].attrs.get("units") == "rad/s":
+                row[f"{n}_deg_s"] = math.degrees(value)
+        for k in ds.data_vars:
+            v = ds[k].values[tuple(sel[n] for n in ds[k].dims)]
+            row[k] = bool(v) if k == "converged" else (int(v) if k == "cycles" else float(v))
+        out.append(row)
+    return out
+
+
+def write_sweep(ds, path) -> None:
+    """Write the sweep Dataset to NetCDF (h5netcdf), atomically."""
+    from dragfit.atomic import atomic_path
+
+    with atomic_path(path) as tmp:
+        ds.to_netcdf(tmp, engine="h5netcdf")
