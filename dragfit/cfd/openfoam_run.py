@@ -36,8 +36,8 @@ _COURANT = re.compile(r"^Courant Number mean: (\S+) max: (\S+)")
 _DELTA_T = re.compile(r"^deltaT = (\S+)")
 _CELLS = re.compile(r"^\s*cells:\s+(\d+)", re.M)
 _FAILED = re.compile(r"Failed (\d+) mesh checks")
-_NON_ORTHO = re.compile(r"Mesh non-orthogonality Max: (\S+)")
-_SKEW = re.compile(r"Max skewness = (\S+)")
+_NON_ORTHO = re.compile(r"Mesh non-orthogonality Max: ([-+0-9.eE]+)")
+_SKEW = re.compile(r"Max skewness = ([-+0-9.eE]+)")
 
 
 class SolverRunError(DragfitError, RuntimeError):

@@ -1,0 +1,98 @@
+"""The runner's control flow with stand-in tools on PATH: checkMesh verdicts, tool failures, progress."""
+
+from __future__ import annotations
+
+import pytest
+
+from dragfit.cfd import openfoam_case as oc
+from dragfit.cfd.openfoam_run import SolverProgress, SolverRunError, parse_check_mesh, run_case
+from dragfit.cli import main
+from dragfit.geometry import ArmParameters
+
+CHECK_OK = """    cells:            31000
+    Mesh non-orthogonality Max: 49.585596 average: 11.656984
+    Max skewness = 3.6281056 OK.
+
+Mesh OK.
+"""
+CHECK_FAILED = """    cells:            125169
+    Mesh non-orthogonality Max: 64.491702 average: 10.310418
+ ***Max skewness = 4.2325922, 1 highly skew faces detected which may impair the quality of the results
+
+Failed 1 mesh checks.
+"""
+
+
+def fake_tools(folder, check_text: str, fail: str | None = None):
+    """Write stand-ins for the OpenFOAM tools: each prints a line; checkMesh prints ``check_text``."""
+    for name in ("blockMesh", "surfaceFeatureExtract", "snappyHexMesh", "checkMesh", "topoSet",
+                 "decomposePar", "pimpleFoam", "mpirun"):
+        body = f"echo {name} ran\n"
+        if name == "checkMesh":
+            body = f"cat <<'EOF'\n{check_text}EOF\n"
+        if name == fail:
+            body = "echo '--> FOAM FATAL ERROR:'; echo 'cannot open file'; exit 1\n"
+        path = folder / name
+        path.write_text("#!/bin/sh\n" + body)
+        path.chmod(0o755)
+
+
+@pytest.fixture
+def case(tmp_path):
+    spec = oc.make_spec("straight", 1.0, params=ArmParameters(n_sucker_pairs=0), resolution="smoke")
+    return oc.write_case(spec, tmp_path / "case")
+
+
+def test_parse_check_mesh_reads_the_verdict():
+    # the two texts are checkMesh v1912 output from this project's smoke and first coarse meshes
+    assert parse_check_mesh(CHECK_OK) == {"cells": 31000, "ok": True, "failed_checks": 0,
+                                          "max_non_orthogonality": 49.585596, "max_skewness": 3.6281056}
+    failed = parse_check_mesh(CHECK_FAILED)
+    assert (failed["ok"], failed["failed_checks"], failed["cells"]) == (False, 1, 125169)
+
+
+def test_failed_mesh_check_stops_the_run(case, tmp_path, monkeypatch, capsys):
+    bin_dir = tmp_path / "bin"
+    bin_dir.mkdir()
+    fake_tools(bin_dir, CHECK_FAILED)
+    monkeypatch.setenv("PATH", f"{bin_dir}:/usr/bin:/bin")
+    with pytest.raises(SolverRunError, match=r"checkMesh: the mesh failed 1 mesh checks \(125169 cells\)"):
+        run_case(case)
+    assert (case / "log.checkMesh").read_text() == CHECK_FAILED  # the log is kept
+    assert not (case / "log.pimpleFoam").exists()  # the solver never started
+    assert main(["cfd", "run", str(case)]) == 2
+    err = capsys.readouterr().err
+    assert "dragfit: error: checkMesh: the mesh failed 1 mesh checks" in err
+
+
+def test_failed_tool_names_its_log_and_fatal_message(case, tmp_path, monkeypatch):
+    bin_dir = tmp_path / "bin"
+    bin_dir.mkdir()
+    fake_tools(bin_dir, CHECK_OK, fail="snappyHexMesh")
+    monkeypatch.setenv("PATH", f"{bin_dir}:/usr/bin:/bin")
+    with pytest.raises(SolverRunError, match=r"snappyHexMesh failed \(exit 1\): --> FOAM FATAL ERROR: cannot open "
+                                             r"file .*log\.snappyHexMesh"):
+        run_case(case)
+
+
+def test_parallel_run_goes_through_decomposePar_and_mpirun(case, tmp_path, monkeypatch):
+    bin_dir = tmp_path / "bin"
+    bin_dir.mkdir()
+    fake_tools(bin_dir, CHECK_OK)
+    monkeypatch.setenv("PATH", f"{bin_dir}:/usr/bin:/bin")
+    summary = run_case(case, n_ranks=3)
+    assert (case / "log.decomposePar").read_text() == "decomposePar ran\n"
+    assert (case / "log.pimpleFoam").read_text() == "mpirun ran\n"
+    assert summary["cells"] == 31000 and summary["n_ranks"] == 3 and summary["steps"] == 0
+    assert "numberOfSubdomains 3;" in " ".join((case / "system/decomposeParDict").read_text().split())
+    assert (case / "0" / "U").read_text() == (case / "0.orig" / "U").read_text()
+
+
+def test_progress_reports_time_step_and_courant():
+    lines = []
+    progress = SolverProgress(end_time=1.0, report=lines.append, interval=0.0)
+    for line in ["Courant Number mean: 0.01 max: 0.5", "deltaT = 0.002", "Time = 0.002", "",
+                 "Courant Number mean: 0.02 max: 0.9", "deltaT = 0.004", "Time = 0.006"]:
+        progress.feed(line)
+    assert progress.steps == 2 and progress.time == 0.006 and progress.courant_max == 0.9
+    assert lines[-1] == "pimpleFoam: t = 0.006 s of 1 s (1%), step 2, Courant max 0.9, deltaT 0.004 s"
