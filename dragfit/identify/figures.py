@@ -42,8 +42,12 @@ def _label(result) -> str:
     return f"{result.case} ({result.configuration}, {result.omega:g} rad/s)"
 
 
-def figure5(result, path) -> Path:
-    """Write Fig. 5 for one case: F_N and F_T of every segment against the rotation angle."""
+def figure5(result, path, window: float | None = None) -> Path:
+    """Write Fig. 5 for one case: F_N and F_T of every segment against the rotation angle.
+
+    window : float, optional
+        Transient window [s]; the angles it covers are shaded as left out.
+    """
     from matplotlib import colormaps
 
     kin = result.kinematics
@@ -61,12 +65,17 @@ def figure5(result, path) -> Path:
     axes[0].legend(fontsize=7, ncol=2, loc="best")
     for ax in axes:
         ax.grid(alpha=0.3)
+        if window:
+            ax.axvspan(angle[0], np.degrees(window * abs(result.omega)), color="grey", alpha=0.2,
+                       label="transient window (left out)")
+    if window:
+        axes[1].legend(fontsize=7, loc="best")
     return _save(fig, Path(path))
 
 
 def figure6(result, path) -> Path:
     """Write Fig. 6 for one case: lambda_N per segment and angle, and its mean over angles."""
-    lam = result.lambda_N
+    lam = result.lambda_N.transpose("time", "segment")
     angle = np.degrees(lam["theta"].values - result.kinematics["theta"].values[0]
                        + result.kinematics["time"].values[0] * result.omega)
     fig = _figure()
@@ -141,7 +150,8 @@ def write_figures(ident, folder) -> list[Path]:
     folder.mkdir(parents=True, exist_ok=True)
     written = []
     for result in ident.cases:
-        written.append(figure5(result, folder / f"fig5_forces_{_slug(result.case)}.png"))
+        written.append(figure5(result, folder / f"fig5_forces_{_slug(result.case)}.png",
+                               ident.table.method.get("transient_window_s")))
         written.append(figure6(result, folder / f"fig6_lambda_N_{_slug(result.case)}.png"))
     written.append(figure7(ident, folder / "fig7_lambda_N_norm.png"))
     written.append(figure8(ident, folder / "fig8_lambda_T_norm.png"))

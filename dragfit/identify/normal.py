@@ -46,7 +46,7 @@ def lambda_N_per_angle(kin: xr.Dataset, window: float) -> xr.DataArray:
     _check_velocity(kin, "v_N", kin["segment"].values)
     part = after_window(kin, window)
     v_N = part["v_N"]
-    lam = -np.sign(v_N) * part["F_N"] / v_N ** 2
+    lam = (-np.sign(v_N) * part["F_N"] / v_N ** 2).transpose("time", "segment")
     lam.attrs = {"units": "kg/m", "long_name": "normal drag coefficient per angle"}
     return lam.assign_coords(theta=part["theta"])
 

@@ -43,7 +43,7 @@ def coupling_per_angle(kin: xr.Dataset, window: float) -> xr.DataArray:
     """Return kappa / c : (time, segment) float, F_T / (c v_N^2) of a straight case per angle. [kg/m]"""
     _check_velocity(kin, "v_N", kin["segment"].values)
     part = after_window(kin, window)
-    out = part["F_T"] / (part["c"] * part["v_N"] ** 2)
+    out = (part["F_T"] / (part["c"] * part["v_N"] ** 2)).transpose("time", "segment")
     out.attrs = {"units": "kg/m", "long_name": "normalised tangential force per normal velocity squared"}
     return out.assign_coords(theta=part["theta"])
 
@@ -62,7 +62,7 @@ def lambda_T_per_angle(kin: xr.Dataset, kappa_norm, window: float, threshold: fl
     kappa = xr.DataArray(np.asarray(kappa_norm, dtype=float), dims="segment",
                          coords={"segment": kin["segment"].values}).sel(segment=segments)
     corrected = part["F_T"] - kappa * part["c"] * part["v_N"] ** 2
-    lam = -np.sign(part["v_T"]) * corrected / part["v_T"] ** 2
+    lam = (-np.sign(part["v_T"]) * corrected / part["v_T"] ** 2).transpose("time", "segment")
     lam.attrs = {"units": "kg/m", "long_name": "tangential drag coefficient per angle"}
     return lam.assign_coords(theta=part["theta"])
 

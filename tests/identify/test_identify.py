@@ -182,3 +182,18 @@ def test_block_bootstrap_keeps_case_sizes_and_the_standard_error_of_a_mean():
         y = rng.standard_normal(300)
         ratios.append(np.std(block_bootstrap_weights([300], 200, rng) @ y / 300) * np.sqrt(300))
     assert np.mean(ratios) == pytest.approx(1.0, abs=0.06)
+
+
+def test_per_angle_coefficients_follow_the_forces_sample_by_sample(truth):
+    # Fig. 6 plots lambda_N(theta): each value must be -F_N / v_N^2 of the same time and segment.
+    # Reference: the kinematics' own F_N and v_N, recombined by hand; a force ramping with time
+    # makes any mix-up of time and segment visible. Exact up to rounding.
+    ds = synthetic_case(truth["lambda_N"], truth["lambda_T"], "straight", 1.0)
+    ds["force"] = ds["force"] * (1.0 + ds["time"])
+    result = identify([ds], n_boot=10)
+    lam = result.cases[0].lambda_N
+    assert lam.dims == ("time", "segment")
+    kin = result.cases[0].kinematics.sel(time=lam["time"])
+    np.testing.assert_allclose(lam.values, -kin["F_N"].values / kin["v_N"].values[None, :] ** 2, rtol=1e-12)
+    np.testing.assert_allclose(lam.values, truth["lambda_N"][None, :] * (1.0 + lam["time"].values[:, None]),
+                               rtol=1e-9)
