@@ -70,6 +70,13 @@ def figure5(result, path, window: float | None = None) -> Path:
                        label="transient window (left out)")
     if window:
         axes[1].legend(fontsize=7, loc="best")
+        after = kin["time"].values >= window
+        if after.any():  # scale to the data used; the impulsive-start spike would flatten everything else
+            for ax, name in zip(axes, ("F_N", "F_T")):
+                values = kin[name].values[after]
+                low, high = min(values.min(), 0.0), max(values.max(), 0.0)
+                pad = 0.15 * (high - low or 1e-12)
+                ax.set_ylim(low - pad, high + pad)
     return _save(fig, Path(path))
 
 
