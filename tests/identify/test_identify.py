@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from dragfit.errors import FitError, InputError
 from dragfit.geometry import ArmParameters
@@ -197,3 +198,18 @@ def test_per_angle_coefficients_follow_the_forces_sample_by_sample(truth):
     np.testing.assert_allclose(lam.values, -kin["F_N"].values / kin["v_N"].values[None, :] ** 2, rtol=1e-12)
     np.testing.assert_allclose(lam.values, truth["lambda_N"][None, :] * (1.0 + lam["time"].values[:, None]),
                                rtol=1e-9)
+
+
+@settings(max_examples=15, deadline=None)
+@given(lam=st.lists(st.floats(0.005, 1.0), min_size=10, max_size=10), ratio=st.floats(1.5, 5.0),
+       coupling=st.floats(-0.2, 0.2), omega=st.sampled_from([-2.0, -0.7, 0.5, 1.0, 3.0]))
+def test_any_table_is_recovered_at_any_rotation_rate(lam, ratio, coupling, omega):
+    # Property: for every positive table, coupling and rotation sense and rate, exact data give the
+    # table back (rounding only, 1e-6) and r = lambda~_N / lambda~_T is measured as the true ratio.
+    lam_N = np.asarray(lam)
+    cases = [synthetic_case(lam_N, lam_N / ratio, cfg, omega, kappa=coupling * lam_N, time=np.linspace(0.0, 1.0, 41))
+             for cfg in ("straight", "concave", "convex")]
+    result = identify(cases, n_boot=10)
+    np.testing.assert_allclose(result.table.lambda_N, lam_N, rtol=1e-6)
+    np.testing.assert_allclose(result.table.lambda_T, lam_N / ratio, rtol=1e-6)
+    assert result.ratio == pytest.approx(ratio, rel=1e-6)
