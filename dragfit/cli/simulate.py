@@ -1,0 +1,129 @@
+"""``dragfit simulate``: run the planar two-arm swimmer to steady state (MODEL.md sections 5-6)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from dragfit.cli._common import emit_json, parse_float, progress
+from dragfit.errors import InputError
+
+COEFFICIENTS_HELP = ("coefficient table: a dragfit.coefficients/1 file (JSON, CSV or NetCDF) or a bundled name: "
+                     "'bundled' (identified from cfd_data/, the default) or 'strip' (the strip-theory estimate)")
+
+
+def add_run_options(p) -> None:
+    """Options shared by simulate and sweep: table, integration step and tolerances."""
+    from dragfit.sim.swim import DEFAULT_MAX_CYCLES, DEFAULT_RTOL, DEFAULT_STEPS
+
+    p.add_argument("--coefficients", default="bundled", metavar="FILE|NAME", help=COEFFICIENTS_HELP)
+    p.add_argument("--gait", choices=("sculling", "undulation"), default="sculling",
+                   help="sculling (eq. 3) or sculling with undulation (eq. 4); default sculling")
+    p.add_argument("--direction", choices=("tip", "base"), default="tip",
+                   help="undulation wave toward the tips (the paper's text, default) or the base (eq. 4 as printed)")
+    p.add_argument("--tethered", action="store_true",
+                   help="hold the body fixed and report the period-mean axial force [N] (positive forward)")
+    p.add_argument("--steps", type=int, default=DEFAULT_STEPS, metavar="N",
+                   help=f"RK4 steps per gait period, a multiple of 7 (default {DEFAULT_STEPS})")
+    p.add_argument("--rtol", default=str(DEFAULT_RTOL), metavar="TOL",
+                   help=f"steady state when |V_k - V_(k-1)| <= TOL |V_k| + 1e-9 m/s (default {DEFAULT_RTOL:g})")
+    p.add_argument("--max-cycles", type=int, default=DEFAULT_MAX_CYCLES, metavar="N",
+                   help=f"give up (converged: false) after N periods (default {DEFAULT_MAX_CYCLES})")
+    p.add_argument("--json", action="store_true", help="print one JSON object with the results on stdout")
+
+
+def register(sub) -> None:
+    p = sub.add_parser("simulate", help="run the planar two-arm swimmer to steady state",
+                       description="Run the planar two-arm swimmer (MODEL.md sections 5-6) from rest to steady "
+                                   "state, or tethered. Angles in deg, angular speeds in deg/s (the recovery "
+                                   "stroke's; the power stroke is 6x faster). Reports V (m/s), V/L (1/s), the "
+                                   "number of periods, and for --tethered the mean axial force (N).")
+    p.add_argument("--amplitude", required=True, metavar="DEG", help="sculling amplitude A [deg]")
+    p.add_argument("--offset", required=True, metavar="DEG", help="sculling offset psi [deg]")
+    p.add_argument("--omega", required=True, metavar="DEG_PER_S", help="recovery-stroke angular speed [deg/s]")
+    p.add_argument("--B", metavar="DEG", help="undulation amplitude [deg] (--gait undulation)")
+    p.add_argument("--k", metavar="WAVES", help="wavelengths along the arm (--gait undulation)")
+    p.add_argument("--chi", metavar="DEG", help="undulation phase [deg] (--gait undulation; default 0)")
+    add_run_options(p)
+    p.add_argument("--added-mass", action="store_true", help="add the segments' strip-theory added mass (off in the paper)")
+    p.add_argument("--out", metavar="RUN.nc", help="write the run (time series, cycle means) as NetCDF")
+    p.add_argument("--plots", metavar="DIR", help="write the run's figures (velocity, snapshots or force) as PNG")
+    p.set_defaults(func=run)
+
+
+def check_run_options(args) -> None:
+    """Raise InputError for run options the gaits cannot take (named as on the command line)."""
+    if args.steps < 7 or args.steps % 7:
+        raise InputError(f"--steps: expected a multiple of 7 (stroke reversals at T/7 on step boundaries), "
+                         f"got {args.steps}")
+    if args.max_cycles < 2:
+        raise InputError(f"--max-cycles: expected at least 2, got {args.max_cycles}")
+    if parse_float(args.rtol, "--rtol") < 0:
+        raise InputError(f"--rtol: expected a tolerance >= 0, got {args.rtol}")
+
+
+def positive(value: float, field: str, unit: str) -> float:
+    """Return ``value`` if positive, else raise InputError naming ``field`` (CLI units)."""
+    if value <= 0:
+        raise InputError(f"{field}: expected a positive value [{unit}], got {value:g}")
+    return value
+
+
+def gait_values(args) -> dict:
+    """Return the gait parameters of ``args`` in SI, checking which belong to the gait."""
+    check_run_options(args)
+    values = {"amplitude": math.radians(positive(parse_float(args.amplitude, "--amplitude"), "--amplitude", "deg")),
+              "offset": math.radians(parse_float(args.offset, "--offset")),
+              "omega": math.radians(positive(parse_float(args.omega, "--omega"), "--omega", "deg/s"))}
+    extra = {"B": args.B, "k": args.k, "chi": args.chi}
+    if args.gait == "sculling":
+        given = [f"--{k}" for k, v in extra.items() if v is not None]
+        if given:
+            raise InputError(f"{', '.join(given)}: only for --gait undulation")
+        return values
+    for k in ("B", "k"):
+        if extra[k] is None:
+            raise InputError(f"--gait undulation: needs --{k}")
+    values["B"] = math.radians(parse_float(args.B, "--B"))
+    values["k"] = parse_float(args.k, "--k")
+    values["chi"] = math.radians(parse_float(args.chi, "--chi")) if args.chi is not None else 0.0
+    return values
+
+
+def run(args) -> int:
+    from dragfit.coefficients import load_table
+    from dragfit.sim.sweep import make_gait
+    from dragfit.sim.swim import swim, tether
+
+    gait = make_gait(args.gait, gait_values(args), args.direction)
+    table = load_table(args.coefficients)
+    rtol = parse_float(args.rtol, "--rtol")
+    if args.tethered:
+        result = tether(gait, coefficients=table, added_mass=args.added_mass, steps_per_cycle=args.steps)
+        progress(f"dragfit simulate: tethered, mean axial force {result.mean_axial_force:.6g} N")
+    else:
+        result = swim(gait, coefficients=table, added_mass=args.added_mass, steps_per_cycle=args.steps,
+                      rtol=rtol, max_cycles=args.max_cycles)
+        progress(f"dragfit simulate: V/L = {result.V_over_L:.6g} 1/s after {result.cycles} periods"
+                 + ("" if result.converged else " (NOT converged)"))
+    summary = result.summary()
+    if args.out:
+        from dragfit.atomic import atomic_path
+
+        with atomic_path(args.out) as tmp:
+            result.to_xarray().to_netcdf(tmp, engine="h5netcdf")
+        summary["out"] = str(args.out)
+    if args.plots:
+        summary["plots"] = [str(p) for p in write_plots(result, Path(args.plots))]
+    if args.json:
+        emit_json(summary)
+    return 0
+
+
+def write_plots(result, directory: Path) -> list[Path]:
+    from dragfit.sim import figures
+
+    if result.tethered:
+        return [figures.plot_tethered_force(result, directory / "tethered_force.png")]
+    return [figures.plot_velocity(result, directory / "velocity.png"),
+            figures.plot_snapshots(result, directory / "snapshots.png")]

@@ -1,0 +1,96 @@
+"""``dragfit sweep``: run every combination of a grid of gait parameters to steady state."""
+
+from __future__ import annotations
+
+import math
+import sys
+
+from dragfit.cli._common import emit_json, parse_float, progress
+from dragfit.cli.simulate import add_run_options, check_run_options, positive
+from dragfit.errors import InputError
+
+LIST_HELP = "comma-separated values or START:STOP:STEP (inclusive)"
+
+
+def register(sub) -> None:
+    p = sub.add_parser("sweep", help="run a grid of gait parameters to steady state (NetCDF)",
+                       description="Run all combinations of the gait parameters (MODEL.md sections 5-6) and write "
+                                   "an xarray Dataset (one dimension per parameter, SI coordinates: rad, rad/s) "
+                                   f"as NetCDF. Each LIST is {LIST_HELP}, in deg (A, psi, B, chi) and deg/s (omega).")
+    p.add_argument("--amplitude", required=True, metavar="LIST", help="sculling amplitudes A [deg]")
+    p.add_argument("--offset", required=True, metavar="LIST", help="sculling offsets psi [deg]")
+    p.add_argument("--omega", required=True, metavar="LIST", help="recovery angular speeds [deg/s]")
+    p.add_argument("--B", metavar="LIST", help="undulation amplitudes [deg] (--gait undulation)")
+    p.add_argument("--k", metavar="LIST", help="wavelengths along the arm (--gait undulation)")
+    p.add_argument("--chi", metavar="LIST", help="undulation phases [deg] (--gait undulation; default 0)")
+    add_run_options(p)
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, default=1, metavar="N",
+                       help="local worker processes (default 1: this process, threads over runs)")
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="run on a Dask distributed cluster at ADDRESS (tcp://host:8786); needs dask[distributed]")
+    p.add_argument("--out", required=True, metavar="SWEEP.nc", help="output NetCDF file")
+    p.add_argument("--plots", metavar="DIR", help="write the figure that fits the grid (Fig. 10, 11, tethered force)")
+    p.set_defaults(func=run)
+
+
+def grid_values(args) -> dict:
+    """Return the grid of ``args`` in SI (rad, rad/s), checking which lists belong to the gait."""
+    from dragfit.sim.sweep import parse_values
+
+    check_run_options(args)
+    if args.workers < 1:
+        raise InputError(f"--workers: expected at least 1, got {args.workers}")
+    grid = {name: _radians(parse_values(getattr(args, name), f"--{name}"))
+            for name in ("amplitude", "offset", "omega")}
+    for name, unit in (("amplitude", "deg"), ("omega", "deg/s")):
+        for v in grid[name]:
+            positive(math.degrees(v), f"--{name}", unit)
+    extra = {"B": args.B, "k": args.k, "chi": args.chi}
+    if args.gait == "sculling":
+        given = [f"--{k}" for k, v in extra.items() if v is not None]
+        if given:
+            raise InputError(f"{', '.join(given)}: only for --gait undulation")
+        return grid
+    for k in ("B", "k"):
+        if extra[k] is None:
+            raise InputError(f"--gait undulation: needs --{k}")
+    grid["B"] = _radians(parse_values(args.B, "--B"))
+    grid["k"] = parse_values(args.k, "--k")
+    grid["chi"] = _radians(parse_values(args.chi, "--chi")) if args.chi is not None else [0.0]
+    return grid
+
+
+def _radians(values):
+    return [math.radians(v) for v in values]
+
+
+def run(args) -> int:
+    from dragfit.coefficients import load_table
+    from dragfit.sim.sweep import run_sweep, runs_list, write_sweep
+
+    grid = grid_values(args)
+    table = load_table(args.coefficients)
+    rtol = parse_float(args.rtol, "--rtol")
+    total = 1
+    for v in grid.values():
+        total *= len(v)
+    tty = sys.stderr.isatty()
+    progress(f"dragfit sweep: {total} runs" + (f" on {args.scheduler}" if args.scheduler else
+                                              f" with {args.workers} workers" if args.workers > 1 else ""))
+    report = (lambda done, n: progress(f"dragfit sweep: {done}/{n} runs")) if tty else None
+    ds = run_sweep(grid, args.gait, None, table, tethered=args.tethered, direction=args.direction,
+                   steps_per_cycle=args.steps, rtol=rtol, max_cycles=args.max_cycles, workers=args.workers,
+                   scheduler=args.scheduler, progress=report)
+    write_sweep(ds, args.out)
+    if "converged" in ds and not bool(ds["converged"].all()):
+        progress(f"dragfit sweep: {int((ds['converged'] == 0).sum())} runs did not converge in {args.max_cycles} periods")
+    out = {"out": str(args.out), "gait": args.gait, "tethered": args.tethered, "n_runs": total}
+    if args.plots:
+        from dragfit.sim.figures import plot_sweep
+
+        out["plots"] = [str(p) for p in plot_sweep(ds, args.plots)]
+    progress(f"dragfit sweep: wrote {args.out}")
+    if args.json:
+        emit_json({**out, "runs": runs_list(ds)})
+    return 0
