@@ -1,0 +1,46 @@
+"""``dragfit validate``: the drag model with a coefficient table against the CFD forces (CLI.md)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from dragfit.cli._common import emit_json, parse_float, progress
+
+
+def register(sub) -> None:
+    p = sub.add_parser("validate", help="compare the drag model's per-segment forces with the CFD forces",
+                       description="Predict each segment's F_N, F_T [N] with the drag law (1) and a coefficient "
+                                   "table, compare with the CFD forces case by case (uncentred R^2, NRMSE, bias, "
+                                   "whole-arm force and moment about the rotation axis), leave one case out, and "
+                                   "quantify the normal-to-tangential coupling the model cannot represent.")
+    p.add_argument("forces", nargs="+", metavar="FORCES.nc", help="forces datasets written by 'dragfit ingest'")
+    p.add_argument("--coefficients", required=True, metavar="FILE|NAME",
+                   help="coefficient table (JSON) or a bundled name: 'bundled' or 'strip'")
+    p.add_argument("--out", metavar="DIR", help="write validation.json, validation.md and the figures into DIR")
+    p.add_argument("--transient-window", metavar="SECONDS",
+                   help="leave out samples before this flow time [s] (default: the table's own window)")
+    p.add_argument("--no-leave-one-out", action="store_true", help="skip the leave-one-case-out study")
+    p.add_argument("--json", action="store_true", help="print one JSON object with every metric")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from dragfit.cfd import read_forces
+    from dragfit.coefficients import load_table
+    from dragfit.validate import validate
+    from dragfit.validate.report import write_report
+
+    table = load_table(args.coefficients)
+    window = None if args.transient_window is None else parse_float(args.transient_window, "--transient-window")
+    datasets = [read_forces(Path(p)) for p in args.forces]
+    result = validate(datasets, table, transient_window=window, leave_out=not args.no_leave_one_out,
+                      table_name=str(args.coefficients))
+    for case in result["cases"]:
+        progress(f"dragfit validate: {case['case']}: pooled R^2 {case['r2_pooled']:.4f}, "
+                 f"NRMSE {case['nrmse_pooled']:.3f}, moment error {case['whole_arm']['moment_relative_error']:+.1%}")
+    if args.out:
+        written = write_report(result, datasets, table, args.out)
+        progress(f"dragfit validate: report -> {written['markdown']}")
+    if args.json:
+        emit_json(result)
+    return 0

@@ -1,0 +1,37 @@
+"""Validation of the drag model (1) with an identified table against CFD forces (issue 7).
+
+``compare`` (per case and segment metrics, whole-arm force and moment), ``loo`` (leave one case
+out), ``metrics`` (pure metric functions), ``report`` (figures and Markdown).
+"""
+
+from __future__ import annotations
+
+from dragfit.validate.compare import compare_case, predicted_forces, whole_arm
+from dragfit.validate.loo import leave_one_out
+
+
+def validate(datasets, table, *, transient_window: float | None = None, leave_out: bool = True,
+             table_name: str | None = None) -> dict:
+    """Return every metric of ``table`` against the CFD cases ``datasets`` (JSON-ready dict).
+
+    datasets : list of xarray.Dataset
+        Forces datasets (docs/data-model.md section 3).
+    table : CoefficientTable
+        The coefficients under test.
+    transient_window : float, optional
+        Samples before this flow time are left out. [s] Default: the table's
+        ``method.transient_window_s``, else the identification's default.
+    leave_out : bool
+        Also run the leave-one-case-out study (needs two or more cases).
+    """
+    from dragfit.identify import DEFAULT_WINDOW
+
+    datasets = list(datasets)
+    if transient_window is None:
+        transient_window = float(table.method.get("transient_window_s", DEFAULT_WINDOW))
+    cases = [compare_case(ds, table.lambda_N, table.lambda_T, transient_window) for ds in datasets]
+    return {"table": table_name or table.name, "transient_window_s": transient_window, "cases": cases,
+            "leave_one_out": leave_one_out(datasets, cases, transient_window) if leave_out else []}
+
+
+__all__ = ["validate", "compare_case", "predicted_forces", "whole_arm", "leave_one_out"]

@@ -1,0 +1,70 @@
+"""Agreement metrics between the drag model's forces and the CFD forces (pure functions).
+
+With a constant rotation rate the CFD force on a segment is nearly constant in time, so the
+usual (centred) R^2 of one segment's time series divides by an almost-zero variance and says
+nothing. Per segment, dragfit therefore reports the *uncentred* coefficient of determination
+1 - sum(res^2) / sum(obs^2) (the fraction of the force's mean square the model reproduces),
+the normalised RMS error and the mean bias; the centred R^2 is reported per case, pooled over
+segments and times, where the spread along the arm gives it meaning.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from dragfit.errors import FitError
+
+
+def _pair(predicted, observed):
+    p, o = np.asanyarray(predicted, dtype=float), np.asanyarray(observed, dtype=float)
+    if p.shape != o.shape:
+        raise ValueError(f"predicted {p.shape} and observed {o.shape} differ in shape")
+    if not (np.all(np.isfinite(p)) and np.all(np.isfinite(o))):
+        raise FitError("validation: non-finite force samples")
+    return p, o
+
+
+def rms(x, axis=None):
+    """Return the root mean square of ``x`` along ``axis``. [units of x]"""
+    return np.sqrt(np.mean(np.square(x), axis=axis))
+
+
+def nrmse(predicted, observed, axis=None):
+    """Return RMS(predicted - observed) / RMS(observed) along ``axis``. [-]
+
+    predicted, observed : (..., k) float
+        Model and CFD samples, same shape. [N]
+    """
+    p, o = _pair(predicted, observed)
+    scale = rms(o, axis)
+    return rms(p - o, axis) / np.where(scale > 0, scale, np.nan)
+
+
+def bias(predicted, observed, axis=None):
+    """Return mean((predicted - observed) sgn(observed)) / RMS(observed) along ``axis``. [-]
+
+    Positive where the model over-predicts the force's magnitude, whatever its sign (drag forces
+    are negative along the motion).
+    """
+    p, o = _pair(predicted, observed)
+    scale = rms(o, axis)
+    return np.mean((p - o) * np.sign(o), axis=axis) / np.where(scale > 0, scale, np.nan)
+
+
+def r2_uncentred(predicted, observed, axis=None):
+    """Return 1 - sum((p - o)^2) / sum(o^2) along ``axis``. [-] (1 for an exact model)"""
+    p, o = _pair(predicted, observed)
+    total = np.sum(np.square(o), axis=axis)
+    return 1.0 - np.sum(np.square(p - o), axis=axis) / np.where(total > 0, total, np.nan)
+
+
+def r2(predicted, observed):
+    """Return the centred coefficient of determination over all samples. [-]
+
+    Raises FitError when the observations have no spread (R^2 is undefined there).
+    """
+    p, o = _pair(predicted, observed)
+    total = np.sum(np.square(o - o.mean()))
+    if not total > 0:
+        raise FitError("validation: observed forces have no spread; the centred R^2 is undefined")
+    return 1.0 - np.sum(np.square(p - o)) / total

@@ -1,0 +1,148 @@
+"""Validation figures and the Markdown report (issue 7)."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+
+from dragfit.atomic import atomic_path, atomic_write
+from dragfit.validate.compare import case_series
+
+
+def _slug(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9._-]+", "-", text).strip("-") or "case"
+
+
+def plot_histories(ds, lambda_N, lambda_T, path) -> Path:
+    """Write CFD (solid) and model (dashed) F_N, F_T per segment against the rotation angle; return the path."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    series = case_series(ds, lambda_N, lambda_T)
+    angle = np.degrees(series["theta"].values)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharex=True)
+    colours = plt.get_cmap("viridis")(np.linspace(0, 0.95, series.sizes["segment"]))
+    for ax, comp in zip(axes, ("F_N", "F_T")):
+        for k, segment in enumerate(series["segment"].values):
+            ax.plot(angle, series[f"{comp}_cfd"].values[:, k] * 1e3, color=colours[k], lw=1.2,
+                    label=f"seg {segment}" if comp == "F_N" else None)
+            ax.plot(angle, series[f"{comp}_model"].values[:, k] * 1e3, color=colours[k], lw=1.0, ls="--")
+        ax.set_xlabel("rotation angle θ [deg]")
+        ax.set_ylabel(f"{comp.replace('_', '_')} [mN]")
+        ax.set_title(f"{comp}: CFD (solid) vs drag model (dashed)")
+        ax.axhline(0, color="k", lw=0.5)
+        ax.grid(alpha=0.3)
+    # limits from the last 80 % of the run, so the impulsive-start spike does not flatten the rest
+    steady = slice(series.sizes["time"] // 5, None)
+    for ax, comp in zip(axes, ("F_N", "F_T")):
+        values = np.concatenate([series[f"{comp}_{k}"].values[steady].ravel() for k in ("cfd", "model")]) * 1e3
+        lo, hi = min(values.min(), 0.0), max(values.max(), 0.0)
+        pad = 0.15 * (hi - lo) or 1.0
+        ax.set_ylim(lo - pad, hi + pad)
+    axes[0].legend(ncol=2, fontsize=7, loc="lower right")
+    fig.suptitle(f"case {series.attrs['case']} ({series.attrs['configuration']}, "
+                 f"ω = {series.attrs['omega_rad_s']:g} rad/s)")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_errors(result: dict, path) -> Path:
+    """Write the per-segment NRMSE of F_N and F_T for every case as grouped bars; return the path."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cases = result["cases"]
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=False)
+    width = 0.8 / len(cases)
+    for ax, comp in zip(axes, ("F_N", "F_T")):
+        for j, case in enumerate(cases):
+            seg = np.array([s["segment"] for s in case["segments"]])
+            err = np.array([np.nan if s[comp]["nrmse"] is None else s[comp]["nrmse"] for s in case["segments"]])
+            ax.bar(seg + (j - (len(cases) - 1) / 2) * width, err, width, label=case["case"])
+        ax.set_xlabel("segment (1 = base)")
+        ax.set_ylabel(f"NRMSE of {comp} [-]")
+        ax.set_title(f"{comp}: RMS(model - CFD) / RMS(CFD)")
+        ax.set_xticks(seg)
+        ax.grid(alpha=0.3, axis="y")
+    axes[0].legend(fontsize=8)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def _save(fig, path) -> Path:
+    import matplotlib.pyplot as plt
+
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=150, format="png")
+    plt.close(fig)
+    return path
+
+
+def markdown(result: dict, figures: dict[str, str]) -> str:
+    """Return the validation report as Markdown (figures referenced by relative path)."""
+    lines = ["# Validation of the drag model against the CFD forces", "",
+             f"Coefficient table: `{result['table']}`; transient window {result['transient_window_s']:g} s.",
+             "Per segment: uncentred R² = 1 − Σres²/ΣF² (the centred R² of a nearly constant force is "
+             "undefined), NRMSE = RMS(model − CFD)/RMS(CFD), bias = mean((model − CFD) sgn CFD)/RMS(CFD) (+: the model over-predicts the magnitude); "
+             "coupling = mean|F_T,CFD − F_T,model| / mean|F_N,CFD|, the tangential force the decoupled "
+             "law (1) cannot represent (Section IV-A).", ""]
+    for case in result["cases"]:
+        arm = case["whole_arm"]
+        lines += [f"## {case['case']} ({case['configuration']}, ω = {case['omega_rad_s']:g} rad/s)", "",
+                  f"Pooled R² {case['r2_pooled']:.4f}, NRMSE {case['nrmse_pooled']:.3f}; whole-arm moment "
+                  f"about the axis: CFD {arm['moment_cfd_mean_N_m'] * 1e3:.4g} mN m, model "
+                  f"{arm['moment_model_mean_N_m'] * 1e3:.4g} mN m ({arm['moment_relative_error'] * 100:+.1f} %).", "",
+                  "| segment | F_N CFD [mN] | F_N model [mN] | R²u F_N | NRMSE F_N | bias F_N | "
+                  "F_T CFD [mN] | F_T model [mN] | NRMSE F_T | coupling |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
+        for s in case["segments"]:
+            fn, ft = s["F_N"], s["F_T"]
+            lines.append(f"| {s['segment']} | {fn['cfd_mean_N'] * 1e3:.4g} | {fn['model_N'] * 1e3:.4g} | "
+                         f"{_fmt(fn['r2_uncentred'])} | {_fmt(fn['nrmse'])} | {_fmt(fn['bias'])} | "
+                         f"{ft['cfd_mean_N'] * 1e3:.4g} | {ft['model_N'] * 1e3:.4g} | {_fmt(ft['nrmse'])} | "
+                         f"{s['coupling_ratio']:.3f} |")
+        lines += ["", f"![{case['case']}]({figures[case['case']]})", ""]
+    if result["leave_one_out"]:
+        lines += ["## Leave one case out", "",
+                  "Each case predicted by the table identified from the other cases.", "",
+                  "| held out | trained on | NRMSE in sample | NRMSE held out | ratio |", "|---|---|---|---|---|"]
+        for e in result["leave_one_out"]:
+            lines.append(f"| {e['case']} | {', '.join(e['trained_on'])} | {e['nrmse_in_sample']:.3f} | "
+                         f"{_fmt(e['nrmse_held_out'])} | {_fmt(e['ratio'])} |"
+                         + (f" ({e['error']})" if e.get("error") else ""))
+        lines.append("")
+    lines += ["## Errors per segment", "", f"![errors]({figures['errors']})", ""]
+    return "\n".join(lines)
+
+
+def _fmt(value) -> str:
+    return "n/a" if value is None else f"{value:.3f}"
+
+
+def write_report(result: dict, datasets, table, out_dir) -> dict[str, Path]:
+    """Write ``validation.json``, ``validation.md`` and the figures into ``out_dir``; return the paths."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    figures = {}
+    written = {}
+    for ds, case in zip(datasets, result["cases"]):
+        name = f"validation_{_slug(case['case'])}.png"
+        written[name] = plot_histories(ds, table.lambda_N, table.lambda_T, out / name)
+        figures[case["case"]] = name
+    written["errors"] = plot_errors(result, out / "validation_errors.png")
+    figures["errors"] = "validation_errors.png"
+    with atomic_write(out / "validation.json") as handle:
+        json.dump(result, handle, indent=2, allow_nan=False)
+    written["json"] = out / "validation.json"
+    with atomic_write(out / "validation.md") as handle:
+        handle.write(markdown(result, figures))
+    written["markdown"] = out / "validation.md"
+    return written
