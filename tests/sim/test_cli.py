@@ -1,0 +1,80 @@
+"""``dragfit simulate`` and ``dragfit sweep`` (CLI.md): options, --json, outputs, errors."""
+
+import json
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from dragfit.cli import main
+from dragfit.sim import swim, tether
+from dragfit.sim.gaits import FIG9, FIG12
+
+BASE = ["--coefficients", "strip", "--amplitude", "20", "--offset", "30", "--omega", "40"]
+
+
+def _json(capsys, argv):
+    assert main(argv) == 0
+    out = capsys.readouterr().out.strip().splitlines()
+    assert len(out) == 1
+    return json.loads(out[0])
+
+
+def test_simulate_json_matches_the_api(capsys, strip, tmp_path):
+    got = _json(capsys, ["simulate", *BASE, "--json", "--out", str(tmp_path / "run.nc"), "--plots", str(tmp_path / "p")])
+    ref = swim(FIG9, coefficients=strip)
+    assert got["V_over_L"] == ref.V_over_L and got["V"] == ref.V
+    assert got["cycles"] == ref.cycles and got["converged"] is True
+    ds = xr.open_dataset(tmp_path / "run.nc", engine="h5netcdf")
+    assert ds.attrs["schema"] == "dragfit.run/1" and ds["v_x"].attrs["units"] == "m/s"
+    assert ds.attrs["V_over_L"] == pytest.approx(ref.V_over_L, rel=1e-15)
+    for name in ("velocity.png", "snapshots.png"):
+        assert (tmp_path / "p" / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_simulate_undulation_and_tethered(capsys, strip):
+    und = _json(capsys, ["simulate", "--coefficients", "strip", "--gait", "undulation", "--amplitude", "5",
+                         "--offset", "20", "--omega", "40", "--B", "10", "--k", "0.8", "--chi", "20", "--json"])
+    assert und["V_over_L"] == pytest.approx(swim(FIG12, coefficients=strip).V_over_L, rel=1e-14)
+    assert und["direction"] == "tip"
+    teth = _json(capsys, ["simulate", *BASE, "--tethered", "--json"])
+    assert teth["mean_axial_force"] == pytest.approx(tether(FIG9, coefficients=strip).mean_axial_force, rel=1e-14)
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["simulate", *BASE, "--amplitude", "abc"], "--amplitude"),
+    (["simulate", *BASE, "--omega", "-5"], "--omega"),
+    (["simulate", *BASE, "--B", "10"], "--B"),
+    (["simulate", *BASE, "--gait", "undulation", "--B", "10"], "--k"),
+    (["simulate", *BASE, "--steps", "100"], "--steps"),
+    (["simulate", *BASE, "--coefficients", "missing.json"], "missing.json"),
+    (["sweep", *BASE, "--offset", "10:x"], "--offset"),
+    (["sweep", *BASE, "--workers", "2", "--scheduler", "tcp://x:1"], "not allowed"),
+    (["sweep", *BASE, "--workers", "0"], "--workers"),
+])
+def test_bad_input_is_one_line_exit_2_and_no_output(capsys, tmp_path, argv, message):
+    out = tmp_path / "o.nc"
+    assert main([*argv, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("dragfit: error: ") and message in err[0]
+    assert not out.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_sweep_json_lists_runs_and_writes_netcdf(capsys, strip, tmp_path):
+    got = _json(capsys, ["sweep", "--coefficients", "strip", "--amplitude", "10,20", "--offset", "20:30:10",
+                         "--omega", "40", "--out", str(tmp_path / "s.nc"), "--json", "--plots", str(tmp_path / "p")])
+    assert got["n_runs"] == 4 and len(got["runs"]) == 4
+    run = next(r for r in got["runs"] if r["amplitude_deg"] == pytest.approx(20) and r["offset_deg"] == pytest.approx(30))
+    assert run["V_over_L"] == swim(FIG9, coefficients=strip).V_over_L
+    ds = xr.open_dataset(tmp_path / "s.nc", engine="h5netcdf")
+    assert ds["V_over_L"].shape == (2, 2, 1)
+    assert np.all(ds["converged"].values == 1)
+    assert all(p.endswith(".png") for p in got["plots"])
+
+
+def test_help_documents_units_and_the_strip_table(capsys):
+    for cmd in ("simulate", "sweep"):
+        with pytest.raises(SystemExit):
+            main([cmd, "--help"])
+        text = capsys.readouterr().out
+        assert "strip" in text and "deg" in text and "bundled" in text
