@@ -1,0 +1,57 @@
+"""Issue 4 target: the Fig. 10 grid (A 5..25 step 5, psi 10..30 step 5, omega 40..75 step 5:
+200 free runs to steady state) in under 5 s on a 2-core machine, at a step where halving it
+changes V/L by < 1e-6; plus the time of one Fig. 9 run."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from dragfit.coefficients import load_table
+from dragfit.sim import Sculling, steady_state_batch, swim, tether
+from dragfit.sim.gaits import FIG9, FIG10_GRID
+from dragfit.sim.swim import DEFAULT_STEPS
+
+
+def _timed(fn, repeat=1):
+    best, value = float("inf"), None
+    for _ in range(repeat):
+        start = time.perf_counter()
+        value = fn()
+        best = min(best, time.perf_counter() - start)
+    return best, value
+
+
+def main() -> dict:
+    table = load_table("strip")
+    g = FIG10_GRID
+    gaits = [Sculling(a, p, o) for a in g["amplitude"] for p in g["offset"] for o in g["omega"]]
+    first, _ = _timed(lambda: steady_state_batch(gaits[:2], coefficients=table))   # numba compile / cache load
+    grid_s, out = _timed(lambda: steady_state_batch(gaits, coefficients=table), repeat=3)
+    fine = steady_state_batch(gaits, coefficients=table, steps_per_cycle=2 * DEFAULT_STEPS)
+    numpy_s, ref = _timed(lambda: steady_state_batch(gaits, coefficients=table, engine="numpy"))
+    fig9_kernel_s, _ = _timed(lambda: steady_state_batch([FIG9], coefficients=table), repeat=3)
+    fig9_swim_s, run9 = _timed(lambda: swim(FIG9, coefficients=table), repeat=3)
+    tether_s, _ = _timed(lambda: tether(FIG9, coefficients=table), repeat=3)
+    change = np.abs(fine["V_over_L"] / out["V_over_L"] - 1)
+    return {
+        "target_s": 5.0,
+        "coefficients": table.name,
+        "steps_per_cycle": DEFAULT_STEPS,
+        "fig10_runs": len(gaits),
+        "fig10_total_s": grid_s,
+        "fig10_runs_per_s": len(gaits) / grid_s,
+        "fig10_cycles_max": int(out["cycles"].max()),
+        "fig10_cycles_mean": float(out["cycles"].mean()),
+        "fig10_all_converged": bool(out["converged"].all()),
+        "fig10_halving_step_max_rel_change_V_over_L": float(change.max()),
+        "fig10_numpy_engine_s": numpy_s,
+        "numpy_vs_numba_max_rel_diff": float(np.abs(ref["V"] / out["V"] - 1).max()),
+        "first_call_s_incl_compile_or_cache_load": first,
+        "fig9_run_kernel_s": fig9_kernel_s,
+        "fig9_run_with_time_series_s": fig9_swim_s,
+        "fig9_V_over_L": run9.V_over_L,
+        "fig9_cycles": run9.cycles,
+        "tethered_run_s": tether_s,
+    }
