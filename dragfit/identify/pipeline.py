@@ -143,6 +143,16 @@ def _with_tangential(result: CaseResult, kappa_norm, window, threshold) -> CaseR
     return dataclasses.replace(result, lambda_T=lam_T, lambda_T_mean=mean, lambda_T_norm=mean / c)
 
 
+def _tangential_mean(results, segments) -> list[float]:
+    """Return, per segment, the mean lambda~_T over the cases that have tangential data there. [kg/m]"""
+    out = []
+    for seg in segments:
+        values = [r.lambda_T_norm[list(r.tangential_segments).index(seg)] for r in results
+                  if seg in r.tangential_segments]
+        out.append(float(np.mean(values)))
+    return out
+
+
 def _pooled_std(arrays, n: int) -> np.ndarray:
     """Return the std per segment of all normalised per-angle samples pooled over cases. [kg/m]"""
     out = np.full(n, np.nan)
@@ -218,13 +228,11 @@ def identify(datasets, *, transient_window: float = DEFAULT_WINDOW, tangential_t
     cfd = np.zeros(0, int)
     if bent:
         cfd = np.unique(np.concatenate([r.tangential_segments for r in bent]))
-        lam_T_norm[cfd - 1] = [np.mean([r.lambda_T_norm[list(r.tangential_segments).index(s)] for r in bent
-                                        if s in r.tangential_segments]) for s in cfd]
+        lam_T_norm[cfd - 1] = _tangential_mean(bent, cfd)
         full = [r for r in bent if r.configuration == "concave"] or bent
         fb_segments = np.unique(np.concatenate([r.tangential_segments for r in full]))
         fb_T = np.full(n, np.nan)
-        fb_T[fb_segments - 1] = [np.mean([r.lambda_T_norm[list(r.tangential_segments).index(s)] for r in full
-                                          if s in r.tangential_segments]) for s in fb_segments]
+        fb_T[fb_segments - 1] = _tangential_mean(full, fb_segments)
         ratio = tangential_ratio(lam_N_norm, fb_T, fb_segments)
         ratio_source = (f"data: mean of lambda~_N / lambda~_T over segments {fb_segments.tolist()} of "
                         f"{', '.join(r.case for r in full)}")
@@ -235,9 +243,8 @@ def identify(datasets, *, transient_window: float = DEFAULT_WINDOW, tangential_t
     lam_T_norm[extrapolated - 1] = lam_N_norm[extrapolated - 1] / ratio
 
     cut = [after_window(r.kinematics, transient_window) for r in results]
-    lsq = joint_least_squares(cut, [r.tangential_segments for r in results], fb_segments,
-                              ratio, n_boot=int(n_boot), confidence=confidence,
-                              seed=seed)
+    lsq = joint_least_squares(cut, [r.tangential_segments for r in results], fb_segments, ratio,
+                              n_boot=int(n_boot), confidence=confidence, seed=seed)
     disagreements = _disagreements(lam_N_norm, lam_T_norm, cfd, lsq)
 
     c = cut[0]["c"].values
