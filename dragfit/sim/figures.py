@@ -159,9 +159,8 @@ def plot_fig11(ds, path, sculling_V_over_L: float | None = None) -> Path:
     """Fig. 11: V/L [1/s] against k (lines: B) of an undulation sweep (dims B, k; others of
     length 1), with sculling alone at the same A, psi, omega dashed when given."""
     plt = _pyplot()
-    V = ds["V_over_L"].squeeze(drop=False)
-    other = [d for d in V.dims if d not in ("B", "k")]
-    V = V.isel({d: 0 for d in other}).transpose("B", "k")
+    other = [d for d in ds["V_over_L"].dims if d not in ("B", "k")]
+    V = ds["V_over_L"].isel({d: 0 for d in other}).transpose("B", "k")
     fig, ax = plt.subplots(figsize=(7, 4))
     for i, B in enumerate(np.degrees(ds["B"].values)):
         ax.plot(ds["k"].values, V.values[i], "o-", label=f"B = {B:.0f}°")
@@ -169,10 +168,9 @@ def plot_fig11(ds, path, sculling_V_over_L: float | None = None) -> Path:
         ax.axhline(sculling_V_over_L, color="k", ls="--", label="sculling alone")
     ax.set_xlabel("wavelengths on the arm k [-]")
     ax.set_ylabel("V / L [1/s]")
-    sel = {d: float(ds[d].values[0]) for d in other}
-    label = ", ".join(f"{d} = {math.degrees(v) if ds[d].attrs.get('units', '').startswith('rad') else v:.4g}"
-                      + ("°" if ds[d].attrs.get("units") == "rad" else "°/s" if ds[d].attrs.get("units") == "rad/s" else "")
-                      for d, v in sel.items())
+    units = {"rad": ("°", math.degrees), "rad/s": ("°/s", math.degrees)}
+    label = ", ".join(f"{d} = {units.get(ds[d].attrs.get('units'), ('', float))[1](float(ds[d].values[0])):.4g}"
+                      f"{units.get(ds[d].attrs.get('units'), ('', float))[0]}" for d in other)
     ax.set_title(f"Sculling + undulation: {label}", fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
