@@ -1,0 +1,28 @@
+"""``dragfit demo``: the whole pipeline on the bundled data, with a report (CLI.md)."""
+
+from __future__ import annotations
+
+from dragfit.cli._common import emit_json, progress
+
+
+def register(sub) -> None:
+    p = sub.add_parser("demo", help="run meshes, ingest, identify, validate and simulate on the bundled CFD data",
+                       description="The whole pipeline on the bundled OpenFOAM cases of cfd_data/: writes "
+                                   "report.md with the paper's Figs. 5-12 and 14 regenerated, the coefficient "
+                                   "table (JSON, CSV, NetCDF), the validation and a summary of the paper's "
+                                   "findings. No network and no OpenFOAM needed.")
+    p.add_argument("--out", default="dragfit-demo", metavar="DIR", help="report folder (default: dragfit-demo)")
+    p.add_argument("--cfd-data", metavar="DIR", help="folder of CFD cases (default: the bundled cfd_data/)")
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON object instead of text")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from dragfit.demo import run_demo, summary_lines
+
+    summary = run_demo(args.out, args.cfd_data, progress=progress)
+    if args.json:
+        emit_json(summary)
+    else:
+        print("\n".join(summary_lines(summary)))
+    return 0

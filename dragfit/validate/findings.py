@@ -1,0 +1,110 @@
+"""The paper's findings (MODEL.md section 7) checked against dragfit's own results.
+
+Each check returns ``{"id", "figure", "paper", "measured", "criterion", "reproduced"}``: what the
+paper reports, the number dragfit got, and the stated criterion that decides "reproduced". The
+criteria are bands around the paper's words, chosen once and written here, not tuned to a run.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def _finding(id_, figure, paper, measured, criterion, reproduced) -> dict:
+    return {"id": id_, "figure": figure, "paper": paper, "measured": measured, "criterion": criterion,
+            "reproduced": bool(reproduced)}
+
+
+def identification_findings(ident) -> list[dict]:
+    """Return the checks of Figs. 5-8 on an :class:`~dragfit.identify.Identification`."""
+    out = []
+    straight = [r for r in ident.cases if r.configuration == "straight"]
+    if straight:
+        r = straight[0]
+        window = float(ident.table.method["transient_window_s"])
+        kin = r.kinematics.isel(time=r.kinematics["time"].values >= window)
+        F_N = np.abs(kin["F_N"].mean("time").values)
+        F_T = np.abs(kin["F_T"].mean("time").values)
+        n = len(F_N)
+        peak = int(np.argmax(F_N)) + 1
+        from_tip = (n - peak + 0.5) / n
+        out.append(_finding("fig5-peak", "Fig. 5", "F_N peaks about one third from the tip",
+                            f"peak at segment {peak} of {n} ({from_tip:.2f} L from the tip)",
+                            "peak centre within 0.2-0.5 L of the tip", 0.2 <= from_tip <= 0.5))
+        ratio = float(F_N.max() / F_T.max())
+        out.append(_finding("fig5-ratio", "Fig. 5", "max F_N about 9 x max F_T",
+                            f"max F_N / max F_T = {ratio:.2f}", "within a factor 1.5 of 9 (6 to 13.5)",
+                            6.0 <= ratio <= 13.5))
+        spread = r.lambda_N_std / r.lambda_N_mean
+        median = float(np.median(spread))
+        out.append(_finding("fig6-angle", "Fig. 6", "lambda_N varies little with the rotation angle",
+                            f"median over segments of std/mean over angles = {median:.3f}",
+                            "median relative spread below 0.1", median < 0.1))
+    norms = np.array([r.lambda_N_norm for r in ident.cases])
+    if len(norms) > 1:
+        cv = norms.std(axis=0, ddof=1) / norms.mean(axis=0)
+        median = float(np.median(cv))
+        out.append(_finding("fig7-collapse", "Fig. 7", "normalised lambda~_N of all cases collapse to one curve",
+                            f"median over segments of the across-case coefficient of variation = {median:.3f}",
+                            "median coefficient of variation below 0.2", median < 0.2))
+    out.append(_finding("fig8-ratio", "Fig. 8", "r = lambda~_N / lambda~_T = 3.2 on the fully bent arm",
+                        f"r = {ident.ratio:.2f} ({ident.ratio_source})", "within a factor 2 of 3.2",
+                        3.2 / 2 <= ident.ratio <= 3.2 * 2))
+    return out
+
+
+def swimming_findings(run9, fig10, fig11, sculling_fig11: float, tethered) -> list[dict]:
+    """Return the checks of Figs. 9-11 and 14 on the simulator's results.
+
+    run9 : SwimResult of the Fig. 9 gait (free swimming).
+    fig10 : Dataset of the Fig. 10 sweep (dims amplitude, offset, omega; ``V_over_L`` [1/s]).
+    fig11 : Dataset of the Fig. 11 sweep (undulation; dims include B, k).
+    sculling_fig11 : V/L of sculling alone at Fig. 11's A, psi, omega. [1/s]
+    tethered : Dataset of the tethered sweep (dims amplitude, offset; ``mean_axial_force`` [N]).
+    """
+    out = []
+    n = run9.steps_per_cycle
+    last = run9.velocity[-n:, 0]
+    L = run9.params.L
+    drift = float(np.max(np.abs(run9.pose[:, 1])) / L)
+    out.append(_finding("fig9-mean", "Fig. 9", "positive mean velocity in steady state (A 20, psi 30, omega 40 deg/s)",
+                        f"V/L = {run9.V_over_L:.4f} 1/s after {run9.cycles} cycles", "V > 0", run9.V > 0))
+    out.append(_finding("fig9-positive", "Fig. 9", "v_b stays positive throughout the cycle",
+                        f"min v_b/L over the last cycle = {last.min() / L:.4f} 1/s", "min v_b > 0", last.min() > 0))
+    out.append(_finding("fig9-straight", "Fig. 9", "straight path", f"max lateral drift / L = {drift:.2e}",
+                        "drift below 1e-9 L", drift < 1e-9))
+    V = fig10["V_over_L"]
+    rel_range = ((V.max("amplitude") - V.min("amplitude")) / abs(V.mean("amplitude"))).values
+    median = float(np.median(rel_range))
+    out.append(_finding("fig10-amplitude", "Fig. 10a", "A has a very limited effect on V",
+                        f"median over (psi, omega) of (max - min)/mean over A = {median:.2f}",
+                        "below 0.5", median < 0.5))
+    best = np.degrees(V.mean(["amplitude", "omega"]).idxmax("offset").item())
+    out.append(_finding("fig10-offset", "Fig. 10", "V is largest near psi = 30 deg",
+                        f"V/L averaged over A and omega peaks at psi = {best:.0f} deg", "peak at psi >= 25 deg",
+                        best >= 25 - 1e-9))
+    monotone = float(np.mean(np.all(np.diff(V.transpose("amplitude", "offset", "omega").values, axis=-1) > 0,
+                                    axis=-1)))
+    out.append(_finding("fig10-omega", "Fig. 10b", "V rises with omega",
+                        f"V/L increases with omega for {monotone:.0%} of the (A, psi) pairs", "all pairs",
+                        monotone == 1.0))
+    U = fig11["V_over_L"]
+    peak = U.where(U == U.max(), drop=True)
+    gain = float(U.max() / sculling_fig11) if sculling_fig11 > 0 else math.inf
+    where = ", ".join(f"{d} = {np.degrees(float(peak[d].values[0])) if d in ('B', 'chi', 'amplitude', 'offset') else float(peak[d].values[0]):.3g}"
+                      for d in ("B", "k"))
+    out.append(_finding("fig11-gain", "Fig. 11", "undulation adds speed over sculling alone (A 5, psi 20 deg)",
+                        f"best V/L {float(U.max()):.4f} 1/s at {where} vs sculling {sculling_fig11:.4f} 1/s "
+                        f"(x{gain:.2f})", "best undulation V/L > sculling V/L", float(U.max()) > sculling_fig11))
+    F = tethered["mean_axial_force"]
+    for a in F["amplitude"].values:
+        row = F.sel(amplitude=a).squeeze(drop=True)
+        peak_offset = float(np.degrees(row.idxmax("offset").item()))
+        out.append(_finding(f"fig14-A{np.degrees(a):.0f}", "Fig. 14",
+                            f"tethered mean axial force peaks at 30 deg offset (A = {np.degrees(a):.0f} deg)",
+                            f"peak {float(row.max()) * 1e3:.3f} mN at offset {peak_offset:.0f} deg "
+                            f"(offsets {', '.join(f'{np.degrees(o):.0f}' for o in row['offset'].values)} deg)",
+                            "peak at 30 deg", abs(peak_offset - 30) < 1e-6))
+    return out

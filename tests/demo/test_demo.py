@@ -1,0 +1,75 @@
+"""``dragfit demo`` end to end on cases with a known answer (issue 7).
+
+The four paper cases are written as OpenFOAM v1912 files from a known table, with 1 % noise;
+the demo must write every file of its report, and its summary numbers must be those that
+direct API calls on the same data give.
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+from dragfit.cli import main
+from dragfit.coefficients import read_table, strip_theory_table
+from dragfit.identify import identify
+from dragfit.sim.gaits import FIG9
+from dragfit.sim.swim import swim
+from tests.demo.synthetic_cases import PAPER_CASES, write_cases
+
+REPORT_FILES = ["report.md", "summary.json", "coefficients/coefficients.json", "coefficients/coefficients.csv",
+                "coefficients/coefficients.nc", "validation/validation.json", "validation/validation.md",
+                "validation/validation_errors.png", "figures/fig7_lambda_N_norm.png", "figures/fig8_lambda_T_norm.png",
+                "figures/fig09a_snapshots.png", "figures/fig09b_velocity.png", "figures/fig10_sculling_sweep.png",
+                "figures/fig11_undulation_sweep.png", "figures/fig12_snapshots.png", "figures/fig14_tethered_force.png",
+                *[f"meshes/{c}.{ext}" for c in ("straight", "concave", "convex") for ext in ("stl", "vtu", "json")]]
+
+
+@pytest.fixture(scope="module")
+def demo(tmp_path_factory):
+    root = tmp_path_factory.mktemp("cfd")
+    truth = strip_theory_table()
+    write_cases(root, truth, noise=0.01, kappa=truth.lambda_N / 9)
+    out = tmp_path_factory.mktemp("demo")
+    assert main(["demo", "--out", str(out), "--cfd-data", str(root), "--json"]) == 0
+    return truth, root, out
+
+
+def test_every_report_file_exists(demo):
+    _, _, out = demo
+    for name in REPORT_FILES:
+        assert (out / name).stat().st_size > 0, name
+    for configuration, omega in PAPER_CASES:
+        case = f"{configuration}-{omega:g}rad"
+        assert (out / "forces" / f"{case}.nc").is_file()
+        assert (out / "figures" / f"fig5_forces_{case}.png").is_file()
+    report = (out / "report.md").read_text()
+    for image in report.split("](")[1:]:
+        target = image.split(")")[0]
+        if target.endswith(".png"):
+            assert (out / target).is_file(), target
+
+
+def test_summary_numbers_equal_direct_api_calls(demo, capsys):
+    truth, root, out = demo
+    summary = json.loads((out / "summary.json").read_text())
+    table = read_table(out / "coefficients" / "coefficients.json")
+    np.testing.assert_allclose(summary["coefficients"]["lambda_N"], table.lambda_N, rtol=1e-12)
+    # the identified table recovers the truth within the 1 % noise (the coupling is subtracted)
+    np.testing.assert_allclose(table.lambda_N, truth.lambda_N, rtol=0.01)
+    np.testing.assert_allclose(table.lambda_T[5:], truth.lambda_T[5:], rtol=0.05)
+    # the Fig. 9 figures are those of a direct simulation with the same table
+    direct = swim(FIG9, coefficients=table)
+    assert summary["fig9"]["V_over_L"] == pytest.approx(direct.V_over_L, rel=1e-12)
+    assert summary["fig9"]["cycles"] == direct.cycles
+    # and the Fig. 5 ratio finding reads the coupling put into the data: F_N / F_T = 9 everywhere
+    ratio = next(f for f in summary["findings"] if f["id"] == "fig5-ratio")
+    assert ratio["reproduced"]
+    assert float(ratio["measured"].split("=")[-1]) == pytest.approx(9.0, rel=0.05)  # 1 % noise on F_T
+
+
+def test_demo_without_cases_is_a_clear_error(tmp_path, capsys):
+    assert main(["demo", "--out", str(tmp_path / "out"), "--cfd-data", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "no CFD case folders" in err and err.count("\n") == 1
+    assert not (tmp_path / "out" / "report.md").exists()
