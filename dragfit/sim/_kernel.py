@@ -11,10 +11,8 @@ import math
 
 import numpy as np
 
-try:
-    import numba
-except ImportError:  # pragma: no cover - numba is a dependency; the numpy path still works
-    numba = None
+numba = None          # imported on first use (keeps `import dragfit` and the CLI start fast)
+free_runs = None      # the compiled driver, built by compiled()
 
 
 def _rates_py(X, c, cd, tg, lam, Minv, g, out):
@@ -54,7 +52,7 @@ def _rates_py(X, c, cd, tg, lam, Minv, g, out):
 
 def _free_runs_py(c, cd, tg, lam, Minv, g, step, period, rtol, atol, max_cycles, V, cycles, converged):
     N, R = c.shape[0], c.shape[2]
-    for r in numba.prange(R) if numba is not None else range(R):
+    for r in numba.prange(R):
         X = np.zeros(6)
         Y = np.zeros(6)
         k1 = np.zeros(6)
@@ -89,12 +87,36 @@ def _free_runs_py(c, cd, tg, lam, Minv, g, step, period, rtol, atol, max_cycles,
             V_prev = Vk
 
 
-if numba is not None:
-    _rates = numba.njit(cache=True)(_rates_py)
-    free_runs = numba.njit(cache=True, parallel=True)(_free_runs_py)
-else:  # pragma: no cover
-    _rates = _rates_py
-    free_runs = _free_runs_py
+_rates = _rates_py
+
+
+def available() -> bool:
+    """Return True if numba can be imported (the compiled path is usable)."""
+    try:
+        import numba as _  # noqa: F401
+    except ImportError:  # pragma: no cover - numba is a dependency; the numpy path still works
+        return False
+    return True
+
+
+def compiled():
+    """Return the compiled free-run driver, compiling (or loading from numba's cache) once."""
+    global numba, _rates, free_runs
+    if free_runs is None:
+        import numba as nb
+
+        numba = nb
+        _rates = nb.njit(cache=True)(_rates_py)           # a global of _free_runs_py, resolved at compile
+        free_runs = nb.njit(cache=True, parallel=True)(_free_runs_py)
+    return free_runs
+
+
+def set_threads(n: int) -> int:
+    """Set numba's thread count for the kernel; return the previous count."""
+    compiled()
+    before = numba.get_num_threads()
+    numba.set_num_threads(int(n))
+    return before
 
 
 def drag_lambdas(fluid):
@@ -113,7 +135,7 @@ def run_free(shape, lam, rtol, atol, max_cycles):
     """Return (V [m/s], cycles, converged), (R,) each, for the runs of ``shape`` from rest."""
     R = shape.period.shape[0]
     V, cycles, conv = np.zeros(R), np.zeros(R, dtype=np.int64), np.zeros(R, dtype=np.bool_)
-    free_runs(shape.centre, shape.centre_dot, shape.tangent, np.ascontiguousarray(lam), shape.inv_inertia,
-              shape.shape_momentum, shape.step.copy(), shape.period.copy(), float(rtol), float(atol),
-              int(max_cycles), V, cycles, conv)
+    compiled()(shape.centre, shape.centre_dot, shape.tangent, np.ascontiguousarray(lam), shape.inv_inertia,
+                shape.shape_momentum, shape.step.copy(), shape.period.copy(), float(rtol), float(atol),
+                int(max_cycles), V, cycles, conv)
     return V, cycles, conv

@@ -94,16 +94,15 @@ def run_job(job: SweepJob) -> dict:
     from dragfit.sim import _kernel
 
     gaits = [make_gait(job.kind, p, job.direction, job.params.n_segments) for p in job.points]
-    before = _kernel.numba.get_num_threads() if (job.threads and _kernel.numba is not None) else None
-    if before is not None:
-        _kernel.numba.set_num_threads(job.threads)     # one thread per worker: the pool is the parallelism
+    before = _kernel.set_threads(job.threads) if (job.threads and _kernel.available()) else None
+    # one thread per worker above: the pool is the parallelism
     try:
         return steady_state_batch(gaits, job.params, job.coefficients, tethered=job.tethered,
                                   steps_per_cycle=job.steps_per_cycle, rtol=job.rtol, atol=job.atol,
                                   max_cycles=job.max_cycles)
     finally:
         if before is not None:
-            _kernel.numba.set_num_threads(before)
+            _kernel.set_threads(before)
 
 
 def run_sweep(grid: dict, gait: str = "sculling", params=None, coefficients="bundled", *, tethered: bool = False,

@@ -241,7 +241,7 @@ def steady_state_batch(gaits, params: SwimmerParameters | None = None, coefficie
     _check_run(rtol, atol, max_cycles)
     gaits = list(gaits)
     R = len(gaits)
-    lam = _kernel.drag_lambdas(model) if engine != "numpy" and _kernel.numba is not None else None
+    lam = _kernel.drag_lambdas(model) if engine != "numpy" and _kernel.available() else None
     if engine == "numba" and lam is None:
         raise InputError("engine 'numba': needs numba and a QuadraticDrag fluid model (optionally with AddedMass)")
     out = {"V": np.zeros(R), "cycles": np.ones(R, dtype=int), "converged": np.ones(R, dtype=bool),
