@@ -6,6 +6,7 @@ Numeric blocks go through pandas' C parser in one call; only when that parse sho
 
 from __future__ import annotations
 
+import hashlib
 import io
 import math
 import re
@@ -16,22 +17,45 @@ import pandas as pd
 
 from dragfit.errors import FormatError
 
-_PARSER_LINE = re.compile(r"line (\d+), saw (\d+)")
+_NON_SPACE = re.compile(rb"\S")
+_TABS = bytes.maketrans(b"\t", b" ")
 
 
-def read_text_bytes(path: Path) -> bytes:
-    """Return the file's bytes with CRLF/CR turned into LF; reject empty and binary files."""
+def read_head(path: Path, size: int = 8192) -> bytes:
+    """Return the first ``size`` bytes of a text file (LF endings); reject empty and binary files."""
+    try:
+        with open(path, "rb") as handle:
+            head = handle.read(size)
+    except FileNotFoundError:
+        raise FormatError(f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise FormatError(f"{path}: is a folder; expected a force file") from None
+    _check_text(head, head, path)
+    return head.replace(b"\r\n", b"\n").replace(b"\r", b"\n")
+
+
+def _check_text(data: bytes, head: bytes, path: Path) -> None:
+    if _NON_SPACE.search(data) is None:  # a search, not data.strip(): no copy of a large file
+        raise FormatError(f"{path}: empty file; expected a force export")
+    if b"\x00" in head or _undecodable(head):
+        raise FormatError(f"{path}: binary data; expected a text force export")
+
+
+def read_text_bytes(path: Path, digests: dict | None = None) -> bytes:
+    """Return the file's bytes with CRLF/CR turned into LF; reject empty and binary files.
+
+    ``digests``, if given, receives ``{path: sha256 of the bytes as stored}``, so that the
+    inputs' hashes cost no second read.
+    """
     try:
         data = Path(path).read_bytes()
     except FileNotFoundError:
         raise FormatError(f"{path}: no such file") from None
     except IsADirectoryError:
         raise FormatError(f"{path}: is a folder; expected a force file") from None
-    if not data.strip():
-        raise FormatError(f"{path}: empty file; expected a force export")
-    head = data[:4096]
-    if b"\x00" in head or _undecodable(head):
-        raise FormatError(f"{path}: binary data; expected a text force export")
+    _check_text(data, data[:4096], path)
+    if digests is not None:
+        digests[Path(path)] = hashlib.sha256(data).hexdigest()
     if b"\r" in data:
         data = data.replace(b"\r\n", b"\n").replace(b"\r", b"\n")
     return data
@@ -50,24 +74,45 @@ def line_of(data: bytes, offset: int) -> int:
     return data.count(b"\n", 0, offset) + 1
 
 
+def is_blank(block: bytes) -> bool:
+    """Return True if ``block`` holds only whitespace (stops at the first other byte)."""
+    return _NON_SPACE.search(block) is None
+
+
 def parse_numeric_block(block: bytes, ncol: int, path: Path, first_line: int, what: str = "values",
                         sep: str = r"\s+") -> np.ndarray:
     """Return ``(n_row, ncol)`` float of whitespace-separated numbers; FormatError names the first bad line.
 
     block : the data lines (LF endings); ``first_line`` is the file line number of its first line.
+    Whitespace-separated blocks are tried with pandas' fastest tokenizer first, a single space
+    (Fluent writes single spaces), then a single space that skips runs of spaces (tabs mapped to
+    spaces: OpenFOAM's padded times), then ``\s+``; a layout that does not fit an attempt fails
+    on its first row, so the attempts cost little. Whatever still fails is walked line by line
+    to name the first bad line.
     """
-    if not block.strip():
+    if is_blank(block):
         return np.empty((0, ncol))
-    try:
-        frame = pd.read_csv(io.BytesIO(block), sep=sep, header=None, names=range(ncol), engine="c",
-                            skip_blank_lines=True, index_col=False, dtype=np.float64)
-        values = frame.to_numpy()
-        if values.shape[1] == ncol and np.isfinite(values).all():
+    attempts = [(" ", False), (" ", True), (r"\s+", False)] if sep == r"\s+" else [(sep, False)]
+    for attempt, skip in attempts:
+        text = block.translate(_TABS) if skip and b"\t" in block else block
+        values = _read_block(text, ncol, attempt, skip)
+        if values is not None:
             return values
-    except (ValueError, pd.errors.ParserError):
-        pass
     _raise_first_bad_line(block, ncol, path, first_line, what, None if sep == r"\s+" else sep.encode())
     raise FormatError(f"{path}: line {first_line}: unreadable numeric block; expected {ncol} {what} per row")
+
+
+def _read_block(block: bytes, ncol: int, sep: str, skip_spaces: bool) -> np.ndarray | None:
+    """Return the parsed block if every field is a finite number in exactly ``ncol`` columns, else None."""
+    try:
+        frame = pd.read_csv(io.BytesIO(block), sep=sep, header=None, names=range(ncol), engine="c",
+                            skip_blank_lines=True, index_col=False, skipinitialspace=skip_spaces)
+    except (ValueError, pd.errors.ParserError):
+        return None
+    if not all(dtype.kind in "fiu" for dtype in frame.dtypes):
+        return None  # text somewhere in a column
+    values = frame.to_numpy(dtype=np.float64)
+    return values if values.shape[1] == ncol and np.isfinite(values).all() else None
 
 
 def _raise_first_bad_line(block: bytes, ncol: int, path: Path, first_line: int, what: str,

@@ -31,7 +31,8 @@ def sniff(head: bytes) -> bool:
 def read(path) -> RawForces:
     """Return the columns of a CSV force file; time strictly increasing."""
     path = Path(path)
-    data = read_text_bytes(path).lstrip(b"\xef\xbb\xbf")
+    digests: dict = {}
+    data = read_text_bytes(path, digests).lstrip(b"\xef\xbb\xbf")
     head, _, body = data.partition(b"\n")
     names = [n.strip() for n in next(csv.reader(io.StringIO(head.decode("utf-8", "replace"))))]
     if not names or names[0].lower() not in TIME_NAMES:
@@ -51,7 +52,7 @@ def read(path) -> RawForces:
         raise FormatError(f"{path}: line {int(back[0]) + 3}: time {float(time[back[0] + 1])!r} does not exceed "
                           f"{float(time[back[0]])!r}; expected strictly increasing times")
     return RawForces(table=make_table(time, {(n, "", ""): values[:, j + 1] for j, n in enumerate(names[1:])}),
-                     files=[path], format=NAME, solver="unknown (CSV)")
+                     files=[path], format=NAME, solver="unknown (CSV)", digests=digests)
 
 
 def write(path, time, forces_by_zone: dict, *, name: str = "{zone}_{c}", number_format=repr) -> Path:

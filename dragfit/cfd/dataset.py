@@ -61,7 +61,8 @@ def _name(key: tuple) -> str:
     return "/".join(part for part in key if part)
 
 
-def _stack(table: pd.DataFrame, cells: dict, quantity: str, n_segments: int, source: str) -> np.ndarray | None:
+def _stack(values: np.ndarray, pos: dict, cells: dict, quantity: str, n_segments: int,
+           source: str) -> np.ndarray | None:
     """Return ``(n_time, n_segment, 3)`` of one quantity, or None if absent; a partial set is an error."""
     present = {(s, c) for (q, s, c) in cells if q == quantity}
     if not present:
@@ -73,9 +74,11 @@ def _stack(table: pd.DataFrame, cells: dict, quantity: str, n_segments: int, sou
         found = sorted({s for s, _ in present})
         raise InputError(f"{source}: {quantity}: missing segment/component {_pairs(missing)}; found segments "
                          f"{found} of 1..{n_segments}; expected x, y, z of every segment")
-    out = np.full((len(table), n_segments, 3), np.nan)
-    for s, c in present:
-        out[:, s - 1, COMPONENTS.index(c)] = table[cells[(quantity, s, c)]].to_numpy(dtype=float)
+    index = [pos[cells[(quantity, s, c)]] if (s, c) in present else -1
+             for s in range(1, n_segments + 1) for c in COMPONENTS]
+    out = values[:, index].reshape(len(values), n_segments, 3)  # one gather, not a loop over columns
+    if missing:
+        out[:, [s - 1 for s, _ in missing], [COMPONENTS.index(c) for _, c in missing]] = np.nan
     return out
 
 
@@ -96,16 +99,18 @@ def build_dataset(table: pd.DataFrame, targets: dict[tuple, Target], *, n_segmen
         zones = sorted({k[0] for k in table.columns})
         raise InputError(f"{source}: no column maps to a segment; zones found: {', '.join(zones)}; expected names "
                          "such as seg01, segment_1, arm-seg-1, fx-seg01, or --map ZONE=SEGMENT")
-    used = [cells[k] for k in cells]
-    mask = table[used].notna().all(axis=1).to_numpy()
-    if not mask.all():
-        bad = [k for k in used if table[k].isna().any()]
-        raise InputError(f"{source}: column {_name(bad[0])!r} lacks {int(table[bad[0]].isna().sum())} of the "
+    values = table.to_numpy(dtype=float)
+    pos = {key: i for i, key in enumerate(table.columns)}
+    used = [pos[cells[k]] for k in cells]
+    gaps = np.isnan(values[:, used]).sum(axis=0)
+    if gaps.any():
+        first = int(np.argmax(gaps > 0))
+        raise InputError(f"{source}: column {_name(table.columns[used[first]])!r} lacks {int(gaps[first])} of the "
                          f"{len(table)} times the other inputs have; expected every segment sampled at the same times")
     time = table.index.to_numpy(dtype=float)
     data = {}
     for quantity in QUANTITIES:
-        arr = _stack(table, cells, quantity, n_segments, source)
+        arr = _stack(values, pos, cells, quantity, n_segments, source)
         if arr is not None:
             data[quantity] = arr * scale
     for base in ("force", "moment"):
@@ -125,7 +130,7 @@ def build_dataset(table: pd.DataFrame, targets: dict[tuple, Target], *, n_segmen
             meta["comment"] = "about the solver's centre of rotation; NaN for components the files do not give"
         ds[name] = xr.Variable(("time", "segment", "component"), arr, meta)
     ds["theta"] = xr.Variable("time", omega * time, {"units": "rad", "long_name": "rotation angle omega t"})
-    _add_unmapped(ds, table, unmapped, scalars, scale)
+    _add_unmapped(ds, values, pos, unmapped, scalars, scale)
     ds.attrs.update(attrs)
     ds.attrs.setdefault("schema", SCHEMA)
     ds.attrs.setdefault("dragfit_version", __version__)
@@ -134,23 +139,23 @@ def build_dataset(table: pd.DataFrame, targets: dict[tuple, Target], *, n_segmen
     return ds
 
 
-def _add_unmapped(ds, table, unmapped, scalars, scale) -> None:
+def _add_unmapped(ds, values, pos, unmapped, scalars, scale) -> None:
     """Add ``unmapped_<quantity>(time, zone, component)`` and ``unmapped_report(time, report)``."""
     zones = sorted({z for (q, z, c) in unmapped})
     if zones:
         ds.coords["zone"] = xr.Variable("zone", np.array(zones, dtype=object))
     for quantity in [q for q in QUANTITIES if any(k[0] == q for k in unmapped)]:
-        arr = np.full((len(table), len(zones), 3), np.nan)  # NaN: a part this zone's file does not give
+        arr = np.full((len(values), len(zones), 3), np.nan)  # NaN: a part this zone's file does not give
         for (q, z, c), key in unmapped.items():
             if q == quantity:
-                arr[:, zones.index(z), COMPONENTS.index(c)] = table[key].to_numpy(dtype=float) * scale
+                arr[:, zones.index(z), COMPONENTS.index(c)] = values[:, pos[key]] * scale
         ds[f"unmapped_{quantity}"] = xr.Variable(
             ("time", "zone", "component"), arr,
             {"units": UNITS[quantity.split("_")[0]], "long_name": f"{quantity} on zones mapped to no segment"})
     if scalars:
         ds.coords["report"] = xr.Variable("report", np.array(sorted(scalars), dtype=object))
         ds["unmapped_report"] = xr.Variable(
-            ("time", "report"), np.column_stack([table[scalars[r]].to_numpy(dtype=float) for r in sorted(scalars)]),
+            ("time", "report"), values[:, [pos[scalars[r]] for r in sorted(scalars)]],
             {"long_name": "scalar reports mapped to no segment or component, as written (units unknown)"})
 
 

@@ -64,7 +64,8 @@ def _header_columns(line: str, path: Path, lineno: int) -> dict[str, int]:
 def read(path) -> RawForces:
     """Return the report's columns (zone, force[_part]/moment[_part], component) at t = 0."""
     path = Path(path)
-    lines = read_text_bytes(path).decode("utf-8", "replace").split("\n")
+    digests: dict = {}
+    lines = read_text_bytes(path, digests).decode("utf-8", "replace").split("\n")
     columns: dict[tuple[str, str, str], np.ndarray] = {}
     kind = axis = header = None
     for lineno, line in enumerate(lines, 1):
@@ -81,7 +82,8 @@ def read(path) -> RawForces:
     if not columns:
         raise FormatError(f"{path}: no force rows; expected 'Forces - Direction Vector (1 0 0)', a 'Zone Pressure "
                           "Viscous Total' header and a row per zone")
-    return RawForces(table=make_table([0.0], columns), files=[path], format=NAME, solver="Fluent")
+    return RawForces(table=make_table([0.0], columns), files=[path], format=NAME, solver="Fluent",
+                     digests=digests)
 
 
 def _row(text, kind, axis, header, columns, path, lineno) -> None:

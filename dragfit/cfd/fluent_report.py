@@ -36,14 +36,20 @@ def sniff(head: bytes) -> bool:
 
 
 def _header_blocks(data: bytes) -> list[tuple[int, int]]:
-    """Return ``[(start, end)]`` byte ranges of header blocks (runs of lines starting with ``"`` or ``(``)."""
-    starts = [0] if data[:1] in (b'"', b"(") else []
-    for marker in (b'\n"', b"\n("):
+    """Return ``[(start, end)]`` byte ranges of header blocks (runs of lines starting with ``"`` or ``(``).
+
+    Data rows hold neither character, so a one-byte search (memchr) finds every header line.
+    """
+    starts = []
+    for marker in (b'"', b"("):
         pos = data.find(marker)
         while pos >= 0:
-            starts.append(pos + 1)
-            pos = data.find(marker, pos + 1)
-    starts.sort()
+            line_start = data.rfind(b"\n", 0, pos) + 1
+            if not data[line_start:pos].strip():
+                starts.append(line_start)
+            end = data.find(b"\n", pos)
+            pos = -1 if end < 0 else data.find(marker, end)
+    starts = sorted(set(starts))
     blocks: list[list[int]] = []
     for start in starts:
         end = data.find(b"\n", start)
@@ -75,14 +81,14 @@ def _columns(header: bytes, path: Path, line: int) -> list[str]:
     return names
 
 
-def read_file(path) -> tuple[list[str], np.ndarray, np.ndarray]:
+def read_file(path, digests: dict | None = None) -> tuple[list[str], np.ndarray, list]:
     """Return ``(columns, values, lines)`` of one report file, rows in file order.
 
-    values : (n_row, n_column) float; lines : (n_row,) int, the file line of each row
-    (for the error messages of the checks that come after).
+    values : (n_row, n_column) float; lines : one ``_RowLines`` per data block, the file line of
+    each row for the error messages of the checks that come after.
     """
     path = Path(path)
-    data = read_text_bytes(path)
+    data = read_text_bytes(path, digests)
     blocks = _header_blocks(data)
     if not blocks or blocks[0][0] != 0:
         raise FormatError(f"{path}: line 1: expected a quoted title line (Fluent report file)")
@@ -96,20 +102,25 @@ def read_file(path) -> tuple[list[str], np.ndarray, np.ndarray]:
                                   f"expected the same columns as line 1 {columns}")
         stop = blocks[i + 1][0] if i + 1 < len(blocks) else len(data)
         first = line_of(data, end) if end < len(data) else line_of(data, len(data))
-        values = parse_numeric_block(data[end:stop], len(columns), path, first)
+        block = data[end:stop]
+        values = parse_numeric_block(block, len(columns), path, first)
         chunks.append(values)
-        lines.append(_row_lines(data[end:stop], first, len(values)))
-    values = np.concatenate(chunks) if chunks else np.empty((0, len(columns)))
+        lines.append(_RowLines(block, first, len(values)))
+    values = np.concatenate(chunks) if len(chunks) > 1 else chunks[0]
     if not len(values):
         raise FormatError(f"{path}: header but no data rows; expected rows of {len(columns)} numbers")
-    return columns, values, np.concatenate(lines)
+    return columns, values, lines
 
 
-def _row_lines(block: bytes, first: int, n: int) -> np.ndarray:
-    if b"\n\n" not in block and not block.startswith(b"\n"):
-        return np.arange(first, first + n)
-    offsets = [i for i, ln in enumerate(block.split(b"\n")) if ln.strip()]  # rare: blank lines between rows
-    return first + np.asarray(offsets[:n], dtype=int)
+class _RowLines:
+    """The file line of each row of one data block, worked out only when an error message needs it."""
+
+    def __init__(self, block: bytes, first: int, n: int):
+        self.block, self.first, self.n = block, first, n
+
+    def array(self) -> np.ndarray:
+        offsets = [i for i, ln in enumerate(self.block.split(b"\n")) if ln.strip()]  # blank lines skipped
+        return self.first + np.asarray(offsets[: self.n], dtype=int)
 
 
 def sibling_key(path: Path) -> tuple[Path, str, int]:
@@ -121,18 +132,19 @@ def sibling_key(path: Path) -> tuple[Path, str, int]:
     return path.parent, stem + suffix, 1
 
 
-def read(paths, *, group: str | None = None) -> RawForces:
+def read(paths, *, hash_files: bool = True) -> RawForces:
     """Return the report columns of one report (a file and its numbered siblings, in order).
 
     Transient (``Time Step``): the time-step-0 row is dropped, repeated steps keep their last
     occurrence, rows are sorted by step, and the time is the ``flow-time`` column, which must
     increase with the step. Steady (``Iteration``): the last iteration, as one sample at t = 0.
+    ``hash_files`` records each file's sha256 (from the bytes already read) in ``digests``.
     """
     paths = [Path(p) for p in ([paths] if isinstance(paths, (str, Path)) else paths)]
     columns = None
-    stacks, lines, origin = [], [], []
-    for k, path in enumerate(paths):
-        cols, values, rows = read_file(path)
+    stacks, lines, digests = [], [], {}
+    for path in paths:
+        cols, values, rows = read_file(path, digests if hash_files else None)
         if columns is None:
             columns = cols
         elif cols != columns:
@@ -140,40 +152,52 @@ def read(paths, *, group: str | None = None) -> RawForces:
                               "siblings of one report to list the same columns")
         stacks.append(values)
         lines.append(rows)
-        origin.append(np.full(len(values), k))
-    values, lines, origin = np.concatenate(stacks), np.concatenate(lines), np.concatenate(origin)
+    values = np.concatenate(stacks) if len(stacks) > 1 else stacks[0]
     step_name = columns[0]
     time_name = next((c for c in columns if c in TIME_COLUMNS), None)
     if step_name == "Time Step" or (time_name is not None and step_name not in STEP_COLUMNS):
-        table = _transient(paths, columns, values, lines, origin, time_name)
+        table = _transient(paths, columns, values, lines, time_name)
     else:
         table = _steady(columns, values, time_name)
-    return RawForces(table=table, files=paths, format=NAME, solver="Fluent")
+    return RawForces(table=table, files=paths, format=NAME, solver="Fluent", digests=digests)
 
 
-def _transient(paths, columns, values, lines, origin, time_name) -> pd.DataFrame:
+def _where(paths, lines, row: int) -> str:
+    """Return ``file: line N`` of a row of the concatenated values."""
+    for path, per_file in zip(paths, lines):
+        for chunk in per_file:
+            if row < chunk.n:
+                return f"{path}: line {int(chunk.array()[row])}"
+            row -= chunk.n
+    return str(paths[0])
+
+
+def _transient(paths, columns, values, lines, time_name) -> pd.DataFrame:
     where = paths[0] if len(paths) == 1 else f"{paths[0]} (+{len(paths) - 1} siblings)"
     if time_name is None:
         raise FormatError(f"{where}: transient report without a 'flow-time' column; expected one of "
                           f"{list(TIME_COLUMNS)} for the time axis")
-    step = values[:, 0]
-    keep = step != 0  # the time-step-0 row holds initial values, not a solution
-    if columns[0] not in STEP_COLUMNS:  # legacy history file: "Flow Time" first; there is no step
-        step = values[:, columns.index(time_name)]
-        keep = np.ones(len(step), dtype=bool)
-    frame = pd.DataFrame(values[keep], columns=columns)
-    frame["_line"], frame["_file"], frame["_step"] = lines[keep], origin[keep], step[keep]
-    frame = frame.drop_duplicates("_step", keep="last").sort_values("_step", kind="stable")
-    time = frame[time_name].to_numpy()
+    legacy = columns[0] not in STEP_COLUMNS  # legacy history file: "Flow Time" first; there is no step
+    t_col = columns.index(time_name)
+    step = values[:, t_col] if legacy else values[:, 0]
+    rows = np.arange(len(values))
+    if not legacy:
+        rows = rows[step != 0]  # the time-step-0 row holds initial values, not a solution
+    if np.any(np.diff(step[rows]) <= 0):  # restarts: the last occurrence of a step wins, sorted by step
+        order = np.lexsort((-rows, step[rows]))
+        sorted_rows = rows[order]
+        first_of_step = np.r_[True, np.diff(step[sorted_rows]) != 0]
+        rows = sorted_rows[first_of_step]
+    time = values[rows, t_col]
     back = np.flatnonzero(np.diff(time) <= 0)
     if back.size:
-        i = back[0] + 1
-        raise FormatError(f"{paths[int(frame['_file'].iloc[i])]}: line {int(frame['_line'].iloc[i])}: flow time "
-                          f"{float(time[i])!r} at step {frame['_step'].iloc[i]:g} does not exceed {float(time[i - 1])!r} of the "
-                          "step before; expected time to increase with the step index (a restart repeats steps)")
-    reports = [c for c in columns[1:] if c != time_name] if columns[0] in STEP_COLUMNS else \
-        [c for c in columns if c != time_name]
-    return make_table(time, {(c, "", ""): frame[c].to_numpy() for c in reports})
+        i = rows[back[0] + 1]
+        raise FormatError(f"{_where(paths, lines, int(i))}: flow time {float(values[i, t_col])!r} at step "
+                          f"{float(step[i]):g} does not exceed {float(values[rows[back[0]], t_col])!r} of the step "
+                          "before; expected time to increase with the step index (a restart repeats steps)")
+    reports = [c for c in columns[int(not legacy):] if c != time_name]
+    picked = values[np.ix_(rows, [columns.index(c) for c in reports])]
+    return make_table(time, picked, [(c, "", "") for c in reports])
 
 
 def _steady(columns, values, time_name) -> pd.DataFrame:

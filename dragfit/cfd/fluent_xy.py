@@ -33,7 +33,8 @@ def sniff(head: bytes) -> bool:
 def read(path) -> RawForces:
     """Return one column per curve, indexed by the sorted union of the curves' x values [s]."""
     path = Path(path)
-    data = read_text_bytes(path)
+    digests: dict = {}
+    data = read_text_bytes(path, digests)
     starts = list(_BLOCK.finditer(data))
     if not starts:
         raise FormatError(f"{path}: no ((xy/key/label \"...\") block; expected Fluent XY curves")
@@ -59,7 +60,7 @@ def read(path) -> RawForces:
     table = pd.concat(curves.values(), axis=1, join="outer", sort=True)
     table.index.name = "time"
     table.columns = pd.MultiIndex.from_tuples([(label, "", "") for label in curves], names=LEVELS)
-    return RawForces(table=table, files=[path], format=NAME, solver="Fluent")
+    return RawForces(table=table, files=[path], format=NAME, solver="Fluent", digests=digests)
 
 
 def write(path, time, forces_by_zone: dict, *, name: str = "f{c}-{zone}", title: str = "Force",

@@ -182,6 +182,7 @@ def ingest(paths, case: str | None = None, config: str | None = None, omega: flo
         raise InputError("--rho: given without --kinematic; the density only converts kinematic OpenFOAM forces "
                          "(N/(kg/m^3)) to N; forces already in N must not be multiplied again")
     files = sorted({f for raw in raws for f in raw.files})
+    digests = {f: d for raw in raws for f, d in raw.digests.items()}
     solver = record.get("openfoam")
     solvers = sorted({raw.solver for raw in raws})
     attrs = {
@@ -189,7 +190,7 @@ def ingest(paths, case: str | None = None, config: str | None = None, omega: flo
         "omega_rad_s": float(omega), "frame": frame,
         "solver": f"OpenFOAM {solver}" if solver and all(r.format == "openfoam" for r in raws) else "; ".join(solvers),
         "format": "; ".join(sorted({raw.format for raw in raws})),
-        "inputs": json.dumps([{"path": str(f), "sha256": sha256_file(f)} for f in files]),
+        "inputs": json.dumps([{"path": str(f), "sha256": digests.get(f) or sha256_file(f)} for f in files]),
         "force_units": "N" + (f" (kinematic input multiplied by density {scale:g} kg/m^3)" if kinematic else ""),
     }
     if density is not None:

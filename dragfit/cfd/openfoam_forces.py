@@ -34,6 +34,7 @@ FORCE_STEMS = ("force", "moment", "forces", "forceBin", "momentBin")
 _FILE = re.compile(r"^(?P<stem>force|moment|forces|forceBin|momentBin)(?:_(?P<start>[-+0-9.eE]+))?\.dat$")
 _GROUP = re.compile(r"(?:(\d+):)?\(([^()]*)\)")
 _FOUNDATION = re.compile(r"(forces|moments)\(([^()]*)\)")
+_SPACES = bytes.maketrans(b"()\t", b"   ")
 _PARTS = {"total": "", "pressure": "_pressure", "viscous": "_viscous", "porous": "_porous"}
 
 
@@ -94,21 +95,20 @@ def _part(part: str, path: Path) -> str:
     return _PARTS[part]
 
 
-def read_file(path) -> tuple[np.ndarray, np.ndarray, list[tuple[str, str, str]], str]:
+def read_file(path, digests: dict | None = None) -> tuple[np.ndarray, np.ndarray, list[tuple[str, str, str]], str]:
     """Return ``(time, values, columns, layout)`` of one file; time strictly increasing.
 
     time : (n_time,) float [s]; values : (n_time, n_column) float, as written (N or N/(kg/m^3)).
     """
     path = Path(path)
-    data = read_text_bytes(path)
+    data = read_text_bytes(path, digests)
     kind, names, start = _header(data, path)
     columns = column_names(names, kind, path)
     body = data[start:]
     layout = "ESI v1612-v2112" if b"(" in body[:4096] else "ESI v2206+"
     if _FOUNDATION.search(names):
         layout = "Foundation"
-    if b"(" in body:
-        body = body.translate(None, b"()")
+    body = body.translate(_SPACES)  # one C pass: parentheses and tabs become field separators
     values = parse_numeric_block(body, len(columns) + 1, path, line_of(data, start), "numbers (time and components)")
     if not len(values):
         raise FormatError(f"{path}: header but no data rows; expected rows of a time and {len(columns)} numbers")
@@ -160,17 +160,17 @@ def merge_runs(runs: list[tuple[Path, np.ndarray, np.ndarray]]) -> tuple[np.ndar
     return time, values
 
 
-def read_object(name: str, files: list[Path], *, cumulative_bins: bool = False) -> RawForces:
+def read_object(name: str, files: list[Path], *, cumulative_bins: bool = False, hash_files: bool = True) -> RawForces:
     """Return the columns of one function object (all its restarts); zones ``name`` or ``name:bin<k>``."""
     by_stem: dict[str, list[Path]] = {}
     for path in files:
         by_stem.setdefault(_FILE.match(path.name)["stem"], []).append(path)
     columns: dict[tuple[str, str, str], np.ndarray] = {}
-    time_ref, layouts = None, set()
+    time_ref, layouts, digests = None, set(), {}
     for stem, paths in sorted(by_stem.items()):
         runs, cols = [], None
         for path in sorted(paths, key=lambda p: _start_of(p, strict=len(paths) > 1)):
-            t, v, c, layout = read_file(path)
+            t, v, c, layout = read_file(path, digests if hash_files else None)
             if cols is not None and c != cols:
                 raise FormatError(f"{path}: columns differ from those of {paths[0]}; expected every restart of "
                                   f"{name}/{stem} to write the same columns")
@@ -190,7 +190,7 @@ def read_object(name: str, files: list[Path], *, cumulative_bins: bool = False) 
             columns[(zone, quantity, component)] = values[:, j]
     layout = " / ".join(sorted(layouts))
     return RawForces(table=make_table(time_ref, columns), files=sorted(files), format=NAME,
-                     solver=f"OpenFOAM ({layout})")
+                     solver=f"OpenFOAM ({layout})", digests=digests)
 
 
 def _uncumulate(values: np.ndarray, cols) -> np.ndarray:
@@ -203,17 +203,18 @@ def _uncumulate(values: np.ndarray, cols) -> np.ndarray:
     return out
 
 
-def read(path, *, cumulative_bins: bool = False) -> list[RawForces]:
+def read(path, *, cumulative_bins: bool = False, hash_files: bool = True) -> list[RawForces]:
     """Return one :class:`RawForces` per function object found under ``path`` (case, postProcessing, object, file)."""
     path = Path(path)
     if path.is_file():
         name = path.parent.parent.name if _FILE.match(path.name) else path.stem
-        return [read_object(name, [path], cumulative_bins=cumulative_bins)]
+        return [read_object(name, [path], cumulative_bins=cumulative_bins, hash_files=hash_files)]
     objects = find_objects(path)
     if not objects:
         raise FormatError(f"{path}: no OpenFOAM force files; expected postProcessing/<object>/<startTime>/"
                           "force.dat (ESI), forces.dat (Foundation) or force_<t>.dat")
-    return [read_object(name, files, cumulative_bins=cumulative_bins) for name, files in sorted(objects.items())]
+    return [read_object(name, files, cumulative_bins=cumulative_bins, hash_files=hash_files)
+            for name, files in sorted(objects.items())]
 
 
 def _vec(arr: np.ndarray, fmt) -> list[str]:

@@ -29,7 +29,7 @@ class RawForces:
     ``table.columns`` is a MultiIndex (zone, quantity, component). ``quantity`` and
     ``component`` are ``""`` when the layout does not say (a Fluent scalar report such as
     ``fx-seg01``); the mapping then reads them from the name. ``density_kg_m3`` is set only
-    when the files state it.
+    when the files state it; ``digests`` holds the sha256 of the files the reader hashed.
     """
 
     table: pd.DataFrame
@@ -37,22 +37,25 @@ class RawForces:
     format: str
     solver: str
     density_kg_m3: float | None = None
+    digests: dict[Path, str] = dataclasses.field(default_factory=dict)
     notes: list[str] = dataclasses.field(default_factory=list)
 
 
-def make_table(time, columns: dict[tuple[str, str, str], np.ndarray]) -> pd.DataFrame:
+def make_table(time, columns, keys: list[tuple[str, str, str]] | None = None) -> pd.DataFrame:
     """Return the standard table: index ``time`` [s], MultiIndex columns (zone, quantity, component).
 
     time : (n_time,) float
         Sample times [s].
-    columns : {(zone, quantity, component): (n_time,) float}
-        The columns, in the order given.
+    columns : {(zone, quantity, component): (n_time,) float}, or (n_time, n_column) float with ``keys``
+        The columns, in the order given. A 2-D array becomes the table without a copy.
     """
     index = pd.Index(np.asarray(time, dtype=float), name="time")
-    keys = list(columns)
-    frame = pd.DataFrame({i: np.asarray(columns[k], dtype=float) for i, k in enumerate(keys)}, index=index)
-    frame.columns = pd.MultiIndex.from_tuples(keys, names=LEVELS) if keys else pd.MultiIndex.from_tuples([], names=LEVELS)
-    return frame
+    if keys is None:
+        keys = list(columns)
+        columns = np.column_stack([np.asarray(columns[k], dtype=float) for k in keys]) if keys else \
+            np.empty((len(index), 0))
+    names = pd.MultiIndex.from_tuples(keys, names=LEVELS) if keys else pd.MultiIndex.from_tuples([], names=LEVELS)
+    return pd.DataFrame(np.asarray(columns, dtype=float), index=index, columns=names, copy=False)
 
 
 def merge_tables(raws: list[RawForces]) -> pd.DataFrame:

@@ -9,7 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from dragfit.cfd import csv_forces, fluent_forces, fluent_report, fluent_xy, openfoam_forces
-from dragfit.cfd._text import read_text_bytes
+from dragfit.cfd._text import read_head
 from dragfit.errors import FormatError, InputError
 
 #: reader modules by layout name, in the order sniffing tries them
@@ -32,7 +32,7 @@ def detect(path) -> str:
             return openfoam_forces.NAME
         raise FormatError(f"{path}: folder without OpenFOAM force files (postProcessing/<object>/<time>/force.dat); "
                           f"known layouts: {known()}")
-    head = read_text_bytes(path)[:8192]
+    head = read_head(path)
     for name, module in READERS.items():
         if module.sniff(head):
             return name
