@@ -238,6 +238,8 @@ def runs_list(ds) -> list[dict]:
                 row[f"{n}_deg"] = math.degrees(value)
             elif ds[n].attrs.get("units") == "rad/s":
                 row[f"{n}_deg_s"] = math.degrees(value)
+        if ds.attrs.get("tethered"):
+            row.update(V_over_L=0.0, V=0.0, cycles=1, converged=True)   # as `dragfit simulate --tethered`
         for k in ds.data_vars:
             v = ds[k].values[tuple(sel[n] for n in ds[k].dims)]
             row[k] = bool(v) if k == "converged" else (int(v) if k == "cycles" else float(v))

@@ -5,6 +5,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from dragfit.sim import ArmMount, Sculling, SwimmerParameters, steady_state_batch, tether
 from dragfit.sim.gaits import FIG9
@@ -110,3 +111,15 @@ def test_tethered_run_has_no_transient(params, strip):
     assert run.mean_axial_force == pytest.approx(run.summary()["mean_axial_force"])
     # power stroke (first T/7) pushes forward, recovery pulls back (signs of the closed-form integrand)
     assert run.force[:20, 0].min() > 0 and run.force[20:, 0].max() < 0
+
+
+@settings(max_examples=25, deadline=None)
+@given(A=st.floats(2, 40), psi=st.floats(-30, 80), omega=st.floats(10, 400))
+def test_tethered_closed_form_holds_over_the_parameter_space(params, strip, A, psi, omega):
+    # Property form of the closed form above, over amplitudes, offsets (arms crossing the axis
+    # included: there is no contact model) and speeds; Simpson error ~1e-9 relative at 140 steps,
+    # so 1e-7 relative plus an absolute floor for psi near 0 where the thrust vanishes.
+    run = tether(Sculling(deg(A), deg(psi), deg(omega)), params, strip)
+    expected = sculling_thrust(strip.lambda_N, _radii(params), deg(A), deg(psi), deg(omega))
+    scale = sculling_thrust(strip.lambda_N, _radii(params), deg(A), math.pi / 2, deg(omega))
+    assert abs(run.mean_axial_force - expected) <= 1e-7 * abs(expected) + 1e-12 * scale
