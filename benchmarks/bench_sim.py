@@ -35,6 +35,7 @@ def main() -> dict:
     fig9_swim_s, run9 = _timed(lambda: swim(FIG9, coefficients=table), repeat=3)
     tether_s, _ = _timed(lambda: tether(FIG9, coefficients=table), repeat=3)
     change = np.abs(fine["V_over_L"] / out["V_over_L"] - 1)
+    tight = steady_state_batch(gaits, coefficients=table, rtol=1e-13, atol=0.0, max_cycles=400)
     return {
         "target_s": 5.0,
         "coefficients": table.name,
@@ -46,6 +47,7 @@ def main() -> dict:
         "fig10_cycles_mean": float(out["cycles"].mean()),
         "fig10_all_converged": bool(out["converged"].all()),
         "fig10_halving_step_max_rel_change_V_over_L": float(change.max()),
+        "fig10_steady_state_error_at_default_rtol_max_rel": float(np.abs(out["V"] / tight["V"] - 1).max()),
         "fig10_numpy_engine_s": numpy_s,
         "numpy_vs_numba_max_rel_diff": float(np.abs(ref["V"] / out["V"] - 1).max()),
         "first_call_s_incl_compile_or_cache_load": first,

@@ -264,28 +264,30 @@ def steady_state_batch(gaits, params: SwimmerParameters | None = None, coefficie
 
 
 def _free_batch(shape, model, idx, out, rtol, atol, max_cycles):
+    """The numpy path: integrate the runs ``idx`` together, recording each at its convergence.
+    Converged runs ride along until a third of the batch is done, then the batch is compacted
+    (copying the shape arrays at every convergence would cost more than the extra arithmetic)."""
     X = _int.initial_state(shape)
     active = np.arange(len(idx))
+    finished = np.zeros(len(idx), dtype=bool)
     x_prev = np.zeros(len(idx))
     V_prev = np.full(len(idx), np.nan)
     out["converged"][idx] = False
     for k in range(1, max_cycles + 1):
         X = _int.rk4_cycle(X, shape, model)
         V = (X[:, 0] - x_prev) / shape.period
-        done = np.abs(V - V_prev) <= rtol * np.abs(V) + atol
-        if k == max_cycles:
-            out["V"][idx[active]], out["cycles"][idx[active]] = V, k
-            break
-        out["V"][idx[active[done]]], out["cycles"][idx[active[done]]] = V[done], k
+        done = ~finished & (np.abs(V - V_prev) <= rtol * np.abs(V) + atol)
+        last = ~finished if k == max_cycles else done
+        out["V"][idx[active[last]]], out["cycles"][idx[active[last]]] = V[last], k
         out["converged"][idx[active[done]]] = True
-        keep = ~done
-        if not keep.any():
+        finished |= last
+        if finished.all():
             break
-        if keep.sum() < len(keep):
-            active, X, x_prev, V_prev = active[keep], X[keep], X[keep, 0], V[keep]
-            shape = shape.subset(keep)
-        else:
-            x_prev, V_prev = X[:, 0].copy(), V
+        x_prev, V_prev = X[:, 0].copy(), V
+        if (~finished).sum() <= 2 * len(finished) // 3:
+            keep = ~finished
+            active, X, x_prev, V_prev = active[keep], X[keep], x_prev[keep], V_prev[keep]
+            shape, finished = shape.subset(keep), np.zeros(keep.sum(), dtype=bool)
 
 
 def _check_run(rtol, atol, max_cycles):
