@@ -10,6 +10,7 @@ import hashlib
 import io
 import math
 import re
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -92,7 +93,7 @@ def parse_numeric_block(block: bytes, ncol: int, path: Path, first_line: int, wh
     """
     if is_blank(block):
         return np.empty((0, ncol))
-    attempts = [(" ", False), (" ", True), (r"\s+", False)] if sep == r"\s+" else [(sep, False)]
+    attempts = _attempts(block) if sep == r"\s+" else [(sep, False)]
     for attempt, skip in attempts:
         text = block.translate(_TABS) if skip and b"\t" in block else block
         values = _read_block(text, ncol, attempt, skip)
@@ -102,12 +103,29 @@ def parse_numeric_block(block: bytes, ncol: int, path: Path, first_line: int, wh
     raise FormatError(f"{path}: line {first_line}: unreadable numeric block; expected {ncol} {what} per row")
 
 
+def _attempts(block: bytes) -> list[tuple[str, bool]]:
+    """Return the tokenizers to try, fastest first, as far as the first line shows which can work."""
+    end = block.find(b"\n")
+    first = block[: end if end >= 0 else len(block)].lstrip(b"\n")
+    if first.startswith((b" ", b"\t")):
+        return [(r"\s+", False)]
+    if b"\t" in first or b"  " in first or first.endswith(b" "):
+        return [(" ", True), (r"\s+", False)]
+    return [(" ", False), (" ", True), (r"\s+", False)]
+
+
 def _read_block(block: bytes, ncol: int, sep: str, skip_spaces: bool) -> np.ndarray | None:
-    """Return the parsed block if every field is a finite number in exactly ``ncol`` columns, else None."""
+    """Return the parsed block if every field is a finite number in exactly ``ncol`` columns, else None.
+
+    A row with more fields than ``ncol`` is a ParserError, or for the first row a ParserWarning
+    (pandas would drop the extra fields): both count as failures here, never as data.
+    """
     try:
-        frame = pd.read_csv(io.BytesIO(block), sep=sep, header=None, names=range(ncol), engine="c",
-                            skip_blank_lines=True, index_col=False, skipinitialspace=skip_spaces)
-    except (ValueError, pd.errors.ParserError):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", pd.errors.ParserWarning)
+            frame = pd.read_csv(io.BytesIO(block), sep=sep, header=None, names=range(ncol), engine="c",
+                                skip_blank_lines=True, index_col=False, skipinitialspace=skip_spaces)
+    except (ValueError, pd.errors.ParserError, pd.errors.ParserWarning):
         return None
     if not all(dtype.kind in "fiu" for dtype in frame.dtypes):
         return None  # text somewhere in a column

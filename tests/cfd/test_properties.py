@@ -83,7 +83,7 @@ def test_generated_fluent_reports_parse_to_the_written_values(tmp_path, case):
 
 
 @SETTINGS
-@given(case=reports(), corruption=st.sampled_from(["text", "nan", "inf", "short"]), where=st.integers(0, 100))
+@given(case=reports(), corruption=st.sampled_from(["text", "nan", "inf", "short", "long"]), where=st.integers(0, 100))
 def test_a_corrupted_row_is_a_format_error_naming_its_line(tmp_path, case, corruption, where):
     n_seg = case[0]
     path = tmp_path / "corrupt.out"
@@ -95,6 +95,8 @@ def test_a_corrupted_row_is_a_format_error_naming_its_line(tmp_path, case, corru
     fields = lines[i].split(" ")
     if corruption == "short":
         fields = fields[:-2]
+    elif corruption == "long":  # an extra value: pandas would drop it silently on a first row
+        fields = fields + ["1.5"]
     else:
         fields[1 + where % (len(fields) - 1)] = {"text": "1.2.3", "nan": "nan", "inf": "-inf"}[corruption]
     lines[i] = " ".join(fields)
