@@ -18,6 +18,9 @@ from dragfit.errors import InputError
 from dragfit.sim.gaits import Sculling, Undulation
 from dragfit.sim.swim import DEFAULT_ATOL, DEFAULT_MAX_CYCLES, DEFAULT_RTOL, DEFAULT_STEPS, steady_state_batch
 
+#: Seconds to wait for a Dask scheduler before giving up.
+_CONNECT_TIMEOUT_S = 30
+
 #: Parameters of each gait, in dimension order, with units (SI) for the Dataset.
 GAIT_PARAMETERS = {"sculling": ("amplitude", "offset", "omega"),
                    "undulation": ("amplitude", "offset", "omega", "B", "k", "chi")}
@@ -177,7 +180,7 @@ def _execute(jobs, workers, scheduler, progress, total):
         except ImportError:
             raise InputError("--scheduler: needs dask[distributed] (pip install 'dragfit[dask]')") from None
         try:
-            client = Client(scheduler, timeout=30)
+            client = Client(scheduler, timeout=_CONNECT_TIMEOUT_S)
         except (OSError, TimeoutError) as exc:
             raise InputError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
         try:

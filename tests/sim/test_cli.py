@@ -78,3 +78,28 @@ def test_help_documents_units_and_the_strip_table(capsys):
             main([cmd, "--help"])
         text = capsys.readouterr().out
         assert "strip" in text and "deg" in text and "bundled" in text
+
+
+def test_sweep_on_a_dask_scheduler(capsys, strip, tmp_path):
+    # --scheduler ADDRESS: the same grid on a one-worker in-process cluster gives the same numbers.
+    from dask.distributed import LocalCluster
+
+    argv = ["sweep", "--coefficients", "strip", "--amplitude", "10,20", "--offset", "30", "--omega", "40", "--json"]
+    local = _json(capsys, [*argv, "--out", str(tmp_path / "a.nc")])
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
+        remote = _json(capsys, [*argv, "--out", str(tmp_path / "b.nc"), "--scheduler", cluster.scheduler_address])
+    assert [r["V"] for r in remote["runs"]] == [r["V"] for r in local["runs"]]
+
+
+def test_unreachable_scheduler_is_an_input_error(capsys, tmp_path):
+    argv = ["sweep", *BASE, "--scheduler", "tcp://127.0.0.1:9", "--out", str(tmp_path / "x.nc")]
+    from dragfit.sim import sweep
+
+    old = sweep._CONNECT_TIMEOUT_S
+    sweep._CONNECT_TIMEOUT_S = 2
+    try:
+        assert main(argv) == 2
+    finally:
+        sweep._CONNECT_TIMEOUT_S = old
+    err = capsys.readouterr().err
+    assert "--scheduler tcp://127.0.0.1:9" in err and not (tmp_path / "x.nc").exists()

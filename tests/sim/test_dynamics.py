@@ -181,3 +181,13 @@ def test_added_mass_slows_the_start_but_is_off_by_default(params, strip):
     assert heavy.cycle_velocity[0] < plain.cycle_velocity[0]
     assert heavy.V != pytest.approx(plain.V, rel=1e-3)
     assert np.all(heavy.drag_power <= 1e-15)
+
+
+def test_a_run_that_does_not_settle_says_so(params, strip):
+    # Two periods cannot meet a 1e-12 tolerance from rest (the first cycles differ by percents): the
+    # result reports converged = False with the last cycle mean and the count, on both engines.
+    for engine in ("numba", "numpy"):
+        out = steady_state_batch([FIG9], params, strip, rtol=1e-12, atol=0.0, max_cycles=2, engine=engine)
+        assert not out["converged"][0] and out["cycles"][0] == 2 and out["V"][0] > 0
+    run = swim(FIG9, params, strip, rtol=1e-12, atol=0.0, max_cycles=2)
+    assert not run.converged and run.cycles == 2 and run.summary()["converged"] is False
