@@ -29,6 +29,7 @@ def add_run_options(p) -> None:
                    help=f"steady state when |V_k - V_(k-1)| <= TOL |V_k| + 1e-9 m/s (default {DEFAULT_RTOL:g})")
     p.add_argument("--max-cycles", type=int, default=DEFAULT_MAX_CYCLES, metavar="N",
                    help=f"give up (converged: false) after N periods (default {DEFAULT_MAX_CYCLES})")
+    p.add_argument("--added-mass", action="store_true", help="add the segments' strip-theory added mass (off in the paper)")
     p.add_argument("--json", action="store_true", help="print one JSON object with the results on stdout")
 
 
@@ -45,7 +46,6 @@ def register(sub) -> None:
     p.add_argument("--k", metavar="WAVES", help="wavelengths along the arm (--gait undulation)")
     p.add_argument("--chi", metavar="DEG", help="undulation phase [deg] (--gait undulation; default 0)")
     add_run_options(p)
-    p.add_argument("--added-mass", action="store_true", help="add the segments' strip-theory added mass (off in the paper)")
     p.add_argument("--out", metavar="RUN.nc", help="write the run (time series, cycle means) as NetCDF")
     p.add_argument("--plots", metavar="DIR", help="write the run's figures (velocity, snapshots or force) as PNG")
     p.set_defaults(func=run)

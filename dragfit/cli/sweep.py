@@ -81,7 +81,7 @@ def run(args) -> int:
     report = (lambda done, n: progress(f"dragfit sweep: {done}/{n} runs")) if tty else None
     ds = run_sweep(grid, args.gait, None, table, tethered=args.tethered, direction=args.direction,
                    steps_per_cycle=args.steps, rtol=rtol, max_cycles=args.max_cycles, workers=args.workers,
-                   scheduler=args.scheduler, progress=report)
+                   scheduler=args.scheduler, progress=report, added_mass=args.added_mass)
     write_sweep(ds, args.out)
     if "converged" in ds and not bool(ds["converged"].all()):
         progress(f"dragfit sweep: {int((ds['converged'] == 0).sum())} runs did not converge in {args.max_cycles} periods")

@@ -8,7 +8,9 @@ the locked inertia (a 3x3 solve). Nothing needs phi_ddot, so the velocity jumps 
 law are exact: the momentum is continuous across them, the twist jumps.
 
 Integrator: classic RK4 with a fixed step h = T / steps_per_cycle, the gait's breakpoints
-(stroke reversals) on step boundaries, so that the right-hand side is smooth inside each step.
+(stroke reversals) on step boundaries, so that no step straddles a velocity jump. Inside a step
+the right-hand side is smooth except where a velocity component crosses zero (v|v| has a jump in
+its second derivative there), which is why the measured order is about 3 rather than 4.
 phi_dot is evaluated a hair (1e-9 h) inside the step at its two ends, so each step sees the
 one-sided limits of its own stroke, and floating-point rounding of t cannot pick the wrong one.
 """

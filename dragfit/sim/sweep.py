@@ -90,6 +90,7 @@ class SweepJob:
     atol: float
     max_cycles: int
     threads: int = 0              # numba threads in a worker (0: leave as is)
+    added_mass: bool = False
 
 
 def run_job(job: SweepJob) -> dict:
@@ -100,7 +101,7 @@ def run_job(job: SweepJob) -> dict:
     before = _kernel.set_threads(job.threads) if (job.threads and _kernel.available()) else None
     # one thread per worker above: the pool is the parallelism
     try:
-        return steady_state_batch(gaits, job.params, job.coefficients, tethered=job.tethered,
+        return steady_state_batch(gaits, job.params, job.coefficients, tethered=job.tethered, added_mass=job.added_mass,
                                   steps_per_cycle=job.steps_per_cycle, rtol=job.rtol, atol=job.atol,
                                   max_cycles=job.max_cycles)
     finally:
@@ -111,7 +112,7 @@ def run_job(job: SweepJob) -> dict:
 def run_sweep(grid: dict, gait: str = "sculling", params=None, coefficients="bundled", *, tethered: bool = False,
               direction: str = "tip", steps_per_cycle: int = DEFAULT_STEPS, rtol: float = DEFAULT_RTOL,
               atol: float = DEFAULT_ATOL, max_cycles: int = DEFAULT_MAX_CYCLES, workers: int = 1,
-              scheduler: str | None = None, chunk: int = 50, progress=None):
+              scheduler: str | None = None, chunk: int = 50, progress=None, added_mass: bool = False):
     """Return the sweep over every combination of ``grid`` as an xarray Dataset.
 
     grid : dict name -> (k,) float
@@ -123,6 +124,8 @@ def run_sweep(grid: dict, gait: str = "sculling", params=None, coefficients="bun
         Address of a Dask distributed scheduler; the chunks run there (needs dask[distributed]).
     progress : callable(done, total) or None
         Called as chunks complete (the CLI prints to stderr).
+    added_mass : bool
+        Add the segments' strip-theory added mass (off in the reference model).
     """
     from dragfit.sim.model import SwimmerParameters
     from dragfit.sim.swim import resolve_fluid
@@ -148,11 +151,13 @@ def run_sweep(grid: dict, gait: str = "sculling", params=None, coefficients="bun
     for p in points[:1] + points[-1:]:
         make_gait(gait, p, direction)                    # validate (e.g. A > 0) before any work
     jobs = [SweepJob(gait, tuple(points[i:i + chunk]), direction, params, table, tethered, steps_per_cycle,
-                     rtol, atol, max_cycles, threads=1 if (workers > 1 or scheduler) else 0)
+                     rtol, atol, max_cycles, threads=1 if (workers > 1 or scheduler) else 0, added_mass=added_mass)
             for i in range(0, len(points), chunk)]
     results = _execute(jobs, workers, scheduler, progress, len(points))
     merged = {k: np.concatenate([r[k] for r in results]) for k in results[0]}
-    return _dataset(grid, names, merged, gait, direction, tethered, params, table, steps_per_cycle, rtol, atol)
+    ds = _dataset(grid, names, merged, gait, direction, tethered, params, table, steps_per_cycle, rtol, atol)
+    ds.attrs["added_mass"] = int(added_mass)
+    return ds
 
 
 def _table(params, coefficients):

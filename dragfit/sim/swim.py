@@ -25,7 +25,8 @@ from dragfit.sim.forces import Combined, cylinder_added_mass, drag_from_table, q
 from dragfit.sim.model import SwimmerParameters, arm_angles, chain_kinematics
 
 #: Default RK4 steps per period: a multiple of 7 (stroke reversals on step boundaries) at which
-#: halving the step changes V/L by ~1e-8 relative for the Fig. 9 and 12 gaits (tests/sim).
+#: halving the step changes V/L by at most 3.3e-8 relative over the Fig. 10 grid and 2.2e-7 for
+#: the Fig. 12 undulation (tests/sim/test_dynamics.py, benchmarks/bench_sim.py).
 DEFAULT_STEPS = 140
 DEFAULT_RTOL = 1e-6
 DEFAULT_ATOL = 1e-9        # [m/s]
@@ -87,6 +88,7 @@ class SwimResult:
     atol: float = DEFAULT_ATOL
     force: np.ndarray | None = None
     mean_force: tuple[float, float, float] | None = None
+    added_mass: bool = False
 
     @property
     def V(self) -> float:
@@ -111,7 +113,7 @@ class SwimResult:
         """Return the JSON-ready figures of CLI.md (V_over_L, V, cycles, converged, ...)."""
         out = {"V_over_L": self.V_over_L, "V": self.V, "cycles": self.cycles, "converged": bool(self.converged),
                "tethered": self.tethered, "period_s": self.gait.period, "steps_per_cycle": self.steps_per_cycle,
-               "coefficients": self.coefficients, **_describe(self.gait)}
+               "coefficients": self.coefficients, "added_mass": self.added_mass, **_describe(self.gait)}
         if self.tethered:
             out.update(mean_axial_force=self.mean_force[0], mean_lateral_force=self.mean_force[1],
                        mean_yaw_moment=self.mean_force[2])
@@ -133,14 +135,15 @@ class SwimResult:
             v["force_x"] = (("time",), self.force[:, 0], {"units": "N"})
             v["force_y"] = (("time",), self.force[:, 1], {"units": "N"})
             v["moment"] = (("time",), self.force[:, 2], {"units": "N m"})
-        phi = np.asarray(self.gait.phi(self.time))
-        v["phi"] = (("time", "joint"), phi.reshape(len(self.time), -1)[:, :phi.shape[-1]], {"units": "rad"})
+        phi = arm_angles(self.params, self.gait.phi(self.time))
+        v["phi"] = (("time", "arm", "joint"), phi, {"units": "rad", "long_name": "joint angles, outward-positive"})
         attrs = {k: (json.dumps(x) if isinstance(x, (dict, list)) else (int(x) if isinstance(x, bool) else x))
                  for k, x in self.summary().items() if x is not None}
         attrs.update(schema="dragfit.run/1", L_m=self.params.L, rtol=self.rtol, atol_m_s=self.atol)
         return xr.Dataset(v, coords={"time": (("time",), self.time, {"units": "s"}),
                                      "cycle": np.arange(1, len(self.cycle_velocity) + 1),
-                                     "joint": np.arange(1, phi.shape[-1] + 1), "limit": ["right", "left"]},
+                                     "arm": np.arange(self.params.n_arms), "joint": np.arange(1, phi.shape[-1] + 1),
+                                     "limit": ["right", "left"]},
                           attrs=attrs)
 
 
@@ -183,7 +186,7 @@ def swim(gait, params: SwimmerParameters | None = None, coefficients="bundled", 
     vel = np.stack([c * W[:, 0] - s * W[:, 1], s * W[:, 0] + c * W[:, 1], W[:, 2]], axis=-1)
     cyc = np.diff(np.array(x_ends)) / gait.period
     return SwimResult(gait, params, False, N, name, np.arange(len(W)) * shape.step[0], S[:-1, :3], vel, power,
-                      cyc[:cycles], converged, rtol, atol)
+                      cyc[:cycles], converged, rtol, atol, added_mass=added_mass)
 
 
 def _drag_power(S, W, shape, model):
@@ -216,7 +219,7 @@ def tether(gait, params: SwimmerParameters | None = None, coefficients="bundled"
     loads = np.concatenate([F[:, 0, 0], M[:, 0, 0, None]], axis=-1)
     zeros = np.zeros((N, 3))
     return SwimResult(gait, params, True, N, name, np.arange(N) * shape.step[0], zeros, zeros, np.zeros((N, 2)),
-                      np.zeros(0), True, force=loads, mean_force=tuple(float(m) for m in mean))
+                      np.zeros(0), True, force=loads, mean_force=tuple(float(m) for m in mean), added_mass=added_mass)
 
 
 def steady_state_batch(gaits, params: SwimmerParameters | None = None, coefficients="bundled", fluid=None, *,
