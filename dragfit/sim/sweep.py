@@ -7,9 +7,7 @@ Grid values are SI (rad, rad/s); :func:`parse_values` reads the command line's d
 from __future__ import annotations
 
 import itertools
-import json
 import math
-import sys
 from dataclasses import dataclass
 
 import numpy as np

@@ -21,7 +21,7 @@ import numpy as np
 
 from dragfit.errors import InputError
 from dragfit.sim import _kernel, integrate as _int
-from dragfit.sim.forces import Combined, cylinder_added_mass, drag_from_table, quadratic_drag
+from dragfit.sim.forces import Combined, cylinder_added_mass, drag_from_table
 from dragfit.sim.model import SwimmerParameters, arm_angles, chain_kinematics
 
 #: Default RK4 steps per period: a multiple of 7 (stroke reversals on step boundaries) at which
