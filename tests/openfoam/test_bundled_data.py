@@ -1,0 +1,80 @@
+"""The bundled OpenFOAM runs in cfd_data/: complete, reproducible from their manifests, and physical."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dragfit.atomic import sha256_file
+from dragfit.cfd import ingest, to_arm_frame
+from dragfit.cfd import openfoam_case as oc
+from dragfit.geometry import parse_geometry_record
+
+DATA = Path(__file__).resolve().parents[2] / "cfd_data"
+CASES = sorted(p for p in DATA.glob("*-*rad") if (p / "dragfit-case.json").is_file())
+PAPER_CASES = {"straight-1rad": ("straight", 1.0), "convex-1rad": ("convex", 1.0), "convex-2rad": ("convex", 2.0),
+               "concave-1rad": ("concave", 1.0)}
+
+
+def test_bundled_cases_are_the_papers():
+    assert CASES, "cfd_data/ holds no case"
+    assert {p.name for p in CASES} <= set(PAPER_CASES)
+    assert "straight-1rad" in {p.name for p in CASES}
+
+
+@pytest.mark.parametrize("case", CASES, ids=lambda p: p.name)
+def test_bundled_case_is_complete(case):
+    manifest = json.loads((case / "dragfit-case.json").read_text())
+    summary = json.loads((case / "run-summary.json").read_text())
+    assert (manifest["configuration"], manifest["omega_rad_s"]) == PAPER_CASES[case.name]
+    assert summary["check_mesh"]["ok"] and summary["solver_finished"]
+    for fo in manifest["function_objects"]:
+        for kind in ("force.dat", "moment.dat"):
+            text = (case / "postProcessing" / fo / "0" / kind).read_text()
+            rows = [ln for ln in text.splitlines() if ln and not ln.startswith("#")]
+            assert len(rows) == summary["steps"]  # one row per time step, as OpenFOAM wrote them
+            last = float(rows[-1].split()[0])
+            assert last == pytest.approx(manifest["end_time_s"], rel=1e-6)  # the full 90 deg
+
+
+@pytest.mark.parametrize("case", CASES, ids=lambda p: p.name)
+def test_bundled_case_is_reproduced_by_setup(case, tmp_path):
+    # reproducibility: `dragfit cfd setup` with the manifest's inputs writes the same dictionaries
+    # byte for byte, and the same STL (by its recorded SHA-256)
+    manifest = json.loads((case / "dragfit-case.json").read_text())
+    summary = json.loads((case / "run-summary.json").read_text())
+    configuration, params, bend = parse_geometry_record(manifest["geometry"])
+    spec = oc.make_spec(configuration, manifest["omega_rad_s"], params=params, bend=bend,
+                        resolution=manifest["resolution"], motion=manifest["motion"],
+                        sweep=manifest["end_time_s"] * manifest["omega_rad_s"], n_ranks=summary["n_ranks"],
+                        name=manifest["case"])
+    fresh = oc.write_case(spec, tmp_path / case.name)
+    for path in sorted(case.rglob("*")):
+        rel = path.relative_to(case)
+        if path.is_file() and rel.parts[0] in ("system", "constant", "0.orig"):
+            assert path.read_text() == (fresh / rel).read_text(), rel
+    assert json.loads((fresh / "dragfit-case.json").read_text()) | {"dragfit_version": None} == \
+        manifest | {"dragfit_version": None}
+    assert sha256_file(fresh / "constant/triSurface/arm.stl") == summary["stl_sha256"]
+
+
+def test_straight_arm_forces_match_the_papers_figure_5():
+    # Fig. 5 of the paper (straight arm, 1 rad/s): the normal force peaks about one third from the
+    # tip (segments 6-8) and is about 9 times the tangential force there; lambda_N falls from base
+    # to tip (Fig. 6). Tolerances: 6..14 for the ratio, since the paper reads "about 9" from a
+    # plot and our suckers are dragfit's choice of size (MODEL.md section 1).
+    ds = ingest([DATA / "straight-1rad"])
+    late = ds["time"].values >= 0.2  # after the impulsive-start transient (identify's default)
+    arm = to_arm_frame(ds).values[late].mean(axis=0)  # (n_segment, 3) [N]
+    f_n, f_t = arm[:, 1], arm[:, 0]
+    assert np.all(f_n < 0)  # drag opposes the motion (+y in the arm frame)
+    peak = int(np.argmax(np.abs(f_n))) + 1
+    assert 6 <= peak <= 8
+    assert 6 <= np.abs(f_n).max() / np.abs(f_t).max() <= 14
+    _, params, bend = parse_geometry_record(json.loads(ds.attrs["arm_geometry"]))
+    z_c = (np.arange(params.n_segments) + 0.5) * params.segment_length
+    lam = np.abs(f_n) / (1.0 * z_c) ** 2
+    assert np.all(np.diff(lam) < 0)
