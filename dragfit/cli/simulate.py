@@ -107,6 +107,8 @@ def run(args) -> int:
         progress(f"dragfit simulate: V/L = {result.V_over_L:.6g} 1/s after {result.cycles} periods"
                  + ("" if result.converged else " (NOT converged)"))
     summary = result.summary()
+    for key in [k for k in summary if k.endswith("_rad") or k.endswith("_rad_s")]:
+        summary[key.replace("_rad", "_deg")] = math.degrees(summary[key])
     if args.out:
         from dragfit.atomic import atomic_path
 

@@ -13,6 +13,7 @@ import numpy as np
 
 numba = None          # imported on first use (keeps `import dragfit` and the CLI start fast)
 free_runs = None      # the compiled driver, built by compiled()
+_COMPILED = {}
 
 
 def _rates_py(X, c, cd, tg, lam, Minv, g, out):
@@ -87,6 +88,52 @@ def _free_runs_py(c, cd, tg, lam, Minv, g, step, period, rtol, atol, max_cycles,
             V_prev = Vk
 
 
+def _record_run_py(c, cd, tg, lam, Minv, g, h, period, rtol, atol, max_cycles, S, W):
+    """One run from rest, storing the state at every step start and end in S (K N + 1, 6) and the
+    body twist (u_x, u_y, omega) at every step start in W (K N, 3); returns (cycles, converged)."""
+    N = c.shape[0]
+    X = np.zeros(6)
+    Y = np.zeros(6)
+    k1 = np.zeros(6)
+    k2 = np.zeros(6)
+    k3 = np.zeros(6)
+    k4 = np.zeros(6)
+    x_prev = 0.0
+    V_prev = np.nan
+    i = 0
+    for cycle in range(1, max_cycles + 1):
+        for n in range(N):
+            for m in range(6):
+                S[i, m] = X[m]
+            _rates(X, c[n, 0, 0], cd[n, 0, 0], tg[n, 0, 0], lam, Minv[n, 0, 0], g[n, 0, 0], k1)
+            cs, sn = math.cos(X[2]), math.sin(X[2])
+            W[i, 0] = cs * k1[0] + sn * k1[1]          # back to the body frame
+            W[i, 1] = -sn * k1[0] + cs * k1[1]
+            W[i, 2] = k1[2]
+            for m in range(6):
+                Y[m] = X[m] + 0.5 * h * k1[m]
+            _rates(Y, c[n, 1, 0], cd[n, 1, 0], tg[n, 1, 0], lam, Minv[n, 1, 0], g[n, 1, 0], k2)
+            for m in range(6):
+                Y[m] = X[m] + 0.5 * h * k2[m]
+            _rates(Y, c[n, 1, 0], cd[n, 1, 0], tg[n, 1, 0], lam, Minv[n, 1, 0], g[n, 1, 0], k3)
+            for m in range(6):
+                Y[m] = X[m] + h * k3[m]
+            _rates(Y, c[n, 2, 0], cd[n, 2, 0], tg[n, 2, 0], lam, Minv[n, 2, 0], g[n, 2, 0], k4)
+            for m in range(6):
+                X[m] += h / 6.0 * (k1[m] + 2.0 * k2[m] + 2.0 * k3[m] + k4[m])
+            i += 1
+        Vk = (X[0] - x_prev) / period
+        if abs(Vk - V_prev) <= rtol * abs(Vk) + atol:
+            for m in range(6):
+                S[i, m] = X[m]
+            return cycle, True
+        x_prev = X[0]
+        V_prev = Vk
+    for m in range(6):
+        S[i, m] = X[m]
+    return max_cycles, False
+
+
 _rates = _rates_py
 
 
@@ -108,6 +155,7 @@ def compiled():
         numba = nb
         _rates = nb.njit(cache=True)(_rates_py)           # a global of _free_runs_py, resolved at compile
         free_runs = nb.njit(cache=True, parallel=True)(_free_runs_py)
+        _COMPILED["record"] = nb.njit(cache=True)(_record_run_py)
     return free_runs
 
 
@@ -139,3 +187,16 @@ def run_free(shape, lam, rtol, atol, max_cycles):
                 shape.shape_momentum, shape.step.copy(), shape.period.copy(), float(rtol), float(atol),
                 int(max_cycles), V, cycles, conv)
     return V, cycles, conv
+
+
+def record_run(shape, lam, rtol, atol, max_cycles):
+    """Return (states (K N + 1, 6), twists (K N, 3), cycles, converged) of the single run of
+    ``shape`` from rest, states at every step start plus the final one (as the numpy path)."""
+    compiled()
+    N = shape.steps_per_cycle
+    S = np.zeros((max_cycles * N + 1, 6))
+    W = np.zeros((max_cycles * N, 3))
+    cycles, conv = _COMPILED["record"](shape.centre, shape.centre_dot, shape.tangent, np.ascontiguousarray(lam),
+                                       shape.inv_inertia, shape.shape_momentum, float(shape.step[0]),
+                                       float(shape.period[0]), float(rtol), float(atol), int(max_cycles), S, W)
+    return S[:cycles * N + 1], W[:cycles * N], int(cycles), bool(conv)

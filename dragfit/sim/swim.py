@@ -162,49 +162,67 @@ def converged_at(x_ends, period, rtol, atol):
 
 def swim(gait, params: SwimmerParameters | None = None, coefficients="bundled", fluid=None, *,
          added_mass: bool = False, steps_per_cycle: int = DEFAULT_STEPS, rtol: float = DEFAULT_RTOL,
-         atol: float = DEFAULT_ATOL, max_cycles: int = DEFAULT_MAX_CYCLES) -> SwimResult:
-    """Return the free-swimming run of ``gait`` from rest to steady state (or ``max_cycles``)."""
+         atol: float = DEFAULT_ATOL, max_cycles: int = DEFAULT_MAX_CYCLES, engine: str = "auto") -> SwimResult:
+    """Return the free-swimming run of ``gait`` from rest to steady state (or ``max_cycles``).
+
+    engine : "auto", "numba" or "numpy", as :func:`steady_state_batch` (same numbers).
+    """
     params = params or SwimmerParameters()
     model, name = resolve_fluid(params, coefficients, fluid, added_mass)
     _check_run(rtol, atol, max_cycles)
     shape = _int.cycle_shape(params, [gait], model, steps_per_cycle)
-    X = _int.initial_state(shape)
-    states, twists, x_ends = [], [], [0.0]
-    rec = lambda n, Xn, xi: (states.append(Xn[0].copy()), twists.append(xi[0].copy()))
-    converged = False
-    for k in range(1, max_cycles + 1):
-        X = _int.rk4_cycle(X, shape, model, record=rec)
-        x_ends.append(X[0, 0])
-        V, cycles, converged = converged_at(np.array(x_ends), gait.period, rtol, atol)
-        if converged:
-            break
-    states.append(X[0].copy())
-    S, W = np.array(states), np.array(twists)
+    lam = _engine_lambdas(model, engine)
+    if lam is not None:
+        S, W, cycles, converged = _kernel.record_run(shape, lam, rtol, atol, max_cycles)
+        x_ends = S[::shape.steps_per_cycle, 0]
+    else:
+        S, W, x_ends, cycles, converged = _record_numpy(shape, model, gait.period, rtol, atol, max_cycles)
     N = shape.steps_per_cycle
     power = _drag_power(S, W, shape, model)
     c, s = np.cos(S[:-1, 2]), np.sin(S[:-1, 2])
     vel = np.stack([c * W[:, 0] - s * W[:, 1], s * W[:, 0] + c * W[:, 1], W[:, 2]], axis=-1)
-    cyc = np.diff(np.array(x_ends)) / gait.period
+    cyc = np.diff(np.asarray(x_ends)) / gait.period
     return SwimResult(gait, params, False, N, name, np.arange(len(W)) * shape.step[0], S[:-1, :3], vel, power,
                       cyc[:cycles], converged, rtol, atol, added_mass=added_mass)
 
 
+def _engine_lambdas(model, engine):
+    """Return the kernel's drag coefficients, or None for the numpy path (see steady_state_batch)."""
+    if engine not in ("auto", "numba", "numpy"):
+        raise InputError(f"engine: expected 'auto', 'numba' or 'numpy', got {engine!r}")
+    lam = _kernel.drag_lambdas(model) if engine != "numpy" and _kernel.available() else None
+    if engine == "numba" and lam is None:
+        raise InputError("engine 'numba': needs numba and a QuadraticDrag fluid model (optionally with AddedMass)")
+    return lam
+
+
+def _record_numpy(shape, model, period, rtol, atol, max_cycles):
+    X = _int.initial_state(shape)
+    states, twists, x_ends = [], [], [0.0]
+    rec = lambda n, Xn, xi: (states.append(Xn[0].copy()), twists.append(xi[0].copy()))
+    converged, cycles = False, 0
+    for k in range(1, max_cycles + 1):
+        X = _int.rk4_cycle(X, shape, model, record=rec)
+        x_ends.append(X[0, 0])
+        V, cycles, converged = converged_at(np.array(x_ends), period, rtol, atol)
+        if converged:
+            break
+    states.append(X[0].copy())
+    return np.array(states), np.array(twists), x_ends, cycles, converged
+
+
 def _drag_power(S, W, shape, model):
-    """Return the drag power [W] (n_t, 2): right limit at each step start, left limit at its
-    end (from the state after the step), n_t = len(W)."""
-    N = shape.steps_per_cycle
-    out = np.empty((len(W), 2))
-    for i in range(len(W)):
-        n = i % N
-        for j, (X, s) in enumerate(((S[i], 0), (S[i + 1], 2))):
-            xi = _int.body_twist(X[None], shape.inv_inertia[n, s, :1], shape.shape_momentum[n, s, :1])
-            w, Om = _int.body_velocities(xi, shape.rot_centre[n, s, :1], shape.centre_dot[n, s, :1],
-                                         shape.angle_dot[n, s, :1])
-            f, tau = model.forces(w, shape.tangent[n, s, :1], Om)
-            out[i, j] = float((f * w).sum() + (tau * Om).sum())
-    out[1:, 1] = out[:-1, 1].copy()     # the left limit at t_i comes from the end of step i-1
-    out[0, 1] = out[0, 0]
-    return out
+    """Return the drag power [W] (n_t, 2): right limit at each step start (state S[i]) and left
+    limit there (from the end of step i-1, state S[i]); n_t = len(W), S has n_t + 1 states."""
+    n = np.arange(len(W)) % shape.steps_per_cycle
+    ends = np.empty((len(W), 2))
+    for j, (X, s) in enumerate(((S[:-1], 0), (S[1:], 2))):      # step starts, step ends
+        xi = _int.body_twist(X, shape.inv_inertia[n, s, 0], shape.shape_momentum[n, s, 0])
+        w, Om = _int.body_velocities(xi, shape.rot_centre[n, s, 0], shape.centre_dot[n, s, 0],
+                                     shape.angle_dot[n, s, 0])
+        f, tau = model.forces(w, shape.tangent[n, s, 0], Om)
+        ends[:, j] = (f * w).sum(axis=(-1, -2)) + (tau * Om).sum(axis=-1)
+    return np.stack([ends[:, 0], np.concatenate([ends[:1, 0], ends[:-1, 1]])], axis=-1)
 
 
 def tether(gait, params: SwimmerParameters | None = None, coefficients="bundled", fluid=None, *,
@@ -237,16 +255,12 @@ def steady_state_batch(gaits, params: SwimmerParameters | None = None, coefficie
         :mod:`dragfit.sim._kernel` under "auto"; any other fluid model, or "numpy", uses the
         reference numpy integrator. Both give the same numbers to rounding.
     """
-    if engine not in ("auto", "numba", "numpy"):
-        raise InputError(f"engine: expected 'auto', 'numba' or 'numpy', got {engine!r}")
     params = params or SwimmerParameters()
     model, _ = resolve_fluid(params, coefficients, fluid, added_mass)
     _check_run(rtol, atol, max_cycles)
     gaits = list(gaits)
     R = len(gaits)
-    lam = _kernel.drag_lambdas(model) if engine != "numpy" and _kernel.available() else None
-    if engine == "numba" and lam is None:
-        raise InputError("engine 'numba': needs numba and a QuadraticDrag fluid model (optionally with AddedMass)")
+    lam = _engine_lambdas(model, engine)
     out = {"V": np.zeros(R), "cycles": np.ones(R, dtype=int), "converged": np.ones(R, dtype=bool),
            "mean_axial_force": np.full(R, np.nan), "mean_lateral_force": np.full(R, np.nan),
            "mean_yaw_moment": np.full(R, np.nan)}

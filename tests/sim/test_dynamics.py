@@ -191,3 +191,15 @@ def test_a_run_that_does_not_settle_says_so(params, strip):
         assert not out["converged"][0] and out["cycles"][0] == 2 and out["V"][0] > 0
     run = swim(FIG9, params, strip, rtol=1e-12, atol=0.0, max_cycles=2)
     assert not run.converged and run.cycles == 2 and run.summary()["converged"] is False
+
+
+@pytest.mark.parametrize("gait", [FIG9, FIG12, Asymmetric()], ids=["fig9", "fig12", "asymmetric"])
+def test_recorded_time_series_are_the_same_on_both_engines(params, strip, gait):
+    # swim() records the pose and body velocity at every step with the compiled kernel by default;
+    # the numpy integrator is the reference. Same arithmetic in another order: 1e-12 relative.
+    a = swim(gait, params, strip, engine="numba", max_cycles=20)
+    b = swim(gait, params, strip, engine="numpy", max_cycles=20)
+    assert a.cycles == b.cycles and a.converged == b.converged
+    np.testing.assert_allclose(a.pose, b.pose, rtol=1e-12, atol=1e-14 * params.L)
+    np.testing.assert_allclose(a.velocity, b.velocity, rtol=1e-12, atol=1e-13)
+    np.testing.assert_allclose(a.drag_power, b.drag_power, rtol=1e-10, atol=1e-15)
