@@ -20,14 +20,14 @@ Resolution levels form one ladder of constant ratio: level ``k`` has background 
 ``D * 2**(-k/3)`` (a ratio of 2**(1/3) = 1.26 in cell size between neighbours) and the same
 refinement levels on top, so every cell size of the mesh scales together. Named levels:
 
-========  ===  ============  ===========  ====================================================
-name       k   background    tip cells    cells (suckered arm / plain frustum), cost on 2 ranks
-========  ===  ============  ===========  ====================================================
-smoke     -3   2 D           1.25 mm      see :data:`RESOLUTIONS` and cfd_data/README.md
-coarse     0   1 D           0.625 mm
-medium     1   0.79 D        0.50 mm
-fine       2   0.63 D        0.39 mm
-========  ===  ============  ===========  ====================================================
+=======  ===  ==========  ==========  =============================================================
+name      k   background  tip cells   measured (2 ranks on a shared 2-core machine, 90 deg at 1 rad/s)
+=======  ===  ==========  ==========  =============================================================
+smoke    -3   2 D         1.25 mm     plain frustum: 31,000 cells, meshed in 7 s, ~0.2 s per step
+coarse    0   1 D         0.625 mm    suckered arm: 125,169 cells, 1,129 steps, 25 min (35 s meshing)
+medium    1   0.79 D      0.50 mm     about 2x the cells and 1.26x the steps of coarse (~2.5x cost)
+fine      2   0.63 D      0.39 mm     about 2x medium again (~6x the cost of coarse)
+=======  ===  ==========  ==========  =============================================================
 
 Any integer ``k`` is accepted too (``--resolution -1``). Measured cell counts and run costs are
 in :data:`RESOLUTIONS` and in the table of ``cfd_data/README.md``.
@@ -61,10 +61,10 @@ OPENFOAM_VERSION = "v1912"
 #: Named resolution levels -> ladder index k (background cell D * 2**(-k/3)), with the
 #: measured size and cost (suckered straight arm, omega 1 rad/s, 90 deg, 2 ranks, shared machine).
 RESOLUTIONS = {
-    "smoke": -3,   # ~13k cells (plain frustum), ~40k (suckered); ~30 s serial for 90 deg (plain)
-    "coarse": 0,   # ~115k cells (plain frustum); suckered: see cfd_data/README.md
-    "medium": 1,
-    "fine": 2,
+    "smoke": -3,   # 31,000 cells (plain frustum); the CI smoke test
+    "coarse": 0,   # 125,169 cells (suckered straight arm), 1,129 steps, 25 min: the bundled data
+    "medium": 1,   # ~2.5x the cost of coarse
+    "fine": 2,     # ~6x the cost of coarse
 }
 
 
