@@ -1,0 +1,84 @@
+"""The bundled table against the real CFD cases of cfd_data/ (OpenFOAM v1912, suckered arm).
+
+References: the force files themselves (the table must be what ``dragfit ingest`` +
+``dragfit identify`` make of them today, and name them by sha256), and the paper's Section IV-A
+findings on the straight arm (Figs. 5, 6), with tolerances wide enough for a coarse mesh.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dragfit.atomic import sha256_file
+from dragfit.cfd import read_forces
+from dragfit.cli import main
+from dragfit.coefficients import bundled_path, load_table, read_table
+from dragfit.coefficients.bundle import case_folders
+from dragfit.identify import after_window, case_kinematics
+
+REPO = Path(__file__).resolve().parents[2]
+CFD_DATA = REPO / "cfd_data"
+
+
+@pytest.fixture(scope="module")
+def ingested(tmp_path_factory):
+    """``dragfit ingest CASE --out CASE.nc`` for every case of cfd_data/ (as a user would run it)."""
+    folder = tmp_path_factory.mktemp("bundled")
+    paths = []
+    for case in case_folders(CFD_DATA):
+        out = folder / f"{case.name}.nc"
+        with contextlib.redirect_stderr(io.StringIO()):
+            assert main(["ingest", str(case), "--out", str(out)]) == 0
+        paths.append(out)
+    assert paths, "cfd_data/ holds no case"
+    return paths
+
+
+def test_bundled_table_is_what_identify_makes_of_cfd_data(ingested, tmp_path):
+    # End to end (CLI.md): ingest every case, identify them together; the bundled table must agree
+    # to rounding (1e-12), so it cannot drift from the data or the method without this failing.
+    out = tmp_path / "coefficients.json"
+    stdout = io.StringIO()
+    with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(io.StringIO()):
+        assert main(["identify", *map(str, ingested), "--out", str(out), "--json"]) == 0
+    fresh, bundled = read_table(out), load_table("bundled")
+    assert bundled_path().is_file()
+    np.testing.assert_allclose(bundled.lambda_N, fresh.lambda_N, rtol=1e-12)
+    np.testing.assert_allclose(bundled.lambda_T, fresh.lambda_T, rtol=1e-12)
+    assert list(bundled.segments["lambda_T_source"]) == list(fresh.segments["lambda_T_source"])
+    assert bundled.method["tangential_ratio"] == pytest.approx(fresh.method["tangential_ratio"], rel=1e-12)
+    assert len(json.loads(stdout.getvalue())["segments"]) == bundled.n_segments
+
+
+def test_bundled_table_names_the_force_files_it_came_from():
+    inputs = load_table("bundled").provenance["inputs"]
+    cases = {c.name for c in case_folders(CFD_DATA)}
+    assert {i["case"] for i in inputs} == cases
+    for item in inputs:
+        assert sha256_file(REPO / item["path"]) == item["sha256"], item["path"]
+
+
+def test_straight_arm_matches_the_papers_section_IV_A(ingested):
+    straight = [p for p in ingested if read_forces(p).attrs["configuration"] == "straight"]
+    assert straight, "cfd_data/ has no straight-arm case"
+    kin = after_window(case_kinematics(read_forces(straight[0])), 0.2)
+    F_N = np.abs(kin["F_N"].mean("time").values)
+    F_T = np.abs(kin["F_T"].mean("time").values)
+    peak = int(F_N.argmax())
+    # Fig. 5: the normal force peaks about one third from the tip (segment 7 of 10); on this coarse
+    # mesh it may sit one or two segments either side
+    assert 6 <= peak + 1 <= 9
+    # Section IV-A: F_N about 9 F_T at the maximum; OPENFOAM.md measured 7.7 on a plain arm. A factor
+    # of 5-15 keeps the finding (tangential forces an order of magnitude lower) without the mesh noise
+    assert 5 < F_N[peak] / F_T[peak] < 15
+    # Fig. 6: lambda_N varies little with the angle: spread over angles below 20 % of the mean on
+    # segments 3-10 (segments 1-2 barely move and carry the base's flow)
+    lam = -np.sign(kin["v_N"]) * kin["F_N"] / kin["v_N"] ** 2
+    spread = (lam.std("time") / lam.mean("time")).values
+    assert np.all(spread[2:] < 0.2), spread
