@@ -119,6 +119,17 @@ class SwimResult:
                        mean_yaw_moment=self.mean_force[2])
         return out
 
+    def to_pandas(self):
+        """Return the time series as a DataFrame indexed by time_s (columns with units)."""
+        import pandas as pd
+
+        cols = {"x_m": self.pose[:, 0], "y_m": self.pose[:, 1], "theta_rad": self.pose[:, 2],
+                "v_x_m_s": self.velocity[:, 0], "v_y_m_s": self.velocity[:, 1], "yaw_rate_rad_s": self.velocity[:, 2],
+                "drag_power_W": self.drag_power[:, 0]}
+        if self.force is not None:
+            cols.update(force_x_N=self.force[:, 0], force_y_N=self.force[:, 1], moment_N_m=self.force[:, 2])
+        return pd.DataFrame(cols, index=pd.Index(self.time, name="time_s"))
+
     def to_xarray(self):
         """Return the run as an xarray Dataset (dims time, cycle; units in attrs)."""
         import xarray as xr

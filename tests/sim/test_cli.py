@@ -28,6 +28,8 @@ def test_simulate_json_matches_the_api(capsys, strip, tmp_path):
     ds = xr.open_dataset(tmp_path / "run.nc", engine="h5netcdf")
     assert ds.attrs["schema"] == "dragfit.run/1" and ds["v_x"].attrs["units"] == "m/s"
     assert ds.attrs["V_over_L"] == pytest.approx(ref.V_over_L, rel=1e-15)
+    frame = ref.to_pandas()
+    np.testing.assert_array_equal(frame["v_x_m_s"].to_numpy(), ds["v_x"].values)
     for name in ("velocity.png", "snapshots.png"):
         assert (tmp_path / "p" / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
