@@ -6,7 +6,7 @@ CSV table (target: at least 0.5 of pandas) and, for OpenFOAM, against fluidfoam'
 
 Figures: ``*_reader_MB_s`` is the parse alone (``hash_files=False``), ``*_with_sha256`` adds the
 input hash the dataset records, ``*_ingest_MB_s`` the whole ``ingest`` (mapping, dataset). The
-machine is shared: best of two runs. The big files are generated in a temporary folder and
+machine is shared: best of three interleaved rounds. The big files are generated in a temporary folder and
 deleted afterwards.
 """
 
@@ -29,13 +29,19 @@ N_SEGMENTS = 10
 MB = 1e6
 
 
-def _best(fn, repeat: int = 2) -> float:
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return min(times)
+def _best_interleaved(fns: dict, rounds: int = 3) -> dict:
+    """Return the best time [s] of each function over ``rounds`` rounds that run them in turn.
+
+    Interleaving matters on a shared machine: the load of the other users then falls on every
+    contender alike instead of on whichever ran during a busy moment.
+    """
+    best = {name: float("inf") for name in fns}
+    for _ in range(rounds):
+        for name, fn in fns.items():
+            start = time.perf_counter()
+            fn()
+            best[name] = min(best[name], time.perf_counter() - start)
+    return best
 
 
 def _numbers(rows: int, cols: int, seed: int) -> np.ndarray:
@@ -94,7 +100,7 @@ def _fluidfoam_seconds(case: Path) -> float | None:
     def run():
         for s in range(1, N_SEGMENTS + 1):
             readforce(str(case), namepatch=f"forces_seg{s:02d}", time_name="0", name="force")
-    return _best(run, repeat=1)
+    return _best_interleaved({"fluidfoam": run}, rounds=1)["fluidfoam"]
 
 
 def _quiet_ingest(paths):
@@ -109,10 +115,11 @@ def main() -> dict:
         folder = Path(tmp)
         report, plain = _write_fluent(folder)
         size, plain_size = report.stat().st_size / MB, plain.stat().st_size / MB
-        t_pandas = _best(lambda: pd.read_csv(plain))
-        t_reader = _best(lambda: fluent_report.read(report, hash_files=False))
-        t_hashed = _best(lambda: fluent_report.read(report))
-        t_ingest = _best(lambda: _quiet_ingest([report]))
+        t = _best_interleaved({"pandas": lambda: pd.read_csv(plain),
+                               "reader": lambda: fluent_report.read(report, hash_files=False),
+                               "hashed": lambda: fluent_report.read(report),
+                               "ingest": lambda: _quiet_ingest([report])})
+        t_pandas, t_reader, t_hashed, t_ingest = t["pandas"], t["reader"], t["hashed"], t["ingest"]
         result.update({
             "fluent_MB": round(size, 1), "fluent_plain_csv_MB": round(plain_size, 1),
             "fluent_pandas_read_csv_MB_s": round(plain_size / t_pandas, 1),
@@ -127,10 +134,11 @@ def main() -> dict:
         files = sorted(case.rglob("force.dat"))
         size = sum(f.stat().st_size for f in files) / MB
         plain_size = sum(p.stat().st_size for p in plains) / MB
-        t_pandas = _best(lambda: [pd.read_csv(p) for p in plains])
-        t_reader = _best(lambda: openfoam_forces.read(case, hash_files=False))
-        t_hashed = _best(lambda: openfoam_forces.read(case))
-        t_ingest = _best(lambda: _quiet_ingest([case]))
+        t = _best_interleaved({"pandas": lambda: [pd.read_csv(p) for p in plains],
+                               "reader": lambda: openfoam_forces.read(case, hash_files=False),
+                               "hashed": lambda: openfoam_forces.read(case),
+                               "ingest": lambda: _quiet_ingest([case])})
+        t_pandas, t_reader, t_hashed, t_ingest = t["pandas"], t["reader"], t["hashed"], t["ingest"]
         t_fluidfoam = _fluidfoam_seconds(case)
         result.update({
             "openfoam_files": len(files), "openfoam_MB": round(size, 1), "openfoam_plain_csv_MB": round(plain_size, 1),

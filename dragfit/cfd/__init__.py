@@ -11,7 +11,8 @@ The OpenFOAM case set-up lives in ``dragfit.cfd.openfoam_case`` and is not impor
 
 from dragfit.cfd.dataset import SCHEMA, read_forces, to_arm_frame, validate, write_forces
 from dragfit.cfd.ingest import UnmappedZoneWarning, ingest
+from dragfit.cfd.mapping import segment_zones
 from dragfit.cfd.registry import FORMATS, READERS, detect
 
 __all__ = ["SCHEMA", "read_forces", "to_arm_frame", "validate", "write_forces", "UnmappedZoneWarning",
-           "ingest", "FORMATS", "READERS", "detect"]
+           "ingest", "segment_zones", "FORMATS", "READERS", "detect"]

@@ -81,32 +81,38 @@ def is_blank(block: bytes) -> bool:
 
 
 def parse_numeric_block(block: bytes, ncol: int, path: Path, first_line: int, what: str = "values",
-                        sep: str = r"\s+") -> np.ndarray:
+                        sep: str = r"\s+", offset: int = 0) -> np.ndarray:
     """Return ``(n_row, ncol)`` float of whitespace-separated numbers; FormatError names the first bad line.
 
-    block : the data lines (LF endings); ``first_line`` is the file line number of its first line.
+    block : the data lines (LF endings), from byte ``offset`` on (an offset spares a copy of a large
+    file's tail); ``first_line`` is the file line number of the first of them.
     Whitespace-separated blocks are tried with pandas' fastest tokenizer first, a single space
     (Fluent writes single spaces), then a single space that skips runs of spaces (tabs mapped to
     spaces: OpenFOAM's padded times), then ``\s+``; a layout that does not fit an attempt fails
     on its first row, so the attempts cost little. Whatever still fails is walked line by line
     to name the first bad line.
     """
-    if is_blank(block):
+    if _NON_SPACE.search(block, offset) is None:
         return np.empty((0, ncol))
-    attempts = _attempts(block) if sep == r"\s+" else [(sep, False)]
+    attempts = _attempts(block, offset) if sep == r"\s+" else [(sep, False)]
     for attempt, skip in attempts:
-        text = block.translate(_TABS) if skip and b"\t" in block else block
-        values = _read_block(text, ncol, attempt, skip)
+        if skip and block.find(b"\t", offset) >= 0:
+            text, start = block[offset:].translate(_TABS), 0
+        else:
+            text, start = block, offset
+        values = _read_block(text, start, ncol, attempt, skip)
         if values is not None:
             return values
-    _raise_first_bad_line(block, ncol, path, first_line, what, None if sep == r"\s+" else sep.encode())
+    _raise_first_bad_line(block[offset:], ncol, path, first_line, what, None if sep == r"\s+" else sep.encode())
     raise FormatError(f"{path}: line {first_line}: unreadable numeric block; expected {ncol} {what} per row")
 
 
-def _attempts(block: bytes) -> list[tuple[str, bool]]:
+def _attempts(block: bytes, offset: int) -> list[tuple[str, bool]]:
     """Return the tokenizers to try, fastest first, as far as the first line shows which can work."""
-    end = block.find(b"\n")
-    first = block[: end if end >= 0 else len(block)].lstrip(b"\n")
+    while block[offset:offset + 1] == b"\n":
+        offset += 1
+    end = block.find(b"\n", offset)
+    first = block[offset: end if end >= 0 else len(block)]
     if first.startswith((b" ", b"\t")):
         return [(r"\s+", False)]
     if b"\t" in first or b"  " in first or first.endswith(b" "):
@@ -114,19 +120,23 @@ def _attempts(block: bytes) -> list[tuple[str, bool]]:
     return [(" ", False), (" ", True), (r"\s+", False)]
 
 
-def _read_block(block: bytes, ncol: int, sep: str, skip_spaces: bool) -> np.ndarray | None:
+def _read_block(block: bytes, offset: int, ncol: int, sep: str, skip_spaces: bool) -> np.ndarray | None:
     """Return the parsed block if every field is a finite number in exactly ``ncol`` columns, else None.
 
     A row with more fields than ``ncol`` is a ParserError, or for the first row a ParserWarning
     (pandas would drop the extra fields): both count as failures here, never as data.
     """
+    stream = io.BytesIO(block)  # shares the bytes; seeking spares a copy of the tail
+    stream.seek(offset)
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("error", pd.errors.ParserWarning)
-            frame = pd.read_csv(io.BytesIO(block), sep=sep, header=None, names=range(ncol), engine="c",
+            # measured: no dtype= and the default chunked tokenizer are the fastest (dtype=float64 and
+            # low_memory=False both cost more than the int-to-float copy they save)
+            frame = pd.read_csv(stream, sep=sep, header=None, names=range(ncol), engine="c",
                                 skip_blank_lines=True, index_col=False, skipinitialspace=skip_spaces)
     except (ValueError, pd.errors.ParserError, pd.errors.ParserWarning):
-        return None
+        return None  # a short or a long row: the slow path names it
     if not all(dtype.kind in "fiu" for dtype in frame.dtypes):
         return None  # text somewhere in a column
     values = frame.to_numpy(dtype=np.float64)

@@ -102,10 +102,10 @@ def read_file(path, digests: dict | None = None) -> tuple[list[str], np.ndarray,
                                   f"expected the same columns as line 1 {columns}")
         stop = blocks[i + 1][0] if i + 1 < len(blocks) else len(data)
         first = line_of(data, end) if end < len(data) else line_of(data, len(data))
-        block = data[end:stop]
-        values = parse_numeric_block(block, len(columns), path, first)
+        block, offset = (data, end) if stop == len(data) else (data[end:stop], 0)
+        values = parse_numeric_block(block, len(columns), path, first, offset=offset)
         chunks.append(values)
-        lines.append(_RowLines(block, first, len(values)))
+        lines.append(_RowLines(block, offset, first, len(values)))
     values = np.concatenate(chunks) if len(chunks) > 1 else chunks[0]
     if not len(values):
         raise FormatError(f"{path}: header but no data rows; expected rows of {len(columns)} numbers")
@@ -115,11 +115,12 @@ def read_file(path, digests: dict | None = None) -> tuple[list[str], np.ndarray,
 class _RowLines:
     """The file line of each row of one data block, worked out only when an error message needs it."""
 
-    def __init__(self, block: bytes, first: int, n: int):
-        self.block, self.first, self.n = block, first, n
+    def __init__(self, block: bytes, offset: int, first: int, n: int):
+        self.block, self.offset, self.first, self.n = block, offset, first, n
 
     def array(self) -> np.ndarray:
-        offsets = [i for i, ln in enumerate(self.block.split(b"\n")) if ln.strip()]  # blank lines skipped
+        lines = self.block[self.offset:].split(b"\n")
+        offsets = [i for i, ln in enumerate(lines) if ln.strip()]  # blank lines are skipped by the parser
         return self.first + np.asarray(offsets[: self.n], dtype=int)
 
 
@@ -196,8 +197,21 @@ def _transient(paths, columns, values, lines, time_name) -> pd.DataFrame:
                           f"{float(step[i]):g} does not exceed {float(values[rows[back[0]], t_col])!r} of the step "
                           "before; expected time to increase with the step index (a restart repeats steps)")
     reports = [c for c in columns[int(not legacy):] if c != time_name]
-    picked = values[np.ix_(rows, [columns.index(c) for c in reports])]
+    picked = _take(values, rows, [columns.index(c) for c in reports])
     return make_table(time, picked, [(c, "", "") for c in reports])
+
+
+def _take(values: np.ndarray, rows: np.ndarray, cols: list[int]) -> np.ndarray:
+    """Return ``values[rows][:, cols]``, as a view when both are contiguous ranges (the usual file)."""
+    def span(index):
+        index = np.asarray(index)
+        if index.size and np.array_equal(index, np.arange(index[0], index[0] + index.size)):
+            return slice(int(index[0]), int(index[0]) + index.size)
+        return None
+    r, c = span(rows), span(cols)
+    if r is not None and c is not None:
+        return values[r, c]
+    return values[np.ix_(rows, cols)]
 
 
 def _steady(columns, values, time_name) -> pd.DataFrame:

@@ -12,7 +12,10 @@ from __future__ import annotations
 import dataclasses
 import re
 
+import numpy as np
+
 from dragfit.errors import InputError
+from dragfit.geometry import patch_name
 
 _SEGMENT = re.compile(r"(?<![a-z0-9])(?:arm[-_ ]?)?seg(?:ment)?[-_ ]?0*(\d+)(?![0-9])")
 _TOKEN_SPLIT = re.compile(r"[-_ .:/]+")
@@ -31,6 +34,19 @@ class Target:
     zone: str
     quantity: str
     component: str | None
+
+
+def segment_zones(forces) -> dict[str, np.ndarray]:
+    """Return ``{"seg01": (n_time, 3) float, ...}`` from ``forces : (n_time, n_segment, 3) float`` [N].
+
+    The ``forces_by_zone`` argument of the writers (``openfoam_forces.write``,
+    ``fluent_report.write``), with the patch names of ``dragfit.geometry.patch_name``.
+    """
+    forces = np.asarray(forces, dtype=float)
+    if forces.ndim != 3 or forces.shape[2] != 3:
+        raise InputError(f"forces: shape {forces.shape}; expected (n_time, n_segment, 3)")
+    n = forces.shape[1]
+    return {patch_name(i + 1, n): forces[:, i, :] for i in range(n)}
 
 
 def parse_map(items: list[str] | dict | None) -> dict[str, tuple[int | None, str | None]]:

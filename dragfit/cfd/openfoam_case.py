@@ -393,7 +393,9 @@ if [ "$N" -gt 1 ]; then
     foamDictionary -entry hierarchicalCoeffs/n -set "($N 1 1)" system/decomposeParDict > /dev/null
     foamDictionary -entry coeffs/n -set "($N 1 1)" system/decomposeParDict > /dev/null
     decomposePar -force > log.decomposePar 2>&1
-    mpirun -np "$N" pimpleFoam -parallel > log.pimpleFoam 2>&1
+    # Open MPI refuses root without this flag (containers); MPIRUN_OPTIONS adds site flags
+    ROOT=""; [ "$(id -u)" = 0 ] && ROOT="--allow-run-as-root"
+    mpirun $ROOT ${MPIRUN_OPTIONS:-} -np "$N" pimpleFoam -parallel > log.pimpleFoam 2>&1
 else
     pimpleFoam > log.pimpleFoam 2>&1
 fi

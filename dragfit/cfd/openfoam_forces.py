@@ -104,12 +104,12 @@ def read_file(path, digests: dict | None = None) -> tuple[np.ndarray, np.ndarray
     data = read_text_bytes(path, digests)
     kind, names, start = _header(data, path)
     columns = column_names(names, kind, path)
-    body = data[start:]
-    layout = "ESI v1612-v2112" if b"(" in body[:4096] else "ESI v2206+"
+    layout = "ESI v1612-v2112" if b"(" in data[start:start + 4096] else "ESI v2206+"
     if _FOUNDATION.search(names):
         layout = "Foundation"
-    body = body.translate(_SPACES)  # one C pass: parentheses and tabs become field separators
-    values = parse_numeric_block(body, len(columns) + 1, path, line_of(data, start), "numbers (time and components)")
+    text = data.translate(_SPACES)  # one C pass: parentheses and tabs become field separators
+    values = parse_numeric_block(text, len(columns) + 1, path, line_of(data, start), "numbers (time and components)",
+                                 offset=start)
     if not len(values):
         raise FormatError(f"{path}: header but no data rows; expected rows of a time and {len(columns)} numbers")
     time = values[:, 0]

@@ -8,6 +8,10 @@ from pathlib import Path
 from dragfit.cli._common import emit_json, parse_float, progress
 from dragfit.geometry import CONFIGURATIONS
 
+#: the layouts of dragfit.cfd.registry.FORMATS, spelled out so that building the parser of every
+#: subcommand does not import pandas and xarray (tests/cfd/test_cli.py checks they agree)
+FORMAT_CHOICES = ("auto", "fluent-xy", "fluent-report", "openfoam", "fluent-forces", "csv")
+
 
 def register(sub) -> None:
     p = sub.add_parser("ingest", help="read Fluent/OpenFOAM per-zone forces into a forces dataset (NetCDF)",
@@ -19,8 +23,7 @@ def register(sub) -> None:
     p.add_argument("--case", metavar="NAME", help="case name (default: the manifest's, else the first path's name)")
     p.add_argument("--config", choices=CONFIGURATIONS, help="arm configuration (required without a case manifest)")
     p.add_argument("--omega", metavar="RAD_PER_S", help="rotation rate [rad/s] (required without a case manifest)")
-    from dragfit.cfd.registry import FORMATS
-    p.add_argument("--format", default="auto", choices=FORMATS, help="input layout (default: sniff the header)")
+    p.add_argument("--format", default="auto", choices=FORMAT_CHOICES, help="input layout (default: sniff the header)")
     p.add_argument("--map", action="append", default=[], metavar="ZONE=SEGMENT",
                    help="zone (patch, function object, report or curve name) to segment 1..n; "
                         "ZONE=SEGMENT:x|y|z for a scalar report, ZONE=none for a zone that is no segment")

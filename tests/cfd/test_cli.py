@@ -4,8 +4,14 @@ import json
 
 import pytest
 
-from dragfit.cfd import read_forces
+from dragfit.atomic import sha256_file
+from dragfit.cfd import FORMATS, read_forces
 from dragfit.cli import main
+from dragfit.cli.ingest import FORMAT_CHOICES
+
+
+def test_format_choices_are_the_registry_layouts():
+    assert FORMAT_CHOICES == FORMATS
 
 GOOD = [
     "fluent_transient_step0.out", "fluent_restart_repeated_steps.out", "fluent_repeated_header.out",
@@ -27,6 +33,8 @@ def test_each_fixture_ingests(fixtures, geometry, tmp_path, capsys, name):
     summary = json.loads(captured.out)  # exactly one JSON object on stdout
     ds = read_forces(out)
     assert summary["n_time"] == ds.sizes["time"] and summary["n_segments"] == 2 == ds.sizes["segment"]
+    for entry in json.loads(ds.attrs["inputs"]):  # hashed from the bytes read: the same as a second read
+        assert entry["sha256"] == sha256_file(entry["path"])
 
 
 def test_case_manifest_needs_no_options(fixtures, tmp_path, capsys):

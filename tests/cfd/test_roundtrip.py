@@ -12,6 +12,7 @@ import pytest
 
 from dragfit.cfd import csv_forces, fluent_forces, fluent_report, fluent_xy, ingest, openfoam_forces
 from dragfit.cfd.ingest import UnmappedZoneWarning
+from dragfit.cfd.mapping import segment_zones
 
 N_TIME, N_SEG = 7, 10  # ten segments: the default ArmParameters of --config
 
@@ -70,6 +71,15 @@ def test_fluent_and_csv(tmp_path, forces, module, suffix):
     np.testing.assert_array_equal(ds["time"].values, time)
     np.testing.assert_array_equal(ds["force"].values, _expected(total))
     np.testing.assert_array_equal(ds["unmapped_force"].sel(zone="base").values, total["base"])
+
+
+def test_segment_zones_feed_the_writers(tmp_path, forces):
+    time, total, _ = forces
+    array = _expected(total)  # (n_time, n_segment, 3)
+    zones = segment_zones(array)
+    assert list(zones) == [f"seg{i:02d}" for i in range(1, 11)]
+    fluent_report.write(tmp_path / "r.out", time, zones)
+    np.testing.assert_array_equal(_read([tmp_path / "r.out"])["force"].values, array)
 
 
 def test_fluent_report_moments_and_steps(tmp_path, forces):
