@@ -1,9 +1,11 @@
 """The paper's qualitative findings (MODEL.md section 7) as regression tests on the default model.
 
-Parametrised over the coefficient tables: the strip-theory estimate until the CFD-identified
-("bundled") table ships; add "bundled" to TABLES then. Numbers measured with the strip table
-(for the report): Fig. 9 V/L = 0.469 1/s, min v_b/L = 0.125 1/s; Fig. 10 optimum psi = 25 deg
-for A <= 15 deg and 30 deg for A >= 20 deg; Fig. 12 V/L = 0.98 against 0.48 for sculling alone.
+Parametrised over the coefficient tables: the CFD-identified table shipped with the package
+("bundled", from cfd_data/) and the strip-theory estimate ("strip"). Measured (for the report):
+bundled: Fig. 9 V/L = 0.399 1/s, min v_b/L = 0.111 1/s; Fig. 10 optimum psi = 25 deg for
+A <= 10 deg, 30 deg for A >= 15 deg; A spread 13 % against psi spread 27 %; Fig. 12 V/L = 0.84
+against 0.41 for sculling alone. strip: 0.469, 0.125; 25 deg for A <= 15, 30 deg above; 8 % /
+26 %; 0.98 against 0.48.
 """
 
 import dataclasses
@@ -16,7 +18,7 @@ from dragfit.coefficients import load_table, write_table
 from dragfit.sim import Sculling, Undulation, steady_state_batch, swim
 from dragfit.sim.gaits import FIG9, FIG10_GRID, FIG12
 
-TABLES = ["strip"]
+TABLES = ["bundled", "strip"]
 deg = math.radians
 
 
@@ -62,7 +64,7 @@ def test_fig10_optimum_offset_is_near_30_deg(fig10):
 def test_fig10_amplitude_matters_much_less_than_offset(fig10):
     # Fig. 10a: "a very limited effect" of A. Measured as the relative spread of V/L over A (at fixed
     # psi, omega, psi within the paper's 10..30 deg) against the spread over psi (fixed A, omega):
-    # the A effect must be less than half the psi effect (strip table: 8 % against 26 %).
+    # the A effect must be less than half the psi effect (bundled 13 % / 27 %, strip 8 % / 26 %).
     psi, V = fig10
     V = V[:, psi <= 30]
     spread_A = ((V.max(0) - V.min(0)) / V.mean(0)).mean()
