@@ -49,9 +49,10 @@ def identification_findings(ident) -> list[dict]:
         out.append(_finding("fig7-collapse", "Fig. 7", "normalised lambda~_N of all cases collapse to one curve",
                             f"median over segments of the across-case coefficient of variation = {median:.3f}",
                             "median coefficient of variation below 0.2", median < 0.2))
-    out.append(_finding("fig8-ratio", "Fig. 8", "r = lambda~_N / lambda~_T = 3.2 on the fully bent arm",
-                        f"r = {ident.ratio:.2f} ({ident.ratio_source})", "within a factor 2 of 3.2",
-                        3.2 / 2 <= ident.ratio <= 3.2 * 2))
+    if ident.ratio_source.startswith("data"):  # the paper's 3.2 as a fallback checks nothing
+        out.append(_finding("fig8-ratio", "Fig. 8", "r = lambda~_N / lambda~_T = 3.2 on the fully bent arm",
+                            f"r = {ident.ratio:.2f} ({ident.ratio_source})", "within a factor 2 of 3.2",
+                            3.2 / 2 <= ident.ratio <= 3.2 * 2))
     return out
 
 

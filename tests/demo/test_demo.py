@@ -68,6 +68,33 @@ def test_summary_numbers_equal_direct_api_calls(demo, capsys):
     assert float(ratio["measured"].split("=")[-1]) == pytest.approx(9.0, rel=0.05)  # 1 % noise on F_T
 
 
+@pytest.fixture(scope="module")
+def bundled_demo(tmp_path_factory):
+    out = tmp_path_factory.mktemp("bundled") / "report"
+    assert main(["demo", "--out", str(out)]) == 0
+    return out
+
+
+def test_demo_on_the_bundled_data(bundled_demo):
+    # The README's main job: the real OpenFOAM cases of cfd_data/. Every file of the report is
+    # there, and the summary's numbers are those of direct API calls on the same files.
+    from dragfit.cfd import ingest
+    from dragfit.demo import CFD_DATA, find_cases
+
+    out = bundled_demo
+    for name in REPORT_FILES:
+        assert (out / name).stat().st_size > 0, name
+    summary = json.loads((out / "summary.json").read_text())
+    cases = find_cases(CFD_DATA)
+    assert sorted(c["case"] for c in summary["cases"]) == sorted(
+        json.loads((c / "dragfit-case.json").read_text())["case"] for c in cases)
+    direct = identify([ingest([c]) for c in cases]).table
+    np.testing.assert_allclose(summary["coefficients"]["lambda_N"], direct.lambda_N, rtol=1e-12)
+    np.testing.assert_allclose(summary["coefficients"]["lambda_T"], direct.lambda_T, rtol=1e-12)
+    assert summary["fig9"]["V_over_L"] == pytest.approx(swim(FIG9, coefficients=direct).V_over_L, rel=1e-12)
+    assert all(isinstance(f["reproduced"], bool) for f in summary["findings"])
+
+
 def test_demo_without_cases_is_a_clear_error(tmp_path, capsys):
     assert main(["demo", "--out", str(tmp_path / "out"), "--cfd-data", str(tmp_path)]) == 2
     err = capsys.readouterr().err
