@@ -9,6 +9,7 @@ import time
 import numpy as np
 
 from dragfit.coefficients import load_table
+from dragfit.errors import InputError
 from dragfit.sim import Sculling, steady_state_batch, swim, tether
 from dragfit.sim.gaits import FIG9, FIG10_GRID
 from dragfit.sim.swim import DEFAULT_STEPS
@@ -24,7 +25,10 @@ def _timed(fn, repeat=1):
 
 
 def main() -> dict:
-    table = load_table("strip")
+    try:
+        table = load_table("bundled")          # the default table of the CLI
+    except InputError:                         # no CFD-identified table in this checkout
+        table = load_table("strip")
     g = FIG10_GRID
     gaits = [Sculling(a, p, o) for a in g["amplitude"] for p in g["offset"] for o in g["omega"]]
     first, _ = _timed(lambda: steady_state_batch(gaits[:2], coefficients=table))   # numba compile / cache load
