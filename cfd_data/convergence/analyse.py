@@ -2,8 +2,8 @@
 
     python3 cfd_data/convergence/analyse.py
 
-Reads the collected cases of the series (cfd_data/straight-1rad is ladder level k = 0; the
-coarser levels are in this folder), and writes lambda_N.csv (one row per segment, one column
+Reads the collected cases of the series (the bundled cfd_data/straight-1rad is one level; the
+others are in this folder as straight-k<k>), and writes lambda_N.csv (one row per segment, one column
 per level) and convergence.json (observed order, Richardson estimate and grid convergence
 index per segment, from the three finest levels).
 
@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import json
 import math
-import re
 from pathlib import Path
 
 import numpy as np
@@ -33,11 +32,16 @@ RATIO = 2.0 ** (1.0 / 3.0)  # [-] cell-size ratio between neighbouring levels
 
 
 def levels() -> dict[int, Path]:
-    """Return ``{k: case folder}`` of the series, finest last."""
-    found = {int(m.group(1)): p for p in HERE.glob("straight-k*")
-             if p.is_dir() and (m := re.fullmatch(r"straight-k(-?\d+)", p.name))}
-    found[0] = HERE.parent / "straight-1rad"
-    return dict(sorted((k, p) for k, p in found.items() if (p / "dragfit-case.json").is_file()))
+    """Return ``{k: case folder}`` of the series (ladder index from each manifest), coarsest first."""
+    from dragfit.cfd.openfoam_case import resolution_mesh
+
+    found = {}
+    for case in [*HERE.glob("straight-k*"), HERE.parent / "straight-1rad"]:
+        path = case / "dragfit-case.json"
+        if path.is_file():
+            resolution = json.loads(path.read_text())["resolution"]
+            found[resolution_mesh(resolution.removeprefix("k")).k] = case
+    return dict(sorted(found.items()))
 
 
 def lambda_n(case: Path) -> tuple[np.ndarray, np.ndarray, dict]:

@@ -14,22 +14,26 @@ from dragfit.cfd import openfoam_case as oc
 from dragfit.geometry import parse_geometry_record
 
 DATA = Path(__file__).resolve().parents[2] / "cfd_data"
-CASES = sorted(p for p in DATA.glob("*-*rad") if (p / "dragfit-case.json").is_file())
+PAPER = sorted(p for p in DATA.glob("*-*rad") if (p / "dragfit-case.json").is_file())
+SERIES = sorted(p for p in (DATA / "convergence").glob("straight-k*") if (p / "dragfit-case.json").is_file())
+CASES = PAPER + SERIES
+STRAIGHT = [p for p in CASES if p.name == "straight-1rad" or p in SERIES]
 PAPER_CASES = {"straight-1rad": ("straight", 1.0), "convex-1rad": ("convex", 1.0), "convex-2rad": ("convex", 2.0),
                "concave-1rad": ("concave", 1.0)}
 
 
 def test_bundled_cases_are_the_papers():
-    assert CASES, "cfd_data/ holds no case"
-    assert {p.name for p in CASES} <= set(PAPER_CASES)
-    assert "straight-1rad" in {p.name for p in CASES}
+    assert {p.name for p in PAPER} <= set(PAPER_CASES)
+    assert STRAIGHT, "cfd_data/ holds no straight-arm run"
+    resolutions = {json.loads((p / "dragfit-case.json").read_text())["resolution"] for p in PAPER}
+    assert len(resolutions) <= 1  # one mesh level for all four, so their coefficients compare
 
 
 @pytest.mark.parametrize("case", CASES, ids=lambda p: p.name)
 def test_bundled_case_is_complete(case):
     manifest = json.loads((case / "dragfit-case.json").read_text())
     summary = json.loads((case / "run-summary.json").read_text())
-    assert (manifest["configuration"], manifest["omega_rad_s"]) == PAPER_CASES[case.name]
+    assert (manifest["configuration"], manifest["omega_rad_s"]) == PAPER_CASES.get(case.name, ("straight", 1.0))
     assert summary["check_mesh"]["ok"] and summary["solver_finished"]
     for fo in manifest["function_objects"]:
         for kind in ("force.dat", "moment.dat"):
@@ -61,12 +65,13 @@ def test_bundled_case_is_reproduced_by_setup(case, tmp_path):
     assert sha256_file(fresh / "constant/triSurface/arm.stl") == summary["stl_sha256"]
 
 
-def test_straight_arm_forces_match_the_papers_figure_5():
+@pytest.mark.parametrize("case", STRAIGHT, ids=lambda p: p.name)
+def test_straight_arm_forces_match_the_papers_figure_5(case):
     # Fig. 5 of the paper (straight arm, 1 rad/s): the normal force peaks about one third from the
     # tip (segments 6-8) and is about 9 times the tangential force there; lambda_N falls from base
     # to tip (Fig. 6). Tolerances: 6..14 for the ratio, since the paper reads "about 9" from a
     # plot and our suckers are dragfit's choice of size (MODEL.md section 1).
-    ds = ingest([DATA / "straight-1rad"])
+    ds = ingest([case])
     late = ds["time"].values >= 0.2  # after the impulsive-start transient (identify's default)
     arm = to_arm_frame(ds).values[late].mean(axis=0)  # (n_segment, 3) [N]
     f_n, f_t = arm[:, 1], arm[:, 0]
