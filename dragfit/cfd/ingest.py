@@ -127,6 +127,20 @@ def _read(layout: str, paths: list[Path], cumulative_bins: bool) -> list[RawForc
     return [module.read(paths[0])]
 
 
+def _density(record: dict, rho: float | None, kinematic: bool) -> tuple[float | None, float]:
+    """Return ``(density [kg/m^3] to record or None, factor on the forces)``: rho multiplies only kinematic input."""
+    density = record.get("density_kg_m3")
+    if not kinematic:
+        if rho is not None:
+            raise InputError("--rho: given without --kinematic; the density only converts kinematic OpenFOAM forces "
+                             "(N/(kg/m^3)) to N; forces already in N must not be multiplied again")
+        return density, 1.0
+    density = rho if rho is not None else (density or DEFAULT_RHO)
+    if not (isinstance(density, (int, float)) and density > 0 and math.isfinite(density)):
+        raise InputError(f"--rho {density!r}: expected a positive density in kg/m^3")
+    return float(density), float(density)
+
+
 def ingest(paths, case: str | None = None, config: str | None = None, omega: float | None = None,
            fmt: str = "auto", mapping=None, frame: str | None = None, geometry=None, *,
            rho: float | None = None, kinematic: bool = False, cumulative_bins: bool = False) -> xr.Dataset:
@@ -166,21 +180,12 @@ def ingest(paths, case: str | None = None, config: str | None = None, omega: flo
     params = params or ArmParameters()
     explicit = _manifest_map(record, manifest_path) if manifest_path else {}
     explicit.update(parse_map(mapping))
+    density, scale = _density(record, rho, kinematic)
 
     raws = [raw for layout, unit in _expand(paths, fmt) for raw in _read(layout, unit, cumulative_bins)]
     table = merge_tables(raws)
     targets = {key: resolve_column(key, explicit) for key in table.columns}
     source = ", ".join(str(p) for p in paths)
-    density = record.get("density_kg_m3")
-    scale = 1.0
-    if kinematic:
-        density = rho if rho is not None else (density or DEFAULT_RHO)
-        if not (isinstance(density, (int, float)) and density > 0 and math.isfinite(density)):
-            raise InputError(f"--rho {density!r}: expected a positive density in kg/m^3")
-        scale = float(density)
-    elif rho is not None:
-        raise InputError("--rho: given without --kinematic; the density only converts kinematic OpenFOAM forces "
-                         "(N/(kg/m^3)) to N; forces already in N must not be multiplied again")
     files = sorted({f for raw in raws for f in raw.files})
     digests = {f: d for raw in raws for f, d in raw.digests.items()}
     solver = record.get("openfoam")
