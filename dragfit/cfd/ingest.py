@@ -17,7 +17,7 @@ import xarray as xr
 from dragfit.atomic import sha256_file
 from dragfit.cfd import fluent_report, registry
 from dragfit.cfd.dataset import FRAMES, build_dataset, unmapped_zones
-from dragfit.cfd.mapping import parse_map, resolve_column
+from dragfit.cfd.mapping import parse_map, parse_patterns, resolve_column
 from dragfit.cfd.raw import RawForces, merge_tables
 from dragfit.errors import FormatError, InputError
 from dragfit.geometry import CONFIGURATIONS, ArmParameters, geometry_to_attrs, parse_geometry_record, read_geometry
@@ -143,7 +143,8 @@ def _density(record: dict, rho: float | None, kinematic: bool) -> tuple[float | 
 
 def ingest(paths, case: str | None = None, config: str | None = None, omega: float | None = None,
            fmt: str = "auto", mapping=None, frame: str | None = None, geometry=None, *,
-           rho: float | None = None, kinematic: bool = False, cumulative_bins: bool = False) -> xr.Dataset:
+           rho: float | None = None, kinematic: bool = False, cumulative_bins: bool = False,
+           patterns: list[str] | None = None) -> xr.Dataset:
     """Return the forces dataset (docs/data-model.md section 3) of CFD force exports.
 
     paths : files, an OpenFOAM case or ``postProcessing`` folder, or several of them
@@ -154,6 +155,8 @@ def ingest(paths, case: str | None = None, config: str | None = None, omega: flo
     rho : density [kg/m^3] that multiplies the forces when ``kinematic`` (default: the manifest's, else 1000)
     kinematic : the files hold OpenFOAM kinematic forces (no ``rho rhoInf``): convert to N once, here
     cumulative_bins : OpenFOAM ``forceBin.dat`` written with ``cumulative yes`` (running sums)
+    patterns : regexes with groups ``(?P<segment>..)`` and optionally ``(?P<component>..)`` that map
+        zone names the automatic rules do not know (``--map-pattern``)
     """
     paths = [Path(p) for p in ([paths] if isinstance(paths, (str, Path)) else paths)]
     if not paths:
@@ -180,11 +183,12 @@ def ingest(paths, case: str | None = None, config: str | None = None, omega: flo
     params = params or ArmParameters()
     explicit = _manifest_map(record, manifest_path) if manifest_path else {}
     explicit.update(parse_map(mapping))
+    compiled = parse_patterns(patterns)
     density, scale = _density(record, rho, kinematic)
 
     raws = [raw for layout, unit in _expand(paths, fmt) for raw in _read(layout, unit, cumulative_bins)]
     table = merge_tables(raws)
-    targets = {key: resolve_column(key, explicit) for key in table.columns}
+    targets = {key: resolve_column(key, explicit, patterns=compiled) for key in table.columns}
     source = ", ".join(str(p) for p in paths)
     files = sorted({f for raw in raws for f in raw.files})
     digests = {f: d for raw in raws for f, d in raw.digests.items()}

@@ -115,12 +115,49 @@ def split_report_name(name: str) -> tuple[str | None, str | None, str]:
     return quantity, component, "-".join(rest) or name
 
 
+def parse_patterns(patterns: list[str] | None) -> list[re.Pattern]:
+    """Return compiled ``--map-pattern`` regexes; each needs a ``(?P<segment>...)`` group.
+
+    An optional ``(?P<component>...)`` group gives the component (``x``, ``fy``, ``Z``), e.g.
+    ``'(?P<component>f[xyz])-wall(?P<segment>\\d+)'`` for reports named ``fx-wall3``.
+    """
+    compiled = []
+    for text in patterns or []:
+        try:
+            pattern = re.compile(text)
+        except re.error as exc:
+            raise InputError(f"--map-pattern {text!r}: not a regular expression ({exc})") from None
+        if "segment" not in pattern.groupindex:
+            raise InputError(f"--map-pattern {text!r}: expected a named group (?P<segment>...) for the segment number")
+        compiled.append(pattern)
+    return compiled
+
+
+def _by_pattern(zone: str, patterns: list[re.Pattern]) -> tuple[int, str | None] | None:
+    for pattern in patterns:
+        match = pattern.fullmatch(zone)
+        if match:
+            try:
+                segment = int(match["segment"])
+            except ValueError:
+                raise InputError(f"zone {zone!r}: --map-pattern {pattern.pattern!r} gives segment "
+                                 f"{match['segment']!r}; expected an integer") from None
+            component = match.groupdict().get("component")
+            component = component.strip().lower()[-1:] if component else None
+            if component is not None and component not in "xyz":
+                raise InputError(f"zone {zone!r}: --map-pattern {pattern.pattern!r} gives component "
+                                 f"{match['component']!r}; expected x, y or z")
+            return segment, component
+    return None
+
+
 def resolve_column(key: tuple[str, str, str], explicit: dict[str, tuple[int | None, str | None]],
-                   auto: bool = True) -> Target:
+                   auto: bool = True, patterns: list[re.Pattern] | None = None) -> Target:
     """Return the target of one column ``(zone, quantity, component)`` of a :class:`RawForces` table.
 
     The explicit map is looked up by the column's full zone name, then by the zone name left
-    once the component tokens are removed (``--map fx-wall7=3`` or ``--map wall7=3``).
+    once the component tokens are removed (``--map fx-wall7=3`` or ``--map wall7=3``); then
+    the ``--map-pattern`` regexes (full match of the zone name); then the automatic names.
     """
     zone, quantity, component = key
     if not quantity:
@@ -136,6 +173,12 @@ def resolve_column(key: tuple[str, str, str], explicit: dict[str, tuple[int | No
                 component = forced_component
                 quantity = quantity or "force"
             return Target(segment, bare_zone if segment is None else zone, quantity or "", component)
+    found = _by_pattern(zone, patterns or [])
+    if found is not None:
+        segment, forced_component = found
+        if forced_component is not None:
+            component, quantity = forced_component, quantity or "force"
+        return Target(segment, zone, quantity or "", component)
     if auto:
         binned = _BIN.match(zone)
         if binned:  # bins of a whole-arm object are the segments; bins of one segment's patch are its parts

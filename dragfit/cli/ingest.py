@@ -27,6 +27,9 @@ def register(sub) -> None:
     p.add_argument("--map", action="append", default=[], metavar="ZONE=SEGMENT",
                    help="zone (patch, function object, report or curve name) to segment 1..n; "
                         "ZONE=SEGMENT:x|y|z for a scalar report, ZONE=none for a zone that is no segment")
+    p.add_argument("--map-pattern", action="append", default=[], metavar="REGEX",
+                   help="map zone names by a regular expression with groups (?P<segment>...) and optionally "
+                        "(?P<component>...), e.g. '(?P<component>f[xyz])-wall(?P<segment>\\d+)'")
     p.add_argument("--frame", choices=("inertial", "rotating"),
                    help="frame of the force components: inertial (moving mesh) or rotating (MRF); "
                         "default: the manifest's, else inertial")
@@ -51,7 +54,7 @@ def run(args) -> int:
         warnings.simplefilter("always")
         ds = ingest(args.paths, case=args.case, config=args.config, omega=omega, fmt=args.format,
                     mapping=args.map, frame=args.frame, geometry=args.geometry, rho=rho,
-                    kinematic=args.kinematic, cumulative_bins=args.cumulative_bins)
+                    kinematic=args.kinematic, cumulative_bins=args.cumulative_bins, patterns=args.map_pattern)
     for w in caught:
         progress(f"dragfit ingest: warning: {w.message}")
     out = write_forces(ds, Path(args.out))

@@ -96,6 +96,21 @@ def test_bad_input_exit_2_one_line_no_file(fixtures, geometry, tmp_path, capsys,
     assert not out.exists() and not (out.parent.exists() and any(out.parent.iterdir()))  # nothing half-written
 
 
+def test_map_pattern_option(tmp_path, geometry, capsys):
+    report = tmp_path / "walls.out"
+    names = [f"f{c}-wall{s}" for s in (1, 2) for c in "xyz"]
+    report.write_text('"t"\n"Time Step" "fx-wall1 etc.."\n(' + " ".join(f'"{n}"' for n in ["Time Step", *names, "flow-time"])
+                      + ")\n0 0 0 0 0 0 0 0\n1 1 2 3 4 5 6 0.1\n")
+    out = tmp_path / "walls.nc"
+    assert main(["ingest", str(report), "--config", "straight", "--omega", "1", "--geometry", str(geometry),
+                 "--map-pattern", r"(?P<component>f[xyz])-wall(?P<segment>\d+)", "--out", str(out)]) == 0
+    assert read_forces(out)["force"].values.tolist() == [[[1, 2, 3], [4, 5, 6]]]
+    assert main(["ingest", str(report), "--config", "straight", "--omega", "1", "--geometry", str(geometry),
+                 "--out", str(tmp_path / "no.nc")]) == 2
+    assert "no column maps to a segment; zones found: fx-wall1" in capsys.readouterr().err
+    assert not (tmp_path / "no.nc").exists()
+
+
 def test_missing_config_and_omega_are_named(fixtures, tmp_path, capsys):
     out = tmp_path / "f.nc"
     assert main(["ingest", str(fixtures / "openfoam_v1912"), "--config", "straight", "--out", str(out)]) == 2

@@ -2,7 +2,7 @@
 
 import pytest
 
-from dragfit.cfd.mapping import auto_segment, parse_map, resolve_column, split_report_name
+from dragfit.cfd.mapping import auto_segment, parse_map, parse_patterns, resolve_column, split_report_name
 from dragfit.errors import InputError
 
 
@@ -49,3 +49,15 @@ def test_explicit_map_wins_over_the_name_and_by_bare_zone():
     assert resolve_column(("fx-seg01-cap", "", ""), parse_map(["fx-seg01-cap=none"])).segment is None
     assert resolve_column(("forces_arm:bin3", "force", "x"), {}).segment == 3  # bins of a whole-arm object
     assert resolve_column(("forces_seg01:bin3", "force", "x"), {}).segment is None  # parts of one segment
+
+
+def test_map_pattern_for_names_the_rules_do_not_know(tmp_path):
+    patterns = parse_patterns([r"(?P<component>f[xyz])-wall(?P<segment>\d+)", r"blade_(?P<segment>\d+)"])
+    target = resolve_column(("fz-wall12", "", ""), {}, patterns=patterns)
+    assert (target.segment, target.quantity, target.component) == (12, "force", "z")
+    target = resolve_column(("blade_3", "force_pressure", "y"), {}, patterns=patterns)
+    assert (target.segment, target.quantity, target.component) == (3, "force_pressure", "y")
+    assert resolve_column(("wall12", "force", "x"), {}, patterns=patterns).segment is None  # full match only
+    for bad, message in [("wall(\\d+)", "named group"), ("(?P<segment>", "not a regular expression")]:
+        with pytest.raises(InputError, match=message):
+            parse_patterns([bad])
