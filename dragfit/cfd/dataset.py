@@ -102,17 +102,18 @@ def build_dataset(table: pd.DataFrame, targets: dict[tuple, Target], *, n_segmen
     values = table.to_numpy(dtype=float)
     pos = {key: i for i, key in enumerate(table.columns)}
     used = [pos[cells[k]] for k in cells]
-    gaps = np.isnan(values[:, used]).sum(axis=0)
-    if gaps.any():
-        first = int(np.argmax(gaps > 0))
-        raise InputError(f"{source}: column {_name(table.columns[used[first]])!r} lacks {int(gaps[first])} of the "
-                         f"{len(table)} times the other inputs have; expected every segment sampled at the same times")
+    holes = np.isnan(values).any(axis=0)  # whole-array reduction: no gathered copy of the columns
+    if holes[used].any():
+        first = next(i for i in used if holes[i])
+        raise InputError(f"{source}: column {_name(table.columns[first])!r} lacks "
+                         f"{int(np.isnan(values[:, first]).sum())} of the {len(table)} times the other inputs have; "
+                         "expected every segment sampled at the same times")
     time = table.index.to_numpy(dtype=float)
     data = {}
     for quantity in QUANTITIES:
         arr = _stack(values, pos, cells, quantity, n_segments, source)
         if arr is not None:
-            data[quantity] = arr * scale
+            data[quantity] = arr * scale if scale != 1.0 else arr
     for base in ("force", "moment"):
         parts = [data[f"{base}_{p}"] for p in ("pressure", "viscous", "porous") if f"{base}_{p}" in data]
         if base not in data and len(parts) >= 2:
