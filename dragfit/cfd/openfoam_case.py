@@ -124,8 +124,8 @@ def resolution_mesh(resolution) -> Mesh:
     """Return the :class:`Mesh` of a level name (``smoke``, ``coarse``, ...) or ladder index."""
     if isinstance(resolution, str) and resolution in RESOLUTIONS:
         return Mesh(RESOLUTIONS[resolution])
-    try:
-        k = int(str(resolution))
+    try:  # an integer, or the "k<index>" name the manifest records for unnamed levels
+        k = int(str(resolution).removeprefix("k"))
     except ValueError:
         raise InputError(f"--resolution: expected one of {', '.join(RESOLUTIONS)} or an integer "
                          f"ladder index, got {resolution!r}") from None

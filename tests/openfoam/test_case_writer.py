@@ -126,6 +126,7 @@ def test_resolution_ladder_has_a_constant_ratio():
     assert sizes[1] / sizes[2] == pytest.approx(2 ** (1 / 3), rel=1e-12)
     assert oc.resolution_mesh("smoke").background_D == pytest.approx(2.0, rel=1e-12)
     assert oc.resolution_mesh("-1").k == -1
+    assert oc.resolution_mesh(oc.resolution_name(oc.Mesh(-2))).k == -2  # the manifest's "k-2" reads back
     with pytest.raises(InputError, match="--resolution"):
         oc.resolution_mesh("ultra")
 
