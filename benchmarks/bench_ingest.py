@@ -5,7 +5,7 @@ CSV table (target: at least 0.5 of pandas) and, for OpenFOAM, against fluidfoam'
 (``pip install fluidfoam``); without it that figure is reported as missing.
 
 Figures: ``*_reader_MB_s`` is the parse alone (``hash_files=False``), ``*_with_sha256`` adds the
-input hash the dataset records, ``*_ingest_MB_s`` the whole ``ingest`` (mapping, dataset). The
+input hash the dataset records (computed in a thread while the parse runs), ``*_ingest_MB_s`` the whole ``ingest`` (mapping, dataset). The
 machine is shared: best of three interleaved rounds. The big files are generated in a temporary folder and
 deleted afterwards.
 """
@@ -103,6 +103,11 @@ def _fluidfoam_seconds(case: Path) -> float | None:
     return _best_interleaved({"fluidfoam": run}, rounds=1)["fluidfoam"]
 
 
+def _hashed(raws) -> list[str]:
+    """Return the sha256 of every file the readers hashed (waiting for the hashing threads)."""
+    return [d.result() for raw in raws for d in raw.digests.values()]
+
+
 def _quiet_ingest(paths):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UnmappedZoneWarning)
@@ -117,7 +122,7 @@ def main() -> dict:
         size, plain_size = report.stat().st_size / MB, plain.stat().st_size / MB
         t = _best_interleaved({"pandas": lambda: pd.read_csv(plain),
                                "reader": lambda: fluent_report.read(report, hash_files=False),
-                               "hashed": lambda: fluent_report.read(report),
+                               "hashed": lambda: _hashed([fluent_report.read(report)]),
                                "ingest": lambda: _quiet_ingest([report])})
         t_pandas, t_reader, t_hashed, t_ingest = t["pandas"], t["reader"], t["hashed"], t["ingest"]
         result.update({
@@ -136,7 +141,7 @@ def main() -> dict:
         plain_size = sum(p.stat().st_size for p in plains) / MB
         t = _best_interleaved({"pandas": lambda: [pd.read_csv(p) for p in plains],
                                "reader": lambda: openfoam_forces.read(case, hash_files=False),
-                               "hashed": lambda: openfoam_forces.read(case),
+                               "hashed": lambda: _hashed(openfoam_forces.read(case)),
                                "ingest": lambda: _quiet_ingest([case])})
         t_pandas, t_reader, t_hashed, t_ingest = t["pandas"], t["reader"], t["hashed"], t["ingest"]
         t_fluidfoam = _fluidfoam_seconds(case)

@@ -199,7 +199,7 @@ def ingest(paths, case: str | None = None, config: str | None = None, omega: flo
         "omega_rad_s": float(omega), "frame": frame,
         "solver": f"OpenFOAM {solver}" if solver and all(r.format == "openfoam" for r in raws) else "; ".join(solvers),
         "format": "; ".join(sorted({raw.format for raw in raws})),
-        "inputs": json.dumps([{"path": str(f), "sha256": digests.get(f) or sha256_file(f)} for f in files]),
+        "inputs": json.dumps([{"path": str(f), "sha256": digests[f].result() if f in digests else sha256_file(f)} for f in files]),
         "force_units": "N" + (f" (kinematic input multiplied by density {scale:g} kg/m^3)" if kinematic else ""),
     }
     if density is not None:

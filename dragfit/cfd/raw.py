@@ -29,7 +29,7 @@ class RawForces:
     ``table.columns`` is a MultiIndex (zone, quantity, component). ``quantity`` and
     ``component`` are ``""`` when the layout does not say (a Fluent scalar report such as
     ``fx-seg01``); the mapping then reads them from the name. ``density_kg_m3`` is set only
-    when the files state it; ``digests`` holds the sha256 of the files the reader hashed.
+    when the files state it; ``digests`` holds the sha256 (``_text.Digest``) of the files the reader hashed.
     """
 
     table: pd.DataFrame
@@ -37,7 +37,7 @@ class RawForces:
     format: str
     solver: str
     density_kg_m3: float | None = None
-    digests: dict[Path, str] = dataclasses.field(default_factory=dict)
+    digests: dict[Path, object] = dataclasses.field(default_factory=dict)  # Path -> Digest
     notes: list[str] = dataclasses.field(default_factory=list)
 
 
