@@ -81,6 +81,8 @@ def test_round_trip_is_exact(tmp_path, write, read, suffix):
 @given(lam=st.lists(st.floats(1e-9, 1e3, allow_nan=False), min_size=3, max_size=3),
        ratio=st.floats(0.1, 10.0))
 def test_round_trip_property(tmp_path, lam, ratio):
+    # Property: any positive coefficients from 1e-9 to 1e3 kg/m survive JSON and CSV exactly
+    # (shortest round-trip float text), so the comparison is equality, no tolerance
     params = ArmParameters(n_segments=3, n_sucker_pairs=0)
     table = make_table("prop", params, lam, np.asarray(lam) / ratio)
     for write, read, suffix in ((write_table, read_table, ".json"), (write_csv, read_csv, ".csv")):
