@@ -104,7 +104,7 @@ def is_blank(block: bytes) -> bool:
 
 def parse_numeric_block(block: bytes, ncol: int, path: Path, first_line: int, what: str = "values",
                         sep: str = r"\s+", offset: int = 0) -> np.ndarray:
-    """Return ``(n_row, ncol)`` float of whitespace-separated numbers; FormatError names the first bad line.
+    r"""Return ``(n_row, ncol)`` float of whitespace-separated numbers; FormatError names the first bad line.
 
     block : the data lines (LF endings), from byte ``offset`` on (an offset spares a copy of a large
     file's tail); ``first_line`` is the file line number of the first of them.
