@@ -13,6 +13,7 @@ import os
 import shutil
 import tempfile
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -65,7 +66,7 @@ def _check_out(final: Path) -> None:
 
 
 def _run(out: Path, case_dirs, start: float, progress) -> dict:
-    from dragfit.cfd import ingest, write_forces
+    from dragfit.cfd import UnmappedZoneWarning, ingest, write_forces
     from dragfit.coefficients import write_csv, write_netcdf, write_table
     from dragfit.geometry import CONFIGURATIONS, build_arm
     from dragfit.geometry.export import export_arm
@@ -85,7 +86,11 @@ def _run(out: Path, case_dirs, start: float, progress) -> dict:
     step("ingest")
     datasets = []
     for case_dir in case_dirs:
-        ds = ingest([case_dir])
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", UnmappedZoneWarning)
+            ds = ingest([case_dir])
+        for warning in caught:  # the base cap is no segment: expected, said once per case
+            step(f"note: {warning.message}")
         write_forces(ds, out / "forces" / f"{ds.attrs['case']}.nc")
         datasets.append(ds)
 
