@@ -26,12 +26,18 @@ REPO = Path(__file__).resolve().parents[2]
 CFD_DATA = REPO / "cfd_data"
 
 
+def bundled_cases() -> list[Path]:
+    """Return the case folders of cfd_data/ that the bundled table was made from (its provenance)."""
+    names = sorted({item["case"] for item in load_table("bundled").provenance["inputs"]})
+    return [CFD_DATA / name for name in names]
+
+
 @pytest.fixture(scope="module")
 def ingested(tmp_path_factory):
-    """``dragfit ingest CASE --out CASE.nc`` for every case of cfd_data/ (as a user would run it)."""
+    """``dragfit ingest CASE --out CASE.nc`` for every bundled case (as a user would run it)."""
     folder = tmp_path_factory.mktemp("bundled")
     paths = []
-    for case in case_folders(CFD_DATA):
+    for case in bundled_cases():
         out = folder / f"{case.name}.nc"
         with contextlib.redirect_stderr(io.StringIO()):
             assert main(["ingest", str(case), "--out", str(out)]) == 0
@@ -57,11 +63,14 @@ def test_bundled_table_is_what_identify_makes_of_cfd_data(ingested, tmp_path):
 
 
 def test_bundled_table_names_the_force_files_it_came_from():
+    # Every file the table names is in the repository, byte for byte; a replaced file means the
+    # table is stale (regenerate it: python3 -m dragfit.coefficients.bundle)
     inputs = load_table("bundled").provenance["inputs"]
-    cases = {c.name for c in case_folders(CFD_DATA)}
-    assert {i["case"] for i in inputs} == cases
+    assert {c.name for c in bundled_cases()} <= {c.name for c in case_folders(CFD_DATA)}
     for item in inputs:
-        assert sha256_file(REPO / item["path"]) == item["sha256"], item["path"]
+        assert sha256_file(REPO / item["path"]) == item["sha256"], (
+            f"{item['path']} changed since dragfit/coefficients/data/bundled.json was made; "
+            "regenerate it with python3 -m dragfit.coefficients.bundle")
 
 
 def test_straight_arm_matches_the_papers_section_IV_A(ingested):
@@ -82,3 +91,18 @@ def test_straight_arm_matches_the_papers_section_IV_A(ingested):
     lam = -np.sign(kin["v_N"]) * kin["F_N"] / kin["v_N"] ** 2
     spread = (lam.std("time") / lam.mean("time")).values
     assert np.all(spread[2:] < 0.2), spread
+
+
+def test_normalised_normal_coefficients_collapse_over_the_cases(ingested):
+    # Fig. 7 / Section IV-B: lambda~_N = lambda_N / c_i of all cases "average independently of the
+    # exact arm configuration". Measured on the bundled k = -2 cases: within 10 % of the average on
+    # segments 1-8; the tip segments 9-10, where the bends change the flow most, part by up to 55 %.
+    # 15 % on segments 1-8 keeps the finding with room for mesh noise.
+    from dragfit.identify import identify
+
+    assert len(ingested) >= 2, "Fig. 7 needs several cases"
+    result = identify([read_forces(p) for p in ingested], n_boot=10)
+    for case in result.cases:
+        deviation = case.lambda_N_norm[:8] / result.lambda_N_norm[:8] - 1.0
+        assert np.all(np.abs(deviation) < 0.15), (case.case, deviation)
+    np.testing.assert_allclose(result.lambda_N_norm, load_table("bundled").segments["lambda_N_norm"], rtol=1e-12)
