@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 from dragfit.cli._common import emit_json, parse_float, progress
@@ -39,7 +40,9 @@ def run(args) -> int:
     for path in map(Path, args.forces):
         ds = read_forces(path)
         datasets.append(ds)
-        inputs.append({"path": str(path), "sha256": sha256_file(path), "case": str(ds.attrs.get("case"))})
+        # the forces file, and the solver files it was ingested from (their sha256 as ingest recorded them)
+        inputs.append({"path": str(path), "sha256": sha256_file(path), "case": str(ds.attrs.get("case")),
+                       "upstream": json.loads(ds.attrs["inputs"])})
     result = identify(datasets, transient_window=window, inputs=inputs)
     written = {"coefficients": str(write_table(result.table, args.out))}
     if args.csv:

@@ -52,6 +52,9 @@ def test_identify_writes_table_and_exports(cli_run, forces_files, truth):
     inputs = table.provenance["inputs"]
     assert [i["sha256"] for i in inputs] == [sha256_file(p) for p in forces_files]
     assert {i["case"] for i in inputs} == {"straight-1rad", "concave-1rad", "convex-1rad", "convex-2rad"}
+    # and the solver files behind each forces file, as ingest hashed them
+    for item in inputs:
+        assert item["upstream"] and all(sha256_file(u["path"]) == u["sha256"] for u in item["upstream"])
     assert table.method["transient_window_s"] == 0.2
     assert "r = 2.5" in stderr  # the measured ratio is reported on stderr
 
