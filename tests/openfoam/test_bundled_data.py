@@ -65,6 +65,7 @@ def test_bundled_case_is_reproduced_by_setup(case, tmp_path):
     assert sha256_file(fresh / "constant/triSurface/arm.stl") == summary["stl_sha256"]
 
 
+@pytest.mark.filterwarnings("ignore::dragfit.cfd.UnmappedZoneWarning")  # the base cap, no segment by design
 @pytest.mark.parametrize("case", STRAIGHT, ids=lambda p: p.name)
 def test_straight_arm_forces_match_the_papers_figure_5(case):
     # Fig. 5 of the paper (straight arm, 1 rad/s): the normal force peaks about one third from the
