@@ -23,15 +23,16 @@ from dragfit.errors import InputError
 
 #: The bundled cases, produced by `dragfit cfd run` (see cfd_data/README.md).
 CFD_DATA = Path(__file__).resolve().parents[1] / "cfd_data"
-CASE_MANIFEST = "dragfit-case.json"
 
 
 def find_cases(cfd_dir) -> list[Path]:
     """Return the case folders of ``cfd_dir`` (those holding a case manifest), sorted by name."""
+    from dragfit.cfd.ingest import MANIFEST
+
     cfd_dir = Path(cfd_dir)
-    cases = sorted(p.parent for p in cfd_dir.glob(f"*/{CASE_MANIFEST}"))
+    cases = sorted(p.parent for p in cfd_dir.glob(f"*/{MANIFEST}"))
     if not cases:
-        raise InputError(f"{cfd_dir}: no CFD case folders (with {CASE_MANIFEST}) found; expected the bundled "
+        raise InputError(f"{cfd_dir}: no CFD case folders (with {MANIFEST}) found; expected the bundled "
                          "cfd_data/ of a dragfit source checkout, or --cfd-data DIR")
     return cases
 
