@@ -4,8 +4,9 @@
 
 Reads the collected cases of the series (the bundled cfd_data/straight-1rad is one level; the
 others are in this folder as straight-k<k>), and writes lambda_N.csv (one row per segment, one column
-per level) and convergence.json (observed order, Richardson estimate and grid convergence
-index per segment, from the three finest levels).
+per level) and convergence.json (per segment from the three finest levels: the kind of
+convergence, observed order, Richardson estimate and grid convergence index where it is
+monotone, and the relative band max - min over mean; the same for the whole arm's drag torque).
 
 lambda_N,i = mean over t >= WINDOW of |F_N,i| / (omega z_c,i)^2 [kg/m], F_N,i the force along
 the segment normal rotated with the arm (the arm-frame y component for the straight arm) and
@@ -61,30 +62,44 @@ def lambda_n(case: Path) -> tuple[np.ndarray, np.ndarray, dict]:
 
 
 def observed_order(f1, f2, f3, r: float = RATIO):
-    """Return (p, f_exact, gci_fine) from the fine, medium and coarse values (arrays).
+    """Return (p, f_exact, gci_fine, kind) from the fine, medium and coarse values (arrays).
 
-    p = ln((f3 - f2) / (f2 - f1)) / ln r where the differences have one sign (monotone
-    convergence), else NaN; f_exact = f1 + (f1 - f2) / (r^p - 1); GCI = 1.25 |f1 - f2| / |f1| / (r^p - 1).
+    kind is ``monotone`` where the differences e21 = f2 - f1, e32 = f3 - f2 have one sign and
+    shrink with refinement (|e21| < |e32|), ``oscillatory`` where they change sign and
+    ``diverging`` where they grow; only ``monotone`` entries get p = ln(e32 / e21) / ln r,
+    f_exact = f1 - e21 / (r^p - 1) and GCI = 1.25 |e21 / f1| / (r^p - 1) (Roache), else NaN.
     """
     f1, f2, f3 = (np.asarray(v, dtype=float) for v in (f1, f2, f3))
     e21, e32 = f2 - f1, f3 - f2
-    monotone = e21 * e32 > 0
+    kind = np.where(e21 * e32 < 0, "oscillatory", np.where(np.abs(e21) < np.abs(e32), "monotone", "diverging"))
+    ok = kind == "monotone"
     with np.errstate(divide="ignore", invalid="ignore"):
-        p = np.where(monotone, np.log(np.abs(e32 / e21)) / math.log(r), np.nan)
-        f_exact = np.where(monotone, f1 - e21 / (r ** p - 1), np.nan)
-        gci = np.where(monotone, 1.25 * np.abs(e21 / f1) / (r ** p - 1), np.nan)
-    return p, f_exact, gci
+        p = np.where(ok, np.log(np.abs(e32 / e21)) / math.log(r), np.nan)
+        f_exact = np.where(ok, f1 - e21 / (r ** p - 1), np.nan)
+        gci = np.where(ok, 1.25 * np.abs(e21 / f1) / (r ** p - 1), np.nan)
+    return p, f_exact, gci, kind
+
+
+def arm_torque(lam: np.ndarray, case: Path) -> float:
+    """Return the whole arm's drag torque about the axis, sum_i lambda_N,i (omega z_c,i)^2 z_c,i. [N m]"""
+    from dragfit.geometry import parse_geometry_record, segment_frames
+    manifest = json.loads((case / "dragfit-case.json").read_text())
+    _, params, bend = parse_geometry_record(manifest["geometry"])
+    z_c = np.linalg.norm(segment_frames(params, bend)[0][:, :2], axis=1)
+    return float(np.sum(lam * (manifest["omega_rad_s"] * z_c) ** 2 * z_c))
 
 
 def main() -> dict:
     series = levels()
-    table, spread, runs = {}, {}, {}
+    table, spread, runs, torque = {}, {}, {}, {}
     for k, case in series.items():
         lam, std, summary = lambda_n(case)
-        table[f"k{k}"], spread[f"k{k}"] = lam, std
-        runs[f"k{k}"] = {"case": str(case.relative_to(HERE.parent)), "cells": summary["cells"],
-                         "steps": summary["steps"], "wall_total_s": summary["wall_total_s"],
-                         "background_D": 2.0 ** (-k / 3.0)}
+        key = f"k{k}"
+        table[key], spread[key] = lam, std
+        torque[key] = arm_torque(lam, case)
+        runs[key] = {"case": str(case.relative_to(HERE.parent)), "cells": summary["cells"],
+                     "steps": summary["steps"], "wall_total_s": summary["wall_total_s"],
+                     "background_D": 2.0 ** (-k / 3.0), "arm_torque_N_m": torque[key]}
     n = len(next(iter(table.values())))
     frame = pd.DataFrame({"segment": np.arange(1, n + 1),
                           **{f"lambda_N_{key}_kg_m": v for key, v in table.items()},
@@ -92,15 +107,23 @@ def main() -> dict:
     result = {"window_s": WINDOW, "ratio": RATIO, "levels": runs}
     keys = list(table)
     if len(keys) >= 3:
-        fine, medium, coarse = (table[k] for k in keys[-1:-4:-1])
-        p, f_exact, gci = observed_order(fine, medium, coarse)
+        finest = keys[-3:]
+        coarse, medium, fine = (table[k] for k in finest)
+        p, f_exact, gci, kind = observed_order(fine, medium, coarse)
+        stack = np.vstack([table[k] for k in finest])
+        band = (stack.max(axis=0) - stack.min(axis=0)) / stack.mean(axis=0)
+        frame["convergence"] = kind
         frame["observed_order"] = p
         frame["lambda_N_richardson_kg_m"] = f_exact
         frame["gci_fine"] = gci
-        result.update({"from_levels": keys[-3:], "observed_order": p.tolist(),
+        frame["relative_band_3_finest"] = band
+        tp, tf, tg, tk = observed_order(*(np.array([torque[k]]) for k in finest[::-1]))
+        result.update({"from_levels": finest, "convergence": kind.tolist(), "observed_order": p.tolist(),
                        "lambda_N_richardson_kg_m": f_exact.tolist(), "gci_fine": gci.tolist(),
-                       "observed_order_median": float(np.nanmedian(p)) if np.isfinite(p).any() else None,
-                       "monotone_segments": int(np.isfinite(p).sum())})
+                       "relative_band_3_finest": band.tolist(),
+                       "monotone_segments": int((kind == "monotone").sum()),
+                       "arm_torque": {"convergence": str(tk[0]), "observed_order": float(tp[0]),
+                                      "richardson_N_m": float(tf[0]), "gci_fine": float(tg[0])}})
     with atomic_write(HERE / "lambda_N.csv") as handle:
         frame.to_csv(handle, index=False, float_format="%.6g")
     with atomic_write(HERE / "convergence.json") as handle:
