@@ -23,10 +23,12 @@ refinement levels on top, so every cell size of the mesh scales together. Named 
 =======  ===  ==========  ==========  =============================================================
 name      k   background  tip cells   measured (2 ranks on a shared 2-core machine, 90 deg at 1 rad/s)
 =======  ===  ==========  ==========  =============================================================
-smoke    -3   2 D         1.25 mm     plain frustum: 31,000 cells, meshed in 7 s, ~0.2 s per step
-coarse    0   1 D         0.625 mm    suckered arm: 125,169 cells, 1,129 steps, 25 min (35 s meshing)
-medium    1   0.79 D      0.50 mm     about 2x the cells and 1.26x the steps of coarse (~2.5x cost)
-fine      2   0.63 D      0.39 mm     about 2x medium again (~6x the cost of coarse)
+smoke    -3   2 D         1.25 mm     suckered: 37,768 cells, 602 steps, 3.3 min; plain frustum: 31,000
+k-2      -2   1.59 D      0.99 mm     suckered: 55,949 cells, 614 steps, 4.2 min (the bundled cases)
+k-1      -1   1.26 D      0.79 mm     suckered: 85,812 cells, 890 steps, 7.7 min
+coarse    0   1 D         0.625 mm    suckered: 125,169 cells, 1,129 steps, 25 min (on a busier machine)
+medium    1   0.79 D      0.50 mm     about 1.46x the cells and 1.26x the steps of coarse
+fine      2   0.63 D      0.39 mm     about 1.46x the cells and 1.26x the steps of medium
 =======  ===  ==========  ==========  =============================================================
 
 Any integer ``k`` is accepted too (``--resolution -1``). Measured cell counts and run costs are
@@ -61,10 +63,10 @@ OPENFOAM_VERSION = "v1912"
 #: Named resolution levels -> ladder index k (background cell D * 2**(-k/3)), with the
 #: measured size and cost (suckered straight arm, omega 1 rad/s, 90 deg, 2 ranks, shared machine).
 RESOLUTIONS = {
-    "smoke": -3,   # 31,000 cells (plain frustum); the CI smoke test
-    "coarse": 0,   # 125,169 cells (suckered straight arm), 1,129 steps, 25 min: the bundled data
-    "medium": 1,   # ~2.5x the cost of coarse
-    "fine": 2,     # ~6x the cost of coarse
+    "smoke": -3,   # 37,768 cells suckered, 31,000 plain (the CI smoke test)
+    "coarse": 0,   # 125,169 cells (suckered straight arm), 1,129 steps
+    "medium": 1,   # ~1.46x the cells of coarse, ~1.26x the steps
+    "fine": 2,     # ~1.46x the cells of medium, ~1.26x the steps
 }
 
 
