@@ -78,7 +78,7 @@ def bundled_demo(tmp_path_factory):
 def test_demo_on_the_bundled_data(bundled_demo):
     # The README's main job: the real OpenFOAM cases of cfd_data/. Every file of the report is
     # there, and the summary's numbers are those of direct API calls on the same files.
-    from dragfit.cfd import ingest
+    from dragfit.cfd import UnmappedZoneWarning, ingest
     from dragfit.demo import CFD_DATA, find_cases
 
     out = bundled_demo
@@ -88,7 +88,11 @@ def test_demo_on_the_bundled_data(bundled_demo):
     cases = find_cases(CFD_DATA)
     assert sorted(c["case"] for c in summary["cases"]) == sorted(
         json.loads((c / "dragfit-case.json").read_text())["case"] for c in cases)
-    direct = identify([ingest([c]) for c in cases]).table
+    datasets = []
+    for case in cases:
+        with pytest.warns(UnmappedZoneWarning, match="forces_base"):  # the base cap is no segment
+            datasets.append(ingest([case]))
+    direct = identify(datasets).table
     np.testing.assert_allclose(summary["coefficients"]["lambda_N"], direct.lambda_N, rtol=1e-12)
     np.testing.assert_allclose(summary["coefficients"]["lambda_T"], direct.lambda_T, rtol=1e-12)
     assert summary["fig9"]["V_over_L"] == pytest.approx(swim(FIG9, coefficients=direct).V_over_L, rel=1e-12)
