@@ -46,6 +46,18 @@ def atomic_write(path: str | os.PathLike, mode: str = "w", **open_kwargs) -> Ite
             yield handle
 
 
+def save_figure(fig, path: str | os.PathLike, dpi: int) -> Path:
+    """Write a matplotlib figure as PNG atomically, close it if pyplot manages it; return the path."""
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=dpi, format="png")
+    if getattr(fig.canvas, "manager", None) is not None:  # a pyplot figure: free it
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
+    return path
+
+
 def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)

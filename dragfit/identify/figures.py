@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dragfit.atomic import atomic_path
+from dragfit.atomic import save_figure
 
 DPI = 300
 _MARKERS = ("o", "s", "D", "^", "v", "P", "X", "<", ">", "*")
@@ -29,9 +29,7 @@ def _figure(width=6.4, height=4.0, **kwargs):
 
 
 def _save(fig, path: Path) -> Path:
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=DPI, format="png")
-    return path
+    return save_figure(fig, path, DPI)
 
 
 def _slug(text: str) -> str:

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dragfit.atomic import atomic_path
+from dragfit.atomic import save_figure
 
 
 def _pyplot():
@@ -26,11 +26,7 @@ def _pyplot():
 
 
 def _save(fig, path) -> Path:
-    path = Path(path)
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=120, format="png")
-    _pyplot().close(fig)
-    return path
+    return save_figure(fig, path, dpi=120)
 
 
 def _gait_label(gait) -> str:

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dragfit.atomic import atomic_path, atomic_write
+from dragfit.atomic import atomic_write, save_figure
 from dragfit.validate.compare import case_series
 
 
@@ -77,13 +77,7 @@ def plot_errors(result: dict, path) -> Path:
 
 
 def _save(fig, path) -> Path:
-    import matplotlib.pyplot as plt
-
-    path = Path(path)
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=150, format="png")
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=150)
 
 
 def markdown(result: dict, figures: dict[str, str]) -> str:
