@@ -18,7 +18,7 @@ import xarray as xr
 
 from dragfit.coefficients import CoefficientTable, make_table
 from dragfit.coefficients.strip import PAPER_RATIO
-from dragfit.errors import FitError, InputError
+from dragfit.errors import InputError
 from dragfit.identify.kinematics import case_kinematics
 from dragfit.identify.lsq import LeastSquaresResult, joint_least_squares
 from dragfit.identify.normal import after_window, case_mean, lambda_N_per_angle
