@@ -4,11 +4,10 @@ writes), so the demo can be tested on data with a known answer."""
 
 import json
 
-import numpy as np
 
 from dragfit.cfd import openfoam_forces
 from dragfit.geometry import geometry_record, patch_name
-from dragfit.identify import rotation_about_z, synthetic_case
+from dragfit.identify import synthetic_case
 
 PAPER_CASES = [("straight", 1.0), ("convex", 1.0), ("convex", 2.0), ("concave", 1.0)]
 
