@@ -4,7 +4,6 @@ writes), so the demo can be tested on data with a known answer."""
 
 import json
 
-
 from dragfit.cfd import openfoam_forces
 from dragfit.geometry import geometry_record, patch_name
 from dragfit.identify import synthetic_case
