@@ -27,8 +27,8 @@ smoke    -3   2 D         1.25 mm     suckered: 37,768 cells, 602 steps, 3.3 min
 k-2      -2   1.59 D      0.99 mm     suckered: 55,949 cells, 614 steps, 4.2 min (the bundled cases)
 k-1      -1   1.26 D      0.79 mm     suckered: 85,812 cells, 890 steps, 7.7 min
 coarse    0   1 D         0.625 mm    suckered: 125,169 cells, 1,129 steps, 25 min (on a busier machine)
-medium    1   0.79 D      0.50 mm     about 1.46x the cells and 1.26x the steps of coarse
-fine      2   0.63 D      0.39 mm     about 1.46x the cells and 1.26x the steps of medium
+medium    1   0.79 D      0.50 mm     suckered: 204,278 cells, 1,712 steps, 21 min
+fine      2   0.63 D      0.39 mm     estimate: ~330k cells, ~2,600 steps, ~50 min
 =======  ===  ==========  ==========  =============================================================
 
 Any integer ``k`` is accepted too (``--resolution -1``). Measured cell counts and run costs are
@@ -65,8 +65,8 @@ OPENFOAM_VERSION = "v1912"
 RESOLUTIONS = {
     "smoke": -3,   # 37,768 cells suckered, 31,000 plain (the CI smoke test)
     "coarse": 0,   # 125,169 cells (suckered straight arm), 1,129 steps
-    "medium": 1,   # ~1.46x the cells of coarse, ~1.26x the steps
-    "fine": 2,     # ~1.46x the cells of medium, ~1.26x the steps
+    "medium": 1,   # 204,278 cells, 1,712 steps
+    "fine": 2,     # ~330k cells, ~2,600 steps (estimate)
 }
 
 
