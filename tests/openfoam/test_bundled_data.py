@@ -16,7 +16,8 @@ from dragfit.geometry import parse_geometry_record
 DATA = Path(__file__).resolve().parents[2] / "cfd_data"
 PAPER = sorted(p for p in DATA.glob("*-*rad") if (p / "dragfit-case.json").is_file())
 SERIES = sorted(p for p in (DATA / "convergence").glob("straight-k*") if (p / "dragfit-case.json").is_file())
-CASES = PAPER + SERIES
+MRF = sorted(p for p in (DATA / "mrf").glob("*") if (p / "dragfit-case.json").is_file())
+CASES = PAPER + SERIES + MRF
 STRAIGHT = [p for p in CASES if p.name == "straight-1rad" or p in SERIES]
 PAPER_CASES = {"straight-1rad": ("straight", 1.0), "convex-1rad": ("convex", 1.0), "convex-2rad": ("convex", 2.0),
                "concave-1rad": ("concave", 1.0)}
