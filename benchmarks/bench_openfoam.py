@@ -28,7 +28,7 @@ def main(levels=("smoke", "coarse")) -> dict:
                        "smoke_steps": summary["steps"], "smoke_solver_s": summary["wall_s"]["pimpleFoam"],
                        "smoke_mesh_s": summary["wall_s"]["snappyHexMesh"]})
         for level in levels:
-            case = write_case(make_spec("straight", 1.0, resolution=level, name=level), Path(tmp) / level)
+            case = write_case(make_spec("straight", 1.0, resolution=level, name=level), Path(tmp) / f"suckered-{level}")
             mesh = run_case(case, mesh_only=True)
             result[f"suckered_{level}_cells"] = mesh["cells"]
             result[f"suckered_{level}_mesh_s"] = mesh["wall_total_s"]
