@@ -27,7 +27,7 @@ CFD_DATA = Path(__file__).resolve().parents[1] / "cfd_data"
 
 def find_cases(cfd_dir) -> list[Path]:
     """Return the case folders of ``cfd_dir`` (those holding a case manifest), sorted by name."""
-    from dragfit.cfd.ingest import MANIFEST
+    from dragfit.cfd.case_manifest import MANIFEST
 
     cfd_dir = Path(cfd_dir)
     cases = sorted(p.parent for p in cfd_dir.glob(f"*/{MANIFEST}"))

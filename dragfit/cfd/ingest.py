@@ -19,11 +19,10 @@ from dragfit.cfd import fluent_report, registry
 from dragfit.cfd.dataset import FRAMES, build_dataset, unmapped_zones
 from dragfit.cfd.mapping import parse_map, parse_patterns, resolve_column
 from dragfit.cfd.raw import RawForces, merge_tables
+from dragfit.cfd.case_manifest import MANIFEST, read_case_manifest
 from dragfit.errors import FormatError, InputError
 from dragfit.geometry import CONFIGURATIONS, ArmParameters, geometry_to_attrs, parse_geometry_record, read_geometry
 
-MANIFEST = "dragfit-case.json"
-CASE_SCHEMA = "dragfit.case/1"
 DEFAULT_RHO = 1000.0  # [kg/m^3] water, MODEL.md
 
 
@@ -52,14 +51,7 @@ def find_manifest(paths: list[Path]) -> tuple[Path | None, dict | None]:
         return None, None
     if len(found) > 1:
         raise InputError(f"inputs belong to several cases ({', '.join(map(str, found))}); expected one case per ingest")
-    try:
-        record = json.loads(found[0].read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise FormatError(f"{found[0]}: not JSON ({exc}); expected a dragfit case manifest") from None
-    if not isinstance(record, dict) or record.get("schema") != CASE_SCHEMA:
-        raise FormatError(f"{found[0]}: field 'schema' is {record.get('schema') if isinstance(record, dict) else None!r}; "
-                          f"expected {CASE_SCHEMA!r}")
-    return found[0], record
+    return found[0], read_case_manifest(found[0])
 
 
 def _manifest_map(record: dict, source: Path) -> dict[str, tuple[int | None, str | None]]:

@@ -48,12 +48,11 @@ import numpy as np
 
 from dragfit import __version__
 from dragfit.atomic import atomic_write
+from dragfit.cfd.case_manifest import MANIFEST, SCHEMA, read_case_manifest
 from dragfit.errors import InputError
 from dragfit.geometry import CONFIGURATIONS, DEFAULT_BENDS, ArmParameters, Bend, build_arm, geometry_record
 from dragfit.geometry.export import write_stl
 
-SCHEMA = "dragfit.case/1"
-MANIFEST = "dragfit-case.json"
 MOTIONS = ("mesh-rotation", "mrf")
 RHO = 1000.0  # [kg/m^3] water (MODEL.md section 2)
 NU = 1.0e-6  # [m^2/s] mu / rho = 1.0e-3 / 1000
@@ -228,7 +227,7 @@ def surface_feature_dict() -> dict:
 
 def snappy_dict(arm, mesh: Mesh, lo, hi, location) -> dict:
     """Return snappyHexMeshDict entries: one wall patch per STL region, no layers."""
-    D, L = arm.params.D, arm.params.L
+    D = arm.params.D
     names = arm.patch_names
     seg = arm.segments
     tip = {patch: mesh.tip_level for patch, d in zip(names, seg["d_m"]) if d < mesh.tip_diameter_D * D}
@@ -544,13 +543,4 @@ def write_case(spec: CaseSpec, out, force: bool = False) -> Path:
 
 def read_manifest(case) -> dict:
     """Return the manifest of a case folder, or raise :class:`InputError` naming the file."""
-    path = Path(case) / MANIFEST
-    try:
-        manifest = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such file; expected a case written by `dragfit cfd setup`") from None
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise InputError(f"{path}: not a JSON manifest ({exc})") from None
-    if not isinstance(manifest, dict) or manifest.get("schema") != SCHEMA:
-        raise InputError(f"{path}: field 'schema': expected {SCHEMA!r}, got {manifest.get('schema') if isinstance(manifest, dict) else manifest!r}")
-    return manifest
+    return read_case_manifest(Path(case) / MANIFEST)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import sys
 from pathlib import Path
 
 from dragfit.cli._common import emit_json, parse_float, progress
