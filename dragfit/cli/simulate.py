@@ -69,21 +69,28 @@ def positive(value: float, field: str, unit: str) -> float:
     return value
 
 
+def undulation_options(args) -> bool:
+    """Return True for --gait undulation; raise if --B/--k/--chi are missing for it or given to sculling."""
+    extra = {"B": args.B, "k": args.k, "chi": args.chi}
+    if args.gait == "sculling":
+        given = [f"--{k}" for k, v in extra.items() if v is not None]
+        if given:
+            raise InputError(f"{', '.join(given)}: only for --gait undulation")
+        return False
+    for k in ("B", "k"):
+        if extra[k] is None:
+            raise InputError(f"--gait undulation: needs --{k}")
+    return True
+
+
 def gait_values(args) -> dict:
     """Return the gait parameters of ``args`` in SI, checking which belong to the gait."""
     check_run_options(args)
     values = {"amplitude": math.radians(positive(parse_float(args.amplitude, "--amplitude"), "--amplitude", "deg")),
               "offset": math.radians(parse_float(args.offset, "--offset")),
               "omega": math.radians(positive(parse_float(args.omega, "--omega"), "--omega", "deg/s"))}
-    extra = {"B": args.B, "k": args.k, "chi": args.chi}
-    if args.gait == "sculling":
-        given = [f"--{k}" for k, v in extra.items() if v is not None]
-        if given:
-            raise InputError(f"{', '.join(given)}: only for --gait undulation")
+    if not undulation_options(args):
         return values
-    for k in ("B", "k"):
-        if extra[k] is None:
-            raise InputError(f"--gait undulation: needs --{k}")
     values["B"] = math.radians(parse_float(args.B, "--B"))
     values["k"] = parse_float(args.k, "--k")
     values["chi"] = math.radians(parse_float(args.chi, "--chi")) if args.chi is not None else 0.0

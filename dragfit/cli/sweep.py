@@ -6,7 +6,7 @@ import math
 import sys
 
 from dragfit.cli._common import emit_json, parse_float, progress
-from dragfit.cli.simulate import add_run_options, check_run_options, positive
+from dragfit.cli.simulate import add_run_options, check_run_options, positive, undulation_options
 from dragfit.errors import InputError
 
 LIST_HELP = "comma-separated values or START:STOP:STEP (inclusive)"
@@ -46,15 +46,8 @@ def grid_values(args) -> dict:
     for name, unit in (("amplitude", "deg"), ("omega", "deg/s")):
         for v in grid[name]:
             positive(math.degrees(v), f"--{name}", unit)
-    extra = {"B": args.B, "k": args.k, "chi": args.chi}
-    if args.gait == "sculling":
-        given = [f"--{k}" for k, v in extra.items() if v is not None]
-        if given:
-            raise InputError(f"{', '.join(given)}: only for --gait undulation")
+    if not undulation_options(args):
         return grid
-    for k in ("B", "k"):
-        if extra[k] is None:
-            raise InputError(f"--gait undulation: needs --{k}")
     grid["B"] = _radians(parse_values(args.B, "--B"))
     grid["k"] = parse_values(args.k, "--k")
     grid["chi"] = _radians(parse_values(args.chi, "--chi")) if args.chi is not None else [0.0]
