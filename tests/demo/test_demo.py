@@ -97,6 +97,12 @@ def test_demo_on_the_bundled_data(bundled_demo):
     np.testing.assert_allclose(summary["coefficients"]["lambda_T"], direct.lambda_T, rtol=1e-12)
     assert summary["fig9"]["V_over_L"] == pytest.approx(swim(FIG9, coefficients=direct).V_over_L, rel=1e-12)
     assert all(isinstance(f["reproduced"], bool) for f in summary["findings"])
+    # The expected numbers README.md quotes for the bundled data (regression values at the
+    # 3-4 digits printed there; they change only when cfd_data/ does)
+    np.testing.assert_allclose(summary["coefficients"]["lambda_N"][:3], [0.5735, 0.2343, 0.1732], atol=5e-5)
+    assert summary["coefficients"]["tangential_ratio"] == pytest.approx(5.41, abs=0.005)
+    assert summary["fig9"]["V_over_L"] == pytest.approx(0.440, abs=5e-4)
+    assert summary["reproduced"] == "11 of 14"
 
 
 def test_demo_without_cases_is_a_clear_error(tmp_path, capsys):
