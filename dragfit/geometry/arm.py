@@ -86,7 +86,8 @@ def build_arm(configuration: str = "straight", params: ArmParameters | None = No
 
 def _check_no_fold(points, params: ArmParameters, bend: Bend, configuration: str) -> None:
     """Raise if the bend is tighter than the arm is thick: a point at offset y on the inner side
-    of a bend of curvature kappa maps through a factor (1 - kappa y), which folds at kappa y >= 1."""
+    of a bend of curvature kappa maps through a factor (1 - kappa y), which folds at kappa y >= 1
+    (refused from 0.9: a margin for the faceted surface between vertices)."""
     kappa = curvature(bend, params.L)
     bent = points[:, 0] > bend.start * params.L
     if kappa != 0.0 and bent.any() and np.max(kappa * points[bent, 1]) >= 0.9:
