@@ -23,7 +23,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from dragfit.atomic import atomic_write
-from dragfit.cfd.openfoam_case import decompose_dict, foam_file, read_manifest
+from dragfit.cfd.foam_dict import foam_file
+from dragfit.cfd.openfoam_case import decompose_dict, read_manifest
 from dragfit.errors import DragfitError, InputError, SolverNotFoundError
 
 INSTALL = "sudo apt-get install -y --no-install-recommends openfoam"

@@ -10,6 +10,7 @@ import subprocess
 import numpy as np
 import pytest
 
+from dragfit.cfd import foam_dict
 from dragfit.cfd import openfoam_case as oc
 from dragfit.cfd.openfoam_run import openfoam_env, run_case
 from dragfit.cli import main
@@ -140,8 +141,8 @@ def test_domain_holds_the_swept_quarter_disc():
 
 
 def test_foam_value_formats():
-    assert oc.foam_value([1, 2.5, "a"]) == "(1 2.5 a)"
-    text = oc.foam_entries({"a": 1, "sub": {"b": "Gauss linear"}})
+    assert foam_dict.foam_value([1, 2.5, "a"]) == "(1 2.5 a)"
+    text = foam_dict.foam_entries({"a": 1, "sub": {"b": "Gauss linear"}})
     assert re.fullmatch(r"a\s+1;\nsub\n\{\n    b\s+Gauss linear;\n\}\n", text)
 
 
