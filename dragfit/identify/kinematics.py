@@ -91,7 +91,8 @@ def case_kinematics(ds: xr.Dataset, source: str | None = None) -> xr.Dataset:
 
     Returns a dataset with coordinates ``time`` [s], ``segment`` and
     ``F_N, F_T : (time, segment)`` [N], ``v_N, v_T, speed : (segment)`` [m/s], ``c, l, d``
-    [-, m, m], ``theta(time)`` [rad], and attributes ``case``, ``configuration``, ``omega_rad_s``,
+    [-, m, m], ``centre_x/y`` [m], ``tangent_x/y``, ``normal_x/y`` [-] (the in-plane frame at
+    theta = 0, the arm frame), ``theta(time)`` [rad], and attributes ``case``, ``configuration``, ``omega_rad_s``,
     ``D_m``, ``L_m``.
     """
     from dragfit.geometry import aspect_factor, geometry_from_attrs, segment_frames
@@ -139,7 +140,10 @@ def case_kinematics(ds: xr.Dataset, source: str | None = None) -> xr.Dataset:
          "speed": ("segment", np.hypot(v_N, v_T), {"units": "m/s"}),
          "c": ("segment", aspect_factor(l, d, params.D, params.L), {"units": "1"}),
          "l": ("segment", l, {"units": "m"}), "d": ("segment", d, {"units": "m"}),
-         "theta": ("time", theta, {"units": "rad"})},
+         "theta": ("time", theta, {"units": "rad"}),
+         **{f"{name}_{axis}": ("segment", values[:, k], {"units": unit, "long_name": f"segment {name} at theta = 0"})
+            for name, values, unit in (("centre", centres, "m"), ("tangent", tangents, "1"), ("normal", normals, "1"))
+            for k, axis in enumerate("xy")}},
         coords={"time": ("time", time, {"units": "s"}), "segment": ("segment", seg)},
         attrs={"case": case, "configuration": configuration, "omega_rad_s": omega,
                "D_m": params.D, "L_m": params.L, "bend_angle_rad": bend.angle, "source": source})

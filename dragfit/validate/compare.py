@@ -58,7 +58,7 @@ def compare_case(ds: xr.Dataset, lambda_N, lambda_T, window: float) -> dict:
     window : float
         Transient window: samples at t < window are left out. [s]
     """
-    kin = _with_frames(after_window(case_kinematics(ds), window), ds)
+    kin = after_window(case_kinematics(ds), window)
     model = predicted_forces(kin, lambda_N, lambda_T)
     segments = []
     for k, segment in enumerate(kin["segment"].values):
@@ -98,18 +98,6 @@ def case_series(ds: xr.Dataset, lambda_N, lambda_T) -> xr.Dataset:
     model = predicted_forces(kin, lambda_N, lambda_T)
     return xr.Dataset({"F_N_cfd": kin["F_N"], "F_T_cfd": kin["F_T"], "F_N_model": model["F_N"],
                        "F_T_model": model["F_T"], "theta": kin["theta"]}, attrs=dict(kin.attrs))
-
-
-def _with_frames(kin: xr.Dataset, ds: xr.Dataset) -> xr.Dataset:
-    """Add the segment centres and frames at theta = 0 (the arm frame) to ``kin``."""
-    from dragfit.geometry import geometry_from_attrs, segment_frames
-
-    _, params, bend = geometry_from_attrs(ds.attrs, str(ds.attrs.get("case", "dataset")))
-    centres, tangents, normals = segment_frames(params, bend)
-    extra = {f"{name}_{axis}": ("segment", values[:, k])
-             for name, values in (("centre", centres), ("tangent", tangents), ("normal", normals))
-             for k, axis in enumerate("xy")}
-    return kin.assign(extra)
 
 
 def _finite(value) -> float | None:
