@@ -30,7 +30,10 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """Return the full ``dragfit`` argument parser with every subcommand registered."""
-    parser = _Parser(prog="dragfit", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="dragfit", description="Per-segment fluid drag coefficients of octopus-like arms from "
+                     "CFD, and the swimming they predict (Sfakiotakis et al., ICRA 2012). The data flow: mesh -> "
+                     "cfd -> ingest -> identify -> validate, simulate, sweep; demo runs it all on the bundled "
+                     "data. Angles in deg at the command line, SI everywhere else.")
     parser.add_argument("--version", action="version", version=f"dragfit {__version__}")
     parser.add_argument("--debug", action="store_true", help="show tracebacks of internal errors")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
