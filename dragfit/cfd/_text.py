@@ -97,6 +97,19 @@ def line_of(data: bytes, offset: int) -> int:
     return data.count(b"\n", 0, offset) + 1
 
 
+def check_increasing(time, path: Path, first_line: int, expected: str = "strictly increasing times") -> None:
+    """Raise FormatError naming the first data line whose time does not exceed the one before.
+
+    time : (n,) float
+        The time column [s]; ``first_line`` is the file line of ``time[0]``.
+    """
+    back = np.flatnonzero(np.diff(time) <= 0)
+    if back.size:
+        k = int(back[0])
+        raise FormatError(f"{path}: line {first_line + k + 1}: time {float(time[k + 1])!r} does not exceed "
+                          f"{float(time[k])!r}; expected {expected}")
+
+
 def is_blank(block: bytes) -> bool:
     """Return True if ``block`` holds only whitespace (stops at the first other byte)."""
     return _NON_SPACE.search(block) is None

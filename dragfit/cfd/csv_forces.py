@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from dragfit.atomic import atomic_write
-from dragfit.cfd._text import parse_numeric_block, read_text_bytes
+from dragfit.cfd._text import check_increasing, parse_numeric_block, read_text_bytes
 from dragfit.cfd.raw import RawForces, make_table
 from dragfit.errors import FormatError
 
@@ -47,10 +47,7 @@ def read(path) -> RawForces:
     if not len(values):
         raise FormatError(f"{path}: header but no data rows; expected rows of {len(names)} numbers")
     time = values[:, 0]
-    back = np.flatnonzero(np.diff(time) <= 0)
-    if back.size:
-        raise FormatError(f"{path}: line {int(back[0]) + 3}: time {float(time[back[0] + 1])!r} does not exceed "
-                          f"{float(time[back[0]])!r}; expected strictly increasing times")
+    check_increasing(time, path, 2)
     return RawForces(table=make_table(time, {(n, "", ""): values[:, j + 1] for j, n in enumerate(names[1:])}),
                      files=[path], format=NAME, solver="unknown (CSV)", digests=digests)
 

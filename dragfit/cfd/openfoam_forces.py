@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from dragfit.atomic import atomic_write
-from dragfit.cfd._text import line_of, parse_numeric_block, read_text_bytes
+from dragfit.cfd._text import check_increasing, line_of, parse_numeric_block, read_text_bytes
 from dragfit.cfd.raw import RawForces, make_table
 from dragfit.errors import FormatError
 
@@ -113,10 +113,7 @@ def read_file(path, digests: dict | None = None) -> tuple[np.ndarray, np.ndarray
     if not len(values):
         raise FormatError(f"{path}: header but no data rows; expected rows of a time and {len(columns)} numbers")
     time = values[:, 0]
-    back = np.flatnonzero(np.diff(time) <= 0)
-    if back.size:
-        raise FormatError(f"{path}: line {line_of(data, start) + int(back[0]) + 1}: time {float(time[back[0] + 1])!r} does "
-                          f"not exceed {float(time[back[0]])!r}; expected increasing times within one file")
+    check_increasing(time, path, line_of(data, start), "increasing times within one file")
     return time, values[:, 1:], columns, layout
 
 
