@@ -25,6 +25,9 @@ def register(sub) -> None:
     p.add_argument("--transient-window", metavar="SECONDS",
                    help="leave out samples before this flow time [s] (default: the table's own window)")
     p.add_argument("--no-leave-one-out", action="store_true", help="skip the leave-one-case-out study")
+    p.add_argument("--exponent", metavar="FILE",
+                   help="on sculling cases, also compare the law with the fitted speed exponents of FILE "
+                        "(dragfit.exponent/1, from dragfit identify --exponent)")
     p.add_argument("--json", action="store_true", help="print one JSON object with every metric")
     p.set_defaults(func=run)
 
@@ -35,6 +38,7 @@ def _skill(skill) -> str:
 
 def run(args) -> int:
     from dragfit.cfd import read_forces
+    from dragfit.cli.simulate import load_run_table
     from dragfit.coefficients import load_table
     from dragfit.validate import validate
     from dragfit.validate.report import write_report
@@ -42,6 +46,7 @@ def run(args) -> int:
     if args.out:
         check_folder_target("--out", args.out)
     table = load_table(args.coefficients)
+    fitted = load_run_table(args) if args.exponent else None
     window = None if args.transient_window is None else parse_float(args.transient_window, "--transient-window")
     datasets = [read_forces(Path(p)) for p in args.forces]
     for path, ds in zip(args.forces, datasets):
@@ -49,7 +54,7 @@ def run(args) -> int:
             raise InputError(f"{path}: {ds.sizes['segment']} segments, but the table {args.coefficients} has "
                              f"{table.n_segments}; expected a table of the same arm")
     result = validate(datasets, table, transient_window=window, leave_out=not args.no_leave_one_out,
-                      table_name=str(args.coefficients))
+                      table_name=str(args.coefficients), fitted=fitted)
     for case in result["cases"]:
         progress(f"dragfit validate: {case['case']} (in sample): pooled R^2 {case['r2_pooled']:.4f}, "
                  f"NRMSE {case['nrmse_pooled']:.3f}, skill vs strip {_skill(case['skill_vs_strip'])}, "
@@ -64,7 +69,8 @@ def run(args) -> int:
     for case in result["sculling"]:
         peak = case["thrust_peak_offset_deg"]
         progress(f"dragfit validate: {case['case']} (sculling): thrust peaks at psi = {peak['cfd']:g} deg (CFD), "
-                 f"{peak['law1']:g} deg (law 1), {peak['law1_added_mass']:g} deg (law 1 + added mass)")
+                 f"{peak['law1']:g} deg (law 1), {peak['law1_added_mass']:g} deg (law 1 + added mass)"
+                 + (f", {peak['law_n']:g} deg (fitted |v|^n law)" if "law_n" in peak else ""))
     if args.out:
         written = write_report(result, datasets, table, args.out)
         progress(f"dragfit validate: report -> {written['markdown']}")

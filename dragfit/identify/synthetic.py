@@ -137,7 +137,7 @@ def added_mass_forces(added_mass_N, v_N, dvdt_N, omega):
 
 
 def motion_forces(motion, time, lambda_N, lambda_T, added_mass_N=None, *, configuration: str = "straight",
-                  params=None, bend=None) -> np.ndarray:
+                  params=None, bend=None, exponents=None) -> np.ndarray:
     """Return force : (n_time, n, 3) float, the Morison law under a prescribed motion, inertial frame. [N]
 
     F_N,i = -lambda_N,i v_N,i |v_N,i| - m_a,N,i dv_N,i/dt and F_T,i = -lambda_T,i v_T,i |v_T,i|
@@ -147,6 +147,8 @@ def motion_forces(motion, time, lambda_N, lambda_T, added_mass_N=None, *, config
 
     motion : a motion of :mod:`dragfit.cfd.motion`;  time : (n_time,) float [s]
     lambda_N, lambda_T : (n,) float [kg/m];  added_mass_N : (n,) float [kg], default 0
+    exponents : ``(n_N, n_T)``, (n,) float each, optional: the drag is then -lambda sgn(v) |v|^n
+        (the fitted variant of law (1); lambda in N (s/m)^n).
     """
     from dragfit.geometry import DEFAULT_BENDS, ArmParameters, segment_frames
 
@@ -157,7 +159,11 @@ def motion_forces(motion, time, lambda_N, lambda_T, added_mass_N=None, *, config
     g_N, g_T = segment_velocities(1.0, centres, tangents, normals)  # [m/rad]
     v_N, v_T = rate[:, None] * g_N, rate[:, None] * g_T
     mass = np.zeros(params.n_segments) if added_mass_N is None else np.asarray(added_mass_N, dtype=float)
-    F_N, F_T = drag_law_forces(lambda_N, lambda_T, v_N, v_T)
+    if exponents is None:
+        F_N, F_T = drag_law_forces(lambda_N, lambda_T, v_N, v_T)
+    else:
+        F_N, F_T = (-np.asarray(lam) * np.sign(v) * np.abs(v) ** np.asarray(n, dtype=float)
+                    for lam, v, n in zip((lambda_N, lambda_T), (v_N, v_T), exponents))
     a_N, a_T = added_mass_forces(mass, v_N, accel[:, None] * g_N, rate)
     F_N, F_T = F_N + a_N, F_T + a_T
     arm = F_N[:, :, None] * normals[None] + F_T[:, :, None] * tangents[None]  # (n_time, n, 3), arm frame

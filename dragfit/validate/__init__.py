@@ -18,7 +18,7 @@ from dragfit.validate.sculling import validate_sculling
 
 
 def validate(datasets, table, *, transient_window: float | None = None, leave_out: bool = True,
-             table_name: str | None = None) -> dict:
+             table_name: str | None = None, fitted=None) -> dict:
     """Return every metric of ``table`` against the CFD cases ``datasets`` (JSON-ready dict).
 
     datasets : list of xarray.Dataset
@@ -30,6 +30,8 @@ def validate(datasets, table, *, transient_window: float | None = None, leave_ou
         ``method.transient_window_s``, else the identification's default.
     leave_out : bool
         Also run the leave-one-case-out study (needs two or more cases): the headline, out of sample.
+    fitted : FittedLawTable, optional
+        The table with fitted speed exponents: the sculling cases also compare that law (``law_n``).
 
     Impulsive cases go to ``cases`` (and the leave-one-out study), sculling cases to ``sculling``
     (:func:`~dragfit.validate.sculling.validate_sculling`); an oscillation is refused.
@@ -51,7 +53,7 @@ def validate(datasets, table, *, transient_window: float | None = None, leave_ou
     baseline = None if strip is None else (strip.lambda_N, strip.lambda_T)
     cases = [{**compare_case(ds, table.lambda_N, table.lambda_T, transient_window, baseline), "in_sample": True}
              for ds in impulsive]
-    sculling = [validate_sculling(ds, table) for ds, kind in zip(datasets, kinds) if kind == "sculling"]
+    sculling = [validate_sculling(ds, table, fitted) for ds, kind in zip(datasets, kinds) if kind == "sculling"]
     return {"table": table_name or table.name, "transient_window_s": transient_window,
             "baseline": "strip-theory table (no CFD): skill = 1 - MSE_table / MSE_strip",
             "cases": cases,

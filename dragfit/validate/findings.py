@@ -135,3 +135,23 @@ def swimming_findings(run9, fig10, fig11, sculling_fig11: float, tethered, fig10
                             f"(offsets {', '.join(f'{np.degrees(o):.0f}' for o in row['offset'].values)} deg)",
                             "peak at 30 deg", abs(peak_offset - 30) < 1e-6, TETHER))
     return out
+
+
+def sculling_findings(sculling) -> list[dict]:
+    """Return the Fig. 14 check on the CFD of sculling arms (issue 15): where the tethered thrust peaks.
+
+    sculling : list of :func:`~dragfit.validate.sculling.validate_sculling` results. The CFD's
+    cycle-mean force of one sculling case gives the isolated arm's thrust at every offset psi; the
+    paper's experiment (two arms) peaks at psi = 30 deg. A data check: law (1)'s answer (rising with
+    psi for any table, :data:`TETHER`) is quoted beside it, not tested.
+    """
+    out = []
+    for case in sculling:
+        peak = case["thrust_peak_offset_deg"]
+        A = case["motion"]["amplitude_deg"]
+        out.append(_finding(f"fig14-cfd-A{A:g}", "Fig. 14",
+                            f"tethered mean axial force peaks near 30 deg offset (A = {A:g} deg)",
+                            f"CFD ({case['case']}): peak at psi = {peak['cfd']:g} deg of 0-60; law (1) "
+                            f"{peak['law1']:g} deg, law (1) + added mass {peak['law1_added_mass']:g} deg",
+                            "CFD peak within 5 deg of 30 deg", abs(peak["cfd"] - 30.0) <= 5.0 + 1e-9))
+    return out

@@ -77,6 +77,12 @@ def plot_errors(result: dict, path) -> Path:
     return _save(fig, path)
 
 
+#: Line style and label of the fitted-exponent model in the sculling figure.
+FITTED_STYLE = {"law_n": ("tab:green", "-.", "fitted |v|^n law")}
+#: Column headings of the sculling table's models.
+MODEL_NAMES = {"law1": "law (1)", "law1_added_mass": "law (1) + added mass", "law_n": "fitted |v|^n law"}
+
+
 def plot_sculling(result: dict, ds, table, path) -> Path:
     """Write a sculling case's figure: thrust over the offset psi (as Fig. 14) and F_N(t) of three segments."""
     import matplotlib
@@ -90,7 +96,9 @@ def plot_sculling(result: dict, ds, table, path) -> Path:
     styles = {"cfd": ("k", "-", "CFD"), "law1": ("tab:blue", "--", "law (1)"),
               "law1_added_mass": ("tab:red", ":", "law (1) + added mass")}
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 4.4))
-    for key, (colour, ls, label) in styles.items():
+    for key, (colour, ls, label) in {**styles, **FITTED_STYLE}.items():
+        if key not in result["thrust_N"]:
+            continue
         thrust = np.asarray(result["thrust_N"][key]) * 1e3
         ax.plot(result["thrust_offsets_deg"], thrust, color=colour, ls=ls, lw=1.5,
                 label=f"{label} (peak {result['thrust_peak_offset_deg'][key]:g}°)")
@@ -128,10 +136,9 @@ def sculling_markdown(result: dict, figure: str) -> list[str]:
     lines = [f"## Sculling: {result['case']} (A = {result['motion']['amplitude_deg']:g}°, "
              f"ω = {result['motion']['omega_rad_s']:g} rad/s, {result['motion']['cycles']} cycles)", "",
              f"Compared over cycles {result['cycles_compared']}; added mass: {result['added_mass_source']}.", "",
-             "| | CFD | law (1) | law (1) + added mass |", "|---|---|---|---|",
+             "| | CFD | " + " | ".join(MODEL_NAMES[k] for k in models) + " |", "|---|" + "---|" * (len(models) + 1),
              "| cycle-mean force F_x, F_y [mN] | " + " | ".join(
-                 f"{v[0] * 1e3:.4g}, {v[1] * 1e3:.4g}" for v in (mean, models["law1"], models["law1_added_mass"]))
-             + " |",
+                 f"{v[0] * 1e3:.4g}, {v[1] * 1e3:.4g}" for v in (mean, *models.values())) + " |",
              "| thrust peak offset [deg] | " + " | ".join(f"{peak[k]:g}" for k in ("cfd", *models)) + " |",
              f"| thrust at ψ = {peak['cfd']:g}° [mN] | " + " | ".join(f"{at[k] * 1e3:.4g}" for k in ("cfd", *models))
              + " |"]
@@ -139,12 +146,11 @@ def sculling_markdown(result: dict, figure: str) -> list[str]:
         lines.append(f"| {stroke} stroke impulse J_x, J_y [mN s] | " + " | ".join(
             f"{values[k][0] * 1e3:.4g}, {values[k][1] * 1e3:.4g}" for k in ("cfd", *models)) + " |")
     lines += ["", f"Axial thrust: {result['thrust_mapping']}.", "",
-              "| segment | NRMSE F_N law (1) | NRMSE F_N + added mass | NRMSE F_T law (1) | NRMSE F_T + added mass |",
-              "|---|---|---|---|---|"]
+              "| segment | " + " | ".join(f"NRMSE {c} {MODEL_NAMES[k]}" for c in ("F_N", "F_T") for k in models) + " |",
+              "|---|" + "---|" * (2 * len(models))]
     for s in result["segments"]:
-        fn, ft = s["F_N"], s["F_T"]
-        lines.append(f"| {s['segment']} | {_fmt(fn['nrmse_law1'])} | {_fmt(fn['nrmse_law1_added_mass'])} | "
-                     f"{_fmt(ft['nrmse_law1'])} | {_fmt(ft['nrmse_law1_added_mass'])} |")
+        lines.append(f"| {s['segment']} | " + " | ".join(_fmt(s[c][f"nrmse_{k}"]) for c in ("F_N", "F_T")
+                                                         for k in models) + " |")
     return lines + ["", f"![{result['case']}]({figure})", ""]
 
 

@@ -48,16 +48,27 @@ from dragfit.identify.synthetic import added_mass_forces, drag_law_forces
 from dragfit.validate import metrics
 
 MODELS = ("law1", "law1_added_mass")
+#: The model with the fitted speed exponents (``validate_sculling(..., fitted=...)``).
+FITTED = "law_n"
 OFFSETS_DEG = np.arange(0.0, 60.5, 0.5)  # [deg] the thrust curve's offsets psi
 
 
-def model_forces(kin: xr.Dataset, lambda_N, lambda_T, added_mass_N=None) -> tuple[np.ndarray, np.ndarray]:
+def model_forces(kin: xr.Dataset, lambda_N, lambda_T, added_mass_N=None, n_N=None,
+                 n_T=None) -> tuple[np.ndarray, np.ndarray]:
     """Return ``(F_N, F_T)`` : (time, segment) float of law (1), plus the added mass's force if given. [N]
 
     kin : :func:`case_kinematics` of a case (``velocity_N/T`` [m/s], ``dvdt_N`` [m/s^2], ``omega`` [rad/s]).
-    lambda_N, lambda_T : (n,) float [kg/m];  added_mass_N : (n,) float [kg] or None.
+    lambda_N, lambda_T : (n,) float [kg/m, or N (s/m)^n with exponents];  added_mass_N : (n,) float [kg] or None.
+    n_N, n_T : (n,) float, optional: the fitted speed exponents, F = -lambda sgn(v) |v|^n (default 2).
     """
-    F_N, F_T = drag_law_forces(lambda_N, lambda_T, kin["velocity_N"].values, kin["velocity_T"].values)
+    v_N, v_T = kin["velocity_N"].values, kin["velocity_T"].values
+    if n_N is None and n_T is None:
+        F_N, F_T = drag_law_forces(lambda_N, lambda_T, v_N, v_T)
+    else:
+        n_N = np.full(np.shape(lambda_N), 2.0) if n_N is None else np.asarray(n_N, dtype=float)
+        n_T = np.full(np.shape(lambda_T), 2.0) if n_T is None else np.asarray(n_T, dtype=float)
+        F_N = -np.asarray(lambda_N) * np.sign(v_N) * np.abs(v_N) ** n_N
+        F_T = -np.asarray(lambda_T) * np.sign(v_T) * np.abs(v_T) ** n_T
     if added_mass_N is not None:
         a_N, a_T = added_mass_forces(added_mass_N, kin["velocity_N"].values, kin["dvdt_N"].values,
                                      kin["omega"].values)
@@ -103,11 +114,14 @@ def added_mass_of(table, kin: xr.Dataset) -> tuple[np.ndarray, str]:
     return potential_added_mass(kin["d"].values, kin["l"].values, rho), "strip theory (C_a = 1)"
 
 
-def validate_sculling(ds: xr.Dataset, table) -> dict:
+def validate_sculling(ds: xr.Dataset, table, fitted=None) -> dict:
     """Return the sculling validation of ``table`` on one sculling case (JSON-ready dict).
 
     ds : a forces dataset whose ``motion`` is sculling with at least 2 cycles;
     table : a CoefficientTable (``lambda_N``, ``lambda_T`` [kg/m], optional ``added_mass_N`` [kg]).
+    fitted : a :class:`~dragfit.sim.forces.FittedLawTable` (the table with the fitted speed
+        exponents, ``dragfit identify --exponent``), optional: then the model ``law_n``,
+        F = -lambda_n sgn(v) |v|^n without added mass, is compared too.
     """
     motion = dataset_motion(ds.attrs, str(ds.attrs.get("case", "dataset")))
     case = str(ds.attrs.get("case"))
@@ -126,13 +140,17 @@ def validate_sculling(ds: xr.Dataset, table) -> dict:
     forces = {"cfd": (kin["F_N"].values, kin["F_T"].values),
               "law1": model_forces(kin, table.lambda_N, table.lambda_T),
               "law1_added_mass": model_forces(kin, table.lambda_N, table.lambda_T, mass)}
+    models = MODELS
+    if fitted is not None:
+        forces[FITTED] = model_forces(kin, fitted.lambda_N, fitted.lambda_T, n_N=fitted.n_N, n_T=fitted.n_T)
+        models = (*MODELS, FITTED)
     later = (t >= T) & (t <= motion.end_time * (1 + 1e-12))
     segments = []
     for k, segment in enumerate(kin["segment"].values):
         row = {"segment": int(segment)}
         for c, name in enumerate(("F_N", "F_T")):
             observed = forces["cfd"][c][later, k]
-            row[name] = {f"nrmse_{m}": _finite(metrics.nrmse(forces[m][c][later, k], observed)) for m in MODELS}
+            row[name] = {f"nrmse_{m}": _finite(metrics.nrmse(forces[m][c][later, k], observed)) for m in models}
             row[name]["rms_cfd_N"] = float(metrics.rms(observed))
         segments.append(row)
     arm = {key: arm_force(kin, *value) for key, value in forces.items()}
@@ -155,7 +173,7 @@ def validate_sculling(ds: xr.Dataset, table) -> dict:
         "segments": segments,
         "impulse_per_stroke_N_s": impulse,
         "cycle_mean_force_cfd_N": mean["cfd"].tolist(),
-        "cycle_mean_force_model_N": {m: mean[m].tolist() for m in MODELS},
+        "cycle_mean_force_model_N": {m: mean[m].tolist() for m in models},
         "thrust_offsets_deg": OFFSETS_DEG.tolist(),
         "thrust_N": {key: values.tolist() for key, values in thrust.items()},
         "thrust_peak_offset_deg": peak,

@@ -44,3 +44,16 @@ def test_v_over_omega_is_a_structural_check(fixed):
     assert {k for k, v in kinds.items() if v == "structural"} == {"fig9-straight", "fig10-omega", "fig14-A11"}
     assert all("for any table" in f["why"] for f in ok.values() if f["kind"] == "structural")
     assert score(list(ok.values()), "structural").endswith("of 3")
+
+
+@pytest.mark.parametrize("peak, reproduced", [(30.0, True), (34.5, True), (25.0, True), (36.0, False), (60.0, False)])
+def test_the_cfd_thrust_peak_is_a_data_check_within_5_deg_of_30(peak, reproduced):
+    # the criterion is the band of the Fig. 10 check (one 5 deg grid step), fixed before any run;
+    # law (1)'s peak is quoted, not tested (it rises with psi for any table)
+    from dragfit.validate.findings import sculling_findings
+
+    case = {"case": "sculling-A20", "motion": {"amplitude_deg": 20.0},
+            "thrust_peak_offset_deg": {"cfd": peak, "law1": 60.0, "law1_added_mass": 60.0}}
+    (f,) = sculling_findings([case])
+    assert f["id"] == "fig14-cfd-A20" and f["kind"] == "data" and f["reproduced"] is reproduced
+    assert "law (1) 60 deg" in f["measured"]
