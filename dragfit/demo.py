@@ -21,7 +21,7 @@ import numpy as np
 from dragfit.atomic import atomic_write, temporary_dir
 from dragfit.coefficients import strip_theory_table
 from dragfit.errors import InputError
-from dragfit.identify.bundle import CONVERGENCE
+from dragfit.identify.bundle import CONVERGENCE, motion_kind, table_cases
 from dragfit.identify.uncertainty import discretisation_errors
 from dragfit.validate.findings import score
 from dragfit.validate.report import caption
@@ -79,7 +79,7 @@ def _run(out: Path, case_dirs, start: float, progress) -> dict:
     from dragfit.identify import identify
     from dragfit.identify.figures import write_figures
     from dragfit.validate import validate
-    from dragfit.validate.findings import identification_findings, swimming_findings
+    from dragfit.validate.findings import identification_findings, sculling_findings, swimming_findings
     from dragfit.validate.html import write_html
     from dragfit.validate.report import write_report
 
@@ -101,9 +101,11 @@ def _run(out: Path, case_dirs, start: float, progress) -> dict:
         write_forces(ds, out / "forces" / f"{ds.attrs['case']}.nc")
         datasets.append(ds)
 
-    step(f"identify ({len(datasets)} cases)")
+    # impulsive cases give law (1), an oscillation the added mass; sculling cases only validate
+    identified = table_cases(datasets)
+    step(f"identify ({len(identified)} cases)")
     series = Path(case_dirs[0]).parent / CONVERGENCE   # the mesh errors of the cases' level, if measured
-    ident = identify(datasets, inputs=[{"path": str(p), "sha256": s, "case": c} for p, s, c in _inputs(datasets)],
+    ident = identify(identified, inputs=[{"path": str(p), "sha256": s, "case": c} for p, s, c in _inputs(identified)],
                      discretisation=discretisation_errors(series) if series.is_file() else None)
     table = ident.table
     coefficients = {"json": write_table(table, out / "coefficients" / "coefficients.json"),
@@ -111,16 +113,27 @@ def _run(out: Path, case_dirs, start: float, progress) -> dict:
                     "netcdf": write_netcdf(table, out / "coefficients" / "coefficients.nc")}
     identification_figures = write_figures(ident, figures)
 
+    step("speed exponents")
+    exponents, fitted = _exponents(datasets, table)
+
     step("validate")
-    validation = validate(datasets, table, table_name=str(coefficients["json"].relative_to(out)))
-    write_report(validation, datasets, table, out / "validation")
+    checked = [ds for ds in datasets if motion_kind(ds) != "oscillation"]
+    validation = validate(checked, table, table_name=str(coefficients["json"].relative_to(out)), fitted=fitted)
+    write_report(validation, checked, table, out / "validation")
 
     step("simulate: Fig. 9, 12, the Fig. 10 and 11 sweeps, tethered offsets")
     swimming, simulation_figures = _simulate(table, figures)
+    if fitted is not None:
+        from dragfit.sim.gaits import FIG9
+        from dragfit.sim.swim import swim
 
-    findings = identification_findings(ident) + swimming_findings(**{k: v for k, v in swimming.items()
-                                                                      if k not in ("speed", "strip_speed")})
+        exponents["fig9_V_over_L"] = swim(FIG9, coefficients=fitted).V_over_L
+
+    findings = (identification_findings(ident)
+                + swimming_findings(**{k: v for k, v in swimming.items() if k not in ("speed", "strip_speed")})
+                + sculling_findings(validation["sculling"]))
     summary = _summary(datasets, ident, validation, swimming, findings, time.perf_counter() - start)
+    summary["beyond_quasi_steady"] = _beyond(ident, validation["sculling"], exponents)
     figure_list = [*identification_figures, *simulation_figures.values()]
     with atomic_write(out / "summary.json") as handle:
         json.dump(summary, handle, indent=2)
@@ -135,6 +148,55 @@ def _inputs(datasets):
     for ds in datasets:
         for item in json.loads(ds.attrs.get("inputs", "[]")):
             yield item.get("path"), item.get("sha256"), ds.attrs.get("case")
+
+
+def _exponents(datasets, table):
+    """Fit the speed exponents (issue 15, item 6) per arm shape with cases at two or more rates.
+
+    Returns ``(summary, fitted)``: per configuration the fits of F_N and F_T that the cases
+    inform (``dragfit.exponent/1`` rows), and the table with the straight arm's exponents (the
+    swimmer's arms; None without them) for the Fig. 9 gait and the sculling validation.
+    """
+    from dragfit.errors import FitError
+    from dragfit.identify import case_kinematics
+    from dragfit.identify.exponent import fit_exponent
+    from dragfit.sim.forces import FittedLawTable
+
+    shapes, fitted = {}, None
+    for configuration in sorted({ds.attrs["configuration"] for ds in datasets}):
+        cases = [ds for ds in datasets if ds.attrs["configuration"] == configuration and motion_kind(ds) != "oscillation"]
+        if len(cases) < 2:
+            continue
+        kins = [case_kinematics(ds) for ds in cases]
+        doc = {"schema": "dragfit.exponent/1", "cases": [ds.attrs["case"] for ds in cases]}
+        for c in ("N", "T"):
+            try:
+                doc[f"F_{c}"] = fit_exponent(kins, c, window=float(table.method["transient_window_s"])).summary()
+            except FitError as exc:  # e.g. no tangential velocity on a straight arm: said, not fitted
+                doc[f"F_{c}"] = {"error": str(exc)}
+        shapes[configuration] = doc
+        if configuration == "straight":
+            fitted = FittedLawTable.from_exponents(table, doc, "straight-arm exponent fit")
+    return {"fits": shapes}, fitted
+
+
+def _beyond(ident, sculling, exponents) -> dict:
+    """Return the demo's summary of the added mass, the sculling validation and the speed exponents."""
+    added = ident.added_mass.summary() if ident.added_mass is not None else None
+    at = list(sculling[0]["thrust_offsets_deg"]).index(30.0) if sculling else None
+    cases = []
+    for r in sculling:
+        models = list(r["cycle_mean_force_model_N"])
+        cases.append({
+            "case": r["case"], "amplitude_deg": r["motion"]["amplitude_deg"], "cycles": r["motion"]["cycles"],
+            "thrust_peak_offset_deg": r["thrust_peak_offset_deg"],
+            "thrust_at_30deg_N": {k: r["thrust_N"][k][at] for k in ("cfd", *models)},
+            "thrust_at_cfd_peak_N": r["thrust_at_cfd_peak_N"],
+            "cycle_mean_force_cfd_N": r["cycle_mean_force_cfd_N"], "cycle_mean_force_model_N": r["cycle_mean_force_model_N"],
+            "impulse_per_stroke_N_s": r["impulse_per_stroke_N_s"],
+            "median_nrmse_F_N": {k: float(np.median([s["F_N"][f"nrmse_{k}"] for s in r["segments"]])) for k in models},
+            "added_mass_source": r["added_mass_source"]})
+    return {"added_mass": added, "sculling": cases, "exponents": exponents}
 
 
 def _simulate(table, figures: Path):
@@ -278,11 +340,52 @@ def _report(summary: dict, ident, out: Path, figures) -> str:
     lines += ["", f"Fig. 9 gait: V/L = {f9['V_over_L']:.4f} 1/s, 95 % interval "
               + (f"[{f9['V_over_L_ci'][0]:.4f}, {f9['V_over_L_ci'][1]:.4f}]" if f9["V_over_L_ci"] else "n/a")
               + f" from the coefficient intervals; the strip-theory table gives {f9['strip_V_over_L']:.4f} 1/s."]
+    lines += _beyond_lines(summary.get("beyond_quasi_steady") or {})
     lines += ["", "## Figures", "", "Numbered as the paper's figures they regenerate.", ""]
     for (_, figure, title, text), rel in sorted((caption(Path(p).stem), Path(p).relative_to(out)) for p in figures):
         lines += [f"### {figure}: {title}", "", f"![{figure}: {title}]({rel.as_posix()})", "",
                   f"*{figure}.* {text}", ""]
     return "\n".join(lines)
+
+
+def _beyond_lines(beyond: dict) -> list[str]:
+    """Return the report's section on the added mass, the sculling CFD and the speed exponents."""
+    lines = ["", "## Beyond quasi-steady: added mass, the sculling stroke, the speed exponent", ""]
+    added = beyond.get("added_mass")
+    if added:
+        lines += [f"Added mass from {', '.join(added['cases'])} (Morison fit F_N = −λ_N v_N|v_N| − m_a,N v̇_N per "
+                  "segment; potential flow gives C_a = 1 for a long cylinder):", "",
+                  "| segment | m_a,N [kg] | 95 % | C_a,N | 95 % |", "|---|---|---|---|---|"]
+        lines += [f"| {r['segment']} | {r['added_mass_N']:.4g} | [{r['added_mass_N_ci'][0]:.4g}, "
+                  f"{r['added_mass_N_ci'][1]:.4g}] | {r['C_a_N']:.3f} | [{r['C_a_N_ci'][0]:.3f}, {r['C_a_N_ci'][1]:.3f}] |"
+                  for r in added["segments"]]
+    else:
+        lines += ["No case with a prescribed oscillation: the table carries no added mass."]
+    names = {"cfd": "CFD", "law1": "law (1)", "law1_added_mass": "law (1) + added mass", "law_n": "fitted |v|^n law"}
+    for case in beyond.get("sculling", []):
+        keys = list(case["thrust_at_30deg_N"])
+        lines += ["", f"Sculling CFD {case['case']} (A = {case['amplitude_deg']:g}°, ω = 1 rad/s, {case['cycles']} "
+                  "cycles; the cycles after the first), an isolated arm, not used by the table:", "",
+                  "| | " + " | ".join(names[k] for k in keys) + " |", "|---|" + "---|" * len(keys),
+                  "| thrust peak offset ψ [deg] | " + " | ".join(f"{case['thrust_peak_offset_deg'][k]:g}" for k in keys) + " |",
+                  "| thrust at ψ = 30° [mN] | " + " | ".join(f"{case['thrust_at_30deg_N'][k] * 1e3:.4g}" for k in keys) + " |",
+                  "| median NRMSE of F_N over segments | – | " + " | ".join(
+                      f"{case['median_nrmse_F_N'][k]:.3f}" for k in keys[1:]) + " |"]
+    fits = (beyond.get("exponents") or {}).get("fits", {})
+    for configuration, doc in fits.items():
+        for c in ("N", "T"):
+            fit = doc[f"F_{c}"]
+            if "error" in fit:
+                continue
+            rows = fit["segments"]
+            lines += ["", f"Speed exponent of F_{c}, {configuration} arm ({', '.join(doc['cases'])}): n = "
+                      + ", ".join(f"{r['n']:.2f} [{r['n_ci'][0]:.2f}, {r['n_ci'][1]:.2f}]" for r in rows)
+                      + f" (segments {rows[0]['segment']}-{rows[-1]['segment']}); n = 2 inside the interval on "
+                      f"{sum(r['quadratic'] for r in rows)} of {len(rows)}."]
+    v9 = (beyond.get("exponents") or {}).get("fig9_V_over_L")
+    if v9 is not None:
+        lines += ["", f"Fig. 9 gait with the straight arm's fitted exponents: V/L = {v9:.4f} 1/s."]
+    return lines
 
 
 # --- the expected numbers of the bundled data (README section and demo test) -------------------
@@ -324,6 +427,7 @@ def expected_results(summary: dict) -> dict:
         "findings": {"all": summary["reproduced"], "data": summary["data_findings_reproduced"],
                      "structural": summary["structural_checks_passed"],
                      "not_reproduced": [f["id"] for f in summary["findings"] if not f["reproduced"]]},
+        "beyond_quasi_steady": _beyond_expected(summary.get("beyond_quasi_steady") or {}),
         "shipped_level": None if shipped is None else {
             "level": shipped["level"], "reference": sorted(set(shipped["reference"])),
             "lambda_N_rel_error_min": min(shipped["lambda_N_rel_error"]),
@@ -331,6 +435,26 @@ def expected_results(summary: dict) -> dict:
             "lambda_T_rel_error": [v for v in (shipped["lambda_T_rel_error"] or []) if v is not None],
             "arm_F_N_rel_error": shipped["arm_F_N_rel_error"], "arm_F_T_rel_error": shipped["arm_F_T_rel_error"],
             "r_rel_error": shipped["r_rel_error"]},
+    }
+
+
+def _beyond_expected(beyond: dict) -> dict:
+    """Return the added mass, sculling and exponent numbers the README quotes."""
+    added = beyond.get("added_mass")
+    fits = (beyond.get("exponents") or {}).get("fits", {})
+    return {
+        "added_mass_cases": added["cases"] if added else [],
+        "C_a_N": [r["C_a_N"] for r in added["segments"]] if added else [],
+        "C_a_N_ci": [r["C_a_N_ci"] for r in added["segments"]] if added else [],
+        "sculling": [{k: case[k] for k in ("case", "amplitude_deg", "thrust_peak_offset_deg", "thrust_at_30deg_N",
+                                           "median_nrmse_F_N")} for case in beyond.get("sculling", [])],
+        "exponents": {f"{configuration} F_{c}": {"cases": doc["cases"],
+                                                 "segments": [r["segment"] for r in doc[f"F_{c}"]["segments"]],
+                                                 "n": [r["n"] for r in doc[f"F_{c}"]["segments"]],
+                                                 "n_ci": [r["n_ci"] for r in doc[f"F_{c}"]["segments"]],
+                                                 "quadratic": [r["quadratic"] for r in doc[f"F_{c}"]["segments"]]}
+                      for configuration, doc in fits.items() for c in ("N", "T") if "error" not in doc[f"F_{c}"]},
+        "fig9_V_over_L_fitted": (beyond.get("exponents") or {}).get("fig9_V_over_L"),
     }
 
 
@@ -403,9 +527,36 @@ def readme_section(expected: dict) -> str:
                     is not None else "")
                  + (f", r {_bound(shipped['r_rel_error'])}" if shipped["r_rel_error"] is not None else "")
                  + " (the goal is 5 %; `cfd_data/README.md`)."]
+    text += _beyond_section(e.get("beyond_quasi_steady") or {}, f9["V_over_L"])
     text += ["", "`tests/demo/test_demo.py` checks every number here against `tests/demo/expected_results.json`; "
              "after new CFD data, `python3 -m dragfit.demo --write-expected` rewrites both."]
     return "\n".join(text)
+
+
+def _beyond_section(b: dict, v9: float) -> list[str]:
+    """Return the README paragraphs on the added mass, the sculling CFD and the speed exponents."""
+    text = []
+    if b.get("C_a_N"):
+        text += ["", f"Added mass, from {', '.join(b['added_mass_cases'])} (Morison fit per segment, 95 %): C_a,N = "
+                 + ", ".join(f"{v:.2f} [{lo:.2f}, {hi:.2f}]" for v, (lo, hi) in zip(b["C_a_N"], b["C_a_N_ci"]))
+                 + " for segments 1 to 10 (potential flow: 1 for a long cylinder)."]
+    for case in b.get("sculling", []):
+        peak, at = case["thrust_peak_offset_deg"], case["thrust_at_30deg_N"]
+        models = ", ".join(f"{name} {at[k] * 1e3:.3g} mN ({at[k] / at['cfd']:.0%}), peak at {peak[k]:g}°"
+                           for k, name in (("law1", "law (1)"), ("law1_added_mass", "with added mass"),
+                                           ("law_n", "the fitted |v|^n law")) if k in at)
+        text += ["", f"Sculling CFD {case['case']} (A = {case['amplitude_deg']:g}°, ω = 1 rad/s; validation only, "
+                 f"not in the table): one arm's tethered thrust at ψ = 30° is {at['cfd'] * 1e3:.3g} mN in the CFD, "
+                 f"whose thrust curve over ψ = 0–60° peaks at {peak['cfd']:g}°; {models}."]
+    for name, fit in b.get("exponents", {}).items():
+        inside = sum(fit["quadratic"])
+        text += ["", f"Speed exponent, {name} ({', '.join(fit['cases'])}): n = "
+                 + ", ".join(f"{n:.2f}" for n in fit["n"]) + f" on segments {fit['segments'][0]}–{fit['segments'][-1]}"
+                 f"; n = 2 lies inside the 95 % interval on {inside} of {len(fit['n'])}."]
+    if b.get("fig9_V_over_L_fitted") is not None:
+        text += ["", f"With the straight arm's fitted exponents the Fig. 9 gait swims at "
+                 f"V/L = {b['fig9_V_over_L_fitted']:.3f} 1/s (quadratic law: {v9:.3f} 1/s)."]
+    return text
 
 
 def replace_section(readme_text: str, body: str) -> str:

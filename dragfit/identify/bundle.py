@@ -6,7 +6,10 @@ Every folder of CFD_DATA (default ``cfd_data``) that holds a case manifest ``dra
 is one case: it is ingested as ``dragfit ingest CASE`` would (configuration, omega, frame,
 geometry and patch map from the manifest), and all cases are identified together as
 ``dragfit identify --convergence CFD_DATA/convergence/convergence.json`` would, with the default
-transient window and the paper's tangential segments. The same as running those two commands,
+transient window and the paper's tangential segments: the impulsive cases give law (1)'s
+coefficients, an oscillation case the added mass; sculling cases are validation data (``dragfit
+validate``) and stay out of the table, so the sculling validation of the table is out of
+sample. The same as running those two commands on the cases of the table,
 without the intermediate NetCDF files; the table's provenance lists every force file (path
 relative to CFD_DATA's parent, sha256, case), and its uncertainty budget the mesh errors of the
 level the cases were run at (the ``shipped`` block of the convergence series, when there is one).
@@ -23,10 +26,14 @@ from pathlib import Path
 from dragfit.cfd import ingest
 from dragfit.coefficients import bundled_path, write_table
 from dragfit.errors import DragfitError, InputError
+from dragfit.identify.kinematics import dataset_motion
 from dragfit.identify.pipeline import DEFAULT_WINDOW, identify
 from dragfit.identify.uncertainty import discretisation_errors
 
 MANIFEST = "dragfit-case.json"
+
+#: The motions whose cases identify the table; sculling cases validate it.
+TABLE_MOTIONS = ("impulsive", "oscillation")
 
 #: The convergence series beside the cases, relative to CFD_DATA.
 CONVERGENCE = Path("convergence") / "convergence.json"
@@ -36,6 +43,16 @@ def case_folders(root) -> list[Path]:
     """Return the case folders under ``root`` (those with a ``dragfit-case.json``), sorted by name."""
     root = Path(root)
     return sorted(p.parent for p in root.glob(f"*/{MANIFEST}"))
+
+
+def motion_kind(ds) -> str:
+    """Return the motion of a forces dataset: ``impulsive``, ``sculling`` or ``oscillation``."""
+    return dataset_motion(ds.attrs, str(ds.attrs.get("case"))).kind
+
+
+def table_cases(datasets) -> list:
+    """Return the datasets that identify the table (motions :data:`TABLE_MOTIONS`), in order."""
+    return [ds for ds in datasets if motion_kind(ds) in TABLE_MOTIONS]
 
 
 def _relative(path: str, base: Path) -> str:
@@ -60,6 +77,8 @@ def identify_cases(root, *, transient_window: float | None = None, name: str = "
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # the base patch is kept apart on purpose
             ds = ingest([folder])
+        if motion_kind(ds) not in TABLE_MOTIONS:
+            continue
         datasets.append(ds)
         for item in json.loads(ds.attrs["inputs"]):
             inputs.append({"path": _relative(item["path"], root.parent), "sha256": item["sha256"],
