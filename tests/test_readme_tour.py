@@ -21,10 +21,14 @@ ROOT = Path(__file__).resolve().parents[1]
 pytestmark = pytest.mark.openfoam
 
 
-def tour_blocks(readme: str) -> list[str]:
-    """Return the ``bash`` code blocks of the README section "A five-minute tour", in order."""
-    section = readme.split("\n## A five-minute tour\n", 1)[1].split("\n## ", 1)[0]
+def tour_blocks(readme: str, title: str = "A five-minute tour") -> list[str]:
+    """Return the ``bash`` code blocks of the README section ``title``, in order."""
+    section = readme.split(f"\n## {title}\n", 1)[1].split("\n## ", 1)[0]
     return re.findall(r"^```bash\n(.*?)^```$", section, re.M | re.S)
+
+
+#: The README's other runnable section: a user's own arm, run after the tour in the same copy.
+OWN_ARM = "Bring your own arm: CAD surface, one wall patch, MuJoCo"
 
 
 def fresh_copy(dest: Path) -> Path:
@@ -49,7 +53,8 @@ def test_tour_blocks_are_found():
 
 def test_readme_tour_runs_as_written_and_touches_no_tracked_file(tmp_path):
     repo = fresh_copy(tmp_path / "clone")
-    script = "set -euo pipefail\n" + "\n".join(tour_blocks((repo / "README.md").read_text(encoding="utf-8")))
+    readme = (repo / "README.md").read_text(encoding="utf-8")
+    script = "set -euo pipefail\n" + "\n".join(tour_blocks(readme) + tour_blocks(readme, OWN_ARM))
     env = {**os.environ, "PYTHONPATH": str(repo)}
     run = subprocess.run(["bash", "-c", script], cwd=repo, env=env, capture_output=True, text=True, timeout=900)
     assert run.returncode == 0, run.stderr[-4000:]
@@ -59,6 +64,9 @@ def test_readme_tour_runs_as_written_and_touches_no_tracked_file(tmp_path):
     for name in ("meshes/concave.stl", "straight-smoke/dragfit-run.json", "straight-smoke.nc", "coefficients.json",
                  "coefficients.csv", "figures/fig7_lambda_N_norm.png", "validation/validation.md",
                  "run/velocity.png", "sweep.nc"):
+        assert (tour / name).stat().st_size > 0, name
+    for name in ("byo/myarm/straight.json", "byo/myarm.nc", "byo/myarm5.nc", "byo/myarm-table.json",
+                 "byo/myarm-mujoco/swimmer.xml"):
         assert (tour / name).stat().st_size > 0, name
     # the printed table: one row per segment, its source column cfd or extrapolated
     rows = [line.split(",") for line in run.stdout.splitlines() if re.match(r"^\d+,", line)]

@@ -19,7 +19,7 @@ from dragfit.atomic import sha256_file
 from dragfit.cfd import read_forces
 from dragfit.cli import main
 from dragfit.coefficients import bundled_path, load_table, read_table
-from dragfit.identify.bundle import case_folders
+from dragfit.identify.bundle import case_folders, motion_kind
 from dragfit.identify import after_window, case_kinematics
 
 REPO = Path(__file__).resolve().parents[2]
@@ -76,8 +76,9 @@ def test_bundled_table_names_the_force_files_it_came_from():
 
 
 def test_straight_arm_matches_the_papers_section_IV_A(ingested):
-    straight = [p for p in ingested if read_forces(p).attrs["configuration"] == "straight"]
-    assert straight, "cfd_data/ has no straight-arm case"
+    straight = [p for p in ingested if read_forces(p).attrs["configuration"] == "straight"
+                and motion_kind(read_forces(p)) == "impulsive"]  # (an oscillation gives the added mass)
+    assert straight, "cfd_data/ has no impulsive straight-arm case"
     kin = after_window(case_kinematics(read_forces(straight[0])), 0.2)
     F_N = np.abs(kin["F_N"].mean("time").values)
     F_T = np.abs(kin["F_T"].mean("time").values)

@@ -17,18 +17,27 @@ DATA = Path(__file__).resolve().parents[2] / "cfd_data"
 #: every run in cfd_data/: the bundled four at the top, the mesh series in convergence/ (with the
 #: layer-less rung in convergence/no-layers/), the MRF variants in mrf/
 CASES = sorted(p.parent for p in DATA.rglob("dragfit-case.json"))
-PAPER = [p for p in CASES if p.parent == DATA]
+BUNDLED = [p for p in CASES if p.parent == DATA]
 MANIFESTS = {p: json.loads((p / "dragfit-case.json").read_text()) for p in CASES}
 STRAIGHT = [p for p in CASES if MANIFESTS[p]["configuration"] == "straight" and isinstance(MANIFESTS[p]["motion"], str)]
 PAPER_CASES = {"straight-1rad": ("straight", 1.0), "convex-1rad": ("convex", 1.0), "convex-2rad": ("convex", 2.0),
                "concave-1rad": ("concave", 1.0)}
+#: the prescribed motions of the straight arm (issue 15): folder -> the manifest's motion object
+MOTION_CASES = {"sculling-A10": {"kind": "sculling", "amplitude_deg": 10.0, "omega_rad_s": 1.0, "cycles": 3},
+                "sculling-A20": {"kind": "sculling", "amplitude_deg": 20.0, "omega_rad_s": 1.0, "cycles": 3},
+                "oscillation-20": {"kind": "oscillation", "amplitude_deg": 20.0, "frequency_hz": 0.5, "cycles": 2}}
 
 
-def test_bundled_cases_are_the_papers():
-    assert {p.name for p in PAPER} <= set(PAPER_CASES)
+def test_bundled_cases_are_the_papers_and_the_prescribed_motions():
+    assert {p.name for p in BUNDLED} <= set(PAPER_CASES) | set(MOTION_CASES)
     assert STRAIGHT, "cfd_data/ holds no straight-arm run"
-    resolutions = {json.loads((p / "dragfit-case.json").read_text())["resolution"] for p in PAPER}
-    assert len(resolutions) <= 1  # one mesh level for all four, so their coefficients compare
+    resolutions = {MANIFESTS[p]["resolution"] for p in BUNDLED}
+    assert len(resolutions) <= 1  # one mesh level for all of them, so their coefficients compare
+    for p in BUNDLED:
+        if p.name in MOTION_CASES:
+            motion = MANIFESTS[p]["motion"]
+            assert MANIFESTS[p]["configuration"] == "straight"
+            assert {k: motion[k] for k in MOTION_CASES[p.name]} == MOTION_CASES[p.name]
 
 
 @pytest.mark.parametrize("case", CASES, ids=lambda p: p.name)
