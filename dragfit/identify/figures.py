@@ -82,8 +82,10 @@ def figure5(result, path, window: float | None = None) -> Path:
             if shaded:  # the start-up panel lies inside the window: its label goes in its middle
                 ax.axvspan(angle[0], shaded, color="grey", alpha=0.2, lw=0)
                 where = (ax.transAxes, 0.5) if ax is left else (ax.transData, 0.5 * (angle[0] + shaded))
-                ax.text(where[1], 0.5, "transient window, left out", rotation=90, ha="center", va="center",
+                # on a light box at the band's top, so the curves it crosses do not hide it
+                ax.text(where[1], 0.97, "transient window, left out", rotation=90, ha="center", va="top",
                         fontsize=6.5, color="0.25", in_layout=False,
+                        bbox={"facecolor": "white", "edgecolor": "none", "alpha": 0.8, "pad": 1.0},
                         transform=blended_transform_factory(where[0], ax.transAxes))
     axes[0, 0].set_xlim(angle[0], angle[startup][-1])
     axes[0, 0].set_title("start-up, full scale")
