@@ -9,6 +9,7 @@ each marked reproduced or not with the numbers. No network and no OpenFOAM neede
 from __future__ import annotations
 
 import json
+import math
 import os
 import shutil
 import tempfile
@@ -29,6 +30,8 @@ from dragfit.validate.speed import speed_interval
 
 #: The bundled cases, produced by `dragfit cfd run` (see cfd_data/README.md).
 CFD_DATA = Path(__file__).resolve().parents[1] / "cfd_data"
+#: Impulsive cases at further rates, beside the bundled ones: used by the speed-exponent fit only.
+RATES = "rates"
 
 
 def find_cases(cfd_dir) -> list[Path]:
@@ -50,11 +53,13 @@ def run_demo(out_dir, cfd_dir=None, progress=print) -> dict:
     final = Path(out_dir)
     _check_out(final)
     case_dirs = find_cases(cfd_dir or CFD_DATA)
+    rates = Path(cfd_dir or CFD_DATA) / RATES
+    rate_dirs = find_cases(rates) if rates.is_dir() else []
     # build the report in a sibling folder and move it into place at the end: a failed run
     # leaves no half-written report behind
     out = temporary_dir(final)
     try:
-        summary = _run(out, case_dirs, start, progress)
+        summary = _run(out, case_dirs, start, progress, rate_dirs)
         if final.exists():
             shutil.rmtree(final)
         os.replace(out, final)
@@ -71,7 +76,7 @@ def _check_out(final: Path) -> None:
                          "earlier demo report to replace")
 
 
-def _run(out: Path, case_dirs, start: float, progress) -> dict:
+def _run(out: Path, case_dirs, start: float, progress, rate_dirs=()) -> dict:
     from dragfit.cfd import UnmappedZoneWarning, ingest, write_forces
     from dragfit.coefficients import write_csv, write_netcdf, write_table
     from dragfit.geometry import CONFIGURATIONS, build_arm
@@ -114,7 +119,10 @@ def _run(out: Path, case_dirs, start: float, progress) -> dict:
     identification_figures = write_figures(ident, figures)
 
     step("speed exponents")
-    exponents, fitted = _exponents(datasets, table)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UnmappedZoneWarning)
+        at_rates = [ingest([case_dir]) for case_dir in rate_dirs]
+    exponents, fitted = _exponents(datasets + at_rates, table)
 
     step("validate")
     checked = [ds for ds in datasets if motion_kind(ds) != "oscillation"]
@@ -151,22 +159,29 @@ def _inputs(datasets):
 
 
 def _exponents(datasets, table):
-    """Fit the speed exponents (issue 15, item 6) per arm shape with cases at two or more rates.
+    """Fit the speed exponents (issue 15, item 6) per arm shape and kind of motion.
 
-    Returns ``(summary, fitted)``: per configuration the fits of F_N and F_T that the cases
-    inform (``dragfit.exponent/1`` rows), and the table with the straight arm's exponents (the
-    swimmer's arms; None without them) for the Fig. 9 gait and the sculling validation.
+    Groups: the impulsive cases of one configuration at two or more rates (the quasi-steady
+    speed law), and the sculling cases of one configuration (the plateaus of the power and
+    recovery strokes, about 6 omega and omega, in the arm's own wake). Returns ``(summary,
+    fitted)``: per group the ``dragfit.exponent/1`` document, and the table with the straight
+    arm's impulsive exponents (the swimmer's arms; None without them) for the Fig. 9 gait and
+    the sculling validation.
     """
     from dragfit.errors import FitError
     from dragfit.identify import case_kinematics
     from dragfit.identify.exponent import fit_exponent
     from dragfit.sim.forces import FittedLawTable
 
-    shapes, fitted = {}, None
-    for configuration in sorted({ds.attrs["configuration"] for ds in datasets}):
-        cases = [ds for ds in datasets if ds.attrs["configuration"] == configuration and motion_kind(ds) != "oscillation"]
-        if len(cases) < 2:
-            continue
+    groups = {}
+    for ds in datasets:
+        kind = motion_kind(ds)
+        if kind != "oscillation":
+            groups.setdefault(f"{ds.attrs['configuration']} {kind}", []).append(ds)
+    fits, fitted = {}, None
+    for name, cases in sorted(groups.items()):
+        if name.endswith("impulsive") and len({float(ds.attrs["omega_rad_s"]) for ds in cases}) < 2:
+            continue  # one rate: no exponent
         kins = [case_kinematics(ds) for ds in cases]
         doc = {"schema": "dragfit.exponent/1", "cases": [ds.attrs["case"] for ds in cases]}
         for c in ("N", "T"):
@@ -174,10 +189,35 @@ def _exponents(datasets, table):
                 doc[f"F_{c}"] = fit_exponent(kins, c, window=float(table.method["transient_window_s"])).summary()
             except FitError as exc:  # e.g. no tangential velocity on a straight arm: said, not fitted
                 doc[f"F_{c}"] = {"error": str(exc)}
-        shapes[configuration] = doc
-        if configuration == "straight":
-            fitted = FittedLawTable.from_exponents(table, doc, "straight-arm exponent fit")
-    return {"fits": shapes}, fitted
+        fits[name] = doc
+        if name == "straight impulsive":
+            fitted = FittedLawTable.from_exponents(table, anchored(doc, table), "straight-arm exponent fit")
+    return {"fits": fits, "fitted_law": ANCHORED}, fitted
+
+
+#: How the demo's fitted-exponent variant is anchored to the table.
+ANCHORED = ("the straight arm's impulsive exponents n per segment, with lambda_n set so that the law equals the "
+            "table's quadratic law at the geometric mean of the fitted speeds: the change is the exponent's alone")
+
+
+def anchored(doc: dict, table) -> dict:
+    """Return ``doc`` (``dragfit.exponent/1``) with each lambda_n = lambda_table v_ref^(2 - n). [N (s/m)^n]
+
+    v_ref : the geometric mean of the segment's fitted speed range [m/s], where the fitted law and
+    the table's quadratic law then give the same force; the exponent alone changes the rest.
+    """
+    out = {**doc}
+    for c in ("N", "T"):
+        fit = doc.get(f"F_{c}") or {}
+        if "segments" not in fit:
+            continue
+        lam = np.asarray(getattr(table, f"lambda_{c}"), dtype=float)
+        rows = []
+        for row in fit["segments"]:
+            v_ref = math.sqrt(row["speed_range_m_s"][0] * row["speed_range_m_s"][1])
+            rows.append({**row, "lambda_n": float(lam[row["segment"] - 1] * v_ref ** (2.0 - row["n"]))})
+        out[f"F_{c}"] = {**fit, "segments": rows}
+    return out
 
 
 def _beyond(ident, sculling, exponents) -> dict:
@@ -378,13 +418,13 @@ def _beyond_lines(beyond: dict) -> list[str]:
             if "error" in fit:
                 continue
             rows = fit["segments"]
-            lines += ["", f"Speed exponent of F_{c}, {configuration} arm ({', '.join(doc['cases'])}): n = "
+            lines += ["", f"Speed exponent of F_{c}, {configuration} cases ({', '.join(doc['cases'])}): n = "
                       + ", ".join(f"{r['n']:.2f} [{r['n_ci'][0]:.2f}, {r['n_ci'][1]:.2f}]" for r in rows)
                       + f" (segments {rows[0]['segment']}-{rows[-1]['segment']}); n = 2 inside the interval on "
                       f"{sum(r['quadratic'] for r in rows)} of {len(rows)}."]
     v9 = (beyond.get("exponents") or {}).get("fig9_V_over_L")
     if v9 is not None:
-        lines += ["", f"Fig. 9 gait with the straight arm's fitted exponents: V/L = {v9:.4f} 1/s."]
+        lines += ["", f"Fig. 9 gait with the straight arm's exponents of its impulsive cases: V/L = {v9:.4f} 1/s."]
     return lines
 
 
@@ -554,7 +594,7 @@ def _beyond_section(b: dict, v9: float) -> list[str]:
                  + ", ".join(f"{n:.2f}" for n in fit["n"]) + f" on segments {fit['segments'][0]}–{fit['segments'][-1]}"
                  f"; n = 2 lies inside the 95 % interval on {inside} of {len(fit['n'])}."]
     if b.get("fig9_V_over_L_fitted") is not None:
-        text += ["", f"With the straight arm's fitted exponents the Fig. 9 gait swims at "
+        text += ["", f"With the exponents of the straight arm's impulsive cases the Fig. 9 gait swims at "
                  f"V/L = {b['fig9_V_over_L_fitted']:.3f} 1/s (quadratic law: {v9:.3f} 1/s)."]
     return text
 

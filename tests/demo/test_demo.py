@@ -178,3 +178,18 @@ def test_report_captions_every_figure_and_embeds_it_in_html(bundled_demo):
     mask = os.umask(0)
     os.umask(mask)
     assert (out.stat().st_mode & 0o777) == 0o777 & ~mask
+
+
+def test_anchored_exponent_law_equals_the_table_at_the_reference_speed():
+    # by construction (labelled so): lambda_n v_ref^n = lambda v_ref^2 at v_ref, the geometric mean
+    # of the fitted speeds, so the demo's fitted variant differs from the table by its exponent only
+    from dragfit.coefficients import load_table
+    from dragfit.demo import anchored
+
+    table = load_table("bundled")
+    doc = {"schema": "dragfit.exponent/1",
+           "F_N": {"segments": [{"segment": 3, "n": 1.7, "lambda_n": 9.0, "speed_range_m_s": [0.01, 0.04]}]},
+           "F_T": {"error": "no tangential velocity"}}
+    row = anchored(doc, table)["F_N"]["segments"][0]
+    assert row["lambda_n"] * 0.02 ** 1.7 == pytest.approx(table.lambda_N[2] * 0.02 ** 2, rel=1e-12)
+    assert anchored(doc, table)["F_T"] == doc["F_T"] and doc["F_N"]["segments"][0]["lambda_n"] == 9.0
