@@ -95,7 +95,22 @@ def test_demo_on_the_bundled_data(bundled_demo):
             warnings.simplefilter("error", UnmappedZoneWarning)
             datasets.append(ingest([case]))
         assert "unmapped_force" in datasets[-1]  # and it is still kept
-    direct = identify(datasets).table
+    # the table comes from the impulsive cases and the oscillation; the sculling cases validate it
+    from dragfit.identify import identify_added_mass
+    from dragfit.identify.bundle import motion_kind, table_cases
+    from dragfit.validate.sculling import validate_sculling
+
+    direct = identify(table_cases(datasets)).table
+    assert not any(motion_kind(ds) == "sculling" for ds in table_cases(datasets))
+    oscillations = [ds for ds in datasets if motion_kind(ds) == "oscillation"]
+    beyond = summary["beyond_quasi_steady"]
+    if oscillations:  # the table's added mass is the oscillation's Morison fit alone (a second path)
+        alone = identify_added_mass(oscillations)
+        np.testing.assert_allclose(direct.added_mass_N, alone.added_mass_N, rtol=1e-12)
+        np.testing.assert_allclose([r["C_a_N"] for r in beyond["added_mass"]["segments"]], alone.C_a_N, rtol=1e-12)
+    for ds, case in zip([ds for ds in datasets if motion_kind(ds) == "sculling"], beyond["sculling"]):
+        peaks = validate_sculling(ds, direct)["thrust_peak_offset_deg"]
+        assert {k: case["thrust_peak_offset_deg"][k] for k in peaks} == peaks
     np.testing.assert_allclose(summary["coefficients"]["lambda_N"], direct.lambda_N, rtol=1e-12)
     np.testing.assert_allclose(summary["coefficients"]["lambda_T"], direct.lambda_T, rtol=1e-12)
     assert summary["fig9"]["V_over_L"] == pytest.approx(swim(FIG9, coefficients=direct).V_over_L, rel=1e-12)
