@@ -96,7 +96,7 @@ def test_demo_on_the_bundled_data(bundled_demo):
             datasets.append(ingest([case]))
         assert "unmapped_force" in datasets[-1]  # and it is still kept
     # the table comes from the impulsive cases and the oscillation; the sculling cases validate it
-    from dragfit.identify import identify_added_mass
+    from dragfit.identify.pipeline import identify_added_mass
     from dragfit.identify.bundle import motion_kind, table_cases
     from dragfit.validate.sculling import validate_sculling
 
