@@ -84,7 +84,8 @@ MODEL_NAMES = {"law1": "law (1)", "law1_added_mass": "law (1) + added mass", "la
 
 
 def plot_sculling(result: dict, ds, table, path) -> Path:
-    """Write a sculling case's figure: thrust over the offset psi (as Fig. 14) and F_N(t) of three segments."""
+    """Write a sculling case's figure: thrust over the offset psi (as Fig. 14) and F_N(t) of three segments
+    over the second cycle (at the drag's scale) and around the start of its power stroke (full scale)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -95,7 +96,7 @@ def plot_sculling(result: dict, ds, table, path) -> Path:
 
     styles = {"cfd": ("k", "-", "CFD"), "law1": ("tab:blue", "--", "law (1)"),
               "law1_added_mass": ("tab:red", ":", "law (1) + added mass")}
-    fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 4.4))
+    fig, (ax, bx, cx) = plt.subplots(1, 3, figsize=(15, 4.4))
     for key, (colour, ls, label) in {**styles, **FITTED_STYLE}.items():
         if key not in result["thrust_N"]:
             continue
@@ -112,17 +113,32 @@ def plot_sculling(result: dict, ds, table, path) -> Path:
     mass = np.asarray(result["added_mass_N_kg"])
     series = {"cfd": kin["F_N"].values, "law1": model_forces(kin, table.lambda_N, table.lambda_T)[0],
               "law1_added_mass": model_forces(kin, table.lambda_N, table.lambda_T, mass)[0]}
-    colours = plt.get_cmap("viridis")(np.linspace(0, 0.9, 3))
-    for segment, colour in zip((4, 7, 10), colours):
-        for key, (_, ls, label) in styles.items():
-            bx.plot(t, series[key][:, segment - 1] * 1e3, color=colour, ls=ls, lw=1.0,
-                    label=f"seg {segment}" if key == "cfd" else None)
-    bx.axvspan(t[0], result["period_s"], color="0.9", zorder=0)
-    bx.set_xlabel("time [s] (shaded: the first cycle, not compared)")
-    bx.set_ylabel("F_N [mN]")
-    bx.set_title("F_N: CFD (solid), law (1) (dashed), + added mass (dotted)")
-    bx.grid(alpha=0.3)
-    bx.legend(fontsize=8)
+    T = result["period_s"]
+    ramp = result["motion"]["ramp_s"]
+    n = kin.sizes["segment"]
+    shown = sorted({max(1, round(0.4 * n)), max(1, round(0.7 * n)), n})  # segments 4, 7, 10 of 10
+    colours = plt.get_cmap("viridis")(np.linspace(0, 0.9, len(shown)))
+    # (b) the second cycle at the drag's scale (the ramps' added-mass spikes run off it);
+    # (c) the start of its power stroke, where the spikes are, at full scale
+    windows = ((bx, (T, 2 * T), "F_N over cycle 2, at the drag's scale"),
+               (cx, (T - 2 * ramp, T + 6 * ramp), "start of the power stroke: the ramp, full scale"))
+    for axis, (lo, hi), title in windows:
+        inside = (t >= lo) & (t <= hi)
+        for segment, colour in zip(shown, colours):
+            for key, (_, ls, label) in styles.items():
+                axis.plot(t[inside], series[key][inside, segment - 1] * 1e3, color=colour, ls=ls, lw=1.0,
+                          label=f"seg {segment}" if key == "cfd" else None)
+        axis.set_title(title, fontsize=9)
+        axis.set_xlabel("time [s]")
+        axis.set_ylabel("F_N [mN]")
+        axis.grid(alpha=0.3)
+    inside = (t >= T) & (t <= 2 * T)
+    columns = [k - 1 for k in shown]
+    drag = np.abs(series["law1"][inside][:, columns]).max() * 1e3
+    spike = np.abs(series["cfd"][inside][:, columns]).max() * 1e3
+    bx.set_ylim(-1.6 * drag, 1.6 * drag)
+    bx.text(0.98, 0.03, f"spikes up to {spike:.0f} mN clipped", transform=bx.transAxes, ha="right", fontsize=7)
+    bx.legend(fontsize=7, title="solid CFD, dashed law (1), dotted + added mass", title_fontsize=7)
     fig.suptitle(f"sculling case {result['case']}: A = {result['motion']['amplitude_deg']:g}°, "
                  f"ω = {result['motion']['omega_rad_s']:g} rad/s, added mass: {result['added_mass_source']}")
     fig.tight_layout()
