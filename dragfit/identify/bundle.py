@@ -101,7 +101,9 @@ def make_bundled(root="cfd_data", out=None, plots=None) -> Path:
 
         write_figures(result, plots)
     print(f"{path}: {len(result.cases)} cases ({', '.join(c.case for c in result.cases)}), r = {result.ratio:.4g} "
-          f"({result.ratio_source}), {len(result.disagreements)} disagreements", file=sys.stderr)
+          f"({result.ratio_source}), {len(result.disagreements)} disagreements"
+          + (f"; added mass from {', '.join(result.added_mass.cases)}" if result.added_mass is not None else ""),
+          file=sys.stderr)
     return path
 
 

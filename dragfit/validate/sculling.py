@@ -51,6 +51,9 @@ MODELS = ("law1", "law1_added_mass")
 #: The model with the fitted speed exponents (``validate_sculling(..., fitted=...)``).
 FITTED = "law_n"
 OFFSETS_DEG = np.arange(0.0, 60.5, 0.5)  # [deg] the thrust curve's offsets psi
+#: A run is complete when its last time is within this of the end time, relative: OpenFOAM
+#: writes times to 6 significant digits (timePrecision 6), 2.44346 for 2.4434609... [-]
+END_TOLERANCE = 1e-6
 
 
 def model_forces(kin: xr.Dataset, lambda_N, lambda_T, added_mass_N=None, n_N=None,
@@ -133,7 +136,7 @@ def validate_sculling(ds: xr.Dataset, table, fitted=None) -> dict:
     kin = case_kinematics(ds)
     T, A = motion.period, motion.amplitude
     t = kin["time"].values
-    if t[-1] < motion.end_time * (1 - 1e-9):
+    if t[-1] < motion.end_time * (1 - END_TOLERANCE):
         raise InputError(f"case {case}: forces end at t = {t[-1]:.6g} s before the motion's {motion.cycles} cycles "
                          f"({motion.end_time:.6g} s); expected a complete run")
     mass, source = added_mass_of(table, kin)
