@@ -14,7 +14,7 @@ from dragfit.cfd import openfoam_case as oc
 from dragfit.geometry import parse_geometry_record
 
 DATA = Path(__file__).resolve().parents[2] / "cfd_data"
-#: every run in cfd_data/: the bundled four at the top, the mesh series in convergence/ (with the
+#: every run in cfd_data/: the bundled four and the prescribed motions at the top, rates/, the mesh series in convergence/ (with the
 #: layer-less rung in convergence/no-layers/), the MRF variants in mrf/
 CASES = sorted(p.parent for p in DATA.rglob("dragfit-case.json"))
 BUNDLED = [p for p in CASES if p.parent == DATA]
@@ -22,6 +22,8 @@ MANIFESTS = {p: json.loads((p / "dragfit-case.json").read_text()) for p in CASES
 STRAIGHT = [p for p in CASES if MANIFESTS[p]["configuration"] == "straight" and isinstance(MANIFESTS[p]["motion"], str)]
 PAPER_CASES = {"straight-1rad": ("straight", 1.0), "convex-1rad": ("convex", 1.0), "convex-2rad": ("convex", 2.0),
                "concave-1rad": ("concave", 1.0)}
+#: impulsive runs at further rates (cfd_data/rates/, the speed-exponent fit only)
+RATE_CASES = {"straight-2rad": ("straight", 2.0)}
 #: the prescribed motions of the straight arm (issue 15): folder -> the manifest's motion object
 MOTION_CASES = {"sculling-A10": {"kind": "sculling", "amplitude_deg": 10.0, "omega_rad_s": 1.0, "cycles": 3},
                 "sculling-A20": {"kind": "sculling", "amplitude_deg": 20.0, "omega_rad_s": 1.0, "cycles": 3},
@@ -45,7 +47,7 @@ def test_bundled_case_is_complete(case):
     manifest = json.loads((case / "dragfit-case.json").read_text())
     summary = json.loads((case / "run-summary.json").read_text())
     if isinstance(manifest["motion"], str):  # an impulsive run: one of the paper's four cases, at some level
-        assert (manifest["configuration"], manifest["omega_rad_s"]) in PAPER_CASES.values()
+        assert (manifest["configuration"], manifest["omega_rad_s"]) in [*PAPER_CASES.values(), *RATE_CASES.values()]
         assert case.name.startswith(manifest["configuration"])
     assert summary["check_mesh"]["ok"] and summary["solver_finished"]
     for fo in manifest["function_objects"]:
