@@ -229,7 +229,7 @@ def _beyond(ident, sculling, exponents) -> dict:
         models = list(r["cycle_mean_force_model_N"])
         cases.append({
             "case": r["case"], "amplitude_deg": r["motion"]["amplitude_deg"], "cycles": r["motion"]["cycles"],
-            "thrust_peak_offset_deg": r["thrust_peak_offset_deg"],
+            "thrust_peak_offset_deg": r["thrust_peak_offset_deg"], "thrust_max_offset_deg": r["thrust_max_offset_deg"],
             "thrust_at_30deg_N": {k: r["thrust_N"][k][at] for k in ("cfd", *models)},
             "thrust_at_cfd_peak_N": r["thrust_at_cfd_peak_N"],
             "cycle_mean_force_cfd_N": r["cycle_mean_force_cfd_N"], "cycle_mean_force_model_N": r["cycle_mean_force_model_N"],
@@ -407,7 +407,8 @@ def _beyond_lines(beyond: dict) -> list[str]:
         lines += ["", f"Sculling CFD {case['case']} (A = {case['amplitude_deg']:g}°, ω = 1 rad/s, {case['cycles']} "
                   "cycles; the cycles after the first), an isolated arm, not used by the table:", "",
                   "| | " + " | ".join(names[k] for k in keys) + " |", "|---|" + "---|" * len(keys),
-                  "| thrust peak offset ψ [deg] | " + " | ".join(f"{case['thrust_peak_offset_deg'][k]:g}" for k in keys) + " |",
+                  "| thrust peak offset ψ in 0–60° [deg] | " + " | ".join(f"{case['thrust_peak_offset_deg'][k]:g}" for k in keys) + " |",
+                  "| thrust maximum over all ψ [deg] | " + " | ".join(f"{case['thrust_max_offset_deg'][k]:.1f}" for k in keys) + " |",
                   "| thrust at ψ = 30° [mN] | " + " | ".join(f"{case['thrust_at_30deg_N'][k] * 1e3:.4g}" for k in keys) + " |",
                   "| median NRMSE of F_N over segments | – | " + " | ".join(
                       f"{case['median_nrmse_F_N'][k]:.3f}" for k in keys[1:]) + " |"]
@@ -486,7 +487,8 @@ def _beyond_expected(beyond: dict) -> dict:
         "added_mass_cases": added["cases"] if added else [],
         "C_a_N": [r["C_a_N"] for r in added["segments"]] if added else [],
         "C_a_N_ci": [r["C_a_N_ci"] for r in added["segments"]] if added else [],
-        "sculling": [{k: case[k] for k in ("case", "amplitude_deg", "thrust_peak_offset_deg", "thrust_at_30deg_N",
+        "sculling": [{k: case[k] for k in ("case", "amplitude_deg", "thrust_peak_offset_deg", "thrust_max_offset_deg",
+                                           "thrust_at_30deg_N",
                                            "median_nrmse_F_N")} for case in beyond.get("sculling", [])],
         "exponents": {f"{configuration} F_{c}": {"cases": doc["cases"],
                                                  "segments": [r["segment"] for r in doc[f"F_{c}"]["segments"]],
@@ -587,7 +589,9 @@ def _beyond_section(b: dict, v9: float) -> list[str]:
                                            ("law_n", "the fitted |v|^n law")) if k in at)
         text += ["", f"Sculling CFD {case['case']} (A = {case['amplitude_deg']:g}°, ω = 1 rad/s; validation only, "
                  f"not in the table): one arm's tethered thrust at ψ = 30° is {at['cfd'] * 1e3:.3g} mN in the CFD, "
-                 f"whose thrust curve over ψ = 0–60° peaks at {peak['cfd']:g}°; {models}."]
+                 f"whose thrust curve over ψ = 0–60° peaks at {peak['cfd']:g}° (its maximum over all ψ is at "
+                 f"{case['thrust_max_offset_deg']['cfd']:.1f}°, law (1)'s at {case['thrust_max_offset_deg']['law1']:.1f}°); "
+                 f"{models}."]
     for name, fit in b.get("exponents", {}).items():
         inside = sum(fit["quadratic"])
         text += ["", f"Speed exponent, {name} ({', '.join(fit['cases'])}): n = "

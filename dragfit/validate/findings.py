@@ -151,7 +151,9 @@ def sculling_findings(sculling) -> list[dict]:
         A = case["motion"]["amplitude_deg"]
         out.append(_finding(f"fig14-cfd-A{A:g}", "Fig. 14",
                             f"tethered mean axial force peaks near 30 deg offset (A = {A:g} deg)",
-                            f"CFD ({case['case']}): peak at psi = {peak['cfd']:g} deg of 0-60; law (1) "
-                            f"{peak['law1']:g} deg, law (1) + added mass {peak['law1_added_mass']:g} deg",
+                            f"CFD ({case['case']}): peak at psi = {peak['cfd']:g} deg of 0-60"
+                            + (f" (maximum over all psi at {case['thrust_max_offset_deg']['cfd']:.1f} deg)"
+                               if "thrust_max_offset_deg" in case else "")
+                            + f"; law (1) {peak['law1']:g} deg, law (1) + added mass {peak['law1_added_mass']:g} deg",
                             "CFD peak within 5 deg of 30 deg", abs(peak["cfd"] - 30.0) <= 5.0 + 1e-9))
     return out

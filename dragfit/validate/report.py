@@ -155,7 +155,9 @@ def sculling_markdown(result: dict, figure: str) -> list[str]:
              "| | CFD | " + " | ".join(MODEL_NAMES[k] for k in models) + " |", "|---|" + "---|" * (len(models) + 1),
              "| cycle-mean force F_x, F_y [mN] | " + " | ".join(
                  f"{v[0] * 1e3:.4g}, {v[1] * 1e3:.4g}" for v in (mean, *models.values())) + " |",
-             "| thrust peak offset [deg] | " + " | ".join(f"{peak[k]:g}" for k in ("cfd", *models)) + " |",
+             "| thrust peak offset in 0-60° [deg] | " + " | ".join(f"{peak[k]:g}" for k in ("cfd", *models)) + " |",
+             "| thrust maximum over all ψ [deg] | " + " | ".join(f"{result['thrust_max_offset_deg'][k]:.1f}"
+                                                                  for k in ("cfd", *models)) + " |",
              f"| thrust at ψ = {peak['cfd']:g}° [mN] | " + " | ".join(f"{at[k] * 1e3:.4g}" for k in ("cfd", *models))
              + " |"]
     for stroke, values in result["impulse_per_stroke_N_s"].items():

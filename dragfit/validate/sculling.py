@@ -29,7 +29,9 @@ Both map a CFD-frame force F to the same axial (body +x, forward) component
 
 and to opposite lateral ones, which cancel between mirror-symmetric arms. Since an isolated arm's
 flow only turns with psi, one case gives the cycle-mean thrust of that arm at every offset: the
-curve over psi = 0..60 deg and its peak ``thrust_peak_offset_deg`` for the CFD and each model
+curve over psi = 0..60 deg and its peak ``thrust_peak_offset_deg`` for the CFD and each model,
+and, since that curve is the sinusoid |F| cos(psi + A - beta*) of the mean force's direction
+beta*, the offset of its maximum over all psi, ``thrust_max_offset_deg``
 (the experiment's two arms, 25 mm apart, may interact: a stated limit).
 """
 
@@ -167,6 +169,8 @@ def validate_sculling(ds: xr.Dataset, table, fitted=None) -> dict:
     offsets = np.radians(OFFSETS_DEG)
     thrust = {key: axial_thrust(value, A, offsets) for key, value in mean.items()}
     peak = {key: float(OFFSETS_DEG[int(np.argmax(values))]) for key, values in thrust.items()}
+    # thrust(psi) = |F| cos(psi + A - beta*), beta* = atan2(-F_y, -F_x): its maximum over all psi
+    unbounded = {key: float(np.degrees(math.atan2(-value[1], -value[0]) - A) % 360.0) for key, value in mean.items()}
     at_peak = int(np.argmax(thrust["cfd"]))
     return {
         "case": case, "motion": {"kind": "sculling", "amplitude_deg": motion.amplitude_deg,
@@ -180,6 +184,7 @@ def validate_sculling(ds: xr.Dataset, table, fitted=None) -> dict:
         "thrust_offsets_deg": OFFSETS_DEG.tolist(),
         "thrust_N": {key: values.tolist() for key, values in thrust.items()},
         "thrust_peak_offset_deg": peak,
+        "thrust_max_offset_deg": unbounded,
         "thrust_at_cfd_peak_N": {key: float(values[at_peak]) for key, values in thrust.items()},
         "thrust_mapping": "either arm's axial (forward) thrust at offset psi is -cos(psi + A) F_x - sin(psi + A) F_y "
                           "of the cycle-mean CFD-frame force (phi_1 = psi + A - theta; the left arm is the CFD arm "

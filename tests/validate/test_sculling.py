@@ -106,6 +106,10 @@ def test_thrust_over_the_offset_is_the_simulators_tethered_thrust(tmp_path):
         assert thrust[psi] == pytest.approx(reference, rel=2e-3)
     # law (1) on rigid straight arms: the thrust rises over 0..60 deg, no interior peak (issue 15)
     assert r["thrust_peak_offset_deg"]["law1"] == 60.0 and r["thrust_peak_offset_deg"]["cfd"] == 60.0
+    # and its maximum over all psi is the closed form's sin(psi) maximum, 90 deg (0.1 deg: the ramp)
+    assert r["thrust_max_offset_deg"]["law1"] == pytest.approx(90.0, abs=0.1)
+    curve = np.asarray(r["thrust_N"]["law1"])
+    assert curve.max() <= np.hypot(*r["cycle_mean_force_model_N"]["law1"]) * (1 + 1e-12)
 
 
 def test_window_integral_and_thrust_mapping_by_hand():
