@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 import io
 import json
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -109,3 +110,35 @@ def test_normalised_normal_coefficients_collapse_over_the_cases(ingested):
         deviation = case.lambda_N_norm[:8] / result.lambda_N_norm[:8] - 1.0
         assert np.all(np.abs(deviation) < 0.15), (case.case, deviation)
     np.testing.assert_allclose(result.lambda_N_norm, load_table("bundled").segments["lambda_N_norm"], rtol=1e-12)
+
+
+def test_bundled_added_mass_is_near_potential_flow_where_the_oscillation_is_small():
+    # Anchor: potential flow gives C_a = 1 for a long cylinder moving normal to its axis. The
+    # oscillation case (20 deg, 0.5 Hz) moves segments 2-5 by KC = 2 pi Theta r / d of 4-17, where
+    # the Morison inertia term is still mostly added mass (measured 1.11-1.19); the tip segments
+    # (KC 34-144) carry the wake in that term and are not tested. Band 0.8-1.5: the tapered,
+    # suckered 3-D segments need not be ideal cylinders.
+    table = load_table("bundled")
+    assert table.added_mass_N is not None, "the bundled table carries no added mass (cfd_data/oscillation-20)"
+    c_a = np.array([row["C_a_N"] for row in table.method["added_mass"]["segments"]])
+    assert np.all((0.8 < c_a[1:5]) & (c_a[1:5] < 1.5)), c_a
+
+
+def test_law_1_predicts_the_sculling_power_stroke_of_the_cfd():
+    # The table comes from impulsive quarter turns at 1-2 rad/s; the sculling power stroke runs at
+    # 6.3 rad/s. Its impulse along the stroke (y, CFD frame) must be law (1)'s within 15 % (measured:
+    # law (1) 94 % and 93 % of the CFD at A = 10 and 20 deg), the recovery's is not (the wake: 2.9-3.2x).
+    from dragfit.cfd import ingest
+    from dragfit.validate.sculling import validate_sculling
+
+    table = load_table("bundled")
+    cases = [c for c in case_folders(CFD_DATA) if c.name.startswith("sculling-")]
+    assert cases, "cfd_data/ holds no sculling case"
+    for case in cases:
+        with contextlib.redirect_stderr(io.StringIO()), warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            r = validate_sculling(ingest([case]), table)
+        power = r["impulse_per_stroke_N_s"]["power"]
+        assert power["law1"][1] / power["cfd"][1] == pytest.approx(1.0, abs=0.15), case.name
+        recovery = r["impulse_per_stroke_N_s"]["recovery"]
+        assert recovery["cfd"][1] / recovery["law1"][1] > 2.0, case.name
