@@ -15,6 +15,7 @@ import pytest
 from dragfit.atomic import atomic_write
 from dragfit.errors import DragfitWarning, InputError, OutputError
 from tests.fuzz.harness import ROOT, assert_refused, run_inprocess, snapshot
+from tests.signals import default_signals
 
 #: Runs the real CLI, but holds every atomic write for a minute after its temporary file is
 #: complete and before the rename: the moment a signal used to leave ``.NAME.XXXX.tmp.nc`` behind.
@@ -42,7 +43,7 @@ def test_a_signal_during_a_write_leaves_no_temporary_file(workspace, tmp_path, s
     argv = ["ingest", str(workspace / "report.out"), "--config", "straight", "--omega", "1", "--geometry",
             str(workspace / "geometry.json"), "--out", str(out / "forces.nc")]
     proc = subprocess.Popen([sys.executable, "-c", _SLOW_WRITER, *argv], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, env={**os.environ, "PYTHONPATH": str(ROOT)})
+                            text=True, env={**os.environ, "PYTHONPATH": str(ROOT)}, preexec_fn=default_signals)
     try:
         assert proc.stdout.readline().strip() == "written"
         assert len(os.listdir(out)) == 1 and os.listdir(out)[0].startswith(".forces.")  # the temporary file

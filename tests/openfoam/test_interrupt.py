@@ -24,6 +24,7 @@ from dragfit.cfd import ingest
 from dragfit.cfd.ingest import IncompleteRunWarning
 from dragfit.cfd.openfoam_run import SolverProgress, duration
 from dragfit.cli import main
+from tests.signals import default_signals
 
 pytestmark = pytest.mark.openfoam
 
@@ -46,7 +47,7 @@ def test_ctrl_c_stops_solver_and_ranks_and_keeps_the_case(tmp_path):
                  "--set", "n_sucker_pairs=0", "--np", "2", "--no-layers"]) == 0
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[2])}
     proc = subprocess.Popen([sys.executable, "-m", "dragfit", "cfd", "run", str(case), "--np", "2"],
-                            stderr=subprocess.PIPE, text=True, env=env)
+                            stderr=subprocess.PIPE, text=True, env=env, preexec_fn=default_signals)
     lines = []
     deadline = time.monotonic() + 240
     for line in proc.stderr:  # wait for the solver's second progress line: steps written, ETA known
