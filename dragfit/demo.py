@@ -32,6 +32,8 @@ from dragfit.validate.speed import speed_interval
 CFD_DATA = Path(__file__).resolve().parents[1] / "cfd_data"
 #: Impulsive cases at further rates, beside the bundled ones: used by the speed-exponent fit only.
 RATES = "rates"
+#: Oscillations at large Keulegan-Carpenter numbers: their Morison fit is reported, not in the table.
+HIGH_KC = "high-kc"
 
 
 def find_cases(cfd_dir) -> list[Path]:
@@ -53,13 +55,13 @@ def run_demo(out_dir, cfd_dir=None, progress=print) -> dict:
     final = Path(out_dir)
     _check_out(final)
     case_dirs = find_cases(cfd_dir or CFD_DATA)
-    rates = Path(cfd_dir or CFD_DATA) / RATES
-    rate_dirs = find_cases(rates) if rates.is_dir() else []
+    extra = {name: find_cases(Path(cfd_dir or CFD_DATA) / name) if (Path(cfd_dir or CFD_DATA) / name).is_dir() else []
+             for name in (RATES, HIGH_KC)}
     # build the report in a sibling folder and move it into place at the end: a failed run
     # leaves no half-written report behind
     out = temporary_dir(final)
     try:
-        summary = _run(out, case_dirs, start, progress, rate_dirs)
+        summary = _run(out, case_dirs, start, progress, extra)
         if final.exists():
             shutil.rmtree(final)
         os.replace(out, final)
@@ -76,7 +78,7 @@ def _check_out(final: Path) -> None:
                          "earlier demo report to replace")
 
 
-def _run(out: Path, case_dirs, start: float, progress, rate_dirs=()) -> dict:
+def _run(out: Path, case_dirs, start: float, progress, extra=None) -> dict:
     from dragfit.cfd import UnmappedZoneWarning, ingest, write_forces
     from dragfit.coefficients import write_csv, write_netcdf, write_table
     from dragfit.geometry import CONFIGURATIONS, build_arm
@@ -121,8 +123,8 @@ def _run(out: Path, case_dirs, start: float, progress, rate_dirs=()) -> dict:
     step("speed exponents")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UnmappedZoneWarning)
-        at_rates = [ingest([case_dir]) for case_dir in rate_dirs]
-    exponents, fitted = _exponents(datasets + at_rates, table)
+        more = {name: [ingest([case_dir]) for case_dir in dirs] for name, dirs in (extra or {}).items()}
+    exponents, fitted = _exponents(datasets + more.get(RATES, []), table)
 
     step("validate")
     checked = [ds for ds in datasets if motion_kind(ds) != "oscillation"]
@@ -141,7 +143,9 @@ def _run(out: Path, case_dirs, start: float, progress, rate_dirs=()) -> dict:
                 + swimming_findings(**{k: v for k, v in swimming.items() if k not in ("speed", "strip_speed")})
                 + sculling_findings(validation["sculling"]))
     summary = _summary(datasets, ident, validation, swimming, findings, time.perf_counter() - start)
-    summary["beyond_quasi_steady"] = _beyond(ident, validation["sculling"], exponents)
+    summary["beyond_quasi_steady"] = _beyond(ident, validation["sculling"], exponents,
+                                             [ds for ds in identified if motion_kind(ds) == "oscillation"],
+                                             more.get(HIGH_KC, []))
     figure_list = [*identification_figures, *simulation_figures.values()]
     with atomic_write(out / "summary.json") as handle:
         json.dump(summary, handle, indent=2)
@@ -220,9 +224,33 @@ def anchored(doc: dict, table) -> dict:
     return out
 
 
-def _beyond(ident, sculling, exponents) -> dict:
+def _oscillation_added_mass(fit, oscillations) -> dict:
+    """Return a Morison fit's summary with, per segment, the oscillation's KC and Stokes-Wang's C_a.
+
+    KC = U_max / (f d) with U_max the segment's largest |v_N|; Stokes-Wang's small-KC C_a at the
+    oscillation's frequency (:func:`~dragfit.identify.added_mass.stokes_wang_added_mass`).
+    """
+    from dragfit.identify import case_kinematics, dataset_motion
+    from dragfit.identify.added_mass import stokes_wang_added_mass
+
+    out = fit.summary()
+    ds = oscillations[0]
+    f = dataset_motion(ds.attrs, str(ds.attrs.get("case"))).frequency_hz
+    kin = case_kinematics(ds)
+    d = kin["d"].values
+    kc = np.abs(kin["velocity_N"].values).max(axis=0) / (f * d)
+    for row, k, theory in zip(out["segments"], kc, stokes_wang_added_mass(d, f)):
+        row["KC"], row["C_a_stokes_wang"] = float(k), float(theory)
+    out["frequency_hz"] = f
+    return out
+
+
+def _beyond(ident, sculling, exponents, oscillations=(), high_kc=()) -> dict:
     """Return the demo's summary of the added mass, the sculling validation and the speed exponents."""
-    added = ident.added_mass.summary() if ident.added_mass is not None else None
+    from dragfit.identify.pipeline import identify_added_mass
+
+    added = _oscillation_added_mass(ident.added_mass, oscillations) if ident.added_mass is not None else None
+    high = ([_oscillation_added_mass(identify_added_mass([ds]), [ds]) for ds in high_kc])
     at = list(sculling[0]["thrust_offsets_deg"]).index(30.0) if sculling else None
     cases = []
     for r in sculling:
@@ -236,7 +264,7 @@ def _beyond(ident, sculling, exponents) -> dict:
             "impulse_per_stroke_N_s": r["impulse_per_stroke_N_s"],
             "median_nrmse_F_N": {k: float(np.median([s["F_N"][f"nrmse_{k}"] for s in r["segments"]])) for k in models},
             "added_mass_source": r["added_mass_source"]})
-    return {"added_mass": added, "sculling": cases, "exponents": exponents}
+    return {"added_mass": added, "added_mass_high_kc": high, "sculling": cases, "exponents": exponents}
 
 
 def _simulate(table, figures: Path):
@@ -392,15 +420,17 @@ def _beyond_lines(beyond: dict) -> list[str]:
     """Return the report's section on the added mass, the sculling CFD and the speed exponents."""
     lines = ["", "## Beyond quasi-steady: added mass, the sculling stroke, the speed exponent", ""]
     added = beyond.get("added_mass")
-    if added:
-        lines += [f"Added mass from {', '.join(added['cases'])} (Morison fit F_N = −λ_N v_N|v_N| − m_a,N v̇_N per "
-                  "segment; potential flow gives C_a = 1 for a long cylinder):", "",
-                  "| segment | m_a,N [kg] | 95 % | C_a,N | 95 % |", "|---|---|---|---|---|"]
-        lines += [f"| {r['segment']} | {r['added_mass_N']:.4g} | [{r['added_mass_N_ci'][0]:.4g}, "
-                  f"{r['added_mass_N_ci'][1]:.4g}] | {r['C_a_N']:.3f} | [{r['C_a_N_ci'][0]:.3f}, {r['C_a_N_ci'][1]:.3f}] |"
-                  for r in added["segments"]]
-    else:
+    if not added:
         lines += ["No case with a prescribed oscillation: the table carries no added mass."]
+    for fit, role in ([(added, "the table's")] if added else []) + [(h, "not in the table")
+                                                                  for h in beyond.get("added_mass_high_kc", [])]:
+        lines += ["", f"Added mass from {', '.join(fit['cases'])} ({role}; Morison fit F_N = −λ_N v_N|v_N| − "
+                  "m_a,N v̇_N per segment). Anchors: potential flow C_a = 1; Stokes–Wang's small-KC value "
+                  f"1 + 4 (πβ)^(-1/2) + (πβ)^(-3/2), β = d² f / ν, at f = {fit['frequency_hz']:g} Hz:", "",
+                  "| segment | KC | m_a,N [kg] | 95 % | C_a,N | 95 % | Stokes–Wang C_a |", "|---|---|---|---|---|---|---|"]
+        lines += [f"| {r['segment']} | {r['KC']:.3g} | {r['added_mass_N']:.4g} | [{r['added_mass_N_ci'][0]:.4g}, "
+                  f"{r['added_mass_N_ci'][1]:.4g}] | {r['C_a_N']:.3f} | [{r['C_a_N_ci'][0]:.3f}, {r['C_a_N_ci'][1]:.3f}] | "
+                  f"{r['C_a_stokes_wang']:.3f} |" for r in fit["segments"]]
     names = {"cfd": "CFD", "law1": "law (1)", "law1_added_mass": "law (1) + added mass", "law_n": "fitted |v|^n law"}
     for case in beyond.get("sculling", []):
         keys = list(case["thrust_at_30deg_N"])
@@ -483,10 +513,13 @@ def _beyond_expected(beyond: dict) -> dict:
     """Return the added mass, sculling and exponent numbers the README quotes."""
     added = beyond.get("added_mass")
     fits = (beyond.get("exponents") or {}).get("fits", {})
+    column = lambda fit, key: [r[key] for r in fit["segments"]] if fit else []
     return {
         "added_mass_cases": added["cases"] if added else [],
-        "C_a_N": [r["C_a_N"] for r in added["segments"]] if added else [],
-        "C_a_N_ci": [r["C_a_N_ci"] for r in added["segments"]] if added else [],
+        "C_a_N": column(added, "C_a_N"), "C_a_N_ci": column(added, "C_a_N_ci"), "KC": column(added, "KC"),
+        "C_a_stokes_wang": column(added, "C_a_stokes_wang"),
+        "high_kc": [{"cases": h["cases"], "C_a_N": column(h, "C_a_N"), "KC": column(h, "KC")}
+                    for h in beyond.get("added_mass_high_kc", [])],
         "sculling": [{k: case[k] for k in ("case", "amplitude_deg", "thrust_peak_offset_deg", "thrust_max_offset_deg",
                                            "thrust_at_30deg_N",
                                            "median_nrmse_F_N")} for case in beyond.get("sculling", [])],
@@ -579,9 +612,17 @@ def _beyond_section(b: dict, v9: float) -> list[str]:
     """Return the README paragraphs on the added mass, the sculling CFD and the speed exponents."""
     text = []
     if b.get("C_a_N"):
-        text += ["", f"Added mass, from {', '.join(b['added_mass_cases'])} (Morison fit per segment, 95 %): C_a,N = "
+        worst = max(abs(m / t - 1) for m, t in zip(b["C_a_N"][1:], b["C_a_stokes_wang"][1:]))
+        text += ["", f"Added mass, from {', '.join(b['added_mass_cases'])} (the table's; KC "
+                 f"{min(b['KC']):.2g}–{max(b['KC']):.2g}; Morison fit per segment, 95 %): C_a,N = "
                  + ", ".join(f"{v:.2f} [{lo:.2f}, {hi:.2f}]" for v, (lo, hi) in zip(b["C_a_N"], b["C_a_N_ci"]))
-                 + " for segments 1 to 10 (potential flow: 1 for a long cylinder)."]
+                 + " for segments 1 to 10; Stokes–Wang's small-KC theory gives "
+                 + ", ".join(f"{v:.2f}" for v in b["C_a_stokes_wang"])
+                 + f" (within {worst:.0%} on segments 2–10; potential flow alone: 1)."]
+    for h in b.get("high_kc", []):
+        text += ["", f"At large amplitude ({', '.join(h['cases'])}, KC {min(h['KC']):.2g}–{max(h['KC']):.3g}, not in "
+                 "the table) the Morison inertia coefficient is " + ", ".join(f"{v:.2f}" for v in h["C_a_N"])
+                 + ": where KC is large it carries the wake's force and is no added mass."]
     for case in b.get("sculling", []):
         peak, at = case["thrust_peak_offset_deg"], case["thrust_at_30deg_N"]
         models = ", ".join(f"{name} {at[k] * 1e3:.3g} mN ({at[k] / at['cfd']:.0%}), peak at {peak[k]:g}°"

@@ -39,6 +39,7 @@ from dragfit.identify.lsq import ILL_CONDITIONED, block_bootstrap_weights
 from dragfit.identify.normal import after_window
 
 DEFAULT_RHO = 1000.0  # [kg/m^3] water, when a dataset records no density
+DEFAULT_NU = 1.0e-6  # [m^2/s] water, as the OpenFOAM cases (constant/transportProperties)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -130,6 +131,20 @@ def potential_added_mass(d, l, rho: float) -> np.ndarray:
     d, l : (n,) float   Diameter and length. [m];  rho : density. [kg/m^3]
     """
     return rho * math.pi * np.asarray(d, dtype=float) ** 2 * np.asarray(l, dtype=float) / 4.0
+
+
+def stokes_wang_added_mass(d, frequency: float, nu: float = DEFAULT_NU) -> np.ndarray:
+    """Return C_a of a circular cylinder oscillating with small amplitude in a viscous fluid : (n,) float. [-]
+
+    Stokes (1851), Wang (1968), for KC << 1 and beta = d^2 f / nu >> 1: the inertia coefficient of
+    the flow oscillating past a fixed cylinder is C_M = 2 + 4 (pi beta)^(-1/2) + (pi beta)^(-3/2),
+    so a cylinder oscillating in still fluid carries C_a = C_M - 1 = 1 + 4 (pi beta)^(-1/2) +
+    (pi beta)^(-3/2): the potential-flow 1 plus the oscillatory boundary layer's share.
+
+    d : (n,) float [m];  frequency : oscillation frequency f [Hz];  nu : kinematic viscosity [m^2/s].
+    """
+    pb = math.pi * np.asarray(d, dtype=float) ** 2 * float(frequency) / float(nu)
+    return 1.0 + 4.0 / np.sqrt(pb) + pb ** -1.5
 
 
 def morison_fit(kins: list[xr.Dataset], *, window: float = 0.0, n_boot: int = 200, confidence: float = 0.95,

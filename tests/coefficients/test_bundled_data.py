@@ -112,16 +112,22 @@ def test_normalised_normal_coefficients_collapse_over_the_cases(ingested):
     np.testing.assert_allclose(result.lambda_N_norm, load_table("bundled").segments["lambda_N_norm"], rtol=1e-12)
 
 
-def test_bundled_added_mass_is_near_potential_flow_where_the_oscillation_is_small():
-    # Anchor: potential flow gives C_a = 1 for a long cylinder moving normal to its axis. The
-    # oscillation case (20 deg, 0.5 Hz) moves segments 2-5 by KC = 2 pi Theta r / d of 4-17, where
-    # the Morison inertia term is still mostly added mass (measured 1.11-1.19); the tip segments
-    # (KC 34-144) carry the wake in that term and are not tested. Band 0.8-1.5: the tapered,
-    # suckered 3-D segments need not be ideal cylinders.
+def test_bundled_added_mass_is_stokes_wangs_oscillating_cylinder():
+    # Anchor, independent of the CFD: a cylinder oscillating with small amplitude in a viscous fluid
+    # has C_a = 1 + 4 (pi beta)^(-1/2) + (pi beta)^(-3/2), beta = d^2 f / nu (Stokes 1851, Wang 1968).
+    # The table's added mass comes from the 2 deg, 0.5 Hz oscillation (KC 0.1-14, beta 4-182):
+    # measured within 6.1 % of it on segments 2-10. 8 %: the theory is asymptotic (KC << 1, beta >> 1)
+    # and the segments are short, tapered and suckered. Segment 1 (+10 %) meets the base cap and the
+    # body's side of the flow, which the theory has no part of.
+    from dragfit.identify.added_mass import stokes_wang_added_mass
+
     table = load_table("bundled")
-    assert table.added_mass_N is not None, "the bundled table carries no added mass (cfd_data/oscillation-20)"
-    c_a = np.array([row["C_a_N"] for row in table.method["added_mass"]["segments"]])
-    assert np.all((0.8 < c_a[1:5]) & (c_a[1:5] < 1.5)), c_a
+    assert table.added_mass_N is not None, "the bundled table carries no added mass (cfd_data/oscillation-2)"
+    fit = table.method["added_mass"]
+    assert fit["cases"] == ["oscillation-2"]
+    c_a = np.array([row["C_a_N"] for row in fit["segments"]])
+    theory = stokes_wang_added_mass(table.segments["d"].values, 0.5)
+    np.testing.assert_allclose(c_a[1:], theory[1:], rtol=0.08)
 
 
 def test_law_1_predicts_the_sculling_power_stroke_of_the_cfd():

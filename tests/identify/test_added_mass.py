@@ -15,7 +15,7 @@ from dragfit.coefficients import load_table
 from dragfit.errors import FitError
 from dragfit.geometry import ArmParameters
 from dragfit.identify import case_kinematics, synthetic_case
-from dragfit.identify.added_mass import correlation_block, morison_fit, potential_added_mass
+from dragfit.identify.added_mass import correlation_block, morison_fit, potential_added_mass, stokes_wang_added_mass
 from dragfit.identify.synthetic import motion_forces
 from tests.motion_cases import write_motion_case
 
@@ -46,6 +46,13 @@ def oscillation(tmp_path_factory):
 def test_potential_added_mass_of_a_cylinder():
     # rho pi d^2 l / 4: a 2 cm x 2 cm water cylinder holds 6.283e-3 kg (arithmetic, by hand)
     assert potential_added_mass([0.02], [0.02], 1000.0)[0] == pytest.approx(1000 * math.pi * 0.02 ** 3 / 4, rel=1e-15)
+
+
+def test_stokes_wang_added_mass_by_hand_and_its_inviscid_limit():
+    # beta = d^2 f / nu = 100 (d = 1 cm, f = 1 Hz, nu = 1e-6): pi beta = 314.159...,
+    # 1 + 4 / 17.7245 + 1 / 5568.3 = 1 + 0.225676 + 0.000180 = 1.225856 by hand; beta -> infinity: 1
+    assert stokes_wang_added_mass([0.01], 1.0)[0] == pytest.approx(1.225856, abs=2e-6)
+    assert stokes_wang_added_mass([1.0], 1.0e3)[0] == pytest.approx(1.0, abs=1e-4)
 
 
 def test_oscillation_alone_recovers_lambda_N_and_the_added_mass(oscillation):

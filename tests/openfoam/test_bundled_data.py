@@ -27,7 +27,9 @@ RATE_CASES = {"straight-2rad": ("straight", 2.0)}
 #: the prescribed motions of the straight arm (issue 15): folder -> the manifest's motion object
 MOTION_CASES = {"sculling-A10": {"kind": "sculling", "amplitude_deg": 10.0, "omega_rad_s": 1.0, "cycles": 3},
                 "sculling-A20": {"kind": "sculling", "amplitude_deg": 20.0, "omega_rad_s": 1.0, "cycles": 3},
-                "oscillation-20": {"kind": "oscillation", "amplitude_deg": 20.0, "frequency_hz": 0.5, "cycles": 2}}
+                "oscillation-2": {"kind": "oscillation", "amplitude_deg": 2.0, "frequency_hz": 0.5, "cycles": 2}}
+#: the large-amplitude oscillation, beside the bundled cases in high-kc/ (reported, not in the table)
+HIGH_KC = {"oscillation-20": {"kind": "oscillation", "amplitude_deg": 20.0, "frequency_hz": 0.5, "cycles": 2}}
 
 
 def test_bundled_cases_are_the_papers_and_the_prescribed_motions():
@@ -40,6 +42,9 @@ def test_bundled_cases_are_the_papers_and_the_prescribed_motions():
             motion = MANIFESTS[p]["motion"]
             assert MANIFESTS[p]["configuration"] == "straight"
             assert {k: motion[k] for k in MOTION_CASES[p.name]} == MOTION_CASES[p.name]
+    for name, expected in HIGH_KC.items():
+        motion = MANIFESTS[DATA / "high-kc" / name]["motion"]
+        assert {k: motion[k] for k in expected} == expected
 
 
 @pytest.mark.parametrize("case", CASES, ids=lambda p: p.name)
