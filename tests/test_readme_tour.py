@@ -47,7 +47,7 @@ def fresh_copy(dest: Path) -> Path:
 def test_tour_blocks_are_found():
     blocks = tour_blocks((ROOT / "README.md").read_text(encoding="utf-8"))
     text = "\n".join(blocks)
-    assert len(blocks) == 5 and "cfd run" in text and "identify" in text and "validate" in text
+    assert len(blocks) == 6 and "cfd run" in text and "identify" in text and "validate" in text
     assert "simulate" in text.split("validate", 1)[1]  # ends with a validation and a swim
 
 
@@ -63,7 +63,7 @@ def test_readme_tour_runs_as_written_and_touches_no_tracked_file(tmp_path):
     tour = repo / "dragfit-tour"
     for name in ("meshes/concave.stl", "straight-smoke/dragfit-run.json", "straight-smoke.nc", "coefficients.json",
                  "coefficients.csv", "figures/fig7_lambda_N_norm.png", "validation/validation.md",
-                 "run/velocity.png", "sweep.nc"):
+                 "run/velocity.png", "sweep.nc", "added-mass.json", "sculling-report/validation.md"):
         assert (tour / name).stat().st_size > 0, name
     for name in ("byo/myarm/straight.json", "byo/myarm.nc", "byo/myarm5.nc", "byo/myarm-table.json",
                  "byo/myarm-mujoco/swimmer.xml"):
