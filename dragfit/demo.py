@@ -25,7 +25,7 @@ from dragfit.errors import InputError
 from dragfit.identify.bundle import CONVERGENCE, motion_kind, table_cases
 from dragfit.identify.uncertainty import discretisation_errors
 from dragfit.validate.findings import score
-from dragfit.validate.report import caption
+from dragfit.validate.report import MODEL_NAMES, caption
 from dragfit.validate.speed import speed_interval
 
 #: The bundled cases, produced by `dragfit cfd run` (see cfd_data/README.md).
@@ -54,9 +54,9 @@ def run_demo(out_dir, cfd_dir=None, progress=print) -> dict:
     start = time.perf_counter()
     final = Path(out_dir)
     _check_out(final)
-    case_dirs = find_cases(cfd_dir or CFD_DATA)
-    extra = {name: find_cases(Path(cfd_dir or CFD_DATA) / name) if (Path(cfd_dir or CFD_DATA) / name).is_dir() else []
-             for name in (RATES, HIGH_KC)}
+    root = Path(cfd_dir or CFD_DATA)
+    case_dirs = find_cases(root)
+    extra = {name: find_cases(root / name) if (root / name).is_dir() else [] for name in (RATES, HIGH_KC)}
     # build the report in a sibling folder and move it into place at the end: a failed run
     # leaves no half-written report behind
     out = temporary_dir(final)
@@ -250,7 +250,7 @@ def _beyond(ident, sculling, exponents, oscillations=(), high_kc=()) -> dict:
     from dragfit.identify.pipeline import identify_added_mass
 
     added = _oscillation_added_mass(ident.added_mass, oscillations) if ident.added_mass is not None else None
-    high = ([_oscillation_added_mass(identify_added_mass([ds]), [ds]) for ds in high_kc])
+    high = [_oscillation_added_mass(identify_added_mass([ds]), [ds]) for ds in high_kc]
     at = list(sculling[0]["thrust_offsets_deg"]).index(30.0) if sculling else None
     cases = []
     for r in sculling:
@@ -431,7 +431,7 @@ def _beyond_lines(beyond: dict) -> list[str]:
         lines += [f"| {r['segment']} | {r['KC']:.3g} | {r['added_mass_N']:.4g} | [{r['added_mass_N_ci'][0]:.4g}, "
                   f"{r['added_mass_N_ci'][1]:.4g}] | {r['C_a_N']:.3f} | [{r['C_a_N_ci'][0]:.3f}, {r['C_a_N_ci'][1]:.3f}] | "
                   f"{r['C_a_stokes_wang']:.3f} |" for r in fit["segments"]]
-    names = {"cfd": "CFD", "law1": "law (1)", "law1_added_mass": "law (1) + added mass", "law_n": "fitted |v|^n law"}
+    names = {"cfd": "CFD", **MODEL_NAMES}
     for case in beyond.get("sculling", []):
         keys = list(case["thrust_at_30deg_N"])
         lines += ["", f"Sculling CFD {case['case']} (A = {case['amplitude_deg']:g}°, ω = 1 rad/s, {case['cycles']} "

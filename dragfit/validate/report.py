@@ -77,10 +77,10 @@ def plot_errors(result: dict, path) -> Path:
     return _save(fig, path)
 
 
-#: Line style and label of the fitted-exponent model in the sculling figure.
-FITTED_STYLE = {"law_n": ("tab:green", "-.", "fitted |v|^n law")}
 #: Column headings of the sculling table's models.
 MODEL_NAMES = {"law1": "law (1)", "law1_added_mass": "law (1) + added mass", "law_n": "fitted |v|^n law"}
+#: Line style and label of the fitted-exponent model in the sculling figure.
+FITTED_STYLE = {"law_n": ("tab:green", "-.", MODEL_NAMES["law_n"])}
 
 
 def plot_sculling(result: dict, ds, table, path) -> Path:

@@ -13,7 +13,8 @@ Omega x (M V) of Kirchhoff's equations, which the simulator's locked inertia con
 stroke starts and ends at rest, where that impulse is 0, so the added mass changes the force
 history but neither the strokes' impulses nor the cycle-mean force: whatever the CFD shows
 beyond law (1) in those is not added mass. Compared over the complete cycles after the first
-(the first starts from still water).
+(the first starts from still water). Given a table with fitted speed exponents (``fitted``),
+the law F = -lambda_n sgn(v) |v|^n (``law_n``, no added mass) is compared beside them.
 
 The arm's force (summed over its segments, the base cap excluded) in the CFD frame,
 F = sum_i R(theta) (F_N,i n_i + F_T,i t_i), gives the impulse of every power and recovery stroke
