@@ -13,8 +13,8 @@ bundled table from ``cfd_data/`` (``python3 -m dragfit.identify.bundle``).
 >>> result.table.lambda_N  # doctest: +SKIP
 """
 
-from dragfit.identify.kinematics import (case_kinematics, dataset_motion, require_constant_rate, rotated_frames,
-                                         rotation_about_z, rotation_velocity, segment_accelerations,
+from dragfit.identify.kinematics import (case_kinematics, dataset_motion, motion_kind, require_constant_rate,
+                                         rotated_frames, rotation_about_z, rotation_velocity, segment_accelerations,
                                          segment_velocities)
 from dragfit.identify.lsq import LeastSquaresResult, block_bootstrap_weights, joint_least_squares
 from dragfit.identify.normal import after_window, lambda_N_per_angle
@@ -26,7 +26,7 @@ from dragfit.identify.tangential import (DEFAULT_RATIO_ESTIMATOR, DEFAULT_THRESH
 from dragfit.identify.uncertainty import discretisation_errors, politis_white_block_length
 
 __all__ = [
-    "case_kinematics", "dataset_motion", "require_constant_rate", "rotated_frames", "rotation_about_z",
+    "case_kinematics", "dataset_motion", "motion_kind", "require_constant_rate", "rotated_frames", "rotation_about_z",
     "rotation_velocity", "segment_accelerations", "segment_velocities",
     "LeastSquaresResult", "block_bootstrap_weights", "joint_least_squares", "after_window",
     "lambda_N_per_angle", "DEFAULT_WINDOW", "CaseResult", "Identification", "identify", "drag_law_forces",

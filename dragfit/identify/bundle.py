@@ -26,7 +26,7 @@ from pathlib import Path
 from dragfit.cfd import ingest
 from dragfit.coefficients import bundled_path, write_table
 from dragfit.errors import DragfitError, InputError
-from dragfit.identify.kinematics import dataset_motion
+from dragfit.identify.kinematics import motion_kind
 from dragfit.identify.pipeline import DEFAULT_WINDOW, identify
 from dragfit.identify.uncertainty import discretisation_errors
 
@@ -43,11 +43,6 @@ def case_folders(root) -> list[Path]:
     """Return the case folders under ``root`` (those with a ``dragfit-case.json``), sorted by name."""
     root = Path(root)
     return sorted(p.parent for p in root.glob(f"*/{MANIFEST}"))
-
-
-def motion_kind(ds) -> str:
-    """Return the motion of a forces dataset: ``impulsive``, ``sculling`` or ``oscillation``."""
-    return dataset_motion(ds.attrs, str(ds.attrs.get("case"))).kind
 
 
 def table_cases(datasets) -> list:

@@ -114,6 +114,11 @@ def dataset_motion(attrs: dict, source: str) -> Motion:
     return Impulsive(omega)
 
 
+
+def motion_kind(ds) -> str:
+    """Return the motion of a forces dataset: ``impulsive``, ``sculling`` or ``oscillation``."""
+    return dataset_motion(ds.attrs, str(ds.attrs.get("case"))).kind
+
 def require_constant_rate(kin: xr.Dataset, purpose: str) -> None:
     """Raise :class:`InputError` unless ``kin`` (:func:`case_kinematics`) turns at a constant rate.
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 from dragfit.coefficients import strip_theory_table
 from dragfit.errors import InputError
 from dragfit.geometry import geometry_from_attrs
-from dragfit.identify import DEFAULT_WINDOW, dataset_motion
+from dragfit.identify import DEFAULT_WINDOW, motion_kind
 from dragfit.validate.compare import compare_case, predicted_forces, whole_arm
 from dragfit.validate.loo import leave_one_out
 from dragfit.validate.sculling import validate_sculling
@@ -43,7 +43,7 @@ def validate(datasets, table, *, transient_window: float | None = None, leave_ou
     datasets = list(datasets)
     if transient_window is None:
         transient_window = float(table.method.get("transient_window_s", DEFAULT_WINDOW))
-    kinds = [dataset_motion(ds.attrs, str(ds.attrs.get("case"))).kind for ds in datasets]
+    kinds = [motion_kind(ds) for ds in datasets]
     for ds, kind in zip(datasets, kinds):
         if kind not in ("impulsive", "sculling"):
             raise InputError(f"case {ds.attrs.get('case')}: a {kind} motion; dragfit validate takes impulsive and "
