@@ -5,8 +5,8 @@
 Kept: the force files exactly as OpenFOAM wrote them (postProcessing/*/0/force.dat and
 moment.dat), the case dictionaries (system/, constant/ dictionaries, 0.orig/ fields as set up,
 Allrun), the manifest dragfit-case.json and a logs summary run-summary.json (cells, checkMesh
-verdict, steps, wall times, OpenFOAM build, SHA-256 of the STL that `dragfit cfd setup`
-regenerates). Not kept: the mesh, the STL and the result fields (rerun to get them). The copy is
+verdict, steps, wall times, OpenFOAM build, SHA-256 of the STL and of its geometry, the digest
+that `dragfit cfd setup` reproduces on any CPU: dragfit.geometry.export.stl_digest). Not kept: the mesh, the STL and the result fields (rerun to get them). The copy is
 built beside DEST and moved into place at the end: a failure leaves DEST as it was.
 """
 
@@ -21,6 +21,7 @@ from pathlib import Path
 
 from dragfit.atomic import atomic_write, sha256_file
 from dragfit.errors import InputError
+from dragfit.geometry.export import stl_digest
 
 CONSTANT = ("dynamicMeshDict", "transportProperties", "turbulenceProperties", "MRFProperties")
 
@@ -72,8 +73,8 @@ def _copy_kept(case: Path, dest: Path, summary: dict) -> None:
             if not source.is_file():
                 raise InputError(f"{source}: missing; expected every forces function object's {kind}")
             shutil.copy2(source, dest / "postProcessing" / fo.name / "0" / kind)
-    summary = {**summary, **log_facts(case),
-               "stl_sha256": sha256_file(case / "constant" / "triSurface" / "arm.stl")}
+    stl = case / "constant" / "triSurface" / "arm.stl"
+    summary = {**summary, **log_facts(case), "stl_sha256": sha256_file(stl), "stl_geometry_sha256": stl_digest(stl)}
     with atomic_write(dest / "run-summary.json") as handle:
         json.dump(summary, handle, indent=1)
         handle.write("\n")

@@ -7,11 +7,19 @@
 - The manifest JSON (every parameter and the segment table) and the segments CSV.
 
 Every file is written atomically (temporary file, then rename).
+
+Byte-stable on any CPU: STL facet normals are computed in floating point, and their components
+that are zero in exact arithmetic come out as round-off (``1.8e-15`` on one machine,
+``2.0e-15`` on another, from the vector units of the CPU), so the STL writes normals rounded to
+``NORMAL_DECIMALS`` decimals (an angle of 1e-6 rad, far below any mesher's tolerance), with
+``-0`` written as ``0``. Vertices keep 10 significant digits: they are the geometry.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
+import re
 from pathlib import Path
 
 import meshio
@@ -25,20 +33,53 @@ from dragfit.geometry.arm import SegmentedArm
 #: Extra formats of ``dragfit mesh --format``; STL, JSON and CSV are always written.
 FORMATS = ("stl", "vtu", "msh", "obj")
 
+#: Decimals of an STL facet normal's components [-]: unit vectors, so an absolute precision.
+NORMAL_DECIMALS = 6
+
+_NORMAL_LINE = re.compile(r"^(\s*facet normal)\s+(\S+)\s+(\S+)\s+(\S+)\s*$")
+
+
+def stable_normals(normals) -> np.ndarray:
+    """Return unit normals rounded to ``NORMAL_DECIMALS`` decimals, ``-0`` as ``0``.
+
+    normals : (n, 3) float
+        Unit vectors. [-]
+
+    The same bytes on any CPU for normals that differ by round-off (the module docstring).
+    """
+    return np.round(np.asarray(normals, dtype=float), NORMAL_DECIMALS) + 0.0  # + 0.0 turns -0.0 into 0.0
+
 
 def write_stl(arm: SegmentedArm, path) -> Path:
     """Write the arm as an ASCII multi-solid STL, one solid per region; return the path."""
     with atomic_write(path) as handle:
         for name, label in arm.patch_labels().items():
             faces = np.flatnonzero(arm.face_segment == label)
-            handle.write(_stl_solid(name, arm.mesh.face_normals[faces], arm.mesh.triangles[faces]))
+            handle.write(_stl_solid(name, stable_normals(arm.mesh.face_normals[faces]), arm.mesh.triangles[faces]))
     return Path(path)
+
+
+def stl_digest(path) -> str:
+    """Return the SHA-256 of an ASCII STL's geometry: its bytes with every facet normal left out.
+
+    A facet normal is a function of the facet's vertices (the right-hand rule), so the vertex
+    lines and the solids carry the whole geometry, byte for byte; the normals' round-off (the
+    module docstring) does not enter. An STL that an older writer wrote with round-off in its
+    normals (``1.823770534e-15``) and today's STL of the same geometry have the same digest.
+    """
+    digest = hashlib.sha256()
+    with open(path, encoding="utf-8", newline="") as handle:
+        for line in handle:
+            if m := _NORMAL_LINE.match(line):
+                line = m.group(1) + "\n"
+            digest.update(line.encode())
+    return digest.hexdigest()
 
 
 def _stl_solid(name: str, normals, triangles) -> str:
     # one vectorised format per facet keeps 10^5 faces well under a second
     rows = np.concatenate([normals[:, None, :], triangles], axis=1).reshape(len(normals), 12)
-    facet = (" facet normal {:.9e} {:.9e} {:.9e}\n  outer loop\n"
+    facet = (" facet normal {:.%de} {:.%de} {:.%de}\n  outer loop\n" % ((NORMAL_DECIMALS,) * 3)
              + "   vertex {:.9e} {:.9e} {:.9e}\n" * 3 + "  endloop\n endfacet\n")
     body = "".join(facet.format(*row) for row in rows.tolist())
     return f"solid {name}\n{body}endsolid {name}\n"

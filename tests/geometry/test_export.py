@@ -1,7 +1,9 @@
 """Export formats of the segmented arm: round trips through independent readers (issue 2)."""
 
+import dataclasses
 import json
 import re
+from types import SimpleNamespace
 
 import meshio
 import numpy as np
@@ -11,7 +13,7 @@ import scipy.spatial
 import trimesh
 
 from dragfit.geometry import build_arm, read_geometry
-from dragfit.geometry.export import export_arm
+from dragfit.geometry.export import export_arm, stl_digest, write_stl
 
 # STL and OBJ carry 10 significant digits (%.9e): 1e-9 relative of the 0.2 m arm is 2e-10 m.
 COORD_TOL = 1e-11 + 1e-9 * 0.2
@@ -59,6 +61,44 @@ def test_stl_solid_lines_are_plain_ascii(written):
     text = files["stl"].read_text(encoding="ascii")
     assert re.findall(r"^solid (\S+)$", text, flags=re.M) == [f"seg{i:02d}" for i in range(1, 11)] + ["base"]
     assert len(re.findall(r"^endsolid ", text, flags=re.M)) == 11
+
+
+def test_stl_is_the_same_bytes_for_normals_that_differ_by_round_off(written, tmp_path):
+    # Issue 19: on an AMD machine trimesh's facet normals differed from an Intel machine's at
+    # 1e-15 (2.000264457e-15 against 1.823770534e-15 where the exact component is 0), and the
+    # STL's SHA-256 with them. Normals perturbed by 1e-15 (two CPUs' round-off, with margin:
+    # an ulp of a unit component is 1.1e-16) must write the very same file.
+    arm, files = written
+    rng = np.random.default_rng(19)
+    noise = rng.uniform(-1e-15, 1e-15, arm.mesh.face_normals.shape)
+    mesh = SimpleNamespace(face_normals=arm.mesh.face_normals + noise, triangles=arm.mesh.triangles)
+    perturbed = write_stl(dataclasses.replace(arm, mesh=mesh), tmp_path / "perturbed.stl")
+    assert perturbed.read_bytes() == files["stl"].read_bytes()
+    # and no component is written as round-off: every one is 0 or at least 1e-6 in size
+    normals = np.array([ln.split()[2:] for ln in files["stl"].read_text().splitlines()
+                        if ln.startswith(" facet normal")], dtype=float)
+    assert np.all((normals == 0) | (np.abs(normals) >= 1e-6))
+    assert not re.search(r"facet normal.*-0\.0+e\+00", files["stl"].read_text())  # no negative zero
+
+
+def test_stl_digest_is_the_geometry_not_the_normals(written, tmp_path):
+    # The digest the bundled runs are checked by (tests/openfoam/test_bundled_data.py): an STL
+    # whose normals an older writer wrote at 10 digits with round-off has today's digest; a
+    # vertex moved by one unit in its last digit has another. (It is no check that holds for
+    # any input: the second half fails for a digest that ignored the vertices.)
+    _, files = written
+    text = files["stl"].read_text()
+    old = re.sub(r"facet normal (\S+) (\S+) (\S+)",
+                 lambda m: "facet normal " + " ".join(f"{float(v) + 1.8e-15:.9e}" for v in m.groups()), text)
+    assert old != text
+    (tmp_path / "old.stl").write_text(old)
+    assert stl_digest(tmp_path / "old.stl") == stl_digest(files["stl"])
+    first_vertex = re.search(r"vertex (\S+)", text)
+    value = first_vertex.group(1)
+    mantissa, exponent = value.split("e")
+    moved = f"{mantissa[:-1]}{(int(mantissa[-1]) + 1) % 10}e{exponent}"
+    (tmp_path / "moved.stl").write_text(text.replace(value, moved, 1))
+    assert stl_digest(tmp_path / "moved.stl") != stl_digest(files["stl"])
 
 
 def test_vtu_segment_field_round_trip(written):

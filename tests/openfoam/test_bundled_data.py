@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dragfit.atomic import sha256_file
+from dragfit.geometry.export import stl_digest
 from dragfit.cfd import ingest, to_arm_frame
 from dragfit.cfd import openfoam_case as oc
 from dragfit.geometry import parse_geometry_record
@@ -67,7 +67,9 @@ def test_bundled_case_is_complete(case):
 @pytest.mark.parametrize("case", CASES, ids=lambda p: p.name)
 def test_bundled_case_is_reproduced_by_setup(case, tmp_path):
     # reproducibility: `dragfit cfd setup` with the manifest's inputs writes the same dictionaries
-    # byte for byte, and the same STL (by its recorded SHA-256)
+    # byte for byte, and the same STL geometry: every vertex line byte for byte, by the digest that
+    # leaves out the facet normals (a function of the vertices, whose round-off differs between
+    # CPUs; today's writer rounds them, tests/geometry/test_export.py)
     manifest = json.loads((case / "dragfit-case.json").read_text())
     summary = json.loads((case / "run-summary.json").read_text())
     configuration, params, bend = parse_geometry_record(manifest["geometry"])
@@ -84,7 +86,7 @@ def test_bundled_case_is_reproduced_by_setup(case, tmp_path):
     as_set_up = {key: value for key, value in manifest.items() if key != "mesh_report"}
     assert json.loads((fresh / "dragfit-case.json").read_text()) | {"dragfit_version": None} == \
         as_set_up | {"dragfit_version": None}
-    assert sha256_file(fresh / "constant/triSurface/arm.stl") == summary["stl_sha256"]
+    assert stl_digest(fresh / "constant/triSurface/arm.stl") == summary["stl_geometry_sha256"]
 
 
 @pytest.mark.filterwarnings("ignore::dragfit.cfd.UnmappedZoneWarning")  # the base cap, no segment by design
