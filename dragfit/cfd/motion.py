@@ -10,7 +10,9 @@ angular acceleration as vectorised functions of time (:meth:`state`):
     eq. (3) of the paper in the CFD frame: the case starts at rest at theta = 0 at the start of
     a power stroke; the power stroke turns about +z (oral side leading, as in the impulsive
     cases) from 0 to 2A in T/7 at 6 omega, the recovery returns to 0 in 6T/7 at omega,
-    T = 7A / (3 omega).
+    T = 7A / (3 omega). The stroke ratio 6 is the paper's; ``power_ratio`` r sets another: the
+    power stroke at r omega in T/(r + 1), the recovery at omega in r T/(r + 1),
+    T = 2A (r + 1) / (r omega).
 ``oscillation``
     theta = Theta sin(2 pi f t), an impulsive start at rate 2 pi f Theta.
 
@@ -44,6 +46,7 @@ KINDS = ("impulsive", "sculling", "oscillation")
 MESHES = ("rotation", "mrf")
 LEGACY = {"mesh-rotation": "rotation", "mrf": "mrf"}  # the manifests' motion before prescribed motions
 DEFAULT_RAMP_FRACTION = 0.05  # [-] default ramp_s as a fraction of the power stroke T/7
+PAPER_POWER_RATIO = 6.0  # [-] eq. (3): the power stroke at 6 omega; the manifest omits power_ratio at this value
 TABLE_TOLERANCE = 1e-5  # [rad] largest interpolation error of the written table (0.00057 deg)
 TABLE_PAD = 8  # samples the table extends beyond the end time (the last step may overshoot it)
 
@@ -100,17 +103,20 @@ class Sculling:
     """Eq. (3) in the CFD frame: power stroke 0 -> 2A at 6 omega in T/7, recovery at omega in 6T/7.
 
     amplitude_deg : float   A, half the excursion. [deg] (as the manifest records it)
-    omega_rad_s : float     Recovery rate omega; the power stroke runs at 6 omega. [rad/s]
+    omega_rad_s : float     Recovery rate omega; the power stroke runs at ``power_ratio`` omega. [rad/s]
     cycles : int            Whole cycles the case simulates. [-]
     ramp_s : float or None  Time to reach each stroke's plateau rate from rest (and to stop). [s]
-        Default (None): :data:`DEFAULT_RAMP_FRACTION` of the power stroke T/7. At most T/14,
+        Default (None): :data:`DEFAULT_RAMP_FRACTION` of the power stroke. At most half of it,
         so the power stroke keeps a plateau.
+    power_ratio : float     r, the power stroke's rate over the recovery's, in [1, 20]; the
+        paper's eq. (3) is r = 6 (:data:`PAPER_POWER_RATIO`). [-]
     """
 
     amplitude_deg: float
     omega_rad_s: float
     cycles: int = 1
     ramp_s: float | None = None
+    power_ratio: float = 6.0
     kind = "sculling"
 
     def __post_init__(self):
@@ -119,11 +125,16 @@ class Sculling:
             raise InputError(f"--amplitude: expected A in (0, 90] deg, got {self.amplitude_deg!r}")
         _positive("--omega", self.omega_rad_s)
         object.__setattr__(self, "cycles", _cycles(self.cycles))
+        ratio = self.power_ratio
+        if isinstance(ratio, bool) or not isinstance(ratio, (int, float)) or not 1.0 <= ratio <= 20.0:
+            raise InputError(f"--power-ratio: expected the power stroke's rate over the recovery's in [1, 20], "
+                             f"got {ratio!r}")
+        object.__setattr__(self, "power_ratio", float(ratio))
         if self.ramp_s is None:
-            object.__setattr__(self, "ramp_s", DEFAULT_RAMP_FRACTION * self.period / 7.0)
+            object.__setattr__(self, "ramp_s", DEFAULT_RAMP_FRACTION * self.strokes[0])
         _positive("--ramp", self.ramp_s)
-        if self.ramp_s > self.period / 14.0:
-            raise InputError(f"--ramp: expected at most half the power stroke, T/14 = {self.period / 14:.6g} s, "
+        if self.ramp_s > self.strokes[0] / 2.0:
+            raise InputError(f"--ramp: expected at most half the power stroke, {self.strokes[0] / 2:.6g} s, "
                              f"got {self.ramp_s!r} s")
 
     @property
@@ -133,13 +144,15 @@ class Sculling:
 
     @property
     def period(self) -> float:
-        """T = 7 A / (3 omega). [s]"""
-        return 7.0 * self.amplitude / (3.0 * self.omega_rad_s)
+        """T = 2 A (r + 1) / (r omega), 7 A / (3 omega) at the paper's r = 6. [s]"""
+        r = self.power_ratio
+        return 2.0 * self.amplitude * (r + 1.0) / (r * self.omega_rad_s)
 
     @property
     def strokes(self) -> tuple[float, float]:
-        """Durations of the power and recovery strokes, T/7 and 6T/7. [s]"""
-        return self.period / 7.0, 6.0 * self.period / 7.0
+        """Durations of the power and recovery strokes, T/(r + 1) and r T/(r + 1) (T/7, 6T/7). [s]"""
+        r = self.power_ratio
+        return self.period / (r + 1.0), r * self.period / (r + 1.0)
 
     @property
     def plateau_rates(self) -> tuple[float, float]:
@@ -263,14 +276,16 @@ def to_record(motion: Motion) -> dict:
     if isinstance(motion, Impulsive):
         return {"kind": motion.kind, "omega_rad_s": motion.omega_rad_s, "mesh": motion.mesh}
     if isinstance(motion, Sculling):
-        return {"kind": motion.kind, "amplitude_deg": motion.amplitude_deg, "omega_rad_s": motion.omega_rad_s,
-                "cycles": motion.cycles, "ramp_s": motion.ramp_s}
+        record = {"kind": motion.kind, "amplitude_deg": motion.amplitude_deg, "omega_rad_s": motion.omega_rad_s,
+                  "cycles": motion.cycles, "ramp_s": motion.ramp_s}
+        # the paper's ratio is left out, so every manifest written before the option reads the same
+        return record if motion.power_ratio == PAPER_POWER_RATIO else record | {"power_ratio": motion.power_ratio}
     return {"kind": motion.kind, "amplitude_deg": motion.amplitude_deg, "frequency_hz": motion.frequency_hz,
             "cycles": motion.cycles}
 
 
 _FIELDS = {"impulsive": (Impulsive, ("omega_rad_s",), ("mesh",)),
-           "sculling": (Sculling, ("amplitude_deg", "omega_rad_s", "cycles", "ramp_s"), ()),
+           "sculling": (Sculling, ("amplitude_deg", "omega_rad_s", "cycles", "ramp_s"), ("power_ratio",)),
            "oscillation": (Oscillation, ("amplitude_deg", "frequency_hz", "cycles"), ())}
 
 
@@ -294,9 +309,10 @@ def from_record(record: dict, source: str = "manifest") -> Motion:
     unknown = set(value) - {"kind", *required, *optional}
     if unknown:
         raise InputError(f"{source}: field 'motion': unknown entries {sorted(unknown)}; expected {list(required)}")
+    numbers = [*required, *(name for name in optional if name in value and name != "mesh")]
     try:
-        return cls(**{name: _number(value, name, f"{source}: field 'motion'") for name in required},
-                   **{name: value[name] for name in optional if name in value})
+        return cls(**{name: _number(value, name, f"{source}: field 'motion'") for name in numbers},
+                   **{name: value[name] for name in optional if name in value and name not in numbers})
     except InputError as exc:
         raise InputError(f"{source}: field 'motion': {exc}") from None
 

@@ -320,8 +320,11 @@ def layer_controls(names, layers: Layers | None) -> dict:
             "nBufferCellsNoExtrude": 0, "nLayerIter": 50, "nRelaxedIter": 20}
 
 
-def control_dict(names, end_time: float, delta_t: float, max_delta_t: float, surface_output: bool = False) -> dict:
+def control_dict(names, end_time: float, delta_t: float, max_delta_t: float, surface_output: bool = False,
+                 max_co: float = MAX_CO) -> dict:
     """Return controlDict entries with one ``forces`` function object per patch. [s]
+
+    max_co : the adaptive time step's largest Courant number. [-]
 
     surface_output : also sample p and the wall shear stress on every wall face, every step
         (:mod:`dragfit.cfd.surface_output`).
@@ -337,7 +340,7 @@ def control_dict(names, end_time: float, delta_t: float, max_delta_t: float, sur
         "endTime": f"{end_time:.9g}", "deltaT": f"{delta_t:.6g}", "writeControl": "adjustableRunTime",
         "writeInterval": f"{end_time:.9g}", "purgeWrite": 0, "writeFormat": "binary", "writePrecision": 8,
         "writeCompression": "off", "timeFormat": "general", "timePrecision": 8, "runTimeModifiable": "false",
-        "adjustTimeStep": "yes", "maxCo": MAX_CO, "maxDeltaT": f"{max_delta_t:.6g}", "functions": functions,
+        "adjustTimeStep": "yes", "maxCo": max_co, "maxDeltaT": f"{max_delta_t:.6g}", "functions": functions,
     }
 
 
@@ -480,6 +483,7 @@ class CaseSpec:
     name: str = "case"
     arm_dir: str | None = None  # the folder of an imported arm (configuration "imported")
     surface_output: bool = False
+    max_co: float = MAX_CO  # [-] controlDict maxCo
 
     @property
     def end_time(self) -> float:
@@ -500,7 +504,8 @@ def reference_rate(motion: Motion) -> float:
 def make_spec(configuration: str, omega: float, *, params: ArmParameters | None = None,
               bend: Bend | None = None, resolution="coarse", motion: str | Motion = "mesh-rotation",
               sweep: float = math.pi / 2, domain: Domain | None = None, n_ranks: int = 2,
-              name: str = "case", layers: Layers | None = Layers(), surface_output: bool = False) -> CaseSpec:
+              name: str = "case", layers: Layers | None = Layers(), surface_output: bool = False,
+              max_co: float = MAX_CO) -> CaseSpec:
     """Return a checked :class:`CaseSpec`; bad values raise :class:`InputError` naming the option.
 
     configuration : a configuration name, or the folder of an arm written by ``dragfit mesh import``
@@ -512,6 +517,8 @@ def make_spec(configuration: str, omega: float, *, params: ArmParameters | None 
     layers : the prism layers on the arm (``None``: none, the meshes of the layer-less series in
         cfd_data/); a ``resolution`` given as a :class:`Mesh` keeps its own.
     surface_output : sample p and the wall shear stress on the arm's faces (:mod:`dragfit.cfd.surface_output`).
+    max_co : the largest Courant number of the adaptive time step, in (0, 2] [-]; the manifest
+        records it as ``max_courant`` when it is not the default :data:`MAX_CO`.
     """
     arm_dir = None
     if configuration not in CONFIGURATIONS and Path(configuration).is_dir():
@@ -539,6 +546,8 @@ def make_spec(configuration: str, omega: float, *, params: ArmParameters | None 
         raise InputError(f"motion: expected one of {', '.join(MOTIONS)} or a prescribed motion, got {motion!r}")
     if not (math.isfinite(sweep) and 0 < sweep <= 2 * math.pi):
         raise InputError(f"--sweep: expected a rotation angle in (0, 360] deg, got {math.degrees(sweep):.6g} deg")
+    if isinstance(max_co, bool) or not isinstance(max_co, (int, float)) or not 0 < max_co <= 2:
+        raise InputError(f"max_co: expected a Courant number in (0, 2], got {max_co!r}")
     if int(n_ranks) != n_ranks or n_ranks < 1:
         raise InputError(f"--np: expected a whole number >= 1, got {n_ranks!r}")
     params = params or ArmParameters()
@@ -548,7 +557,7 @@ def make_spec(configuration: str, omega: float, *, params: ArmParameters | None 
         check_layers(layers)
     mesh = resolution if isinstance(resolution, Mesh) else replace(resolution_mesh(resolution), layers=layers)
     return CaseSpec(configuration, reference_rate(motion), params, bend, mesh, motion, float(sweep), domain,
-                    int(n_ranks), name, arm_dir=arm_dir, surface_output=bool(surface_output))
+                    int(n_ranks), name, arm_dir=arm_dir, surface_output=bool(surface_output), max_co=float(max_co))
 
 
 def time_steps(spec: CaseSpec, finest: float, tip_radius: float) -> tuple[float, float]:
@@ -567,7 +576,7 @@ def time_steps(spec: CaseSpec, finest: float, tip_radius: float) -> tuple[float,
     delta_t = 0.2 * finest / tip_speed
     max_delta_t = spec.end_time / 50
     if not isinstance(spec.motion, Impulsive):
-        max_delta_t = min(max_delta_t, MAX_CO * finest / tip_speed)
+        max_delta_t = min(max_delta_t, spec.max_co * finest / tip_speed)
     if isinstance(spec.motion, Sculling):
         max_delta_t = min(max_delta_t, spec.motion.ramp_s / 4)
     return delta_t, max_delta_t
@@ -622,7 +631,7 @@ def case_files(spec: CaseSpec, arm) -> dict[str, str]:
     pref = hi - 0.37 * cell  # a far-field corner cell
     files = {
         "system/controlDict": foam_file("controlDict", control_dict(names, spec.end_time, delta_t, max_delta_t,
-                                                                    spec.surface_output)),
+                                                                    spec.surface_output, spec.max_co)),
         "system/fvSchemes": foam_file("fvSchemes", fv_schemes()),
         "system/fvSolution": foam_file("fvSolution", fv_solution(pref)),
         "system/blockMeshDict": foam_file("blockMeshDict", block_mesh_dict(lo, hi, cell)),
@@ -667,6 +676,7 @@ def case_manifest(spec: CaseSpec, arm) -> dict:
         "geometry": arm.geometry(),
         "dragfit_version": __version__, "openfoam": OPENFOAM_VERSION,
         **({"surface_output": surface_manifest(arm.patch_names)} if spec.surface_output else {}),
+        **({"max_courant": spec.max_co} if spec.max_co != MAX_CO else {}),
     } | ({"layers": spec.mesh.layers.record() | {"per_segment": layer_estimates(spec, arm)}}
          if spec.mesh.layers else {})
 

@@ -6,7 +6,7 @@ import json
 from pathlib import Path
 
 from dragfit.atomic import atomic_write
-from dragfit.cfd.motion import KINDS, Oscillation, Sculling, to_record
+from dragfit.cfd.motion import KINDS, PAPER_POWER_RATIO, Oscillation, Sculling, to_record
 from dragfit.cli._common import emit_json, parse_count, parse_float, progress
 from dragfit.cli.units import ANGLE, RATE, quantity
 from dragfit.errors import InputError
@@ -43,6 +43,11 @@ def register(sub) -> None:
     s.add_argument("--cycles", metavar="N", help="sculling, oscillation: whole cycles to simulate [-]; default 1")
     s.add_argument("--ramp", metavar="S", help="sculling: time each stroke takes to reach its plateau rate from "
                                                "rest [s]; default 5%% of the power stroke T/7")
+    s.add_argument("--power-ratio", metavar="R", help="sculling: the power stroke's rate over the recovery's "
+                                                      "[-], in [1, 20]; default 6 (eq. (3)): the power stroke "
+                                                      "at R omega in T/(R+1), T = 2A(R+1)/(R omega)")
+    s.add_argument("--max-co", metavar="CO", help="largest Courant number of the adaptive time step "
+                                                  "(controlDict maxCo) [-], in (0, 2]; default 0.9")
     s.add_argument("--out", required=True, metavar="CASE", help="case folder to write")
     s.add_argument("--resolution", default="coarse", metavar="LEVEL",
                    help="smoke, coarse, medium, fine, or an integer ladder index k [-] (background cell "
@@ -109,6 +114,7 @@ def register(sub) -> None:
 #: the motion options, and the motions they apply to
 _MOTION_OPTIONS = {"omega": ("impulsive", "sculling"), "amplitude": ("sculling", "oscillation"),
                    "frequency": ("oscillation",), "cycles": ("sculling", "oscillation"), "ramp": ("sculling",),
+                   "power_ratio": ("sculling",),
                    "mrf": ("impulsive",), "sweep": ("impulsive",)}
 _REQUIRED = {"impulsive": ("omega",), "sculling": ("amplitude", "omega"), "oscillation": ("amplitude", "frequency")}
 
@@ -117,7 +123,7 @@ def _motion(args):
     """Return ``(omega [rad/s] or None, motion)`` for make_spec: a legacy name or a prescribed motion."""
     for option, kinds in _MOTION_OPTIONS.items():
         if getattr(args, option) not in (None, False) and args.motion not in kinds:
-            raise InputError(f"--{option}: applies to --motion {' or '.join(kinds)}, not {args.motion}")
+            raise InputError(f"--{option.replace('_', '-')}: applies to --motion {' or '.join(kinds)}, not {args.motion}")
     for option in _REQUIRED[args.motion]:
         if getattr(args, option) is None:
             raise InputError(f"--{option}: missing; --motion {args.motion} needs --{' --'.join(_REQUIRED[args.motion])}")
@@ -128,7 +134,8 @@ def _motion(args):
     amplitude = parse_float(args.amplitude, "--amplitude")
     if args.motion == "sculling":
         ramp = None if args.ramp is None else parse_float(args.ramp, "--ramp")
-        return None, Sculling(amplitude, omega, cycles, ramp)
+        ratio = PAPER_POWER_RATIO if args.power_ratio is None else parse_float(args.power_ratio, "--power-ratio")
+        return None, Sculling(amplitude, omega, cycles, ramp, ratio)
     return None, Oscillation(amplitude, parse_float(args.frequency, "--frequency"), cycles)
 
 
@@ -139,7 +146,7 @@ def _describe(motion) -> str:
 
 
 def run_setup(args) -> int:
-    from dragfit.cfd.openfoam_case import Layers, make_spec, read_manifest, write_case
+    from dragfit.cfd.openfoam_case import MAX_CO, Layers, make_spec, read_manifest, write_case
 
     omega, motion = _motion(args)
     sweep = quantity("90" if args.sweep is None else args.sweep, "--sweep", ANGLE, "deg")
@@ -158,7 +165,8 @@ def run_setup(args) -> int:
                                                  parse_float(args.layer_final, "--layer-final"))
     spec = make_spec(args.configuration, omega, params=params, bend=bend, resolution=args.resolution,
                      motion=motion, sweep=sweep, n_ranks=parse_count(args.np, "--np"), name=out.resolve().name, layers=layers,
-                     surface_output=args.surface_output)
+                     surface_output=args.surface_output,
+                     max_co=MAX_CO if args.max_co is None else parse_float(args.max_co, "--max-co"))
     write_case(spec, out, force=args.force)
     progress(f"dragfit cfd setup: {spec.configuration}, {_describe(spec.motion)}, resolution "
              f"{args.resolution} (background {spec.mesh.background_D:.4g} D), end time {spec.end_time:.6g} s "

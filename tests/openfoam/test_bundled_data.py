@@ -76,7 +76,8 @@ def test_bundled_case_is_reproduced_by_setup(case, tmp_path):
     spec = oc.make_spec(configuration, manifest["omega_rad_s"], params=params, bend=bend,
                         resolution=manifest["resolution"], motion=manifest["motion"],
                         sweep=manifest["end_time_s"] * manifest["omega_rad_s"], n_ranks=summary["n_ranks"],
-                        name=manifest["case"], layers=oc.layers_from_record(manifest.get("layers")))
+                        name=manifest["case"], layers=oc.layers_from_record(manifest.get("layers")),
+                        max_co=manifest.get("max_courant", oc.MAX_CO))
     fresh = oc.write_case(spec, tmp_path / case.name)
     for path in sorted(case.rglob("*")):
         rel = path.relative_to(case)
