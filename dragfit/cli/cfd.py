@@ -191,16 +191,31 @@ def run_run(args) -> int:
 def run_convergence(args) -> int:
     from dragfit.cfd.openfoam_case import resolution_mesh
     from dragfit.identify.grid_convergence import analyse_series
+    from dragfit.validate.sculling_convergence import analyse_series as analyse_sculling, is_sculling_case
 
     target = parse_float(args.target, "--target")
     if not 0 < target < 1:
         raise InputError(f"--target: expected a fraction in (0, 1), got {args.target!r}")
     window = parse_float(args.window, "--window")
-    report = analyse_series(args.cases, resolution_mesh(args.shipped).k, target, window)
+    sculling = [is_sculling_case(case) for case in args.cases]
+    if any(sculling) and not all(sculling):
+        raise InputError("cfd convergence: a series is either sculling cases or impulsive ones; got both: "
+                         + ", ".join(f"{c} ({'sculling' if s else 'impulsive'})" for c, s in zip(args.cases, sculling)))
+    if all(sculling):
+        report = analyse_sculling(args.cases, resolution_mesh(args.shipped).k, target)
+    else:
+        report = analyse_series(args.cases, resolution_mesh(args.shipped).k, target, window)
     if args.out:
         with atomic_write(args.out) as handle:
             json.dump(report, handle, indent=1, allow_nan=False)
             handle.write("\n")
+    (_progress_sculling if all(sculling) else _progress_impulsive)(report, target)
+    if args.json:
+        emit_json(report)
+    return 0
+
+
+def _progress_impulsive(report: dict, target: float) -> None:
     shipped, goal = report["shipped"], report["goal"]
     for name in ("arm_F_N", "arm_F_T", "r"):
         g = goal.get(name)
@@ -209,9 +224,19 @@ def run_convergence(args) -> int:
             f"error {100 * g['shipped_error']:.1f} % against the {g['reference']} value (bound "
             f"{100 * g['shipped_error_bound']:.1f} %), target {100 * target:g} % "
             + ("met" if g["met"] else f"not met; level k = {g['level_needed']:.1f} would reach it")))
-    if args.json:
-        emit_json(report)
-    return 0
+
+
+def _progress_sculling(report: dict, target: float) -> None:
+    shipped, goal = report["shipped"], report["goal"]
+    for key in ("thrust_30deg_N", "force_magnitude_N", "force_direction_deg", "power_impulse_N_s",
+                "recovery_impulse_N_s"):
+        s = shipped[key]
+        size = (f"{s['error']:.2f} deg (bound {s['error_bound']:.2f} deg)" if s["unit"] == "deg" else
+                f"{100 * s['error']:.1f} % (bound {100 * s['error_bound']:.1f} %)")
+        progress(f"dragfit cfd convergence: {key} at {shipped['level']}: error {size} against the "
+                 f"{s['reference']} value; " + ("met" if goal[key]["met"] else "not met"))
+    progress(f"dragfit cfd convergence: cheapest level holding {100 * target:g} % and "
+             f"{goal['angle_target_deg']:g} deg: {goal['cheapest_level'] or 'none of the series'}")
 
 
 def run_collect(args) -> int:

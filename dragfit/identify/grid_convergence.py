@@ -279,7 +279,8 @@ def series_report(per_level: dict, costs: dict, shipped: int, target: float = 0.
             "shipped": shipped_block, "goal": goal}
 
 
-def _run_summary(case: Path) -> dict:
+def read_run_summary(case: Path) -> dict:
+    """Return the run summary of a case: run-summary.json as collected, or dragfit-run.json as run."""
     for name in ("run-summary.json", "dragfit-run.json"):  # collected into cfd_data/, or as run
         if (case / name).is_file():
             return json.loads((case / name).read_text(encoding="utf-8"))
@@ -318,7 +319,7 @@ def read_series(paths) -> tuple[dict, dict]:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UnmappedZoneWarning)  # the base cap: no segment by design
             data.setdefault(k, {})[role] = ingest([path])
-        costs.setdefault(k, {})[role] = run_cost(_run_summary(path))
+        costs.setdefault(k, {})[role] = run_cost(read_run_summary(path))
     if len(set(layers.values())) > 1:
         raise InputError(f"convergence: the cases differ in their prism layers ({sorted(set(layers.values()))}); "
                          "expected one series on one layer setting")
