@@ -85,18 +85,23 @@ def register(sub) -> None:
     r.add_argument("--json", action="store_true", help="print the run summary as one JSON object")
     r.set_defaults(func=run_run)
 
-    c = actions.add_parser("convergence", help="mesh convergence of the identified coefficients",
-                           description="Identify every level of a mesh series (straight cases, and optionally "
-                                       "concave ones, on the ladder of --resolution) with the identification's "
-                                       "own estimators, and report per segment and for the arm totals the "
-                                       "observed order, Richardson extrapolation and grid convergence index "
-                                       "(Celik et al. 2008), the shipped level's error and the cost per level.")
+    c = actions.add_parser("convergence", help="mesh convergence of the identified coefficients or of a sculling series",
+                           description="Impulsive series: identify every level of a mesh series (straight cases, "
+                                       "and optionally concave ones, on the ladder of --resolution) with the "
+                                       "identification's own estimators, and report per segment and for the arm "
+                                       "totals the observed order, Richardson extrapolation and grid convergence "
+                                       "index (Celik et al. 2008), the shipped level's error and the cost per level. "
+                                       "Sculling series (cases that differ only in --resolution): the same for the "
+                                       "cycle-mean force (magnitude, direction), the thrust at psi = 30 deg, the "
+                                       "stroke impulses and the per-segment mean F_N, with each level's error and "
+                                       "the cheapest level that holds --target (and 2 deg on the direction).")
     c.add_argument("cases", nargs="+", metavar="CASE", help="run case folders of one series (any order)")
     c.add_argument("--shipped", default="k-1", metavar="LEVEL",
                    help="the level whose discretisation error is reported (a name or ladder index k [-]); default k-1")
     c.add_argument("--target", default="0.05", metavar="FRACTION",
                    help="discretisation error the shipped level should stay within [-]; default 0.05")
-    c.add_argument("--window", default="0.2", metavar="S", help="transient window left out [s]; default 0.2")
+    c.add_argument("--window", default="0.2", metavar="S", help="impulsive: transient window left out [s]; "
+                                                                "default 0.2 (sculling: the first cycle is left out)")
     c.add_argument("--out", metavar="FILE.json", help="write the report as JSON")
     c.add_argument("--json", action="store_true", help="print the report as one JSON object")
     c.set_defaults(func=run_convergence)
