@@ -29,7 +29,7 @@ COMMANDS = {
     "simulate": "run the planar two-arm swimmer to steady state",
     "sweep": "run a grid of gait parameters to steady state (NetCDF)",
     "validate": "compare the drag model's per-segment forces with the CFD forces",
-    "export": "export the swimmer with a coefficient table for another simulator (MuJoCo)",
+    "export": "export a coefficient table for another simulator (MuJoCo swimmer, PyElastica arm)",
     "demo": "run meshes, ingest, identify, validate and simulate on the bundled CFD data",
 }
 

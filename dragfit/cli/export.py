@@ -1,4 +1,8 @@
-"""``dragfit export mujoco``: the two-arm swimmer as MJCF with the table's drag law, and its simulate.py."""
+"""``dragfit export mujoco|elastica``: the table for another simulator (docs/elsewhere.md).
+
+``mujoco``: the two-arm swimmer as MJCF with the table's drag law, and its simulate.py;
+``elastica``: one arm's PyElastica forcing (table.json, arm_forcing.py) and its sculling example.
+"""
 
 from __future__ import annotations
 
@@ -22,6 +26,20 @@ def register(sub) -> None:
     m.add_argument("--out", required=True, metavar="DIR", help="output folder")
     m.add_argument("--json", action="store_true", help="print one JSON object with the files written")
     m.set_defaults(func=run_mujoco)
+    e = targets.add_parser("elastica", help="PyElastica forcing module and a sculling-arm example (one soft arm)",
+                           description="Write DIR/table.json, DIR/arm_forcing.py (a thin module: TABLE and "
+                                       "dragfit's TableForcing, which applies each segment's law (1) to a Cosserat "
+                                       "rod's elements by arclength, PrescribedBaseRotation and lump_added_mass), "
+                                       "DIR/sculling_arm.py (one arm, its base driven through eq. 3, tethered; "
+                                       "prints one JSON object with the cycle-mean base force and the thrust: "
+                                       "python3 DIR/sculling_arm.py --offset 30) and DIR/README.md. Needs 'pip "
+                                       "install dragfit[elastica]' (pyelastica) to run, not to export; "
+                                       "docs/elsewhere.md.")
+    e.add_argument("--coefficients", required=True, metavar="TABLE",
+                   help="a coefficient table file, or 'bundled' / 'strip'")
+    e.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    e.add_argument("--json", action="store_true", help="print one JSON object with the files written")
+    e.set_defaults(func=run_elastica)
 
 
 def run_mujoco(args) -> int:
@@ -33,6 +51,19 @@ def run_mujoco(args) -> int:
     progress(f"dragfit export mujoco: {table.name}, {len(table.lambda_N)} segments per arm -> "
              f"{', '.join(str(p) for p in written.values())}; run: python3 {written['script']} "
              "--amplitude 20 --offset 30 --omega 40 --json")
+    if args.json:
+        emit_json({"coefficients": table.name, "files": {k: str(v) for k, v in written.items()}})
+    return 0
+
+
+def run_elastica(args) -> int:
+    from dragfit.coefficients import load_table
+    from dragfit.sim.elastica_export import export_elastica
+
+    table = load_table(args.coefficients)
+    written = export_elastica(table, args.out)
+    progress(f"dragfit export elastica: {table.name}, {table.n_segments} segments -> "
+             f"{', '.join(str(p) for p in written.values())}; run: python3 {written['script']} --offset 30")
     if args.json:
         emit_json({"coefficients": table.name, "files": {k: str(v) for k, v in written.items()}})
     return 0
