@@ -7,6 +7,7 @@ theme:
 strict: true
 exclude_docs: |
   generate.py
+  soft_arm_study.py
 validation:
   omitted_files: warn
   absolute_links: warn
@@ -19,6 +20,7 @@ nav:
   - Prescribed motions: prescribed-motions.md
   - Force files: formats.md
   - Coefficient table: coefficients.md
+  - Use the table elsewhere: elsewhere.md
   - Data between the stages: data-model.md
   - Command line: cli.md
   - Bad input and limits: limits.md

@@ -1,0 +1,59 @@
+"""Regenerate the soft-arm study of docs/elsewhere.md: ``python3 docs/soft_arm_study.py`` (issue 23).
+
+Runs :func:`dragfit.sim.flexibility.stiffness_sweep` on the bundled table, the A = 10 deg,
+1 rad/s sculling stroke of cfd_data/sculling-A10 (4 cycles, the last 3 compared), with and
+without the table's added mass, plus a resolution check (E = 3 MPa at 1, 2 and 4 elements per
+segment), and writes docs/figures/soft-arm-stiffness.png and docs/figures/soft-arm-stiffness.json
+(numbers to 4 significant digits, so the file is the same on any CPU). Needs pyelastica; about
+15 minutes on 2 busy cores. Not part of the test suite (tests/sim/test_elastica.py checks that
+the page quotes the JSON).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+from dragfit.cfd.motion import Sculling
+from dragfit.coefficients import load_table
+from dragfit.sim.flexibility import VARIABLES, plot_stiffness_sweep, stiffness_sweep
+from dragfit.sim.soft_arm import arm_rod, run_tethered
+
+HERE = Path(__file__).resolve().parent
+FIGURE = HERE / "figures" / "soft-arm-stiffness.png"
+NUMBERS = HERE / "figures" / "soft-arm-stiffness.json"
+RESOLUTION_MODULUS = 3.0e6  # [Pa]
+
+
+def rounded(x):
+    return float(f"{x:.4g}")
+
+
+def main() -> int:
+    table = load_table("bundled")
+    motion = Sculling(10.0, 1.0, cycles=4)
+    sweeps, out = [], {"table": table.name, "amplitude_deg": 10.0, "omega_rad_s": 1.0, "cycles": 4,
+                       "offset_deg": 30.0, "sweeps": {}}
+    for added in (True, False):
+        start = time.perf_counter()
+        ds = stiffness_sweep(table, motion, added_mass=added)
+        sweeps.append(ds)
+        key = "added_mass" if added else "drag_only"
+        out["sweeps"][key] = {"bending_modulus_Pa": [rounded(v) for v in ds["bending_modulus"].values],
+                              **{name: [rounded(v) for v in ds[name].values] for name in VARIABLES},
+                              "wall_s": rounded(time.perf_counter() - start)}
+    out["resolution"] = {"bending_modulus_Pa": RESOLUTION_MODULUS, "added_mass": True, "elements_per_segment": {}}
+    for k in (1, 2, 4):
+        run = run_tethered(table, motion, arm_rod(table, RESOLUTION_MODULUS, elements_per_segment=k), added_mass=True)
+        out["resolution"]["elements_per_segment"][str(k)] = {
+            name: rounded(run[name]) for name in ("thrust_N", "base_power_W", "max_bend_deg", "wall_s_per_cycle")}
+    FIGURE.parent.mkdir(exist_ok=True)
+    plot_stiffness_sweep(sweeps, FIGURE)
+    NUMBERS.write_text(json.dumps(out, indent=1) + "\n", encoding="utf-8")
+    print(json.dumps(out))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
