@@ -30,6 +30,20 @@ def rounded(x):
     return float(f"{x:.4g}")
 
 
+def table_markdown(numbers: dict) -> str:
+    """Return the study's Markdown table (docs/elsewhere.md quotes it; tests/sim/test_elastica.py checks that)."""
+    am, dry = numbers["sweeps"]["added_mass"], numbers["sweeps"]["drag_only"]
+    rows = ["| E [Pa] | EI base, tip [N m²] | largest bend [deg] | thrust at ψ = 30° [mN] | mean base power [mW] "
+            "| thrust, drag only [mN] | power, drag only [mW] | largest bend, drag only [deg] |",
+            "|---|---|---|---|---|---|---|---|"]
+    for k, E in enumerate(am["bending_modulus_Pa"]):
+        rows.append(f"| {E:.3g} | {am['EI_base_N_m2'][k]:.3g}, {am['EI_tip_N_m2'][k]:.3g} | {am['max_bend_deg'][k]:.3g} "
+                    f"| {1e3 * am['thrust_N'][k]:.4g} | {1e3 * am['base_power_W'][k]:.4g} "
+                    f"| {1e3 * dry['thrust_N'][k]:.4g} | {1e3 * dry['base_power_W'][k]:.4g} "
+                    f"| {dry['max_bend_deg'][k]:.3g} |")
+    return "\n".join(rows) + "\n"
+
+
 def main() -> int:
     table = load_table("bundled")
     motion = Sculling(10.0, 1.0, cycles=4)
@@ -51,7 +65,7 @@ def main() -> int:
     FIGURE.parent.mkdir(exist_ok=True)
     plot_stiffness_sweep(sweeps, FIGURE)
     NUMBERS.write_text(json.dumps(out, indent=1) + "\n", encoding="utf-8")
-    print(json.dumps(out))
+    print(table_markdown(out))
     return 0
 
 

@@ -35,12 +35,12 @@ README = "README.md"
 
 def module_text(table) -> str:
     """Return the source of ``arm_forcing.py`` for ``table``."""
-    return f'''"""PyElastica forcing with dragfit's coefficient table {table.name!r} (written by dragfit export elastica).
+    return f'''"""PyElastica forcing with dragfit's table {table.name!r} (written by dragfit export elastica).
 
     import elastica as ea
     from arm_forcing import TABLE, TableForcing, PrescribedBaseRotation, lump_added_mass
 
-    rod = ea.CosseratRod.straight_rod(...)   # the arm: length sum(l_i) = {float(table.segments["l"].sum()):.6g} m, base at node 0
+    rod = ea.CosseratRod.straight_rod(...)   # length sum(l_i) = {float(table.segments["l"].sum()):.6g} m, base at node 0
     simulator.add_forcing_to(rod).using(TableForcing, table=TABLE)          # law (1) per segment
     simulator.constrain(rod).using(PrescribedBaseRotation, constrained_position_idx=(0,),
                                    constrained_director_idx=(0,), motion=motion)  # a dragfit motion
@@ -100,7 +100,7 @@ documentation, docs/elsewhere.md.
 
 
 def export_elastica(table, out_dir) -> dict[str, Path]:
-    """Write ``table.json``, ``arm_forcing.py``, ``sculling_arm.py`` and ``README.md`` into ``out_dir``; return ``{kind: path}``."""
+    """Write table.json, arm_forcing.py, sculling_arm.py and README.md into ``out_dir``; return ``{kind: path}``."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     write_table(table, out_dir / TABLE)

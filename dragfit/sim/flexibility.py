@@ -69,13 +69,14 @@ def plot_stiffness_sweep(sweeps, path, labels=None):
     """Draw thrust [mN], base power [mW] and the largest bend [deg] against E [Pa]; return the path.
 
     sweeps : one or more :func:`stiffness_sweep` datasets (e.g. with and without added mass), whose
-        stiffest point is the rigid reference (a dashed line in each panel).
+        stiffest point is the rigid reference (a dotted line in the thrust and power panels).
     """
     plt = _pyplot()
     sweeps = [sweeps] if isinstance(sweeps, xr.Dataset) else list(sweeps)
     labels = labels or [("with added mass" if ds.attrs["added_mass"] else "drag only") for ds in sweeps]
     fig, axes = plt.subplots(3, 1, figsize=(6.4, 7.2), sharex=True)
-    panels = (("thrust_N", 1e3, "thrust at ψ = {offset:g}° [mN]"), ("base_power_W", 1e3, "mean power at the base [mW]"),
+    panels = (("thrust_N", 1e3, "thrust at ψ = {offset:g}° [mN]"),
+              ("base_power_W", 1e3, "mean power at the base [mW]"),
               ("max_bend_deg", 1.0, "largest bend [deg]"))
     for ds, label, style in zip(sweeps, labels, ("o-", "s--", "^:")):
         E = ds["bending_modulus"].values

@@ -95,20 +95,13 @@ def segment_nodes(rest_lengths, segment_lengths) -> np.ndarray:
     return index
 
 
-def law_on_lines(velocity, tangent, lambda_N, lambda_T) -> np.ndarray:
-    """Return law (1)'s force : (3, k) float on k lines with velocity and unit tangent (3, k). [N]
-
-    F = F_T t + F_N v_perp / |v_perp|, (F_N, F_T) = drag_law_forces(lambda_N, lambda_T, |v_perp|, v_T),
-    v_T = v . t, v_perp = v - v_T t; lambda_N, lambda_T : (k,) [kg/m]; velocity [m/s].
-    """
-    v_T, speed, unit = _split(np.ascontiguousarray(velocity, dtype=float), np.ascontiguousarray(tangent, dtype=float))
-    F_N, F_T = drag_law_forces(lambda_N, lambda_T, speed, v_T)
-    return F_T * tangent + F_N * unit
-
-
 @numba.njit(cache=True)
 def _split(velocity, tangent):
-    """(v_T (k,), |v_perp| (k,), v_perp / |v_perp| (3, k)) of velocities along unit tangents (3, k)."""
+    """(v_T (k,), |v_perp| (k,), v_perp / |v_perp| (3, k)) of velocities (3, k) [m/s] on unit tangents (3, k).
+
+    v_T = v . t, v_perp = v - v_T t: law (1)'s tangential and normal parts (the unit vector 0 where
+    v_perp is).
+    """
     k = velocity.shape[1]
     v_T, speed, unit = np.empty(k), np.empty(k), np.zeros((3, k))
     for j in range(k):
@@ -293,7 +286,8 @@ class PrescribedBaseRotation(_ConstraintBase):
     def constrain_values(self, system, time) -> None:
         k = self._index(time)
         system.position_collection[:, 0] = self.position
-        system.director_collection[..., 0] = self.grid[2][k] if k is not None else self.directors(self.state(time)[0])[0]
+        director = self.grid[2][k] if k is not None else self.directors(self.state(time)[0])[0]
+        system.director_collection[..., 0] = director
 
     def constrain_rates(self, system, time) -> None:
         system.velocity_collection[:, 0] = 0.0

@@ -191,22 +191,22 @@ class Monitor(_CallBack):
         k = (current_step - 1) // self.steps
         self.impulse[k] += self.forcing.segment_forces.T * self.dt
         theta, _ = self.base.state(time)
-        work, tip, bend = _step_record(x, self.previous, self.forcing.element_forces, system.tangents, self.length,
-                                       theta)
+        work, tip, bend, strain = _step_record(x, self.previous, self.forcing.element_forces, system.tangents,
+                                               system.sigma, self.length, theta)
         self.work[k] += work
         self.tip[k], self.bend[k] = max(self.tip[k], tip), max(self.bend[k], bend)
+        self.strain = max(self.strain, strain)
         if current_step % self.steps == 0:
             self.boundary(system)
-            self.strain = max(self.strain, float(np.abs(system.sigma).max()))
 
 
 @numba.njit(cache=True)
-def _step_record(x, previous, element_forces, tangents, length, theta):
-    """(work [J], tip deflection / L, bend [rad]) of one step; ``previous`` becomes ``x``.
+def _step_record(x, previous, element_forces, tangents, sigma, length, theta):
+    """(work [J], tip deflection / L, bend [rad], largest |strain|) of one step; ``previous`` becomes ``x``.
 
     work = sum_e f_e . (dx_e + dx_e+1) / 2, the elements' forces on their nodes' displacements;
     the tip's distance from the rigid arm's, L (cos theta, sin theta); the in-plane angle between
-    the tip and base elements' tangents.
+    the tip and base elements' tangents; sigma the rod's shear and stretch strains (3, n_e).
     """
     work = 0.0
     for e in range(element_forces.shape[1]):
@@ -217,7 +217,7 @@ def _step_record(x, previous, element_forces, tangents, length, theta):
     tip = math.hypot(x[0, n] - length * math.cos(theta), x[1, n] - length * math.sin(theta)) / length
     a, b = tangents[:, 0], tangents[:, tangents.shape[1] - 1]
     bend = abs(math.atan2(a[0] * b[1] - a[1] * b[0], a[0] * b[0] + a[1] * b[1]))
-    return work, tip, bend
+    return work, tip, bend, np.abs(sigma).max()
 
 
 def _kept(cls, store: dict):

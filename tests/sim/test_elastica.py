@@ -148,3 +148,15 @@ def test_export_writes_a_module_a_pyelastica_user_imports(tmp_path, capsys, tabl
     assert run.returncode == 0, run.stderr
     result = json.loads(run.stdout)
     assert result["table"] == table.name and result["thrust_N"] > 0 and result["max_bend_deg"] > 1.0
+
+
+def test_the_soft_arm_study_on_the_page_is_the_one_its_script_wrote():
+    # docs/elsewhere.md quotes docs/figures/soft-arm-stiffness.json (python3 docs/soft_arm_study.py, minutes:
+    # not rerun here) through the script's own table function, and shows its figure
+    spec = importlib.util.spec_from_file_location("soft_arm_study", ROOT / "docs" / "soft_arm_study.py")
+    study = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(study)
+    numbers = json.loads(study.NUMBERS.read_text(encoding="utf-8"))
+    page = (ROOT / "docs" / "elsewhere.md").read_text(encoding="utf-8")
+    assert study.table_markdown(numbers) in page
+    assert study.FIGURE.is_file() and "figures/soft-arm-stiffness.png" in page
