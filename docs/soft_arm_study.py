@@ -5,15 +5,18 @@ Runs :func:`dragfit.sim.flexibility.stiffness_sweep` on the bundled table, the A
 without the table's added mass, plus a resolution check (E = 3 MPa at 1, 2 and 4 elements per
 segment), and writes docs/figures/soft-arm-stiffness.png and docs/figures/soft-arm-stiffness.json
 (numbers to 4 significant digits, so the file is the same on any CPU). Needs pyelastica; about
-15 minutes on 2 busy cores. Not part of the test suite (tests/sim/test_elastica.py checks that
+15 minutes on 2 busy cores (``--figure-only`` redraws the figure from the JSON). Not part of the test suite (tests/sim/test_elastica.py checks that
 the page quotes the JSON).
 """
 
 from __future__ import annotations
 
 import json
+import sys
 import time
 from pathlib import Path
+
+import xarray as xr
 
 from dragfit.cfd.motion import Sculling
 from dragfit.coefficients import load_table
@@ -37,14 +40,28 @@ def table_markdown(numbers: dict) -> str:
             "| thrust, drag only [mN] | power, drag only [mW] | largest bend, drag only [deg] |",
             "|---|---|---|---|---|---|---|---|"]
     for k, E in enumerate(am["bending_modulus_Pa"]):
-        rows.append(f"| {E:.3g} | {am['EI_base_N_m2'][k]:.3g}, {am['EI_tip_N_m2'][k]:.3g} | {am['max_bend_deg'][k]:.3g} "
+        rows.append(f"| {f'{E:.0e}'.replace('e+0', 'e').replace('e+', 'e')} | {am['EI_base_N_m2'][k]:.3g}, {am['EI_tip_N_m2'][k]:.3g} | {am['max_bend_deg'][k]:.3g} "
                     f"| {1e3 * am['thrust_N'][k]:.4g} | {1e3 * am['base_power_W'][k]:.4g} "
                     f"| {1e3 * dry['thrust_N'][k]:.4g} | {1e3 * dry['base_power_W'][k]:.4g} "
                     f"| {dry['max_bend_deg'][k]:.3g} |")
     return "\n".join(rows) + "\n"
 
 
-def main() -> int:
+def redraw(numbers: dict) -> None:
+    """Draw the figure from the numbers of a previous run (``--figure-only``)."""
+    sweeps = []
+    for key, sweep in numbers["sweeps"].items():
+        data = {name: ("bending_modulus", sweep[name], {"units": unit}) for name, unit in VARIABLES.items()}
+        attrs = {k: numbers[k] for k in ("amplitude_deg", "omega_rad_s", "offset_deg")}
+        sweeps.append(xr.Dataset(data, coords={"bending_modulus": sweep["bending_modulus_Pa"]},
+                                 attrs=attrs | {"added_mass": int(key == "added_mass")}))
+    plot_stiffness_sweep(sweeps, FIGURE)
+
+
+def main(argv=None) -> int:
+    if "--figure-only" in (sys.argv[1:] if argv is None else argv):
+        redraw(json.loads(NUMBERS.read_text(encoding="utf-8")))
+        return 0
     table = load_table("bundled")
     motion = Sculling(10.0, 1.0, cycles=4)
     sweeps, out = [], {"table": table.name, "amplitude_deg": 10.0, "omega_rad_s": 1.0, "cycles": 4,

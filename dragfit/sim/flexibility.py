@@ -94,7 +94,7 @@ def plot_stiffness_sweep(sweeps, path, labels=None):
                 ax.text(math.sqrt(low * high), 1.0, name, transform=ax.get_xaxis_transform(), ha="center",
                         va="bottom", fontsize=7)
         ax.grid(True, which="both", alpha=0.3)
-    axes[0].legend(fontsize=8, loc="lower left")
+    axes[0].legend(fontsize=8, loc="upper right")
     axes[-1].set_xlabel("bending Young's modulus E [Pa]  (EI = E π r⁴ / 4, r from 10 mm to 1 mm)")
     fig.suptitle(f"One sculling arm, A = {first.attrs['amplitude_deg']:g}°, {first.attrs['omega_rad_s']:g} rad/s "
                  f"recovery; dotted: the rigid arm", fontsize=10)

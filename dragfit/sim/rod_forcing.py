@@ -25,17 +25,18 @@ elements explicitly (position Verlet). This module gives it dragfit's fluid forc
         theory with the coefficient lambda_i / l_i per length. On a rigid rotation about the
         base this gives segment i the force of law (1) times mean(z_e^2) / z_c^2 (z the
         distance from the axis, z_c the segment centre's), the continuous limit
-        1 + l_i^2 / (12 z_c^2): 1.33 on segment 1, 1.04 on segment 2, 1.003 on segment 10 of
+        1 + l_i^2 / (12 z_c^2): 1.33 on segment 1, 1.04 on segment 2, 1.0009 on segment 10 of
         ten equal segments, which the identification did not see.
 
     Added mass is not a force here: as an explicit force, -m_a times a lagged acceleration,
     it is unstable once m_a exceeds the rod's own mass (the step's amplification factor is
-    -m_a / m), and the table's m_a,N is 1.2-2 times the displaced water, so at least the mass of a
+    -m_a / m), and the table's m_a,N is 1.15-2.2 times the displaced water, so at least the mass of a
     neutrally buoyant arm. :func:`lump_added_mass` adds it to the rod's node masses instead,
     which is exact in the normal direction, and on a straight arm turning about its base also
-    gives the tangential +m_a omega v_N of -d/dt (m_a v_N n); it adds a tangential added mass
-    -m_a dv_T/dt that slender-body theory does not have (small while v_T is: the arm hardly
-    stretches). The wake model of issue 21 is not on this branch yet.
+    gives the tangential +m_a omega v_N of -d/dt (m_a v_N n); beyond that it adds
+    -m_a d(v_T t)/dt, an added mass along the arm that slender-body theory does not have (small
+    while v_T is: the arm hardly stretches). dragfit's wake model is not applied (not in this
+    version).
 
 :class:`PrescribedBaseRotation` (a ``ConstraintBase``)
     The base node held at its place and the first element turned by theta(t) of a dragfit

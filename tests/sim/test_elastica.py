@@ -8,13 +8,14 @@ with law (1) on that case (its ``law1`` number, cycles 2-3 of the CFD's 1,100 sa
 and per segment the cycle-mean force of law (1) at the case's own kinematics (validate's
 functions over cycle 2), within 1 %. It tests the coupling, not the law (both evaluate
 drag_law_forces): the table's segments on the rod's nodes, the frames, the base drive on the time
-steps, PyElastica's integration of the driven rod. The tolerance: the measured gap is 0.16 % in F_x
-and F_y (the rod's residual bending, 4e-4 L at the tip, rings after every ramp, and drag is
-quadratic in the ringing velocity); validate's trapezoid over the CFD's samples differs from a
-fine grid by 0.02 %; 1 % leaves room for a busier or other CPU's round-off in an explicit run of
-35,000 steps and still fails the errors that matter: law (1) at every element instead of at the
-segment centre is 25 % off on segment 1 (``test_element_velocities_follow_the_closed_form``), and a
-force off by a half-step in angle or a lost half of a node force is further off still.
+steps, PyElastica's integration of the driven rod. The tolerance: the measured gap is 0.15 % in F_x
+and F_y, 0.01-0.21 % per segment and 0.32 % in the base power (the rod's residual bending rings
+after every ramp, and drag is quadratic in the ringing velocity; at E = 100 GPa the gap is -0.25 %
+and -0.11 %, so it is a residue within +-0.3 %, not a bias that vanishes with stiffness);
+validate's trapezoid over the CFD's samples differs from a fine grid by 0.02 %. 1 % leaves room
+for another CPU's round-off over 35,000 explicit steps and still fails the errors that matter:
+law (1) at every element instead of at the segment centre is 25 % off on segment 1
+(``test_element_velocities_follow_the_closed_form``), a lost half of every node force 50 %.
 """
 
 from __future__ import annotations
