@@ -17,14 +17,15 @@ stiffness is the bending one, 4 EI / l_e, and the shear couple alpha_c G A l_e, 
 sections' rotary inertia J = rho I l_e. Scaling the bend matrix alone does not relax the step: the
 rotation mode sqrt(4 EI / (l_e J)) = 2 c / l_e is as fast as Young's modulus makes the stretching.
 So above ``max_frequency`` omega_max the rod is made numerically soft where the arm's motion does
-not feel it: the stretch and shear moduli are capped at rho (omega_max l_e / 2)^2 (the strains
-stay below 1e-3 in the sculling stroke; each run reports its largest), and the sections' rotary
+not feel it: the stretch and shear moduli are capped at rho (omega_max l_e / 2)^2 (the stiff rod's
+strains stay below 3e-4 in the sculling stroke; each run reports its largest), and the sections' rotary
 inertia is raised to (alpha_c G A l_e + 4 EI / l_e) / omega_max^2 where J is smaller (radius of
 gyration then about r_g = sqrt(J / m); each run reports its largest r_g / L). Below the caps the
 rod is the material as it is. The step is 0.7 of position Verlet's limit 2 / omega for the
 fastest of those modes. Measured on the bundled arm (tests/sim/test_elastica.py): with
 E = 30 GPa and omega_max = 6e4 rad/s the cycle-mean force of the A = 10 deg stroke is within 0.2 %
-of the rigid law (1), the tip within 0.05 % of L of the rigid arm's.
+of the rigid law (1), the tip within 0.05 % of L of the rigid arm's, the largest radius of
+gyration 0.22 L (at the base).
 
 **What it measures** over the cycles after the first (the first starts from still water at rest):
 the cycle-mean fluid force on the arm (segments summed) and per segment, in the CFD frame; the
