@@ -10,8 +10,9 @@ from dragfit.cli._common import emit_json, progress
 
 
 def register(sub) -> None:
-    p = sub.add_parser("export", description="Write the two-arm swimmer of docs/model.md section 5 for another "
-                                             "simulator.")
+    p = sub.add_parser("export", description="Write a coefficient table for another simulator: the two-arm "
+                                             "swimmer of docs/model.md section 5 for MuJoCo, one soft arm for "
+                                             "PyElastica (docs/elsewhere.md).")
     targets = p.add_subparsers(dest="target", metavar="TARGET", parser_class=type(p))
     targets.required = True
     m = targets.add_parser("mujoco", help="MJCF model and simulate.py (MuJoCo's passive-force callback)",
