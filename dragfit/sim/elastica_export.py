@@ -87,8 +87,8 @@ pyelastica 1.0).
   `--offset` (either arm's forward thrust, -cos(ψ + A) F_x - sin(ψ + A) F_y), `base_power_W`,
   `max_tip_deflection_over_L`, `max_bend_deg`, over the cycles after the first.
 
-The force on element e of segment i is l_e / l_i times law (1) of segment i, F_T = -λ_T v_T |v_T|
-along the tangent and F_N = -λ_N |v_⊥|² along the velocity's part across the arm, at the
+The force on element e of segment i is l_e / l_i times law (1) of segment i, -λ_T v_T |v_T| along
+the tangent and -λ_N |v_⊥| v_⊥ against the velocity's part across the arm, v_⊥, at the
 segment's centre velocity (the rigid chain the coefficients were identified on; `--velocity
 element` evaluates it at every element instead). What it does not include: the coefficients come
 from CFD of a rigid arm turning about its base, so the flow around a bending arm (its own wake,

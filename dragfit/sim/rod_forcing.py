@@ -6,8 +6,8 @@ elements explicitly (position Verlet). This module gives it dragfit's fluid forc
 :class:`TableForcing` (a ``NoForces``)
     The table's segment i (length l_i, base to tip along the rod's rest arclength) owns the
     elements between its end nodes. Its force is law (1) (docs/model.md section 4) with its own
-    coefficients, F_T = -lambda_T,i sgn(v_T) v_T^2 along the tangent t and F_N = -lambda_N,i v_perp^2
-    along the velocity's part perpendicular to t, v_perp; lambda [kg/m = N/(m/s)^2] per segment.
+    coefficients, F_T = -lambda_T,i sgn(v_T) v_T^2 along the tangent t and -lambda_N,i |v_perp| v_perp
+    against v_perp, the velocity's part perpendicular to t; lambda [kg/m = N/(m/s)^2] per segment.
     In planar motion v_perp = v_N n and this is eq. (1) exactly; out of the plane it takes
     lambda_N the same in every direction perpendicular to the arm (the CFD measured it in the
     plane of rotation only). The formula is :func:`dragfit.identify.synthetic.drag_law_forces`,
