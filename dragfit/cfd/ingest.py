@@ -332,6 +332,8 @@ def ingest(paths, case: str | None = None, config: str | None = None, omega: flo
         attrs["density_kg_m3"] = float(density)
     if manifest_path is not None:
         attrs["case_manifest"] = str(manifest_path)
+        if "rig" in record:  # the two-arm rig (dragfit.cfd.tethered_rig): offset, spacing, tank
+            attrs["rig"] = json.dumps(record["rig"])
     complete = completeness(table.index.to_numpy(), record, source, warn=not interrupted)
     if complete is not None:
         attrs["complete"] = complete

@@ -347,14 +347,17 @@ def table_times(motion: Sculling | Oscillation, tolerance: float = TABLE_TOLERAN
     return spacing * np.arange(-1, n + TABLE_PAD + 1)
 
 
-def motion_table(motion: Sculling | Oscillation, tolerance: float = TABLE_TOLERANCE) -> str:
+def motion_table(motion: Sculling | Oscillation, reference_deg: float = 0.0,
+                 tolerance: float = TABLE_TOLERANCE) -> str:
     """Return the ``tabulated6DoFMotion`` table text: ``(t ((0 0 0) (0 0 theta_deg)))`` per row.
 
     Rotations in degrees about +z through CofG (0 0 0), no translation (the v1912 reader, a
-    ``List<Tuple2<scalar, Vector2D<vector>>>``).
+    ``List<Tuple2<scalar, Vector2D<vector>>>``). reference_deg [deg]: the angle theta at which
+    the mesh was generated; the table holds theta(t) - reference_deg (the two-arm rig's mesh is
+    generated at mid-stroke).
     """
     t = table_times(motion, tolerance)
-    theta_deg = np.degrees(motion.state(t)[0])
+    theta_deg = np.degrees(motion.state(t)[0]) - reference_deg
     rows = "".join(f"({ti:.15g} ((0 0 0) (0 0 {th:.15g})))\n" for ti, th in zip(t, theta_deg))
     return f"{t.size}\n(\n{rows})\n"
 

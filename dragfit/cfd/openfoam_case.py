@@ -55,6 +55,8 @@ from dragfit.cfd.foam_dict import OPENFOAM_VERSION, foam_file, vec
 from dragfit.cfd.motion import (LEGACY, Impulsive, Motion, Oscillation, Sculling, from_record, motion_table,
                                 to_record)
 from dragfit.cfd.surface_output import surface_function_objects, surface_manifest
+from dragfit.cfd.tethered_rig import (PREMOVE_STEPS, SYMMETRY, TANK, TwoArmRig, block_corners, block_counts,
+                                      check_rig, location_in_water, premove_table)
 from dragfit.errors import InputError
 from dragfit.outputs import check_case_target
 from dragfit.geometry import CONFIGURATIONS, DEFAULT_BENDS, ArmParameters, Bend, build_arm
@@ -64,10 +66,13 @@ from dragfit.geometry.export import write_stl
 
 MOTIONS = tuple(LEGACY)  # the impulsive motions by their manifest names: mesh rotation, MRF
 MOTION_TABLE = "constant/motion.dat"  # tabulated6DoFMotion's table of a prescribed motion
+PREMOVE_TABLE = "constant/premove.dat"  # the two-arm rig: the mesh from mid-stroke to theta = 2A and 0
+PREMOVE_CONTROL = "system/controlDict.premove"  # the rig's pre-move (moveDynamicMesh) in pseudo-time
 RHO = 1000.0  # [kg/m^3] water (MODEL.md section 2)
 NU = 1.0e-6  # [m^2/s] mu / rho = 1.0e-3 / 1000
 FARFIELD = "farfield"
 MAX_CO = 0.9  # [-] controlDict maxCo
+RIG_MAX_SKEWNESS = 3.0  # [-] snappyHexMesh's skewness limit on the two-arm rig's morphing mesh
 
 #: Named resolution levels -> ladder index k (background cell D * 2**(-k/3)), with the
 #: measured size and cost (suckered straight arm, omega 1 rad/s, 90 deg, 2 ranks, shared machine).
@@ -237,6 +242,28 @@ def block_mesh_dict(lo, hi, cell: float) -> dict:
     }
 
 
+def rig_block_mesh_dict(rig: TwoArmRig, amplitude: float, D: float, L: float, cell: float) -> dict:
+    """Return blockMeshDict entries of the two-arm rig: one hex block in the body's axes. [m]
+
+    Face ``(0 1 5 4)`` is the symmetry plane (patch ``symmetry``); the other five are the far
+    field (patch ``farfield``) or, in a tank, its no-slip walls (patch ``tank``, type wall).
+    """
+    corners = block_corners(rig, amplitude, D, L)
+    n = block_counts(rig, amplitude, D, L, cell)
+    outer, kind = (FARFIELD, "patch") if rig.tank_m is None else (TANK, "wall")
+    return {
+        "scale": 1,
+        "vertices": "\n(\n" + "".join(f"    {vec(c)}\n" for c in corners) + ")",
+        "blocks": f"\n(\n    hex (0 1 2 3 4 5 6 7) ({n[0]} {n[1]} {n[2]}) simpleGrading (1 1 1)\n)",
+        "edges": "()",
+        "boundary": (f"\n(\n    {outer}\n    {{\n        type {kind};\n        faces\n        (\n"
+                     "            (0 3 2 1) (4 5 6 7) (0 4 7 3) (1 2 6 5) (3 7 6 2)\n        );\n    }\n"
+                     f"    {SYMMETRY}\n    {{\n        type symmetryPlane;\n        faces\n        (\n"
+                     "            (0 1 5 4)\n        );\n    }\n)"),
+        "mergePatchPairs": "()",
+    }
+
+
 def surface_feature_dict() -> dict:
     """Return surfaceFeatureExtractDict entries (feature edges of the arm and its region edges)."""
     return {"arm.stl": {
@@ -248,8 +275,14 @@ def surface_feature_dict() -> dict:
     }}
 
 
-def snappy_dict(arm, mesh: Mesh, lo, hi, location) -> dict:
-    """Return snappyHexMeshDict entries: one wall patch per STL region, prism layers if ``mesh.layers``."""
+def snappy_dict(arm, mesh: Mesh, lo, hi, location, swept=None) -> dict:
+    """Return snappyHexMeshDict entries: one wall patch per STL region, prism layers if ``mesh.layers``.
+
+    swept : (2, 3) float or None
+        The two-arm rig: the bounds of the arm over its whole stroke [m]; the arm box is these
+        plus D/2, the wake box plus 1.5 D (the morphing mesh keeps its cells near the arm, so the
+        refinement must cover every position the arm takes). ``None``: the rotating mesh's boxes.
+    """
     D = arm.params.D
     names = arm.patch_names
     seg = arm.segments
@@ -257,11 +290,15 @@ def snappy_dict(arm, mesh: Mesh, lo, hi, location) -> dict:
     reach = np.abs(seg[["centre_x_m", "centre_y_m"]].to_numpy()).max() + D
     xy = arm.mesh.bounds
     pad = 0.5 * D
-    box_lo = np.minimum(xy[0] - pad, [-pad, -2.5 * D, -1.0 * D])
-    box_hi = np.maximum(xy[1] + pad, [pad, pad, 1.0 * D])
-    # wake of the rotating arm: the quarter disc it has left behind (clockwise, y < 0)
-    wake_lo = np.maximum(np.array([-1.5 * D, -reach - 1.5 * D, -2.0 * D]), lo + D)
-    wake_hi = np.minimum(np.array([reach + 1.5 * D, max(box_hi[1], 0) + D, 2.0 * D]), hi - D)
+    if swept is None:
+        box_lo = np.minimum(xy[0] - pad, [-pad, -2.5 * D, -1.0 * D])
+        box_hi = np.maximum(xy[1] + pad, [pad, pad, 1.0 * D])
+        # wake of the rotating arm: the quarter disc it has left behind (clockwise, y < 0)
+        wake_lo = np.maximum(np.array([-1.5 * D, -reach - 1.5 * D, -2.0 * D]), lo + D)
+        wake_hi = np.minimum(np.array([reach + 1.5 * D, max(box_hi[1], 0) + D, 2.0 * D]), hi - D)
+    else:
+        box_lo, box_hi = np.minimum(swept[0] - pad, [-pad, -pad, -D]), np.maximum(swept[1] + pad, [pad, pad, D])
+        wake_lo, wake_hi = box_lo - 1.5 * D + pad, box_hi + 1.5 * D - pad
     geometry = {
         "arm.stl": {"type": "triSurfaceMesh", "name": "arm",
                     "regions": {n: {"name": n} for n in names}},
@@ -289,12 +326,21 @@ def snappy_dict(arm, mesh: Mesh, lo, hi, location) -> dict:
             "nFeatureSnapIter": 10, "implicitFeatureSnap": "false", "explicitFeatureSnap": "true",
             "multiRegionFeatureSnap": "true"}
     layers = layer_controls(names, mesh.layers)
+    if swept is not None and mesh.layers:
+        # the rig's morphing mesh: no layers on the base cap (its force goes to no segment). Measured
+        # at psi = 30, A = 20 deg, k = -3: with them the cells at the cap's rim, thin layers on two
+        # faces of a right-angled edge, inverted 20 deg from the generated mesh (skewness 5.2)
+        layers["layers"]["base"] = {"nSurfaceLayers": 0}
     # skewness limits below checkMesh's 4 (for all faces), so a snapped mesh passes checkMesh
     quality = {"maxNonOrtho": 65, "maxBoundarySkewness": 3.8, "maxInternalSkewness": 3.8, "maxConcave": 80,
                "minVol": 1e-13, "minTetQuality": 1e-15, "minArea": -1, "minTwist": 0.02,
                "minDeterminant": 0.001, "minFaceWeight": 0.05, "minVolRatio": 0.01,
                "minTriangleTwist": -1, "nSmoothScale": 4, "errorReduction": 0.75,
                "relaxed": {"maxNonOrtho": 75}}
+    if swept is not None:
+        # the rig's mesh deforms: snap to skewness 3 so that the morphing has room below checkMesh's 4
+        # (measured, psi = 30, A = 10 deg, k = -2: a face snapped to 3.77 reached 4.09 at theta = 2A)
+        quality |= {"maxBoundarySkewness": RIG_MAX_SKEWNESS, "maxInternalSkewness": RIG_MAX_SKEWNESS}
     return {"castellatedMesh": "true", "snap": "true", "addLayers": "true" if mesh.layers else "false",
             "geometry": geometry,
             "castellatedMeshControls": castellated, "snapControls": snap, "addLayersControls": layers,
@@ -359,15 +405,22 @@ def fv_schemes() -> dict:
     }
 
 
-def fv_solution(pref_point) -> dict:
-    """Return fvSolution entries: GAMG pressure, smooth-solver velocity, PIMPLE (OPENFOAM.md)."""
+def fv_solution(pref_point, morphing: bool = False) -> dict:
+    """Return fvSolution entries: GAMG pressure, smooth-solver velocity, PIMPLE (OPENFOAM.md).
+
+    morphing : also the mesh-motion solver's ``cellDisplacement`` (the two-arm rig), to 1e-8 m:
+        a hundredth of a micrometre, far below the 0.2 mm of the thinnest prism layer.
+    """
     p = {"solver": "GAMG", "smoother": "GaussSeidel", "tolerance": 1e-6, "relTol": 0.01}
+    motion = {'"cellDisplacement.*"': {"solver": "GAMG", "smoother": "GaussSeidel", "tolerance": 1e-8,
+                                      "relTol": 0}} if morphing else {}
     return {
         "solvers": {
             "p": p, "pFinal": {**p, "relTol": 0},
             '"pcorr.*"': {**p, "tolerance": 1e-5, "relTol": 0},
             '"(U|UFinal)"': {"solver": "smoothSolver", "smoother": "symGaussSeidel",
                              "tolerance": 1e-7, "relTol": 0},
+            **motion,
         },
         "PIMPLE": {"correctPhi": "no", "nOuterCorrectors": 1, "nCorrectors": 2,
                    "nNonOrthogonalCorrectors": 1, "pRefPoint": vec(pref_point), "pRefValue": 0},
@@ -401,6 +454,43 @@ def dynamic_mesh_dict(motion: Motion) -> dict:
             "origin": "(0 0 0)", "axis": "(0 0 1)", "omega": f"{motion.omega_rad_s:.12g}"}
 
 
+def morphing_mesh_dict(names) -> dict:
+    """Return dynamicMeshDict entries of the two-arm rig: the mesh morphs around the moving arm.
+
+    ``displacementLaplacian`` with the diffusivity ``quadratic inverseDistance`` of the arm's
+    patches: a rigid rotation is a linear displacement field, which the Laplacian carries exactly,
+    and the diffusivity, falling as the inverse square of the distance to the arm, keeps the cells
+    near the arm moving almost rigidly with it and puts the deformation far from it. (v1912's
+    ``displacementSBRStress`` sheared less on the way out but did not come back: measured on the
+    rig at psi = 30, A = 20 deg, k = -3, its mesh inverted on the return to mid-stroke.)
+    """
+    return {"dynamicFvMesh": "dynamicMotionSolverFvMesh", "motionSolverLibs": '("libfvMotionSolvers.so")',
+            "motionSolver": "displacementLaplacian",
+            "displacementLaplacianCoeffs": {"diffusivity": f"quadratic inverseDistance ({' '.join(names)})"}}
+
+
+def field_point_displacement(names, outer: str) -> dict:
+    """Return the pointDisplacement field of the rig: the arm's patches move as a solid body. [m]
+
+    The arm's patches follow :data:`MOTION_TABLE` (the rotation from the generated mesh,
+    theta(t) - A) about the pivot; the far field or the tank walls stay; the symmetry plane's
+    points slide along it.
+    """
+    arm = {"type": "solidBodyMotionDisplacement", "solidBodyMotionFunction": "tabulated6DoFMotion",
+           "CofG": "(0 0 0)", "timeDataFileName": f'"$FOAM_CASE/{MOTION_TABLE}"', "value": "uniform (0 0 0)"}
+    boundary = {outer: {"type": "fixedValue", "value": "uniform (0 0 0)"}, SYMMETRY: {"type": "symmetryPlane"}}
+    boundary.update({n: dict(arm) for n in names})
+    return {"dimensions": "[0 1 0 0 0 0 0]", "internalField": "uniform (0 0 0)", "boundaryField": boundary}
+
+
+def premove_control_dict() -> dict:
+    """Return the controlDict of the rig's pre-move (``moveDynamicMesh``): pseudo-time 0..3, written at 1 and 3."""
+    return {"application": "moveDynamicMesh", "startFrom": "startTime", "startTime": 0, "stopAt": "endTime",
+            "endTime": 3, "deltaT": repr(1.0 / PREMOVE_STEPS), "writeControl": "adjustableRunTime", "writeInterval": 1,
+            "purgeWrite": 0, "writeFormat": "binary", "writePrecision": 12, "writeCompression": "off",
+            "timeFormat": "general", "timePrecision": 8, "runTimeModifiable": "false", "adjustTimeStep": "no"}
+
+
 def mrf_properties(omega: float) -> dict:
     """Return MRFProperties: all cells rotate, the far field does not. [rad/s]"""
     return {"MRF1": {"cellZone": "all", "active": "yes", "nonRotatingPatches": f"({FARFIELD})",
@@ -416,18 +506,24 @@ def topo_set_dict(lo, hi) -> dict:
     ]}
 
 
-def field_u(names, motion: str) -> dict:
-    """Return the U field: still water, walls moving with the arm (mesh rotation) or MRF-corrected. [m/s]"""
+def field_u(names, motion: str, outer: str = FARFIELD, symmetry: bool = False) -> dict:
+    """Return the U field: still water, walls moving with the arm (mesh rotation) or MRF-corrected. [m/s]
+
+    outer : the far field's patch (or the rig's tank walls): U = 0, no slip.
+    symmetry : the two-arm rig's symmetry plane (patch ``symmetry``).
+    """
     wall = ({"type": "movingWallVelocity", "value": "uniform (0 0 0)"} if motion == "mesh-rotation"
             else {"type": "fixedValue", "value": "uniform (0 0 0)"})  # MRF sets omega x r on the walls
-    boundary = {FARFIELD: {"type": "fixedValue", "value": "uniform (0 0 0)"}}
+    boundary = {outer: {"type": "fixedValue", "value": "uniform (0 0 0)"}}
+    boundary.update({SYMMETRY: {"type": "symmetryPlane"}} if symmetry else {})
     boundary.update({n: dict(wall) for n in names})
     return {"dimensions": "[0 1 -1 0 0 0 0]", "internalField": "uniform (0 0 0)", "boundaryField": boundary}
 
 
-def field_p(names) -> dict:
+def field_p(names, outer: str = FARFIELD, symmetry: bool = False) -> dict:
     """Return the kinematic pressure field p: zero gradient everywhere, reference in the far field. [m^2/s^2]"""
-    boundary = {FARFIELD: {"type": "zeroGradient"}}
+    boundary = {outer: {"type": "zeroGradient"}}
+    boundary.update({SYMMETRY: {"type": "symmetryPlane"}} if symmetry else {})
     boundary.update({n: {"type": "zeroGradient"} for n in names})
     return {"dimensions": "[0 2 -2 0 0 0 0]", "internalField": "uniform 0", "boundaryField": boundary}
 
@@ -441,13 +537,14 @@ set -e
 cd "$(dirname "$0")"
 export WM_PROJECT_DIR="${WM_PROJECT_DIR:-/usr/share/openfoam}"
 N="${1:-1}"
+rm -f constant/polyMesh/points0
 blockMesh > log.blockMesh 2>&1
 surfaceFeatureExtract > log.surfaceFeatureExtract 2>&1
 snappyHexMesh -overwrite > log.snappyHexMesh 2>&1
 %(topo)s
 checkMesh > log.checkMesh 2>&1
 rm -rf 0 && cp -r 0.orig 0
-if [ "$N" -gt 1 ]; then
+%(premove)sif [ "$N" -gt 1 ]; then
     foamDictionary -entry numberOfSubdomains -set "$N" system/decomposeParDict > /dev/null
     foamDictionary -entry hierarchicalCoeffs/n -set "($N 1 1)" system/decomposeParDict > /dev/null
     foamDictionary -entry coeffs/n -set "($N 1 1)" system/decomposeParDict > /dev/null
@@ -458,6 +555,25 @@ if [ "$N" -gt 1 ]; then
 else
     pimpleFoam > log.pimpleFoam 2>&1
 fi
+"""
+
+
+#: the two-arm rig's steps between checkMesh and the solver (docs/cfd.md, "The two-arm rig")
+PREMOVE = """# the two-arm rig: the mesh was generated at mid-stroke (theta = A); move it to theta = 2A and on
+# to theta = 0, check it at both, and start the solver at theta = 0 with the generated points as points0
+rm -rf premove && mkdir -p premove/system premove/constant premove/0
+cp system/controlDict.premove premove/system/controlDict
+cp system/fvSchemes system/fvSolution premove/system/
+cp -r constant/dynamicMeshDict constant/polyMesh premove/constant/
+cp constant/premove.dat premove/constant/motion.dat
+cp 0.orig/pointDisplacement premove/0/
+moveDynamicMesh -case premove > log.moveDynamicMesh 2>&1
+checkMesh -case premove -time 1 > log.checkMesh.theta-2A 2>&1
+checkMesh -case premove -time 3 > log.checkMesh.theta-0 2>&1
+grep -q "^Mesh OK" log.checkMesh.theta-2A && grep -q "^Mesh OK" log.checkMesh.theta-0
+cp constant/polyMesh/points constant/polyMesh/points0
+cp premove/3/polyMesh/points constant/polyMesh/points
+rm -rf premove
 """
 
 
@@ -484,6 +600,7 @@ class CaseSpec:
     arm_dir: str | None = None  # the folder of an imported arm (configuration "imported")
     surface_output: bool = False
     max_co: float = MAX_CO  # [-] controlDict maxCo
+    rig: TwoArmRig | None = None  # the two-arm rig (one arm beside a symmetry plane), sculling only
 
     @property
     def end_time(self) -> float:
@@ -505,7 +622,7 @@ def make_spec(configuration: str, omega: float, *, params: ArmParameters | None 
               bend: Bend | None = None, resolution="coarse", motion: str | Motion = "mesh-rotation",
               sweep: float = math.pi / 2, domain: Domain | None = None, n_ranks: int = 2,
               name: str = "case", layers: Layers | None = Layers(), surface_output: bool = False,
-              max_co: float = MAX_CO) -> CaseSpec:
+              max_co: float = MAX_CO, rig: TwoArmRig | None = None) -> CaseSpec:
     """Return a checked :class:`CaseSpec`; bad values raise :class:`InputError` naming the option.
 
     configuration : a configuration name, or the folder of an arm written by ``dragfit mesh import``
@@ -519,6 +636,8 @@ def make_spec(configuration: str, omega: float, *, params: ArmParameters | None 
     surface_output : sample p and the wall shear stress on the arm's faces (:mod:`dragfit.cfd.surface_output`).
     max_co : the largest Courant number of the adaptive time step, in (0, 2] [-]; the manifest
         records it as ``max_courant`` when it is not the default :data:`MAX_CO`.
+    rig : the two-arm rig (:mod:`dragfit.cfd.tethered_rig`): the arm beside the symmetry plane of
+        the pair, on a morphing mesh; the sculling motion only.
     """
     arm_dir = None
     if configuration not in CONFIGURATIONS and Path(configuration).is_dir():
@@ -556,8 +675,13 @@ def make_spec(configuration: str, omega: float, *, params: ArmParameters | None 
     if layers is not None:
         check_layers(layers)
     mesh = resolution if isinstance(resolution, Mesh) else replace(resolution_mesh(resolution), layers=layers)
+    if rig is not None:
+        if not isinstance(motion, Sculling):
+            raise InputError(f"two arms: the rig's arms scull (eq. (3)); expected the sculling motion, got {motion.kind}")
+        check_rig(rig, motion.amplitude, params.D, params.L)
     return CaseSpec(configuration, reference_rate(motion), params, bend, mesh, motion, float(sweep), domain,
-                    int(n_ranks), name, arm_dir=arm_dir, surface_output=bool(surface_output), max_co=float(max_co))
+                    int(n_ranks), name, arm_dir=arm_dir, surface_output=bool(surface_output), max_co=float(max_co),
+                    rig=rig)
 
 
 def time_steps(spec: CaseSpec, finest: float, tip_radius: float) -> tuple[float, float]:
@@ -619,6 +743,28 @@ def location_in_mesh(lo, hi, D: float) -> np.ndarray:
     return lo + np.array([0.5 * 0.2137, 0.5 * 0.1791, 0.5 * 0.6313]) * (hi - lo) + 0.01234 * D
 
 
+def mesh_arm(spec: CaseSpec, arm):
+    """Return the arm as the mesh is generated: turned to mid-stroke (theta = A) about +z for the rig."""
+    if spec.rig is None:
+        return arm
+    turned = arm.mesh.copy()
+    turned.apply_transform(rotation_z(spec.motion.amplitude))
+    return replace(arm, mesh=turned)
+
+
+def rotation_z(angle: float) -> np.ndarray:
+    """Return the 4 x 4 homogeneous rotation by ``angle`` [rad] about +z."""
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])
+
+
+def swept_bounds(arm, amplitude: float, samples: int = 9) -> np.ndarray:
+    """Return the bounds ``(2, 3)`` of the arm over theta in [0, 2A], CFD frame. [m]"""
+    points = [arm.mesh.vertices @ rotation_z(a)[:3, :3].T for a in np.linspace(0.0, 2.0 * amplitude, samples)]
+    stacked = np.concatenate(points)
+    return np.array([stacked.min(axis=0), stacked.max(axis=0)])
+
+
 def case_files(spec: CaseSpec, arm) -> dict[str, str]:
     """Return ``{relative path: text}`` of every dictionary and field of the case (no STL)."""
     D = spec.params.D
@@ -627,29 +773,47 @@ def case_files(spec: CaseSpec, arm) -> dict[str, str]:
     names = arm.patch_names
     finest = cell / 2 ** max(spec.mesh.tip_level, spec.mesh.surface_level)
     delta_t, max_delta_t = time_steps(spec, finest, float(np.linalg.norm(arm.mesh.vertices[:, :2], axis=1).max()))
-    location = location_in_mesh(lo, hi, D)
-    pref = hi - 0.37 * cell  # a far-field corner cell
+    rig = spec.rig
+    if rig is None:
+        location, swept, block = location_in_mesh(lo, hi, D), None, block_mesh_dict(lo, hi, cell)
+        pref = hi - 0.37 * cell  # a far-field corner cell
+    else:
+        A, L = spec.motion.amplitude, spec.params.L
+        location, swept = location_in_water(rig, A, D, L), swept_bounds(arm, A)
+        block = rig_block_mesh_dict(rig, A, D, L, cell)
+        far = block_corners(rig, A, D, L)[6]
+        pref = far + 0.37 * cell * (location - far) / np.linalg.norm(location - far)  # a cell near the far corner
+    outer = TANK if rig is not None and rig.tank_m is not None else FARFIELD
     files = {
         "system/controlDict": foam_file("controlDict", control_dict(names, spec.end_time, delta_t, max_delta_t,
                                                                     spec.surface_output, spec.max_co)),
         "system/fvSchemes": foam_file("fvSchemes", fv_schemes()),
-        "system/fvSolution": foam_file("fvSolution", fv_solution(pref)),
-        "system/blockMeshDict": foam_file("blockMeshDict", block_mesh_dict(lo, hi, cell)),
+        "system/fvSolution": foam_file("fvSolution", fv_solution(pref, morphing=rig is not None)),
+        "system/blockMeshDict": foam_file("blockMeshDict", block),
         "system/surfaceFeatureExtractDict": foam_file("surfaceFeatureExtractDict", surface_feature_dict()),
-        "system/snappyHexMeshDict": foam_file("snappyHexMeshDict", snappy_dict(arm, spec.mesh, lo, hi, location)),
+        "system/snappyHexMeshDict": foam_file("snappyHexMeshDict", snappy_dict(mesh_arm(spec, arm), spec.mesh, lo, hi,
+                                                                               location, swept)),
         "system/decomposeParDict": foam_file("decomposeParDict", decompose_dict(spec.n_ranks)),
-        "constant/dynamicMeshDict": foam_file("dynamicMeshDict", dynamic_mesh_dict(spec.motion),
-                                              location="constant"),
+        "constant/dynamicMeshDict": foam_file("dynamicMeshDict", dynamic_mesh_dict(spec.motion) if rig is None
+                                              else morphing_mesh_dict(names), location="constant"),
         "constant/transportProperties": foam_file("transportProperties", {
             "transportModel": "Newtonian", "nu": f"{NU:g}"}, location="constant"),
         "constant/turbulenceProperties": foam_file("turbulenceProperties", {"simulationType": "laminar"},
                                                    location="constant"),
-        "0.orig/U": foam_file("U", field_u(names, spec.mesh_motion), cls="volVectorField", location="0"),
-        "0.orig/p": foam_file("p", field_p(names), cls="volScalarField", location="0"),
-        "Allrun": ALLRUN % {"topo": "topoSet > log.topoSet 2>&1" if spec.mesh_motion == "mrf" else ""},
+        "0.orig/U": foam_file("U", field_u(names, spec.mesh_motion, outer, rig is not None), cls="volVectorField",
+                              location="0"),
+        "0.orig/p": foam_file("p", field_p(names, outer, rig is not None), cls="volScalarField", location="0"),
+        "Allrun": ALLRUN % {"topo": "topoSet > log.topoSet 2>&1" if spec.mesh_motion == "mrf" else "",
+                            "premove": PREMOVE if rig is not None else ""},
     }
     if not isinstance(spec.motion, Impulsive):
-        files[MOTION_TABLE] = motion_table(spec.motion)
+        # the rig's table turns the arm from the generated mesh, theta(t) - A
+        files[MOTION_TABLE] = motion_table(spec.motion, 0.0 if rig is None else spec.motion.amplitude_deg)
+    if rig is not None:
+        files["0.orig/pointDisplacement"] = foam_file("pointDisplacement", field_point_displacement(names, outer),
+                                                      cls="pointVectorField", location="0")
+        files[PREMOVE_TABLE] = premove_table(spec.motion.amplitude_deg)
+        files[PREMOVE_CONTROL] = foam_file("controlDict", premove_control_dict())
     if spec.mesh_motion == "mrf":
         files["constant/MRFProperties"] = foam_file("MRFProperties", mrf_properties(spec.omega), location="constant")
         files["system/topoSetDict"] = foam_file("topoSetDict", topo_set_dict(lo, hi))
@@ -677,6 +841,7 @@ def case_manifest(spec: CaseSpec, arm) -> dict:
         "dragfit_version": __version__, "openfoam": OPENFOAM_VERSION,
         **({"surface_output": surface_manifest(arm.patch_names)} if spec.surface_output else {}),
         **({"max_courant": spec.max_co} if spec.max_co != MAX_CO else {}),
+        **({"rig": spec.rig.record(spec.motion.amplitude)} if spec.rig is not None else {}),
     } | ({"layers": spec.mesh.layers.record() | {"per_segment": layer_estimates(spec, arm)}}
          if spec.mesh.layers else {})
 
@@ -702,7 +867,7 @@ def write_case(spec: CaseSpec, out, force: bool = False) -> Path:
             with atomic_write(path) as handle:
                 handle.write(text)
         (tmp / "Allrun").chmod(0o755)
-        write_stl(arm, tmp / "constant" / "triSurface" / "arm.stl")
+        write_stl(mesh_arm(spec, arm), tmp / "constant" / "triSurface" / "arm.stl")
         with atomic_write(tmp / MANIFEST) as handle:
             json.dump(case_manifest(spec, arm), handle, indent=1)
             handle.write("\n")

@@ -256,7 +256,8 @@ def fatal_message(log: Path) -> str:
 
 
 def clean_results(case: Path) -> None:
-    """Remove earlier solver output (time folders, processor folders, postProcessing, 0)."""
+    """Remove earlier solver output (time folders, processor folders, postProcessing, 0, the rig's points0)."""
+    (case / "constant" / "polyMesh" / "points0").unlink(missing_ok=True)  # a rig's reference of an earlier mesh
     for child in case.iterdir():
         if not child.is_dir():
             continue
@@ -298,6 +299,11 @@ def run_case(case, n_ranks: int = 1, report=None, mesh_only: bool = False) -> di
     say = report or (lambda message: None)
     env = openfoam_env()
     tools = list(MESH_TOOLS) + (["topoSet"] if manifest["motion"] == "mrf" else []) + ["pimpleFoam"]
+    if "rig" in manifest:
+        tools.append("moveDynamicMesh")
+        if n_ranks > 1:  # decomposePar would have to carry points0 into every processor folder: not verified
+            raise InputError(f"--np: the two-arm rig's morphing mesh runs on one rank (its points0 is not "
+                             f"decomposed); expected 1, got {n_ranks}")
     if n_ranks > 1:
         tools += ["decomposePar", "mpirun"]
     require_tools(tools, env)
@@ -336,6 +342,8 @@ def _run(case: Path, manifest: dict, n_ranks: int, say, env: dict, mesh_only: bo
             say(f"WARNING: the prism layers collapsed: {100 * layers['arm_coverage']:.0f} % of the requested "
                 f"layers over the arm (below {100 * MIN_LAYER_COVERAGE:.0f} %); the near-wall resolution is "
                 f"mostly that of the snapped cells (log.snappyHexMesh)")
+    if "rig" in manifest:
+        summary["check_mesh_extremes"] = premove(case, env, say, wall)
     if not mesh_only:
         shutil.copytree(case / "0.orig", case / "0")
         progress = SolverProgress(float(manifest["end_time_s"]), say)
@@ -361,6 +369,66 @@ def _run(case: Path, manifest: dict, n_ranks: int, say, env: dict, mesh_only: bo
         say(progress.line() + f"; done in {wall['pimpleFoam']:.0f} s")
         summary.update(_solver_fields(progress), complete=True)
     return _write_summary(case, summary, wall, started)
+
+
+#: checkMesh's verdict of every step of moveDynamicMesh (it checks the mesh after each move)
+_STEP = re.compile(r"^Time = (\S+)$(.*?)(?=^Time = |\Z)", re.M | re.S)
+
+
+def sweep_quality(text: str) -> dict:
+    """Return the worst mesh over the steps of a ``moveDynamicMesh`` log: steps, failed steps, max skewness, max non-orthogonality."""
+    steps = [(float(m.group(1)), m.group(2)) for m in _STEP.finditer(text)]
+    skew = [float(s.group(1)) for _, body in steps if (s := _SKEW.search(body))]
+    ortho = [float(s.group(1)) for _, body in steps if (s := _NON_ORTHO.search(body))]
+    failed = [time for time, body in steps if "Mesh OK." not in body]
+    return {"steps": len(steps), "failed_steps": len(failed), "max_skewness": max(skew, default=None),
+            "max_non_orthogonality": max(ortho, default=None)}
+
+
+def premove(case: Path, env: dict, say, wall: dict) -> dict:
+    """Move the rig's mesh from mid-stroke to theta = 2A and 0, check it at both; start it at theta = 0.
+
+    The steps of ``Allrun`` (dragfit.cfd.openfoam_case.PREMOVE) in a sub-case ``premove/``:
+    ``moveDynamicMesh`` through the pre-move table, checkMesh at pseudo-times 1 (theta = 2A) and
+    3 (theta = 0); the generated points become ``constant/polyMesh/points0`` (the motion solver's
+    reference) and the points at theta = 0 the mesh the solver starts from. Raises
+    :class:`SolverRunError` naming the log if either extreme fails checkMesh.
+
+    Returns ``{"theta_2A": verdict, "theta_0": verdict, "sweep": worst over every step}``.
+    """
+    sub = case / "premove"
+    shutil.rmtree(sub, ignore_errors=True)
+    for folder in ("system", "constant", "0"):
+        (sub / folder).mkdir(parents=True)
+    shutil.copy2(case / "system" / "controlDict.premove", sub / "system" / "controlDict")
+    for name in ("fvSchemes", "fvSolution"):
+        shutil.copy2(case / "system" / name, sub / "system" / name)
+    shutil.copy2(case / "constant" / "dynamicMeshDict", sub / "constant" / "dynamicMeshDict")
+    shutil.copytree(case / "constant" / "polyMesh", sub / "constant" / "polyMesh")
+    shutil.copy2(case / "constant" / "premove.dat", sub / "constant" / "motion.dat")
+    shutil.copy2(case / "0.orig" / "pointDisplacement", sub / "0" / "pointDisplacement")
+    say("moveDynamicMesh: the mesh from mid-stroke to theta = 2A and 0 (log.moveDynamicMesh)")
+    wall["moveDynamicMesh"] = run_tool(case, ["moveDynamicMesh", "-case", str(sub)], "log.moveDynamicMesh", env)
+    verdicts = {}
+    for key, pseudo in (("theta_2A", "1"), ("theta_0", "3")):
+        log = f"log.checkMesh.{key.replace('_', '-')}"
+        wall[f"checkMesh {key}"] = run_tool(case, ["checkMesh", "-case", str(sub), "-time", pseudo], log, env)
+        verdicts[key] = parse_check_mesh((case / log).read_text(encoding="utf-8", errors="replace"))
+    verdicts["sweep"] = sweep_quality((case / "log.moveDynamicMesh").read_text(encoding="utf-8", errors="replace"))
+    for key in ("theta_2A", "theta_0"):
+        v = verdicts[key]
+        if not v["ok"]:
+            raise SolverRunError(f"checkMesh: the rig's mesh at {key.replace('_', ' = ')} failed {v['failed_checks'] or 'some'} "
+                                 f"mesh checks (skewness {v['max_skewness']}, non-orthogonality "
+                                 f"{v['max_non_orthogonality']}); see {case / ('log.checkMesh.' + key.replace('_', '-'))}")
+    polymesh = case / "constant" / "polyMesh"
+    shutil.copy2(polymesh / "points", polymesh / "points0")
+    shutil.copy2(sub / "3" / "polyMesh" / "points", polymesh / "points")
+    shutil.rmtree(sub)
+    say(f"checkMesh: mesh OK at theta = 2A (skewness {verdicts['theta_2A']['max_skewness']:.3g}) and theta = 0 "
+        f"(skewness {verdicts['theta_0']['max_skewness']:.3g}); worst over {verdicts['sweep']['steps']} moves "
+        f"{verdicts['sweep']['max_skewness']:.3g}")
+    return verdicts
 
 
 def _solver_fields(progress: SolverProgress) -> dict:

@@ -72,6 +72,16 @@ def register(sub) -> None:
     s.add_argument("--surface-output", action="store_true",
                    help="also write p and the wall shear stress on every wall face at every step "
                         "(postProcessing/armSurfaces, legacy VTK), for 'dragfit ingest CASE --surfaces'")
+    s.add_argument("--arms", default="1", metavar="N",
+                   help="1 (the isolated arm, default) or 2: the paper's two-arm rig (Section VI), mirror images "
+                        "counter-rotating about parallel axes --spacing apart, computed as one arm beside a "
+                        "symmetry plane on a morphing mesh; sculling only (docs/cfd.md)")
+    s.add_argument("--spacing", metavar="M", help="--arms 2: distance between the pivots [m]; default 0.025")
+    s.add_argument("--offset", metavar="DEG", help="--arms 2: the sculling offset psi from the body's axis [deg], "
+                                                   "psi >= A, psi + A <= 90")
+    s.add_argument("--tank", metavar="LxWxH", help="--arms 2: no-slip tank walls of interior length (along the "
+                                                   "body's axis) x width x height [m], e.g. 0.4x0.5x0.5 (the "
+                                                   "paper's); default: open water")
     s.add_argument("--json", action="store_true", help="print one JSON object: the case and its manifest")
     s.set_defaults(func=run_setup)
 
@@ -115,6 +125,28 @@ def register(sub) -> None:
     c.add_argument("--json", action="store_true", help="print the run summary as one JSON object")
     c.set_defaults(func=run_collect)
 
+    m = actions.add_parser("campaign", help="set up and run many cases on a Dask cluster, resumably",
+                           description="Set up and run every case of a campaign file (TOML: [[case]] name, setup = "
+                                       "the 'dragfit cfd setup' arguments, np) into OUT/<name>, one case per Dask "
+                                       "worker; cases already finished are skipped, so a stopped campaign started "
+                                       "again runs the rest. Progress on stderr (docs/cfd.md, 'Campaigns').")
+    m.add_argument("campaign", metavar="FILE.toml", help="the campaign file")
+    m.add_argument("--out", required=True, metavar="DIR", help="folder of the case folders")
+    m.add_argument("--workers", default="1", metavar="N",
+                   help="workers, i.e. cases at a time [-]; default 1 (each holds its case's --np ranks)")
+    m.add_argument("--cluster", default="local", choices=("local", "slurm", "pbs"),
+                   help="local: a LocalCluster on this machine (default); slurm, pbs: one batch job per worker "
+                        "through dask-jobqueue (pip install 'dragfit[cluster]')")
+    m.add_argument("--queue", metavar="NAME", help="slurm, pbs: the partition or queue")
+    m.add_argument("--account", metavar="NAME", help="slurm, pbs: the account to charge")
+    m.add_argument("--walltime", metavar="HH:MM:SS", help="slurm, pbs: each job's wall-time limit")
+    m.add_argument("--memory", metavar="SIZE", help="slurm, pbs: each job's memory, e.g. 8GB; default 2GB a rank")
+    m.add_argument("--collect", metavar="DIR", help="also 'dragfit cfd collect' each finished case into DIR/<name>")
+    m.add_argument("--poll", default="30", metavar="S", help="seconds between progress reports [s]; default 30")
+    m.add_argument("--job-script", action="store_true",
+                   help="slurm, pbs: print the batch job script a worker would be submitted with, and stop")
+    m.set_defaults(func=run_campaign)
+
 
 #: the motion options, and the motions they apply to
 _MOTION_OPTIONS = {"omega": ("impulsive", "sculling"), "amplitude": ("sculling", "oscillation"),
@@ -150,10 +182,37 @@ def _describe(motion) -> str:
                                              for k, v in record.items()])
 
 
+def _rig(args):
+    """Return the two-arm rig of ``--arms 2`` (or None), its options checked."""
+    from dragfit.cfd.tethered_rig import PAPER_SPACING, TwoArmRig
+
+    arms = parse_count(args.arms, "--arms")
+    if arms not in (1, 2):
+        raise InputError(f"--arms: expected 1 or 2, got {args.arms!r}")
+    if arms == 1:
+        for option in ("spacing", "offset", "tank"):
+            if getattr(args, option) is not None:
+                raise InputError(f"--{option}: applies to --arms 2")
+        return None
+    if args.motion != "sculling":
+        raise InputError(f"--arms 2: the rig's arms scull; expected --motion sculling, got {args.motion}")
+    if args.offset is None:
+        raise InputError("--offset: missing; --arms 2 needs the sculling offset psi [deg]")
+    tank = None
+    if args.tank is not None:
+        parts = args.tank.lower().split("x")
+        if len(parts) != 3:
+            raise InputError(f"--tank: expected LxWxH in m, e.g. 0.4x0.5x0.5, got {args.tank!r}")
+        tank = tuple(parse_float(v, "--tank") for v in parts)
+    spacing = PAPER_SPACING if args.spacing is None else parse_float(args.spacing, "--spacing")
+    return TwoArmRig(parse_float(args.offset, "--offset"), spacing, tank)
+
+
 def run_setup(args) -> int:
     from dragfit.cfd.openfoam_case import MAX_CO, Layers, make_spec, read_manifest, write_case
 
     omega, motion = _motion(args)
+    rig = _rig(args)
     sweep = quantity("90" if args.sweep is None else args.sweep, "--sweep", ANGLE, "deg")
     if args.configuration in CONFIGURATIONS:
         params, bend = parse_overrides(args.set, bend=DEFAULT_BENDS[args.configuration])
@@ -171,7 +230,7 @@ def run_setup(args) -> int:
     spec = make_spec(args.configuration, omega, params=params, bend=bend, resolution=args.resolution,
                      motion=motion, sweep=sweep, n_ranks=parse_count(args.np, "--np"), name=out.resolve().name, layers=layers,
                      surface_output=args.surface_output,
-                     max_co=MAX_CO if args.max_co is None else parse_float(args.max_co, "--max-co"))
+                     max_co=MAX_CO if args.max_co is None else parse_float(args.max_co, "--max-co"), rig=rig)
     write_case(spec, out, force=args.force)
     progress(f"dragfit cfd setup: {spec.configuration}, {_describe(spec.motion)}, resolution "
              f"{args.resolution} (background {spec.mesh.background_D:.4g} D), end time {spec.end_time:.6g} s "
@@ -253,4 +312,53 @@ def run_collect(args) -> int:
     if args.json:
         emit_json({"case": str(args.case), "out": str(dest), "files": kept,
                    "summary": json.loads((dest / "run-summary.json").read_text())})
+    return 0
+
+
+def _setup_args(case, folder):
+    """Return the parsed ``dragfit cfd setup`` arguments of a campaign case (InputError naming it if bad)."""
+    from dragfit.cli import build_parser, negative_values
+
+    argv = negative_values(["cfd", "setup", *case.setup, "--out", str(folder), "--np", str(case.n_ranks)])
+    try:
+        return build_parser(("cfd",)).parse_args(argv)
+    except InputError as exc:
+        raise InputError(f"campaign case {case.name}: setup: {exc}") from None
+
+
+def campaign_setup(case, folder) -> None:
+    """Write one campaign case with ``dragfit cfd setup`` (a module-level function: Dask pickles it)."""
+    run_setup(_setup_args(case, folder))
+
+
+def run_campaign(args) -> int:
+    from dragfit.cfd import campaign
+
+    cases = campaign.read_campaign(args.campaign)
+    workers = parse_count(args.workers, "--workers")
+    poll = parse_float(args.poll, "--poll")
+    options = {key: value for key in ("queue", "account", "walltime", "memory")
+               if (value := getattr(args, key)) is not None}
+    if options and args.cluster == "local":
+        raise InputError(f"--{next(iter(options))}: applies to --cluster slurm or pbs")
+    if args.job_script and args.cluster == "local":
+        raise InputError("--job-script: applies to --cluster slurm or pbs")
+    for case in cases:  # a typo fails here, before any case runs
+        _setup_args(case, Path(args.out) / case.name)
+    cores = max(case.n_ranks for case in cases)
+    try:
+        from dask.distributed import Client
+    except ImportError:
+        raise InputError("dragfit cfd campaign: needs dask[distributed] (pip install 'dragfit[dask]')") from None
+    cluster = campaign.make_cluster(args.cluster, workers, cores, **options)
+    with cluster, Client(cluster) as client:
+        if args.job_script:
+            print(cluster.job_script(), end="")
+            return 0
+        if args.cluster != "local":
+            cluster.scale(jobs=workers)
+        results = campaign.run_campaign(cases, args.out, client, campaign_setup, report=progress,
+                                        collect_to=args.collect, poll=poll)
+    done = sum(1 for v in results.values() if v == "done" or isinstance(v, dict))
+    progress(f"dragfit cfd campaign: {done} of {len(cases)} cases done in {args.out}")
     return 0

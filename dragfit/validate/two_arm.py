@@ -1,0 +1,115 @@
+"""The two-arm rig's thrust over the offset psi (Fig. 14) from the CFD of the pair (issue 21).
+
+A two-arm case (``dragfit cfd setup --arms 2``, :mod:`dragfit.cfd.tethered_rig`) computes one arm
+beside the symmetry plane of the pair; its mirror image carries the mirrored force, so the pair's
+axial (forward) force is twice the arm's and the lateral forces cancel:
+
+    F_pair(psi) = 2 (-cos(psi + A) F_x - sin(psi + A) F_y)
+
+of the arm's cycle-mean CFD-frame force over the cycles after the first
+(:func:`~dragfit.validate.sculling.validate_sculling`). Beside it, for the same motion: twice the
+isolated arm's (an isolated sculling case of the same A, omega and stroke ratio, whose thrust at
+any psi is one case's force turned, docs/prescribed-motions.md section 5) and twice law (1)'s
+(which cannot see the second arm). Where they differ, the stroke impulses along the body's axis
+and the per-segment cycle-mean axial force say which stroke and which part of the arm changed.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+
+from dragfit.identify import case_kinematics, rotation_about_z
+from dragfit.validate.sculling import axial_thrust, window_integral
+
+
+def rig_of(ds) -> dict | None:
+    """Return a dataset's rig record (the manifest's ``rig``), or None for an isolated arm."""
+    text = ds.attrs.get("rig")
+    return None if text is None else json.loads(text)
+
+
+def motion_key(result: dict) -> tuple:
+    """Return what makes two sculling cases the same motion: (A [deg], omega [rad/s], ramp [s])."""
+    m = result["motion"]
+    return (m["amplitude_deg"], m["omega_rad_s"], round(m["ramp_s"], 12))
+
+
+def segment_axial_means(ds, offset: float, amplitude: float, period: float, end: float) -> np.ndarray:
+    """Return each segment's cycle-mean axial force over [period, end] : (segment,) float, one arm. [N]
+
+    The segment's F_N n + F_T t turned into the CFD frame and projected on the body's forward
+    axis at offset psi, amplitude A [rad]; time-weighted (trapezoid rule) over the cycles after
+    the first.
+    """
+    kin = case_kinematics(ds)
+    t = kin["time"].values
+    n = np.stack([kin["normal_x"].values, kin["normal_y"].values, np.zeros(kin.sizes["segment"])], axis=-1)
+    tg = np.stack([kin["tangent_x"].values, kin["tangent_y"].values, np.zeros(kin.sizes["segment"])], axis=-1)
+    local = kin["F_N"].values[..., None] * n[None] + kin["F_T"].values[..., None] * tg[None]
+    cfd = np.einsum("kab,ksb->ksa", rotation_about_z(kin["theta"].values), local)
+    beta = offset + amplitude
+    axial = -math.cos(beta) * cfd[..., 0] - math.sin(beta) * cfd[..., 1]
+    return window_integral(t, axial, period, end) / (end - period)
+
+
+def pair_result(ds, result: dict, isolated: dict | None, isolated_ds=None) -> dict:
+    """Return the pair's thrust of one rig case beside twice the isolated arm's and law (1)'s.
+
+    ds, result : the rig case's dataset and its :func:`validate_sculling` result.
+    isolated, isolated_ds : an isolated sculling case of the same motion (its result and dataset),
+        or None: then the isolated columns are None.
+    """
+    rig = rig_of(ds)
+    psi, A = math.radians(rig["offset_deg"]), math.radians(result["motion"]["amplitude_deg"])
+    T, end = result["period_s"], result["period_s"] * result["motion"]["cycles"]
+
+    def pair(mean):
+        return 2.0 * float(axial_thrust(np.asarray(mean), A, [psi])[0])
+
+    def strokes(res):
+        return {stroke: pair(value["cfd"]) for stroke, value in res["impulse_per_stroke_N_s"].items()}
+
+    out = {"case": result["case"], "offset_deg": rig["offset_deg"], "amplitude_deg": result["motion"]["amplitude_deg"],
+           "spacing_m": rig["spacing_m"], "tank_m": rig["tank_m"],
+           "pair_axial_force_cfd_N": pair(result["cycle_mean_force_cfd_N"]),
+           "pair_axial_force_law1_N": pair(result["cycle_mean_force_model_N"]["law1"]),
+           "pair_stroke_axial_impulse_cfd_N_s": strokes(result),
+           "pair_segment_axial_force_cfd_N": (2.0 * segment_axial_means(ds, psi, A, T, end)).tolist(),
+           "isolated_case": None, "twice_isolated_axial_force_cfd_N": None,
+           "twice_isolated_stroke_axial_impulse_cfd_N_s": None, "twice_isolated_segment_axial_force_cfd_N": None}
+    if isolated is not None:
+        out.update({"isolated_case": isolated["case"],
+                    "twice_isolated_axial_force_cfd_N": pair(isolated["cycle_mean_force_cfd_N"]),
+                    "twice_isolated_stroke_axial_impulse_cfd_N_s": strokes(isolated)})
+        if isolated_ds is not None:
+            iT, iend = isolated["period_s"], isolated["period_s"] * isolated["motion"]["cycles"]
+            out["twice_isolated_segment_axial_force_cfd_N"] = (
+                2.0 * segment_axial_means(isolated_ds, psi, A, iT, iend)).tolist()
+        out["pair_over_twice_isolated"] = out["pair_axial_force_cfd_N"] / out["twice_isolated_axial_force_cfd_N"]
+    return out
+
+
+def pair_series(pairs: list[dict]) -> list[dict]:
+    """Return the pair's thrust over psi per amplitude (open water only): the curve and where it peaks.
+
+    Each entry: ``amplitude_deg``, ``offsets_deg`` (sorted), the pair's CFD force, twice the
+    isolated arm's and law (1)'s at those offsets, ``peak_offset_deg`` (the CFD's largest) and
+    ``peak_at_edge`` (the largest at the smallest or largest offset computed: a maximum of the
+    grid, not a located peak).
+    """
+    out = []
+    for A in sorted({p["amplitude_deg"] for p in pairs if p["tank_m"] is None}):
+        rows = sorted((p for p in pairs if p["amplitude_deg"] == A and p["tank_m"] is None),
+                      key=lambda p: p["offset_deg"])
+        offsets = [p["offset_deg"] for p in rows]
+        cfd = [p["pair_axial_force_cfd_N"] for p in rows]
+        best = int(np.argmax(cfd))
+        out.append({"amplitude_deg": A, "offsets_deg": offsets, "pair_cfd_N": cfd,
+                    "twice_isolated_cfd_N": [p["twice_isolated_axial_force_cfd_N"] for p in rows],
+                    "twice_law1_N": [p["pair_axial_force_law1_N"] for p in rows],
+                    "cases": [p["case"] for p in rows], "peak_offset_deg": offsets[best],
+                    "peak_at_edge": len(rows) < 3 or best in (0, len(rows) - 1)})
+    return out
