@@ -30,11 +30,14 @@ import re
 import shlex
 import time
 import tomllib
+import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
 from dragfit.atomic import atomic_write
+from dragfit.cfd import openfoam_run
 from dragfit.cfd.case_manifest import RUN_SUMMARY
+from dragfit.cfd.collect import collect
 from dragfit.errors import InputError
 
 CASE_RECORD = "campaign-case.json"
@@ -124,16 +127,16 @@ def case_state(folder: Path, case: CampaignCase) -> str:
     return "set-up"
 
 
-def execute(case: CampaignCase, folder: str, setup, collect_to: str | None = None) -> dict:
+def execute(case: CampaignCase, folder: str, setup, collect_to: str | None = None, runner=None) -> dict:
     """Set up (if needed) and run one case in ``folder``; return its run summary (runs in a worker).
 
     setup : callable(case, folder) that writes the case (the CLI's ``dragfit cfd setup``).
     collect_to : a folder to :func:`dragfit.cfd.collect.collect` the finished run into, or None.
+    runner : callable(folder, n_ranks=...) -> run summary; default
+        :func:`dragfit.cfd.openfoam_run.run_case` (OpenFOAM).
     """
-    from dragfit.cfd.collect import collect  # noqa: PLC0415 - kept off the client's import path
-    from dragfit.cfd.openfoam_run import run_case  # noqa: PLC0415
-
     folder = Path(folder)
+    run_case = runner or openfoam_run.run_case
     if case_state(folder, case) == "new":
         setup(case, folder)
         with atomic_write(folder / CASE_RECORD) as handle:
@@ -157,7 +160,8 @@ def simulated_time(folder: Path) -> float | None:
     return float(times[-1]) if times else None
 
 
-def run_campaign(cases, out, client, setup, report=None, collect_to=None, poll: float = 30.0) -> dict:
+def run_campaign(cases, out, client, setup, report=None, collect_to=None, poll: float = 30.0,
+                 runner=None) -> dict:
     """Run every case of a campaign not yet done on ``client``; return ``{name: state or summary}``.
 
     cases : list of :class:`CampaignCase`;  out : the folder of the case folders.
@@ -165,6 +169,7 @@ def run_campaign(cases, out, client, setup, report=None, collect_to=None, poll: 
     setup : callable(case, folder), picklable (a module-level function), that writes a case.
     report : callable(str) for progress lines (the CLI prints them on stderr).
     poll : seconds between progress reports of the running cases. [s]
+    runner : the solver run of :func:`execute` (default OpenFOAM's).
     Raises the first case's error after the others have finished (a failed case stops only itself).
     """
     from dask.distributed import as_completed  # noqa: PLC0415 - dask is an optional dependency
@@ -175,8 +180,9 @@ def run_campaign(cases, out, client, setup, report=None, collect_to=None, poll: 
     states = {case.name: case_state(out / case.name, case) for case in cases}
     todo = [case for case in cases if states[case.name] != "done"]
     say(f"campaign: {len(cases)} cases, {len(cases) - len(todo)} done already, {len(todo)} to run")
-    futures = {client.submit(execute, case, str(out / case.name), setup, collect_to, key=f"case-{case.name}",
-                             pure=False): case for case in todo}
+    # a fresh key per submission: the scheduler would hand back an earlier, failed run of the same key
+    futures = {client.submit(execute, case, str(out / case.name), setup, collect_to, runner,
+                             key=f"case-{case.name}-{uuid.uuid4().hex[:8]}"): case for case in todo}
     started, results, failures = time.monotonic(), dict(states), []
     pending = as_completed(futures)
     while not pending.is_empty():

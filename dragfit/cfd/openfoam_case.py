@@ -484,9 +484,9 @@ def field_point_displacement(names, outer: str) -> dict:
 
 
 def premove_control_dict() -> dict:
-    """Return the controlDict of the rig's pre-move (``moveDynamicMesh``): pseudo-time 0..3, written at 1 and 3."""
+    """Return the controlDict of the rig's pre-move (``moveDynamicMesh``): pseudo-time 0..4, written at 1..4."""
     return {"application": "moveDynamicMesh", "startFrom": "startTime", "startTime": 0, "stopAt": "endTime",
-            "endTime": 3, "deltaT": repr(1.0 / PREMOVE_STEPS), "writeControl": "adjustableRunTime", "writeInterval": 1,
+            "endTime": 4, "deltaT": repr(1.0 / PREMOVE_STEPS), "writeControl": "adjustableRunTime", "writeInterval": 1,
             "purgeWrite": 0, "writeFormat": "binary", "writePrecision": 12, "writeCompression": "off",
             "timeFormat": "general", "timePrecision": 8, "runTimeModifiable": "false", "adjustTimeStep": "no"}
 
@@ -569,10 +569,10 @@ cp constant/premove.dat premove/constant/motion.dat
 cp 0.orig/pointDisplacement premove/0/
 moveDynamicMesh -case premove > log.moveDynamicMesh 2>&1
 checkMesh -case premove -time 1 > log.checkMesh.theta-2A 2>&1
-checkMesh -case premove -time 3 > log.checkMesh.theta-0 2>&1
+checkMesh -case premove -time 4 > log.checkMesh.theta-0 2>&1
 grep -q "^Mesh OK" log.checkMesh.theta-2A && grep -q "^Mesh OK" log.checkMesh.theta-0
 cp constant/polyMesh/points constant/polyMesh/points0
-cp premove/3/polyMesh/points constant/polyMesh/points
+cp premove/4/polyMesh/points constant/polyMesh/points
 rm -rf premove
 """
 

@@ -390,7 +390,7 @@ def premove(case: Path, env: dict, say, wall: dict) -> dict:
 
     The steps of ``Allrun`` (dragfit.cfd.openfoam_case.PREMOVE) in a sub-case ``premove/``:
     ``moveDynamicMesh`` through the pre-move table, checkMesh at pseudo-times 1 (theta = 2A) and
-    3 (theta = 0); the generated points become ``constant/polyMesh/points0`` (the motion solver's
+    4 (theta = 0, held from 3 on: a fixed point of the motion solver); the generated points become ``constant/polyMesh/points0`` (the motion solver's
     reference) and the points at theta = 0 the mesh the solver starts from. Raises
     :class:`SolverRunError` naming the log if either extreme fails checkMesh.
 
@@ -410,7 +410,7 @@ def premove(case: Path, env: dict, say, wall: dict) -> dict:
     say("moveDynamicMesh: the mesh from mid-stroke to theta = 2A and 0 (log.moveDynamicMesh)")
     wall["moveDynamicMesh"] = run_tool(case, ["moveDynamicMesh", "-case", str(sub)], "log.moveDynamicMesh", env)
     verdicts = {}
-    for key, pseudo in (("theta_2A", "1"), ("theta_0", "3")):
+    for key, pseudo in (("theta_2A", "1"), ("theta_0", "4")):
         log = f"log.checkMesh.{key.replace('_', '-')}"
         wall[f"checkMesh {key}"] = run_tool(case, ["checkMesh", "-case", str(sub), "-time", pseudo], log, env)
         verdicts[key] = parse_check_mesh((case / log).read_text(encoding="utf-8", errors="replace"))
@@ -423,7 +423,7 @@ def premove(case: Path, env: dict, say, wall: dict) -> dict:
                                  f"{v['max_non_orthogonality']}); see {case / ('log.checkMesh.' + key.replace('_', '-'))}")
     polymesh = case / "constant" / "polyMesh"
     shutil.copy2(polymesh / "points", polymesh / "points0")
-    shutil.copy2(sub / "3" / "polyMesh" / "points", polymesh / "points")
+    shutil.copy2(sub / "4" / "polyMesh" / "points", polymesh / "points")
     shutil.rmtree(sub)
     say(f"checkMesh: mesh OK at theta = 2A (skewness {verdicts['theta_2A']['max_skewness']:.3g}) and theta = 0 "
         f"(skewness {verdicts['theta_0']['max_skewness']:.3g}); worst over {verdicts['sweep']['steps']} moves "

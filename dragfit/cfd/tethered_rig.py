@@ -28,7 +28,8 @@ The mesh moves by morphing (:func:`dynamic_mesh_dict`): the arm's patches move a
 plane lets points slide along it, and ``displacementLaplacian`` with a diffusivity falling as the
 inverse square of the distance to the arm carries the motion into the volume. The mesh is generated at mid-stroke (theta = A), so it
 deforms by at most A either way, and moved to theta = 0 before the solver starts
-(:func:`premove_table`; the runner checks the mesh at both extremes, theta = 2A and 0).
+(:func:`premove_table`; the runner checks the mesh at both extremes, theta = 2A and 0, and
+keeps the worst of checkMesh's verdicts over every step of the way).
 """
 
 from __future__ import annotations
@@ -174,9 +175,16 @@ def premove_table(amplitude_deg: float, steps: int = PREMOVE_STEPS) -> str:
 
     Pseudo-time s [-] in steps of 1/steps: the rotation from the generated mesh (theta = A) goes
     0 -> +A (theta = 2A, the end of the power stroke) at s = 1, then -> -A (theta = 0, where the
-    solver starts) at s = 3. Rows ``(s ((0 0 0) (0 0 deg)))``, one before 0 and two after 3.
+    solver starts) at s = 3, and holds there to s = 4. Rows ``(s ((0 0 0) (0 0 deg)))``, one
+    before 0 and two after 4.
+
+    The hold makes the mesh the solver starts from a fixed point of the motion solver: its
+    diffusivity is computed on the current mesh, so the mesh reached step by step differs from
+    what one solve from the generated mesh gives (by up to 6 mm at psi = 30, A = 10 deg, k = -2,
+    a Courant number of 34 in the solver's first step); each held step solves again from the
+    generated mesh, and the change fell to 0.3 um in 6 steps (measured, same case).
     """
-    s = np.arange(-1, 3 * steps + 3) / steps
+    s = np.arange(-1, 4 * steps + 3) / steps
     angle = amplitude_deg * np.where(s < 0, 0.0, np.where(s <= 1, s, np.maximum(2.0 - s, -1.0)))
     rows = "".join(f"({si:.15g} ((0 0 0) (0 0 {ai:.15g})))\n" for si, ai in zip(s, angle))
     return f"{s.size}\n(\n{rows})\n"

@@ -144,7 +144,8 @@ def register(sub) -> None:
     m.add_argument("--collect", metavar="DIR", help="also 'dragfit cfd collect' each finished case into DIR/<name>")
     m.add_argument("--poll", default="30", metavar="S", help="seconds between progress reports [s]; default 30")
     m.add_argument("--job-script", action="store_true",
-                   help="slurm, pbs: print the batch job script a worker would be submitted with, and stop")
+                   help="slurm, pbs: print the batch job script a worker would be submitted with (its scheduler "
+                        "address a loopback placeholder), and stop")
     m.set_defaults(func=run_campaign)
 
 
@@ -350,6 +351,8 @@ def run_campaign(args) -> int:
         from dask.distributed import Client
     except ImportError:
         raise InputError("dragfit cfd campaign: needs dask[distributed] (pip install 'dragfit[dask]')") from None
+    if args.job_script:  # nothing connects to a printed script's scheduler: keep it on the loopback
+        options["scheduler_options"] = {"host": "127.0.0.1"}
     cluster = campaign.make_cluster(args.cluster, workers, cores, **options)
     with cluster, Client(cluster) as client:
         if args.job_script:
