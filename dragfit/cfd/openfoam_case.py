@@ -56,7 +56,7 @@ from dragfit.cfd.motion import (LEGACY, Impulsive, Motion, Oscillation, Sculling
                                 to_record)
 from dragfit.cfd.surface_output import surface_function_objects, surface_manifest
 from dragfit.cfd.tethered_rig import (PREMOVE_STEPS, SYMMETRY, TANK, TwoArmRig, block_corners, block_counts,
-                                      check_rig, location_in_water, premove_table)
+                                      check_rig, location_in_water, premove_table, settle_times)
 from dragfit.errors import InputError
 from dragfit.outputs import check_case_target
 from dragfit.geometry import CONFIGURATIONS, DEFAULT_BENDS, ArmParameters, Bend, build_arm
@@ -484,10 +484,13 @@ def field_point_displacement(names, outer: str) -> dict:
 
 
 def premove_control_dict() -> dict:
-    """Return the controlDict of the rig's pre-move (``moveDynamicMesh``): pseudo-time 0..4, written at 1..4."""
+    """Return the controlDict of the rig's pre-move (``moveDynamicMesh``): pseudo-time 0..3, written at 1, 2, 3.
+
+    ASCII points (12 digits, 1e-13 m here), so the runner can read how far the settling runs moved them.
+    """
     return {"application": "moveDynamicMesh", "startFrom": "startTime", "startTime": 0, "stopAt": "endTime",
-            "endTime": 4, "deltaT": repr(1.0 / PREMOVE_STEPS), "writeControl": "adjustableRunTime", "writeInterval": 1,
-            "purgeWrite": 0, "writeFormat": "binary", "writePrecision": 12, "writeCompression": "off",
+            "endTime": 3, "deltaT": repr(1.0 / PREMOVE_STEPS), "writeControl": "adjustableRunTime", "writeInterval": 1,
+            "purgeWrite": 0, "writeFormat": "ascii", "writePrecision": 12, "writeCompression": "off",
             "timeFormat": "general", "timePrecision": 8, "runTimeModifiable": "false", "adjustTimeStep": "no"}
 
 
@@ -560,7 +563,9 @@ fi
 
 #: the two-arm rig's steps between checkMesh and the solver (docs/cfd.md, "The two-arm rig")
 PREMOVE = """# the two-arm rig: the mesh was generated at mid-stroke (theta = A); move it to theta = 2A and on
-# to theta = 0, check it at both, and start the solver at theta = 0 with the generated points as points0
+# to theta = 0 (moveDynamicMesh checks it at every step), settle it at theta = 0 with fresh one-step
+# runs (the motion solver's diffusivity is computed on the mesh it starts from), check it at both
+# extremes, and start the solver at theta = 0 with the generated points as points0
 rm -rf premove && mkdir -p premove/system premove/constant premove/0
 cp system/controlDict.premove premove/system/controlDict
 cp system/fvSchemes system/fvSolution premove/system/
@@ -568,11 +573,17 @@ cp -r constant/dynamicMeshDict constant/polyMesh premove/constant/
 cp constant/premove.dat premove/constant/motion.dat
 cp 0.orig/pointDisplacement premove/0/
 moveDynamicMesh -case premove > log.moveDynamicMesh 2>&1
+foamDictionary -entry startFrom -set latestTime premove/system/controlDict > /dev/null
+foamDictionary -entry writeControl -set timeStep premove/system/controlDict > /dev/null
+for T in %(settle)s; do
+    foamDictionary -entry endTime -set "$T" premove/system/controlDict > /dev/null
+    moveDynamicMesh -case premove > "log.moveDynamicMesh.settle-$T" 2>&1
+done
 checkMesh -case premove -time 1 > log.checkMesh.theta-2A 2>&1
-checkMesh -case premove -time 4 > log.checkMesh.theta-0 2>&1
+checkMesh -case premove -time "$T" > log.checkMesh.theta-0 2>&1
 grep -q "^Mesh OK" log.checkMesh.theta-2A && grep -q "^Mesh OK" log.checkMesh.theta-0
 cp constant/polyMesh/points constant/polyMesh/points0
-cp premove/4/polyMesh/points constant/polyMesh/points
+cp "premove/$T/polyMesh/points" constant/polyMesh/points
 rm -rf premove
 """
 
@@ -804,7 +815,7 @@ def case_files(spec: CaseSpec, arm) -> dict[str, str]:
                               location="0"),
         "0.orig/p": foam_file("p", field_p(names, outer, rig is not None), cls="volScalarField", location="0"),
         "Allrun": ALLRUN % {"topo": "topoSet > log.topoSet 2>&1" if spec.mesh_motion == "mrf" else "",
-                            "premove": PREMOVE if rig is not None else ""},
+                            "premove": PREMOVE % {"settle": " ".join(settle_times())} if rig is not None else ""},
     }
     if not isinstance(spec.motion, Impulsive):
         # the rig's table turns the arm from the generated mesh, theta(t) - A

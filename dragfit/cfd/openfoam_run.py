@@ -30,10 +30,13 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from dragfit.atomic import atomic_write
 from dragfit.cfd.case_manifest import MANIFEST, RUN_SUMMARY
 from dragfit.cfd.foam_dict import foam_file
 from dragfit.cfd.openfoam_case import decompose_dict, read_manifest
+from dragfit.cfd.tethered_rig import settle_times
 from dragfit.errors import DragfitError, InputError, SolverNotFoundError
 
 INSTALL = "sudo apt-get install -y --no-install-recommends openfoam"
@@ -389,12 +392,15 @@ def premove(case: Path, env: dict, say, wall: dict) -> dict:
     """Move the rig's mesh from mid-stroke to theta = 2A and 0, check it at both; start it at theta = 0.
 
     The steps of ``Allrun`` (dragfit.cfd.openfoam_case.PREMOVE) in a sub-case ``premove/``:
-    ``moveDynamicMesh`` through the pre-move table, checkMesh at pseudo-times 1 (theta = 2A) and
-    4 (theta = 0, held from 3 on: a fixed point of the motion solver); the generated points become ``constant/polyMesh/points0`` (the motion solver's
-    reference) and the points at theta = 0 the mesh the solver starts from. Raises
-    :class:`SolverRunError` naming the log if either extreme fails checkMesh.
+    ``moveDynamicMesh`` through the pre-move table (pseudo-time 1: theta = 2A, 3: theta = 0),
+    then the settling runs at theta = 0 (:func:`dragfit.cfd.tethered_rig.settle_times`), checkMesh
+    at theta = 2A and at the settled theta = 0; the generated points become
+    ``constant/polyMesh/points0`` (the motion solver's reference) and the settled points the mesh
+    the solver starts from. Raises :class:`SolverRunError` naming the log if either extreme fails
+    checkMesh.
 
-    Returns ``{"theta_2A": verdict, "theta_0": verdict, "sweep": worst over every step}``.
+    Returns ``{"theta_2A": verdict, "theta_0": verdict, "sweep": worst over every step,
+    "settle_max_move_m": the largest point move of the last settling run [m]}``.
     """
     sub = case / "premove"
     shutil.rmtree(sub, ignore_errors=True)
@@ -408,13 +414,28 @@ def premove(case: Path, env: dict, say, wall: dict) -> dict:
     shutil.copy2(case / "constant" / "premove.dat", sub / "constant" / "motion.dat")
     shutil.copy2(case / "0.orig" / "pointDisplacement", sub / "0" / "pointDisplacement")
     say("moveDynamicMesh: the mesh from mid-stroke to theta = 2A and 0 (log.moveDynamicMesh)")
-    wall["moveDynamicMesh"] = run_tool(case, ["moveDynamicMesh", "-case", str(sub)], "log.moveDynamicMesh", env)
+    move = ["moveDynamicMesh", "-case", str(sub)]
+    wall["moveDynamicMesh"] = run_tool(case, move, "log.moveDynamicMesh", env)
+    control = sub / "system" / "controlDict"
+    text = control.read_text(encoding="utf-8")
+    text = re.sub(r"^startFrom\s+\S+;", "startFrom       latestTime;", text, flags=re.M)
+    text = re.sub(r"^writeControl\s+\S+;", "writeControl    timeStep;", text, flags=re.M)
+    times = settle_times()
+    for time_name in times:
+        control.write_text(re.sub(r"^endTime\s+\S+;", f"endTime         {time_name};", text, flags=re.M),
+                           encoding="utf-8")
+        log = f"log.moveDynamicMesh.settle-{time_name}"
+        wall[f"moveDynamicMesh settle {time_name}"] = run_tool(case, move, log, env)
     verdicts = {}
-    for key, pseudo in (("theta_2A", "1"), ("theta_0", "4")):
+    for key, pseudo in (("theta_2A", "1"), ("theta_0", times[-1])):
         log = f"log.checkMesh.{key.replace('_', '-')}"
         wall[f"checkMesh {key}"] = run_tool(case, ["checkMesh", "-case", str(sub), "-time", pseudo], log, env)
         verdicts[key] = parse_check_mesh((case / log).read_text(encoding="utf-8", errors="replace"))
     verdicts["sweep"] = sweep_quality((case / "log.moveDynamicMesh").read_text(encoding="utf-8", errors="replace"))
+    before = times[-2] if len(times) > 1 else "3"
+    verdicts["settle_max_move_m"] = float(np.max(np.linalg.norm(
+        ascii_points(sub / times[-1] / "polyMesh" / "points") - ascii_points(sub / before / "polyMesh" / "points"),
+        axis=1)))
     for key in ("theta_2A", "theta_0"):
         v = verdicts[key]
         if not v["ok"]:
@@ -423,12 +444,20 @@ def premove(case: Path, env: dict, say, wall: dict) -> dict:
                                  f"{v['max_non_orthogonality']}); see {case / ('log.checkMesh.' + key.replace('_', '-'))}")
     polymesh = case / "constant" / "polyMesh"
     shutil.copy2(polymesh / "points", polymesh / "points0")
-    shutil.copy2(sub / "4" / "polyMesh" / "points", polymesh / "points")
+    shutil.copy2(sub / times[-1] / "polyMesh" / "points", polymesh / "points")
     shutil.rmtree(sub)
     say(f"checkMesh: mesh OK at theta = 2A (skewness {verdicts['theta_2A']['max_skewness']:.3g}) and theta = 0 "
         f"(skewness {verdicts['theta_0']['max_skewness']:.3g}); worst over {verdicts['sweep']['steps']} moves "
-        f"{verdicts['sweep']['max_skewness']:.3g}")
+        f"{verdicts['sweep']['max_skewness']:.3g}; the last settling run moved points by at most "
+        f"{1e3 * verdicts['settle_max_move_m']:.3g} mm")
     return verdicts
+
+
+def ascii_points(path: Path) -> np.ndarray:
+    """Return the points of an ASCII ``pointField`` file (OpenFOAM's ``polyMesh/points``), (n, 3) float. [m]"""
+    text = path.read_text(encoding="utf-8")
+    body = text[text.index("(", text.index("}")) + 1:text.rindex(")")]
+    return np.array(body.replace("(", " ").replace(")", " ").split(), dtype=float).reshape(-1, 3)
 
 
 def _solver_fields(progress: SolverProgress) -> dict:

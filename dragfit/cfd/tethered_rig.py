@@ -47,6 +47,7 @@ PAPER_TANK = (0.40, 0.50, 0.50)
 SYMMETRY = "symmetry"  # the symmetry plane's patch
 TANK = "tank"  # the tank's walls (patch)
 PREMOVE_STEPS = 8  # pseudo-time steps per A of the pre-move (measured: skewness grows smoothly at 2.5 deg a step)
+SETTLE_RUNS = 2  # fresh one-step runs of the motion solver at theta = 0 before the solver starts (settle_times)
 CLEARANCE_D = 15.0  # [D] far field beyond the swept arm, as the isolated arm's 15 D
 
 
@@ -175,19 +176,26 @@ def premove_table(amplitude_deg: float, steps: int = PREMOVE_STEPS) -> str:
 
     Pseudo-time s [-] in steps of 1/steps: the rotation from the generated mesh (theta = A) goes
     0 -> +A (theta = 2A, the end of the power stroke) at s = 1, then -> -A (theta = 0, where the
-    solver starts) at s = 3, and holds there to s = 4. Rows ``(s ((0 0 0) (0 0 deg)))``, one
-    before 0 and two after 4.
-
-    The hold makes the mesh the solver starts from a fixed point of the motion solver: its
-    diffusivity is computed on the current mesh, so the mesh reached step by step differs from
-    what one solve from the generated mesh gives (by up to 6 mm at psi = 30, A = 10 deg, k = -2,
-    a Courant number of 34 in the solver's first step); each held step solves again from the
-    generated mesh, and the change fell to 0.3 um in 6 steps (measured, same case).
+    solver starts) at s = 3, and holds there for the :data:`SETTLE_RUNS` settling steps
+    (:func:`settle_times`). Rows ``(s ((0 0 0) (0 0 deg)))``, one before 0 and two after the last.
     """
-    s = np.arange(-1, 4 * steps + 3) / steps
+    s = np.arange(-1, 3 * steps + SETTLE_RUNS + 3) / steps
     angle = amplitude_deg * np.where(s < 0, 0.0, np.where(s <= 1, s, np.maximum(2.0 - s, -1.0)))
     rows = "".join(f"({si:.15g} ((0 0 0) (0 0 {ai:.15g})))\n" for si, ai in zip(s, angle))
     return f"{s.size}\n(\n{rows})\n"
+
+
+def settle_times(steps: int = PREMOVE_STEPS) -> list[str]:
+    """Return the pseudo-times (OpenFOAM's folder names) of the settling runs after the pre-move.
+
+    The motion solver's diffusivity is computed when it starts, on the mesh it starts from, so the
+    mesh the pre-move reached step by step is not what the solver's first step computes from it:
+    measured at psi = 30, A = 10 deg, k = -2, the arm's tip jumped 6 mm in the first step
+    (Courant number 34, forces of 1 kN). Each settling run is a fresh ``moveDynamicMesh`` of one
+    step at theta = 0 from the latest mesh; after one the largest move was 1.4 mm, in the far
+    field's 25 mm cells, and the solver's first step had Courant number 0.07.
+    """
+    return [f"{3 + i / steps:g}" for i in range(1, SETTLE_RUNS + 1)]
 
 
 def pair_axial_force(force_cfd, offset: float, amplitude: float):

@@ -101,8 +101,9 @@ def test_the_premove_table_visits_both_extremes_on_its_knots():
     np.testing.assert_allclose(np.diff(times), 1 / steps, rtol=1e-12)
     at = dict(zip(np.round(times, 9), np.degrees(angle)))
     assert at[0.0] == pytest.approx(0) and at[1.0] == pytest.approx(20) and at[2.0] == pytest.approx(0)
-    assert at[3.0] == pytest.approx(-20) and at[4.0] == pytest.approx(-20)  # held: a fixed point at theta = 0
-    assert times[-1] > 4  # the last write time lies inside the table
+    settle = [float(s) for s in tr.settle_times()]
+    assert at[3.0] == pytest.approx(-20) and all(at[s] == pytest.approx(-20) for s in settle)  # held at theta = 0
+    assert times[-1] > settle[-1]  # the last write time lies inside the table
     assert np.degrees(np.abs(np.diff(angle))).max() <= 20 / steps + 1e-9  # 2.5 deg a step at most
 
 
