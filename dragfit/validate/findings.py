@@ -157,3 +157,27 @@ def sculling_findings(sculling) -> list[dict]:
                             + f"; law (1) {peak['law1']:g} deg, law (1) + added mass {peak['law1_added_mass']:g} deg",
                             "CFD peak within 5 deg of 30 deg", abs(peak["cfd"] - 30.0) <= 5.0 + 1e-9))
     return out
+
+
+def two_arm_findings(series) -> list[dict]:
+    """Return the Fig. 14 check on the two-arm CFD (issue 21): where the pair's mean axial force peaks.
+
+    series : the ``two_arm["series"]`` of :func:`dragfit.validate.validate` (open water, per amplitude).
+    A data check, one finding for both amplitudes, as the paper states it: reproduced if, at every
+    amplitude computed, the pair's CFD force is largest at psi = 30 deg with offsets on both sides
+    of it (a largest value at the edge of the offsets computed locates no peak).
+    """
+    if not series:
+        return []
+    parts, ok = [], []
+    for curve in series:
+        edge = curve["peak_at_edge"]
+        parts.append(f"A = {curve['amplitude_deg']:g} deg: largest at psi = {curve['peak_offset_deg']:g} deg of "
+                     f"{', '.join(f'{v:g}' for v in curve['offsets_deg'])}" + (" (at the grid's edge)" if edge else ""))
+        ok.append(not edge and abs(curve["peak_offset_deg"] - 30.0) < 1e-6)
+    both = {c["amplitude_deg"] for c in series} >= {10.0, 20.0}
+    return [_finding("fig14-two-arm-cfd", "Fig. 14",
+                     "the mean force peaks at psi = 30 deg for both amplitudes (A = 10, 20 deg; two arms 25 mm apart)",
+                     "two-arm CFD: " + "; ".join(parts) + ("" if both else " (not both amplitudes computed)"),
+                     "at A = 10 and 20 deg, an interior maximum of the pair's CFD force at psi = 30 deg",
+                     both and all(ok))]

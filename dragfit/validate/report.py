@@ -145,6 +145,60 @@ def plot_sculling(result: dict, ds, table, path) -> Path:
     return _save(fig, path)
 
 
+def plot_pair(series: list[dict], path) -> Path:
+    """Write the two-arm rig's figure in the layout of the paper's Fig. 14: the pair's mean axial force [mN]
+    over the offset psi [deg], one panel per amplitude, beside twice the isolated arm's (CFD) and law (1)'s."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(series), figsize=(5.2 * len(series), 4.2), squeeze=False, sharey=True)
+    for ax, curve in zip(axes[0], series):
+        psi = curve["offsets_deg"]
+        ax.plot(psi, np.asarray(curve["pair_cfd_N"]) * 1e3, "ko-", lw=1.5, label="two-arm CFD (the pair)")
+        isolated = [np.nan if v is None else v * 1e3 for v in curve["twice_isolated_cfd_N"]]
+        ax.plot(psi, isolated, "s--", color="tab:orange", lw=1.2, label="2 × isolated arm, CFD")
+        ax.plot(psi, np.asarray(curve["twice_law1_N"]) * 1e3, "^:", color="tab:blue", lw=1.2, label="2 × law (1)")
+        where = "at the grid's edge" if curve["peak_at_edge"] else "interior"
+        ax.set_title(f"A = {curve['amplitude_deg']:g}°: CFD largest at ψ = {curve['peak_offset_deg']:g}° ({where})",
+                     fontsize=9)
+        ax.set_xlabel("offset ψ [deg]")
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("mean axial force of the pair [mN]")
+    axes[0][0].legend(fontsize=8)
+    fig.suptitle("two-arm tethered rig (cf. Fig. 14): mean axial force over the offset")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def pair_markdown(two_arm: dict, figure: str | None) -> list[str]:
+    """Return the Markdown lines of the two-arm rig: each case's pair force beside the isolated arm's and law (1)'s."""
+    lines = ["## The two-arm rig: the pair's mean axial force (cf. Fig. 14)", "",
+             "The pair's cycle-mean axial (forward) force, twice the modelled arm's forward component over the "
+             "cycles after the first, beside twice the isolated arm's (CFD, same motion) and twice law (1)'s.", "",
+             "| case | A [deg] | ψ [deg] | tank | pair CFD [mN] | 2 × isolated CFD [mN] | pair / (2 × isolated) | "
+             "2 × law (1) [mN] | power stroke [mN s] | recovery [mN s] |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for p in two_arm["pairs"]:
+        iso = p["twice_isolated_axial_force_cfd_N"]
+        strokes = p["pair_stroke_axial_impulse_cfd_N_s"]
+        tank = "open water" if p["tank_m"] is None else "×".join(f"{v:g}" for v in p["tank_m"]) + " m"
+        lines.append(f"| {p['case']} | {p['amplitude_deg']:g} | {p['offset_deg']:g} | {tank} | "
+                     f"{p['pair_axial_force_cfd_N'] * 1e3:.3f} | {'n/a' if iso is None else f'{iso * 1e3:.3f}'} | "
+                     f"{'n/a' if iso is None else format(p['pair_over_twice_isolated'], '.3f')} | "
+                     f"{p['pair_axial_force_law1_N'] * 1e3:.3f} | {strokes['power'] * 1e3:.3f} | "
+                     f"{strokes['recovery'] * 1e3:.3f} |")
+    for curve in two_arm["series"]:
+        lines += ["", f"A = {curve['amplitude_deg']:g}°: over ψ = {', '.join(f'{v:g}' for v in curve['offsets_deg'])}° "
+                  f"the pair's CFD force is largest at ψ = {curve['peak_offset_deg']:g}°"
+                  + (" (at the edge of the offsets computed: a maximum of the grid, not a located peak)."
+                     if curve["peak_at_edge"] else " (an interior maximum).")]
+    if figure:
+        lines += ["", f"![two-arm rig]({figure})"]
+    return lines + [""]
+
+
 def sculling_markdown(result: dict, figure: str) -> list[str]:
     """Return the Markdown lines of one sculling case."""
     mean, models = result["cycle_mean_force_cfd_N"], result["cycle_mean_force_model_N"]
@@ -228,6 +282,8 @@ def markdown(result: dict, figures: dict[str, str]) -> str:
         lines += ["## Errors per segment", "", f"![errors]({figures['errors']})", ""]
     for case in result.get("sculling", []):
         lines += sculling_markdown(case, figures[case["case"]])
+    if "two_arm" in result:
+        lines += pair_markdown(result["two_arm"], figures.get("two_arm"))
     return "\n".join(lines)
 
 
@@ -253,6 +309,9 @@ def write_report(result: dict, datasets, table, out_dir) -> dict[str, Path]:
         name = f"sculling_{_slug(case['case'])}.png"
         written[name] = plot_sculling(case, by_case[case["case"]], table, out / name)
         figures[case["case"]] = name
+    if result.get("two_arm", {}).get("series"):
+        written["two_arm"] = plot_pair(result["two_arm"]["series"], out / "two_arm.png")
+        figures["two_arm"] = "two_arm.png"
     with atomic_write(out / "validation.json") as handle:
         json.dump(result, handle, indent=2, allow_nan=False)
     written["json"] = out / "validation.json"
@@ -305,6 +364,11 @@ CAPTIONS = (
     (r"fig12_snapshots", "Fig. 12", "sculling with undulation, snapshots",
      "As Fig. 9a for the best undulating gait of the paper's Fig. 12 (parameters in the title): the wave "
      "travels along the arms during both strokes."),
+    (r"fig14_two_arm_cfd", "Fig. 14", "the two-arm rig in CFD",
+     "The pair's cycle-mean axial force [mN] (positive forward) against the offset ψ [deg], one panel per "
+     "amplitude: the two-arm CFD (one arm beside the pair's symmetry plane, 25 mm between the pivots; black), "
+     "twice the isolated arm's CFD at the same motion (orange) and twice law (1)'s (blue). The panel's title "
+     "says where the CFD is largest and whether that is at the edge of the offsets computed."),
     (r"fig14_tethered_force", "Fig. 14", "tethered thrust against offset",
      "Cycle-mean axial force [mN] (positive forward) on the mechanism held in place, against the offset ψ "
      "[deg], for two amplitudes. The paper's peak at ψ = 30° is not reproduced: with rigid straight arms "

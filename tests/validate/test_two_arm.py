@@ -1,0 +1,91 @@
+"""The two-arm rig's thrust over psi (dragfit.validate.two_arm) and its Fig. 14 finding."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dragfit.cfd import ingest
+from dragfit.cfd import tethered_rig as tr
+from dragfit.coefficients import load_table
+from dragfit.validate import validate
+from dragfit.validate.findings import two_arm_findings
+from dragfit.validate.sculling import axial_thrust
+from dragfit.validate.two_arm import pair_series
+
+CFD_DATA = Path(__file__).resolve().parents[2] / "cfd_data"
+
+
+@pytest.mark.parametrize("psi_deg, A_deg", [(30, 10), (55, 10), (25, 20)])
+def test_the_mirror_arm_adds_the_same_axial_force_and_cancels_the_lateral(psi_deg, A_deg):
+    # the other arm is this arm reflected in the symmetry plane: F' = F - 2 (F . n) n; its forward
+    # component equals this arm's and its lateral component is opposite (a property of the mirror,
+    # not of the data: it holds for any force)
+    psi, A = math.radians(psi_deg), math.radians(A_deg)
+    forward, lateral = tr.body_axes(psi, A)
+    rng = np.random.default_rng(7)
+    for F in rng.normal(size=(20, 3)) * [1, 1, 0]:
+        mirror = F - 2 * (F @ lateral) * lateral
+        assert mirror @ forward == pytest.approx(F @ forward, abs=1e-15)
+        assert mirror @ lateral == pytest.approx(-(F @ lateral), abs=1e-15)
+        assert tr.pair_axial_force(F, psi, A) == pytest.approx(F @ forward + mirror @ forward, abs=1e-15)
+        assert tr.pair_axial_force(F, psi, A) == pytest.approx(2 * axial_thrust(F[:2], A, [psi])[0], abs=1e-15)
+
+
+def curve(A, offsets, forces, iso=None):
+    return [{"amplitude_deg": A, "offset_deg": o, "tank_m": None, "case": f"A{A}-{o}",
+             "pair_axial_force_cfd_N": f, "pair_axial_force_law1_N": 2 * f,
+             "twice_isolated_axial_force_cfd_N": iso} for o, f in zip(offsets, forces)]
+
+
+def test_the_series_sorts_the_offsets_and_says_when_the_largest_is_at_an_edge():
+    interior, edge = pair_series(curve(10.0, [35, 20, 30, 25], [0.030, 0.020, 0.031, 0.025])
+                                 + curve(20.0, [20, 30, 35], [0.02, 0.03, 0.04]))
+    assert interior["offsets_deg"] == [20, 25, 30, 35] and interior["peak_offset_deg"] == 30
+    assert not interior["peak_at_edge"]
+    assert edge["peak_offset_deg"] == 35 and edge["peak_at_edge"]
+    tanked = curve(10.0, [30], [0.05])
+    tanked[0]["tank_m"] = [0.4, 0.5, 0.5]
+    assert pair_series(tanked) == []  # the tank is its own question, not a point of the open-water curve
+
+
+@pytest.mark.parametrize("second, reproduced", [
+    (([20, 30, 35], [0.02, 0.03, 0.025]), True),   # both interior at 30
+    (([20, 30, 35], [0.02, 0.03, 0.04]), False),   # A = 20 largest at the edge
+    (([20, 25, 35], [0.02, 0.03, 0.025]), False),  # interior, at 25
+    (None, False),                                 # one amplitude only
+])
+def test_the_fig14_finding_needs_an_interior_peak_at_30_for_both_amplitudes(second, reproduced):
+    pairs = curve(10.0, [20, 25, 30, 35, 55], [0.02, 0.025, 0.031, 0.03, 0.01])
+    if second:
+        pairs += curve(20.0, *second)
+    (finding,) = two_arm_findings(pair_series(pairs))
+    assert finding["kind"] == "data" and finding["figure"] == "Fig. 14"
+    assert finding["reproduced"] is reproduced
+
+
+@pytest.fixture(scope="module")
+def bundled_a10():
+    return ingest([CFD_DATA / "sculling-A10"])
+
+
+def test_the_bundled_isolated_arm_as_a_pair_gives_twice_its_thrust(bundled_a10):
+    # plumbing, on the bundled isolated run: labelled as a rig at psi = 30 deg its pair force must be
+    # twice the isolated arm's thrust at psi = 30 (13.06 mN at k = -1, cfd_data/README.md), its
+    # ratio to twice the isolated arm exactly 1, and its segments must add up to the whole arm
+    rig = bundled_a10.copy()
+    rig.attrs = dict(bundled_a10.attrs, case="as-pair", rig=json.dumps(tr.TwoArmRig(30.0).record(math.radians(10))))
+    result = validate([rig, bundled_a10], load_table("bundled"), leave_out=False)
+    (pair,) = result["two_arm"]["pairs"]
+    assert pair["isolated_case"] == "sculling-A10"
+    assert pair["pair_axial_force_cfd_N"] == pytest.approx(2 * 13.06e-3, rel=2e-3)
+    assert pair["pair_over_twice_isolated"] == pytest.approx(1.0, abs=1e-12)
+    assert sum(pair["pair_segment_axial_force_cfd_N"]) == pytest.approx(pair["pair_axial_force_cfd_N"], rel=1e-9)
+    strokes = pair["pair_stroke_axial_impulse_cfd_N_s"]
+    period = result["sculling"][0]["period_s"]
+    assert (strokes["power"] + strokes["recovery"]) / period == pytest.approx(pair["pair_axial_force_cfd_N"], rel=0.01)
+    assert strokes["power"] > 0 > strokes["recovery"]  # the inward power stroke pushes, the recovery drags
