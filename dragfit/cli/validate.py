@@ -17,7 +17,9 @@ def register(sub) -> None:
                                    "quantify the normal-to-tangential coupling the model cannot represent. On a "
                                    "sculling case (dragfit cfd setup --motion sculling): law (1) with and without "
                                    "added mass over the cycles after the first, stroke impulses, the cycle-mean "
-                                   "force and the arm's tethered thrust over the offset psi = 0..60 deg.")
+                                   "force and the arm's tethered thrust over the offset psi = 0..60 deg. On two-arm "
+                                   "cases (dragfit cfd setup --arms 2): the pair's mean axial force over psi beside "
+                                   "twice the isolated arm's (a sculling case of the same motion) and law (1)'s.")
     p.add_argument("forces", nargs="+", metavar="FORCES.nc", help="forces datasets written by 'dragfit ingest'")
     p.add_argument("--coefficients", required=True, metavar="FILE|NAME",
                    help="coefficient table (JSON) or a bundled name: 'bundled' or 'strip'")
@@ -30,6 +32,11 @@ def register(sub) -> None:
                         "(dragfit.exponent/1, from dragfit identify --exponent)")
     p.add_argument("--json", action="store_true", help="print one JSON object with every metric")
     p.set_defaults(func=run)
+
+
+def _mN(values) -> str:
+    """Return forces [N] as a list in mN for a progress line."""
+    return ", ".join("n/a" if v is None else f"{v * 1e3:.2f}" for v in values)
 
 
 def _skill(skill) -> str:
@@ -71,6 +78,12 @@ def run(args) -> int:
         progress(f"dragfit validate: {case['case']} (sculling): thrust peaks at psi = {peak['cfd']:g} deg (CFD), "
                  f"{peak['law1']:g} deg (law 1), {peak['law1_added_mass']:g} deg (law 1 + added mass)"
                  + (f", {peak['law_n']:g} deg (fitted |v|^n law)" if "law_n" in peak else ""))
+    for curve in result.get("two_arm", {}).get("series", []):
+        progress(f"dragfit validate: two-arm rig, A = {curve['amplitude_deg']:g} deg, psi = "
+                 f"{', '.join(f'{v:g}' for v in curve['offsets_deg'])} deg: the pair's mean axial force "
+                 f"{_mN(curve['pair_cfd_N'])} mN (2 x isolated arm {_mN(curve['twice_isolated_cfd_N'])}; "
+                 f"2 x law (1) {_mN(curve['twice_law1_N'])}); largest at psi = {curve['peak_offset_deg']:g} deg"
+                 + (" (the grid's edge)" if curve["peak_at_edge"] else ""))
     if args.out:
         written = write_report(result, datasets, table, args.out)
         progress(f"dragfit validate: report -> {written['markdown']}")
