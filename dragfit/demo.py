@@ -25,7 +25,7 @@ from dragfit.errors import InputError
 from dragfit.identify.bundle import CONVERGENCE, motion_kind, table_cases
 from dragfit.identify.uncertainty import discretisation_errors
 from dragfit.validate.findings import score
-from dragfit.validate.report import MODEL_NAMES, caption
+from dragfit.validate.report import MODEL_NAMES, caption, pair_markdown
 from dragfit.validate.speed import speed_interval
 
 #: The bundled cases, produced by `dragfit cfd run` (see cfd_data/README.md).
@@ -34,6 +34,8 @@ CFD_DATA = Path(__file__).resolve().parents[1] / "cfd_data"
 RATES = "rates"
 #: Oscillations at large Keulegan-Carpenter numbers: their Morison fit is reported, not in the table.
 HIGH_KC = "high-kc"
+#: The two-arm rig (cfd setup --arms 2): validated beside the isolated sculling cases, not in the table.
+TWO_ARM = "two-arm"
 
 
 def find_cases(cfd_dir) -> list[Path]:
@@ -56,7 +58,7 @@ def run_demo(out_dir, cfd_dir=None, progress=print) -> dict:
     _check_out(final)
     root = Path(cfd_dir or CFD_DATA)
     case_dirs = find_cases(root)
-    extra = {name: find_cases(root / name) if (root / name).is_dir() else [] for name in (RATES, HIGH_KC)}
+    extra = {name: find_cases(root / name) if (root / name).is_dir() else [] for name in (RATES, HIGH_KC, TWO_ARM)}
     # build the report in a sibling folder and move it into place at the end: a failed run
     # leaves no half-written report behind
     out = temporary_dir(final)
@@ -86,9 +88,10 @@ def _run(out: Path, case_dirs, start: float, progress, extra=None) -> dict:
     from dragfit.identify import identify
     from dragfit.identify.figures import write_figures
     from dragfit.validate import validate
-    from dragfit.validate.findings import identification_findings, sculling_findings, swimming_findings
+    from dragfit.validate.findings import (identification_findings, sculling_findings, swimming_findings,
+                                           two_arm_findings)
     from dragfit.validate.html import write_html
-    from dragfit.validate.report import write_report
+    from dragfit.validate.report import plot_pair, write_report
 
     figures = out / "figures"
     step = lambda text: progress(f"dragfit demo [{time.perf_counter() - start:5.1f} s] {text}")
@@ -127,8 +130,11 @@ def _run(out: Path, case_dirs, start: float, progress, extra=None) -> dict:
     exponents, fitted = _exponents(datasets + more.get(RATES, []), table)
 
     step("validate")
-    checked = [ds for ds in datasets if motion_kind(ds) != "oscillation"]
+    checked = [ds for ds in datasets if motion_kind(ds) != "oscillation"] + more.get(TWO_ARM, [])
     validation = validate(checked, table, table_name=str(coefficients["json"].relative_to(out)), fitted=fitted)
+    pairs = validation.get("two_arm", {}).get("series", [])
+    # the two-arm CFD beside the isolated arm and law (1), in the layout of Fig. 14
+    pair_figures = [plot_pair(pairs, figures / "fig14_two_arm_cfd.png")] if pairs else []
     write_report(validation, checked, table, out / "validation")
 
     step("simulate: Fig. 9, 12, the Fig. 10 and 11 sweeps, tethered offsets")
@@ -141,12 +147,14 @@ def _run(out: Path, case_dirs, start: float, progress, extra=None) -> dict:
 
     findings = (identification_findings(ident)
                 + swimming_findings(**{k: v for k, v in swimming.items() if k not in ("speed", "strip_speed")})
-                + sculling_findings(validation["sculling"]))
+                + sculling_findings(validation["sculling"]) + two_arm_findings(pairs))
     summary = _summary(datasets, ident, validation, swimming, findings, time.perf_counter() - start)
+    if "two_arm" in validation:
+        summary["two_arm"] = validation["two_arm"]
     summary["beyond_quasi_steady"] = _beyond(ident, validation["sculling"], exponents,
                                              [ds for ds in identified if motion_kind(ds) == "oscillation"],
                                              more.get(HIGH_KC, []))
-    figure_list = [*identification_figures, *simulation_figures.values()]
+    figure_list = [*identification_figures, *simulation_figures.values(), *pair_figures]
     with atomic_write(out / "summary.json") as handle:
         json.dump(summary, handle, indent=2)
     with atomic_write(out / "report.md") as handle:
@@ -409,6 +417,8 @@ def _report(summary: dict, ident, out: Path, figures) -> str:
               + (f"[{f9['V_over_L_ci'][0]:.4f}, {f9['V_over_L_ci'][1]:.4f}]" if f9["V_over_L_ci"] else "n/a")
               + f" from the coefficient intervals; the strip-theory table gives {f9['strip_V_over_L']:.4f} 1/s."]
     lines += _beyond_lines(summary.get("beyond_quasi_steady") or {})
+    if "two_arm" in summary:
+        lines += ["", *pair_markdown(summary["two_arm"], None)]
     lines += ["", "## Figures", "", "Numbered as the paper's figures they regenerate.", ""]
     for (_, figure, title, text), rel in sorted((caption(Path(p).stem), Path(p).relative_to(out)) for p in figures):
         lines += [f"### {figure}: {title}", "", f"![{figure}: {title}]({rel.as_posix()})", "",
