@@ -82,6 +82,14 @@ class TwoArmRig:
                 "mesh_angle_deg": math.degrees(amplitude)}
 
 
+def rig_from_record(record: dict | None) -> TwoArmRig | None:
+    """Return the :class:`TwoArmRig` of a manifest's ``rig`` object (``None``: an isolated arm)."""
+    if record is None:
+        return None
+    tank = record.get("tank_m")
+    return TwoArmRig(float(record["offset_deg"]), float(record["spacing_m"]), None if tank is None else tuple(tank))
+
+
 def check_rig(rig: TwoArmRig, amplitude: float, D: float, L: float) -> None:
     """Raise :class:`InputError` if the pair cannot move as asked: arms crossing, a pivot too close.
 

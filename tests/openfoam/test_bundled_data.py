@@ -11,6 +11,7 @@ import pytest
 from dragfit.geometry.export import stl_digest
 from dragfit.cfd import ingest, to_arm_frame
 from dragfit.cfd import openfoam_case as oc
+from dragfit.cfd.tethered_rig import rig_from_record
 from dragfit.geometry import parse_geometry_record
 
 DATA = Path(__file__).resolve().parents[2] / "cfd_data"
@@ -77,7 +78,7 @@ def test_bundled_case_is_reproduced_by_setup(case, tmp_path):
                         resolution=manifest["resolution"], motion=manifest["motion"],
                         sweep=manifest["end_time_s"] * manifest["omega_rad_s"], n_ranks=summary["n_ranks"],
                         name=manifest["case"], layers=oc.layers_from_record(manifest.get("layers")),
-                        max_co=manifest.get("max_courant", oc.MAX_CO))
+                        max_co=manifest.get("max_courant", oc.MAX_CO), rig=rig_from_record(manifest.get("rig")))
     fresh = oc.write_case(spec, tmp_path / case.name)
     for path in sorted(case.rglob("*")):
         rel = path.relative_to(case)
