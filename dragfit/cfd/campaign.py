@@ -25,9 +25,13 @@ worker, ``cores`` = the cases' ranks, so a job holds one case and its ranks).
 
 from __future__ import annotations
 
+import ctypes
 import json
 import re
 import shlex
+import signal
+import subprocess
+import sys
 import time
 import tomllib
 import uuid
@@ -132,11 +136,11 @@ def execute(case: CampaignCase, folder: str, setup, collect_to: str | None = Non
 
     setup : callable(case, folder) that writes the case (the CLI's ``dragfit cfd setup``).
     collect_to : a folder to :func:`dragfit.cfd.collect.collect` the finished run into, or None.
-    runner : callable(folder, n_ranks=...) -> run summary; default
-        :func:`dragfit.cfd.openfoam_run.run_case` (OpenFOAM).
+    runner : callable(folder, n_ranks=...) -> run summary; default :func:`run_in_process_group`
+        (``dragfit cfd run`` in a process of its own).
     """
     folder = Path(folder)
-    run_case = runner or openfoam_run.run_case
+    run_case = runner or run_in_process_group
     if case_state(folder, case) == "new":
         setup(case, folder)
         with atomic_write(folder / CASE_RECORD) as handle:
@@ -146,6 +150,40 @@ def execute(case: CampaignCase, folder: str, setup, collect_to: str | None = Non
     if collect_to is not None:
         collect(folder, Path(collect_to) / case.name)
     return summary
+
+
+RUN_LOG = "campaign-run.log"  # a case's `dragfit cfd run` progress, in its folder
+
+
+def run_in_process_group(folder, n_ranks: int = 1) -> dict:
+    """Run ``dragfit cfd run FOLDER --np N`` as a process of its own; return its run summary.
+
+    A process of its own, not :func:`dragfit.cfd.openfoam_run.run_case` in the worker's thread:
+    there it gets the signal handling of a main thread (SIGTERM stops the solver's ranks and marks
+    the case incomplete), and on Linux it is sent SIGTERM when the worker dies (prctl
+    PR_SET_PDEATHSIG), so a stopped campaign leaves no solver running. Its progress goes to
+    ``FOLDER/campaign-run.log``. Raises :class:`openfoam_run.SolverRunError` with the log's last
+    line if it fails.
+    """
+    folder = Path(folder)
+    argv = [sys.executable, "-m", "dragfit", "cfd", "run", str(folder), "--np", str(int(n_ranks))]
+    with open(folder / RUN_LOG, "w", encoding="utf-8") as log:
+        code = subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=log, preexec_fn=_die_with_parent,
+                              check=False).returncode
+    if code != 0:
+        lines = (folder / RUN_LOG).read_text(encoding="utf-8", errors="replace").strip().splitlines()
+        raise openfoam_run.SolverRunError(f"{folder.name}: dragfit cfd run exited {code}: "
+                                          f"{lines[-1] if lines else 'no output'} (see {folder / RUN_LOG})")
+    return json.loads((folder / RUN_SUMMARY).read_text(encoding="utf-8"))
+
+
+def _die_with_parent() -> None:
+    """In the child before exec: ask Linux for SIGTERM when the parent thread dies (elsewhere: nothing)."""
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG = 1
+    except (OSError, AttributeError):
+        pass
 
 
 def simulated_time(folder: Path) -> float | None:

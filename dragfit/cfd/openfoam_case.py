@@ -540,7 +540,6 @@ set -e
 cd "$(dirname "$0")"
 export WM_PROJECT_DIR="${WM_PROJECT_DIR:-/usr/share/openfoam}"
 N="${1:-1}"
-rm -f constant/polyMesh/points0
 blockMesh > log.blockMesh 2>&1
 surfaceFeatureExtract > log.surfaceFeatureExtract 2>&1
 snappyHexMesh -overwrite > log.snappyHexMesh 2>&1
@@ -565,7 +564,8 @@ fi
 PREMOVE = """# the two-arm rig: the mesh was generated at mid-stroke (theta = A); move it to theta = 2A and on
 # to theta = 0 (moveDynamicMesh checks it at every step), settle it at theta = 0 with fresh one-step
 # runs (the motion solver's diffusivity is computed on the mesh it starts from), check it at both
-# extremes, and start the solver at theta = 0 with the generated points as points0
+# extremes, and start the solver from it (0/polyMesh/points; constant/polyMesh stays the generated mesh,
+# the motion's reference)
 rm -rf premove && mkdir -p premove/system premove/constant premove/0
 cp system/controlDict.premove premove/system/controlDict
 cp system/fvSchemes system/fvSolution premove/system/
@@ -582,8 +582,7 @@ done
 checkMesh -case premove -time 1 > log.checkMesh.theta-2A 2>&1
 checkMesh -case premove -time "$T" > log.checkMesh.theta-0 2>&1
 grep -q "^Mesh OK" log.checkMesh.theta-2A && grep -q "^Mesh OK" log.checkMesh.theta-0
-cp constant/polyMesh/points constant/polyMesh/points0
-cp "premove/$T/polyMesh/points" constant/polyMesh/points
+mkdir -p 0/polyMesh && cp "premove/$T/polyMesh/points" 0/polyMesh/points
 rm -rf premove
 """
 

@@ -259,8 +259,7 @@ def fatal_message(log: Path) -> str:
 
 
 def clean_results(case: Path) -> None:
-    """Remove earlier solver output (time folders, processor folders, postProcessing, 0, the rig's points0)."""
-    (case / "constant" / "polyMesh" / "points0").unlink(missing_ok=True)  # a rig's reference of an earlier mesh
+    """Remove earlier solver output (time folders, processor folders, postProcessing, 0)."""
     for child in case.iterdir():
         if not child.is_dir():
             continue
@@ -304,9 +303,9 @@ def run_case(case, n_ranks: int = 1, report=None, mesh_only: bool = False) -> di
     tools = list(MESH_TOOLS) + (["topoSet"] if manifest["motion"] == "mrf" else []) + ["pimpleFoam"]
     if "rig" in manifest:
         tools.append("moveDynamicMesh")
-        if n_ranks > 1:  # decomposePar would have to carry points0 into every processor folder: not verified
-            raise InputError(f"--np: the two-arm rig's morphing mesh runs on one rank (its points0 is not "
-                             f"decomposed); expected 1, got {n_ranks}")
+        if n_ranks > 1:  # its start mesh is 0/polyMesh/points: decomposing it is not verified
+            raise InputError(f"--np: the two-arm rig's morphing mesh runs on one rank (its start mesh in "
+                             f"0/polyMesh is not decomposed); expected 1, got {n_ranks}")
     if n_ranks > 1:
         tools += ["decomposePar", "mpirun"]
     require_tools(tools, env)
@@ -348,7 +347,7 @@ def _run(case: Path, manifest: dict, n_ranks: int, say, env: dict, mesh_only: bo
     if "rig" in manifest:
         summary["check_mesh_extremes"] = premove(case, env, say, wall)
     if not mesh_only:
-        shutil.copytree(case / "0.orig", case / "0")
+        shutil.copytree(case / "0.orig", case / "0", dirs_exist_ok=True)  # the rig's 0/polyMesh stays
         progress = SolverProgress(float(manifest["end_time_s"]), say)
         if n_ranks > 1:
             with atomic_write(case / "system" / "decomposeParDict") as handle:
@@ -394,9 +393,12 @@ def premove(case: Path, env: dict, say, wall: dict) -> dict:
     The steps of ``Allrun`` (dragfit.cfd.openfoam_case.PREMOVE) in a sub-case ``premove/``:
     ``moveDynamicMesh`` through the pre-move table (pseudo-time 1: theta = 2A, 3: theta = 0),
     then the settling runs at theta = 0 (:func:`dragfit.cfd.tethered_rig.settle_times`), checkMesh
-    at theta = 2A and at the settled theta = 0; the generated points become
-    ``constant/polyMesh/points0`` (the motion solver's reference) and the settled points the mesh
-    the solver starts from. Raises :class:`SolverRunError` naming the log if either extreme fails
+    at theta = 2A and at the settled theta = 0. The settled points become ``0/polyMesh/points``,
+    the mesh the solver starts from; ``constant/polyMesh/points`` stay the generated mesh, the
+    reference of both the motion solver and the arm's ``solidBodyMotionDisplacement`` (which reads
+    ``constant/polyMesh/points`` whatever ``points0`` says: with the generated mesh in ``points0``
+    and the settled one in ``constant``, the arm jumped by theta = 0's displacement twice, 6 mm at
+    the tip, in the solver's first step). Raises :class:`SolverRunError` naming the log if either extreme fails
     checkMesh.
 
     Returns ``{"theta_2A": verdict, "theta_0": verdict, "sweep": worst over every step,
@@ -442,9 +444,9 @@ def premove(case: Path, env: dict, say, wall: dict) -> dict:
             raise SolverRunError(f"checkMesh: the rig's mesh at {key.replace('_', ' = ')} failed {v['failed_checks'] or 'some'} "
                                  f"mesh checks (skewness {v['max_skewness']}, non-orthogonality "
                                  f"{v['max_non_orthogonality']}); see {case / ('log.checkMesh.' + key.replace('_', '-'))}")
-    polymesh = case / "constant" / "polyMesh"
-    shutil.copy2(polymesh / "points", polymesh / "points0")
-    shutil.copy2(sub / times[-1] / "polyMesh" / "points", polymesh / "points")
+    start = case / "0" / "polyMesh"
+    start.mkdir(parents=True, exist_ok=True)
+    shutil.copy2(sub / times[-1] / "polyMesh" / "points", start / "points")
     shutil.rmtree(sub)
     say(f"checkMesh: mesh OK at theta = 2A (skewness {verdicts['theta_2A']['max_skewness']:.3g}) and theta = 0 "
         f"(skewness {verdicts['theta_0']['max_skewness']:.3g}); worst over {verdicts['sweep']['steps']} moves "

@@ -196,12 +196,10 @@ def premove_table(amplitude_deg: float, steps: int = PREMOVE_STEPS) -> str:
 def settle_times(steps: int = PREMOVE_STEPS) -> list[str]:
     """Return the pseudo-times (OpenFOAM's folder names) of the settling runs after the pre-move.
 
-    The motion solver's diffusivity is computed when it starts, on the mesh it starts from, so the
-    mesh the pre-move reached step by step is not what the solver's first step computes from it:
-    measured at psi = 30, A = 10 deg, k = -2, the arm's tip jumped 6 mm in the first step
-    (Courant number 34, forces of 1 kN). Each settling run is a fresh ``moveDynamicMesh`` of one
-    step at theta = 0 from the latest mesh; after one the largest move was 1.4 mm, in the far
-    field's 25 mm cells, and the solver's first step had Courant number 0.07.
+    Each settling run is a fresh ``moveDynamicMesh`` of one step at theta = 0 from the latest
+    mesh, started as the solver starts: what it moves is what the solver's first step would move
+    (the motion solver computes its diffusivity on the mesh it starts from). The runner records
+    the last run's largest point move (``check_mesh_extremes.settle_max_move_m``).
     """
     return [f"{3 + i / steps:g}" for i in range(1, SETTLE_RUNS + 1)]
 

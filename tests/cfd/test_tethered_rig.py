@@ -166,7 +166,7 @@ def test_the_rig_case_morphs_from_mid_stroke(rig_case):
         assert re.search(r"symmetry\s*\{\s*type\s+symmetryPlane;", (case / "0.orig" / field).read_text())
     allrun = (case / "Allrun").read_text()
     assert allrun.index("checkMesh > log.checkMesh") < allrun.index("moveDynamicMesh") < allrun.index("pimpleFoam >")
-    assert "points0" in allrun
+    assert "0/polyMesh/points" in allrun and "points0" not in allrun  # the arm's reference stays in constant/
     # no prism layers on the base cap (its rim inverted on the morphing mesh), 3 on every segment
     snappy = (case / "system/snappyHexMeshDict").read_text()
     assert re.search(r"base\s*\{\s*nSurfaceLayers\s+0;", snappy)

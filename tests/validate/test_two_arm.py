@@ -89,3 +89,34 @@ def test_the_bundled_isolated_arm_as_a_pair_gives_twice_its_thrust(bundled_a10):
     period = result["sculling"][0]["period_s"]
     assert (strokes["power"] + strokes["recovery"]) / period == pytest.approx(pair["pair_axial_force_cfd_N"], rel=0.01)
     assert strokes["power"] > 0 > strokes["recovery"]  # the inward power stroke pushes, the recovery drags
+
+
+TWO_ARM = sorted(p.parent for p in (CFD_DATA / "two-arm").glob("*/dragfit-case.json"))
+
+
+@pytest.mark.parametrize("case", TWO_ARM, ids=lambda p: p.name)
+def test_a_bundled_two_arm_run_kept_its_mesh_valid_and_pushes_forward(case):
+    # the mesh passed checkMesh at both ends of the stroke and at every step of the pre-move between
+    # them; the pair's cycle-mean force points forward (the inward power stroke, docs/cfd.md)
+    summary = json.loads((case / "run-summary.json").read_text())
+    extremes = summary["check_mesh_extremes"]
+    assert extremes["theta_2A"]["ok"] and extremes["theta_0"]["ok"] and extremes["sweep"]["failed_steps"] == 0
+    assert summary["complete"] and summary["solver_finished"]
+    result = validate([ingest([case])], load_table("bundled"), leave_out=False)
+    (pair,) = result["two_arm"]["pairs"]
+    assert pair["pair_axial_force_cfd_N"] > 0
+
+
+def test_the_far_plane_run_gives_back_the_isolated_arm(bundled_a10):
+    # the symmetry plane 0.3 m (15 D) from the pivot: the isolated arm's thrust at psi = 30 deg must
+    # come back within the discretisation band of the sculling series, 12.34 mN (k = -3) to 13.25 mN
+    # (Richardson, GCI 1.7 %) around the bundled k = -1's 13.06 mN (issue 24's series); the far-plane
+    # run is at k = -2 (12.84 mN isolated)
+    far = CFD_DATA / "two-arm" / "far-A10-psi30"
+    if not far.is_dir():
+        pytest.skip("cfd_data/two-arm/far-A10-psi30 not bundled")
+    result = validate([ingest([far]), bundled_a10], load_table("bundled"), leave_out=False)
+    (pair,) = result["two_arm"]["pairs"]
+    assert pair["spacing_m"] == pytest.approx(0.6)
+    per_arm = pair["pair_axial_force_cfd_N"] / 2
+    assert 12.34e-3 * (1 - 0.017) <= per_arm <= 13.25e-3 * (1 + 0.017)
