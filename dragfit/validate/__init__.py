@@ -15,7 +15,7 @@ from dragfit.identify import DEFAULT_WINDOW, motion_kind
 from dragfit.validate.compare import compare_case, predicted_forces, whole_arm
 from dragfit.validate.loo import leave_one_out
 from dragfit.validate.sculling import validate_sculling
-from dragfit.validate.two_arm import motion_key, pair_result, pair_series, rig_of
+from dragfit.validate.two_arm import far_plane_result, is_far, isolated_reference, pair_result, pair_series, rig_of
 
 
 def validate(datasets, table, *, transient_window: float | None = None, leave_out: bool = True,
@@ -37,8 +37,10 @@ def validate(datasets, table, *, transient_window: float | None = None, leave_ou
     Impulsive cases go to ``cases`` (and the leave-one-out study), sculling cases of an isolated
     arm to ``sculling`` (:func:`~dragfit.validate.sculling.validate_sculling`), two-arm rig cases
     (``dragfit cfd setup --arms 2``) to ``two_arm``: each pair's axial force beside twice the
-    isolated arm's of the same motion, if given, and law (1)'s, and the curve over psi per
-    amplitude (:mod:`dragfit.validate.two_arm`); an oscillation is refused.
+    isolated arm's of the same motion, if given (the same arm and level preferred, a far-plane rig
+    case first), and law (1)'s, the curve over psi per amplitude and level, and the far-plane
+    cases (a rig whose plane is 10 D or more away: an isolated arm) beside the isolated cases
+    (:mod:`dragfit.validate.two_arm`); an oscillation is refused.
 
     Every ``cases[]`` entry is in sample (``"in_sample": true``: the table may have been fitted to
     it) and carries ``skill_vs_strip``; every ``leave_one_out[]`` entry carries ``nrmse_held_out``,
@@ -58,15 +60,18 @@ def validate(datasets, table, *, transient_window: float | None = None, leave_ou
     cases = [{**compare_case(ds, table.lambda_N, table.lambda_T, transient_window, baseline), "in_sample": True}
              for ds in impulsive]
     scull = [(ds, validate_sculling(ds, table, fitted)) for ds, kind in zip(datasets, kinds) if kind == "sculling"]
-    isolated = {motion_key(res): (res, ds) for ds, res in scull if rig_of(ds) is None}
-    pairs = [pair_result(ds, res, *isolated.get(motion_key(res), (None, None))) for ds, res in scull
-             if rig_of(ds) is not None]
+    isolated = [(ds, res) for ds, res in scull if is_far(ds)]
+    pairs = [pair_result(ds, res, *isolated_reference(ds, res, isolated)) for ds, res in scull
+             if rig_of(ds) is not None and not is_far(ds)]
+    plain = [(ds, res) for ds, res in isolated if rig_of(ds) is None]
+    far = [far_plane_result(ds, res, isolated_reference(ds, res, plain)[0]) for ds, res in isolated
+           if rig_of(ds) is not None]
     return {"table": table_name or table.name, "transient_window_s": transient_window,
             "baseline": "strip-theory table (no CFD): skill = 1 - MSE_table / MSE_strip",
             "cases": cases,
             "leave_one_out": leave_one_out(impulsive, cases, transient_window, baseline) if leave_out else [],
             "sculling": [res for ds, res in scull if rig_of(ds) is None],
-            **({"two_arm": {"pairs": pairs, "series": pair_series(pairs)}} if pairs else {})}
+            **({"two_arm": {"pairs": pairs, "series": pair_series(pairs), "far_plane": far}} if pairs or far else {})}
 
 
 __all__ = ["validate", "compare_case", "predicted_forces", "whole_arm", "leave_one_out", "validate_sculling"]

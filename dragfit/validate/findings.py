@@ -169,10 +169,19 @@ def two_arm_findings(series) -> list[dict]:
     """
     if not series:
         return []
+    # per amplitude, the series of the most offsets (a tie: the finer level, the larger k)
+    best = {}
+    for curve in series:
+        level = curve.get("resolution") or ""
+        rank = (len(curve["offsets_deg"]), int(level[1:]) if level[1:].lstrip("-").isdigit() else -99)
+        if curve["amplitude_deg"] not in best or rank > best[curve["amplitude_deg"]][0]:
+            best[curve["amplitude_deg"]] = (rank, curve)
+    series = [curve for _, curve in sorted(best.values(), key=lambda rc: rc[1]["amplitude_deg"])]
     parts, ok = [], []
     for curve in series:
         edge = curve["peak_at_edge"]
-        parts.append(f"A = {curve['amplitude_deg']:g} deg: largest at psi = {curve['peak_offset_deg']:g} deg of "
+        parts.append(f"A = {curve['amplitude_deg']:g} deg ({curve.get('resolution')}): largest at psi = "
+                     f"{curve['peak_offset_deg']:g} deg of "
                      f"{', '.join(f'{v:g}' for v in curve['offsets_deg'])}" + (" (at the grid's edge)" if edge else ""))
         ok.append(not edge and abs(curve["peak_offset_deg"] - 30.0) < 1e-6)
     both = {c["amplitude_deg"] for c in series} >= {10.0, 20.0}

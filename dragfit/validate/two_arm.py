@@ -31,10 +31,45 @@ def rig_of(ds) -> dict | None:
     return None if text is None else json.loads(text)
 
 
+#: A rig whose symmetry plane is at least this far from the pivot counts as an isolated arm. [D]
+FAR_PLANE_D = 10.0
+
+
 def motion_key(result: dict) -> tuple:
     """Return what makes two sculling cases the same motion: (A [deg], omega [rad/s], ramp [s])."""
     m = result["motion"]
     return (m["amplitude_deg"], m["omega_rad_s"], round(m["ramp_s"], 12))
+
+
+def mesh_key(ds) -> tuple:
+    """Return what makes two cases the same arm on the same mesh level: (geometry record, resolution)."""
+    return (ds.attrs.get("arm_geometry"), ds.attrs.get("resolution"))
+
+
+def is_far(ds) -> bool:
+    """Return whether a case is an isolated arm: no rig, or a rig's plane at least FAR_PLANE_D base diameters away."""
+    rig = rig_of(ds)
+    if rig is None:
+        return True
+    D = json.loads(ds.attrs["arm_geometry"])["parameters"]["D"]
+    return rig["spacing_m"] / 2 >= FAR_PLANE_D * D
+
+
+def isolated_reference(ds, result, candidates):
+    """Return ``(result, dataset, like_for_like)`` of the isolated arm to set beside a rig case, or Nones.
+
+    candidates : ``[(dataset, result)]`` of isolated arms (:func:`is_far`). The same motion is
+    required; the same arm and mesh level is preferred (``like_for_like`` True), a far-plane rig
+    case (the same mesh method) first.
+    """
+    same = [(d, r) for d, r in candidates if motion_key(r) == motion_key(result) and d is not ds]
+    twins = [(d, r) for d, r in same if mesh_key(d) == mesh_key(ds)]
+    twins.sort(key=lambda dr: rig_of(dr[0]) is None)  # a far-plane rig first
+    if twins:
+        return twins[0][1], twins[0][0], True
+    if same:
+        return same[0][1], same[0][0], False
+    return None, None, False
 
 
 def segment_axial_means(ds, offset: float, amplitude: float, period: float, end: float) -> np.ndarray:
@@ -55,12 +90,14 @@ def segment_axial_means(ds, offset: float, amplitude: float, period: float, end:
     return window_integral(t, axial, period, end) / (end - period)
 
 
-def pair_result(ds, result: dict, isolated: dict | None, isolated_ds=None) -> dict:
+def pair_result(ds, result: dict, isolated: dict | None, isolated_ds=None, like_for_like: bool = False) -> dict:
     """Return the pair's thrust of one rig case beside twice the isolated arm's and law (1)'s.
 
     ds, result : the rig case's dataset and its :func:`validate_sculling` result.
     isolated, isolated_ds : an isolated sculling case of the same motion (its result and dataset),
         or None: then the isolated columns are None.
+    like_for_like : the isolated case is the same arm on the same mesh level (recorded as
+        ``isolated_like_for_like``; otherwise the ratio mixes the interaction with a mesh change).
     """
     rig = rig_of(ds)
     psi, A = math.radians(rig["offset_deg"]), math.radians(result["motion"]["amplitude_deg"])
@@ -72,7 +109,7 @@ def pair_result(ds, result: dict, isolated: dict | None, isolated_ds=None) -> di
     def strokes(res):
         return {stroke: pair(value["cfd"]) for stroke, value in res["impulse_per_stroke_N_s"].items()}
 
-    out = {"case": result["case"], "offset_deg": rig["offset_deg"], "amplitude_deg": result["motion"]["amplitude_deg"],
+    out = {"case": result["case"], "resolution": ds.attrs.get("resolution"), "offset_deg": rig["offset_deg"], "amplitude_deg": result["motion"]["amplitude_deg"],
            "spacing_m": rig["spacing_m"], "tank_m": rig["tank_m"],
            "pair_axial_force_cfd_N": pair(result["cycle_mean_force_cfd_N"]),
            "pair_axial_force_law1_N": pair(result["cycle_mean_force_model_N"]["law1"]),
@@ -81,7 +118,7 @@ def pair_result(ds, result: dict, isolated: dict | None, isolated_ds=None) -> di
            "isolated_case": None, "twice_isolated_axial_force_cfd_N": None,
            "twice_isolated_stroke_axial_impulse_cfd_N_s": None, "twice_isolated_segment_axial_force_cfd_N": None}
     if isolated is not None:
-        out.update({"isolated_case": isolated["case"],
+        out.update({"isolated_case": isolated["case"], "isolated_like_for_like": like_for_like,
                     "twice_isolated_axial_force_cfd_N": pair(isolated["cycle_mean_force_cfd_N"]),
                     "twice_isolated_stroke_axial_impulse_cfd_N_s": strokes(isolated)})
         if isolated_ds is not None:
@@ -93,23 +130,42 @@ def pair_result(ds, result: dict, isolated: dict | None, isolated_ds=None) -> di
 
 
 def pair_series(pairs: list[dict]) -> list[dict]:
-    """Return the pair's thrust over psi per amplitude (open water only): the curve and where it peaks.
+    """Return the pair's thrust over psi per amplitude and mesh level (open water only): the curve, its peak.
 
-    Each entry: ``amplitude_deg``, ``offsets_deg`` (sorted), the pair's CFD force, twice the
-    isolated arm's and law (1)'s at those offsets, ``peak_offset_deg`` (the CFD's largest) and
-    ``peak_at_edge`` (the largest at the smallest or largest offset computed: a maximum of the
-    grid, not a located peak).
+    Each entry: ``amplitude_deg``, ``resolution``, ``offsets_deg`` (sorted), the pair's CFD force,
+    twice the isolated arm's and law (1)'s at those offsets, ``peak_offset_deg`` (the CFD's
+    largest) and ``peak_at_edge`` (the largest at the smallest or largest offset computed, or
+    fewer than 3 offsets: a maximum of the grid, not a located peak).
     """
     out = []
-    for A in sorted({p["amplitude_deg"] for p in pairs if p["tank_m"] is None}):
-        rows = sorted((p for p in pairs if p["amplitude_deg"] == A and p["tank_m"] is None),
-                      key=lambda p: p["offset_deg"])
+    groups = sorted({(p["amplitude_deg"], str(p.get("resolution"))) for p in pairs if p["tank_m"] is None})
+    for A, level in groups:
+        rows = sorted((p for p in pairs if p["amplitude_deg"] == A and str(p.get("resolution")) == level
+                       and p["tank_m"] is None), key=lambda p: p["offset_deg"])
         offsets = [p["offset_deg"] for p in rows]
         cfd = [p["pair_axial_force_cfd_N"] for p in rows]
         best = int(np.argmax(cfd))
-        out.append({"amplitude_deg": A, "offsets_deg": offsets, "pair_cfd_N": cfd,
+        out.append({"amplitude_deg": A, "resolution": level, "offsets_deg": offsets, "pair_cfd_N": cfd,
                     "twice_isolated_cfd_N": [p["twice_isolated_axial_force_cfd_N"] for p in rows],
                     "twice_law1_N": [p["pair_axial_force_law1_N"] for p in rows],
                     "cases": [p["case"] for p in rows], "peak_offset_deg": offsets[best],
                     "peak_at_edge": len(rows) < 3 or best in (0, len(rows) - 1)})
     return out
+
+
+def far_plane_result(ds, result: dict, isolated: dict | None) -> dict:
+    """Return a far-plane rig case (an isolated arm on the rig's mesh) beside an isolated case's thrust.
+
+    The thrust of one arm at the case's offset [N], CFD, and the isolated case's at the same
+    offset (same motion; any mesh), or None.
+    """
+    rig = rig_of(ds)
+    psi, A = math.radians(rig["offset_deg"]), math.radians(result["motion"]["amplitude_deg"])
+
+    def arm(res):
+        return float(axial_thrust(np.asarray(res["cycle_mean_force_cfd_N"]), A, [psi])[0])
+
+    return {"case": result["case"], "resolution": ds.attrs.get("resolution"), "offset_deg": rig["offset_deg"],
+            "amplitude_deg": result["motion"]["amplitude_deg"], "spacing_m": rig["spacing_m"],
+            "arm_axial_force_cfd_N": arm(result), "isolated_case": None if isolated is None else isolated["case"],
+            "isolated_arm_axial_force_cfd_N": None if isolated is None else arm(isolated)}
