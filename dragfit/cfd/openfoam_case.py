@@ -230,16 +230,7 @@ def block_mesh_dict(lo, hi, cell: float) -> dict:
     x1, y1, z1 = hi
     corners = [(x0, y0, z0), (x1, y0, z0), (x1, y1, z0), (x0, y1, z0),
                (x0, y0, z1), (x1, y0, z1), (x1, y1, z1), (x0, y1, z1)]
-    return {
-        "scale": 1,
-        "vertices": "\n(\n" + "".join(f"    {vec(c)}\n" for c in corners) + ")",
-        "blocks": f"\n(\n    hex (0 1 2 3 4 5 6 7) ({n[0]} {n[1]} {n[2]}) simpleGrading (1 1 1)\n)",
-        "edges": "()",
-        "boundary": "\n(\n    " + FARFIELD + "\n    {\n        type patch;\n        faces\n        (\n"
-                    "            (0 3 2 1) (4 5 6 7) (0 4 7 3) (1 2 6 5) (0 1 5 4) (3 7 6 2)\n"
-                    "        );\n    }\n)",
-        "mergePatchPairs": "()",
-    }
+    return hex_block_dict(corners, n, [(FARFIELD, "patch", "(0 3 2 1) (4 5 6 7) (0 4 7 3) (1 2 6 5) (0 1 5 4) (3 7 6 2)")])
 
 
 def rig_block_mesh_dict(rig: TwoArmRig, amplitude: float, D: float, L: float, cell: float) -> dict:
@@ -248,18 +239,22 @@ def rig_block_mesh_dict(rig: TwoArmRig, amplitude: float, D: float, L: float, ce
     Face ``(0 1 5 4)`` is the symmetry plane (patch ``symmetry``); the other five are the far
     field (patch ``farfield``) or, in a tank, its no-slip walls (patch ``tank``, type wall).
     """
-    corners = block_corners(rig, amplitude, D, L)
-    n = block_counts(rig, amplitude, D, L, cell)
     outer, kind = (FARFIELD, "patch") if rig.tank_m is None else (TANK, "wall")
+    return hex_block_dict(block_corners(rig, amplitude, D, L), block_counts(rig, amplitude, D, L, cell),
+                          [(outer, kind, "(0 3 2 1) (4 5 6 7) (0 4 7 3) (1 2 6 5) (3 7 6 2)"),
+                           (SYMMETRY, "symmetryPlane", "(0 1 5 4)")])
+
+
+def hex_block_dict(corners, counts, patches) -> dict:
+    """Return blockMeshDict entries of one hex block: 8 corners [m], cell counts, ``(name, type, faces)`` patches."""
+    boundary = "".join(f"    {name}\n    {{\n        type {kind};\n        faces\n        (\n            {faces}\n"
+                       f"        );\n    }}\n" for name, kind, faces in patches)
     return {
         "scale": 1,
         "vertices": "\n(\n" + "".join(f"    {vec(c)}\n" for c in corners) + ")",
-        "blocks": f"\n(\n    hex (0 1 2 3 4 5 6 7) ({n[0]} {n[1]} {n[2]}) simpleGrading (1 1 1)\n)",
+        "blocks": f"\n(\n    hex (0 1 2 3 4 5 6 7) ({counts[0]} {counts[1]} {counts[2]}) simpleGrading (1 1 1)\n)",
         "edges": "()",
-        "boundary": (f"\n(\n    {outer}\n    {{\n        type {kind};\n        faces\n        (\n"
-                     "            (0 3 2 1) (4 5 6 7) (0 4 7 3) (1 2 6 5) (3 7 6 2)\n        );\n    }\n"
-                     f"    {SYMMETRY}\n    {{\n        type symmetryPlane;\n        faces\n        (\n"
-                     "            (0 1 5 4)\n        );\n    }\n)"),
+        "boundary": "\n(\n" + boundary + ")",
         "mergePatchPairs": "()",
     }
 
