@@ -161,8 +161,8 @@ def plot_pair(series: list[dict], path) -> Path:
         ax.plot(psi, isolated, "s--", color="tab:orange", lw=1.2, label="2 × isolated arm, CFD")
         ax.plot(psi, np.asarray(curve["twice_law1_N"]) * 1e3, "^:", color="tab:blue", lw=1.2, label="2 × law (1)")
         where = "at the grid's edge" if curve["peak_at_edge"] else "interior"
-        ax.set_title(f"A = {curve['amplitude_deg']:g}°: CFD largest at ψ = {curve['peak_offset_deg']:g}° ({where})",
-                     fontsize=9)
+        ax.set_title(f"A = {curve['amplitude_deg']:g}° ({curve['resolution']}): CFD largest at ψ = "
+                     f"{curve['peak_offset_deg']:g}° ({where})", fontsize=9)
         ax.set_xlabel("offset ψ [deg]")
         ax.grid(alpha=0.3)
     axes[0][0].set_ylabel("mean axial force of the pair [mN]")
@@ -177,20 +177,29 @@ def pair_markdown(two_arm: dict, figure: str | None) -> list[str]:
     lines = ["## The two-arm rig: the pair's mean axial force (cf. Fig. 14)", "",
              "The pair's cycle-mean axial (forward) force, twice the modelled arm's forward component over the "
              "cycles after the first, beside twice the isolated arm's (CFD, same motion) and twice law (1)'s.", "",
-             "| case | A [deg] | ψ [deg] | tank | pair CFD [mN] | 2 × isolated CFD [mN] | pair / (2 × isolated) | "
-             "2 × law (1) [mN] | power stroke [mN s] | recovery [mN s] |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "| case | level | A [deg] | ψ [deg] | tank | pair CFD [mN] | 2 × isolated CFD [mN] | isolated case | "
+             "pair / (2 × isolated) | 2 × law (1) [mN] | power stroke [mN s] | recovery [mN s] |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for p in two_arm["pairs"]:
         iso = p["twice_isolated_axial_force_cfd_N"]
         strokes = p["pair_stroke_axial_impulse_cfd_N_s"]
         tank = "open water" if p["tank_m"] is None else "×".join(f"{v:g}" for v in p["tank_m"]) + " m"
-        lines.append(f"| {p['case']} | {p['amplitude_deg']:g} | {p['offset_deg']:g} | {tank} | "
+        same = "" if iso is None else (" (same arm, level)" if p["isolated_like_for_like"] else " (another arm or level)")
+        lines.append(f"| {p['case']} | {p.get('resolution')} | {p['amplitude_deg']:g} | {p['offset_deg']:g} | {tank} | "
                      f"{p['pair_axial_force_cfd_N'] * 1e3:.3f} | {'n/a' if iso is None else f'{iso * 1e3:.3f}'} | "
+                     f"{p['isolated_case'] or 'none'}{same} | "
                      f"{'n/a' if iso is None else format(p['pair_over_twice_isolated'], '.3f')} | "
                      f"{p['pair_axial_force_law1_N'] * 1e3:.3f} | {strokes['power'] * 1e3:.3f} | "
                      f"{strokes['recovery'] * 1e3:.3f} |")
+    for far in two_arm.get("far_plane", []):
+        iso = far["isolated_arm_axial_force_cfd_N"]
+        lines += ["", f"Far plane ({far['case']}, {far['resolution']}: the symmetry plane {far['spacing_m'] / 2:g} m from "
+                  f"the pivot): one arm's mean axial force at ψ = {far['offset_deg']:g}° is "
+                  f"{far['arm_axial_force_cfd_N'] * 1e3:.3f} mN"
+                  + ("" if iso is None else f", the isolated arm's ({far['isolated_case']}) {iso * 1e3:.3f} mN "
+                     f"({100 * (far['arm_axial_force_cfd_N'] / iso - 1):+.1f} %)") + "."]
     for curve in two_arm["series"]:
-        lines += ["", f"A = {curve['amplitude_deg']:g}°: over ψ = {', '.join(f'{v:g}' for v in curve['offsets_deg'])}° "
+        lines += ["", f"A = {curve['amplitude_deg']:g}° ({curve['resolution']}): over ψ = {', '.join(f'{v:g}' for v in curve['offsets_deg'])}° "
                   f"the pair's CFD force is largest at ψ = {curve['peak_offset_deg']:g}°"
                   + (" (at the edge of the offsets computed: a maximum of the grid, not a located peak)."
                      if curve["peak_at_edge"] else " (an interior maximum).")]
