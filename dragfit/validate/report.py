@@ -167,7 +167,7 @@ def plot_pair(series: list[dict], path) -> Path:
         ax.grid(alpha=0.3)
     axes[0][0].set_ylabel("mean axial force of the pair [mN]")
     axes[0][0].legend(fontsize=8)
-    fig.suptitle("two-arm tethered rig (cf. Fig. 14): mean axial force over the offset")
+    fig.suptitle("two-arm rig (cf. Fig. 14)", fontsize=11)
     fig.tight_layout()
     return _save(fig, path)
 

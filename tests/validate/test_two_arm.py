@@ -120,3 +120,24 @@ def test_the_far_plane_run_gives_back_the_isolated_arm(bundled_a10):
     assert pair["spacing_m"] == pytest.approx(0.6)
     per_arm = pair["pair_axial_force_cfd_N"] / 2
     assert 12.34e-3 * (1 - 0.017) <= per_arm <= 13.25e-3 * (1 + 0.017)
+
+
+def test_the_report_has_the_pair_table_and_the_fig14_layout_figure(bundled_a10, tmp_path):
+    from dragfit.validate.report import write_report
+
+    rigs = []
+    for psi in (20.0, 30.0, 55.0):  # the isolated run labelled as rigs: plumbing, not physics
+        rig = bundled_a10.copy()
+        rig.attrs = dict(bundled_a10.attrs, case=f"as-pair-{psi:g}",
+                         rig=json.dumps(tr.TwoArmRig(psi).record(math.radians(10))))
+        rigs.append(rig)
+    table = load_table("bundled")
+    result = validate([*rigs, bundled_a10], table, leave_out=False)
+    (curve,) = result["two_arm"]["series"]
+    assert curve["offsets_deg"] == [20.0, 30.0, 55.0] and curve["peak_offset_deg"] == 55.0 and curve["peak_at_edge"]
+    written = write_report(result, [*rigs, bundled_a10], table, tmp_path / "report")
+    assert written["two_arm"].stat().st_size > 10_000
+    text = written["markdown"].read_text()
+    assert "## The two-arm rig" in text
+    assert "| as-pair-30 | k-1 | 10 | 30 | open water | 26.122 | 26.122 | sculling-A10 (same arm, level) | 1.000 |" in text
+    assert "at the edge of the offsets computed" in text
