@@ -8,6 +8,10 @@ marked ``openfoam`` runs a real two-case campaign of the smoke case."""
 from __future__ import annotations
 
 import json
+import signal
+import subprocess
+import sys
+import threading
 from pathlib import Path
 
 import pytest
@@ -159,3 +163,18 @@ def test_a_real_campaign_runs_and_collects_its_cases(tmp_path, capsys):
         assert summary["complete"] is True and summary["steps"] > 0
     assert main(argv) == 0  # started again: nothing to run
     assert "2 done already, 0 to run" in capsys.readouterr().err
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux's")
+def test_a_case_process_is_stopped_when_the_thread_that_started_it_ends():
+    # a worker that dies (a stopped campaign) must not leave its case's solver running: the case's
+    # process asks Linux for SIGTERM when the thread that started it ends (a Dask worker's thread)
+    started = {}
+
+    def start():
+        started["proc"] = subprocess.Popen(["sleep", "60"], preexec_fn=cp._die_with_parent)
+
+    thread = threading.Thread(target=start)
+    thread.start()
+    thread.join()
+    assert started["proc"].wait(timeout=10) == -signal.SIGTERM
