@@ -73,7 +73,7 @@ def register(sub) -> None:
                    help="also write p and the wall shear stress on every wall face at every step "
                         "(postProcessing/armSurfaces, legacy VTK), for 'dragfit ingest CASE --surfaces'")
     s.add_argument("--arms", default="1", metavar="N",
-                   help="1 (the isolated arm, default) or 2: the paper's two-arm rig (Section VI), mirror images "
+                   help="arms [-]: 1 (the isolated arm, default) or 2, the paper's two-arm rig (Section VI), mirror images "
                         "counter-rotating about parallel axes --spacing apart, computed as one arm beside a "
                         "symmetry plane on a morphing mesh; sculling only (docs/cfd.md)")
     s.add_argument("--spacing", metavar="M", help="--arms 2: distance between the pivots [m]; default 0.025")
