@@ -58,7 +58,8 @@ def run_demo(out_dir, cfd_dir=None, progress=print) -> dict:
     _check_out(final)
     root = Path(cfd_dir or CFD_DATA)
     case_dirs = find_cases(root)
-    extra = {name: find_cases(root / name) if (root / name).is_dir() else [] for name in (RATES, HIGH_KC, TWO_ARM)}
+    extra = {name: find_cases(root / name) if list((root / name).glob("*/dragfit-case.json")) else []
+             for name in (RATES, HIGH_KC, TWO_ARM)}
     # build the report in a sibling folder and move it into place at the end: a failed run
     # leaves no half-written report behind
     out = temporary_dir(final)
