@@ -21,6 +21,7 @@ import math
 
 import numpy as np
 
+from dragfit.cfd.tethered_rig import body_axes, pair_axial_force
 from dragfit.identify import case_kinematics, rotation_about_z
 from dragfit.validate.sculling import axial_thrust, window_integral
 
@@ -85,8 +86,7 @@ def segment_axial_means(ds, offset: float, amplitude: float, period: float, end:
     tg = np.stack([kin["tangent_x"].values, kin["tangent_y"].values, np.zeros(kin.sizes["segment"])], axis=-1)
     local = kin["F_N"].values[..., None] * n[None] + kin["F_T"].values[..., None] * tg[None]
     cfd = np.einsum("kab,ksb->ksa", rotation_about_z(kin["theta"].values), local)
-    beta = offset + amplitude
-    axial = -math.cos(beta) * cfd[..., 0] - math.sin(beta) * cfd[..., 1]
+    axial = cfd @ body_axes(offset, amplitude)[0]
     return window_integral(t, axial, period, end) / (end - period)
 
 
@@ -104,7 +104,7 @@ def pair_result(ds, result: dict, isolated: dict | None, isolated_ds=None, like_
     T, end = result["period_s"], result["period_s"] * result["motion"]["cycles"]
 
     def pair(mean):
-        return 2.0 * float(axial_thrust(np.asarray(mean), A, [psi])[0])
+        return float(pair_axial_force(np.asarray(mean), psi, A))
 
     def strokes(res):
         return {stroke: pair(value["cfd"]) for stroke, value in res["impulse_per_stroke_N_s"].items()}
