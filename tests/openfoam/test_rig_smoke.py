@@ -34,7 +34,10 @@ def rig_case(tmp_path_factory):
                  "--ramp", str(MOTION.ramp_s), "--out", str(case), "--resolution", "smoke",
                  "--set", "n_sucker_pairs=0", "--no-layers", "--np", "1"]) == 0
     control = case / "system/controlDict"
-    control.write_text(re.sub(r"^writeFormat\s+\S+;", "writeFormat     ascii;", control.read_text(), flags=re.M))
+    # ASCII with 15 digits: at the default 8 the symmetry plane's points are no longer coplanar to
+    # v1912's test (|n_face - n_mean|^2 <= 1e-15) and every tool stops
+    text = re.sub(r"^writeFormat\s+\S+;", "writeFormat     ascii;", control.read_text(), flags=re.M)
+    control.write_text(re.sub(r"^writePrecision\s+\S+;", "writePrecision  15;", text, flags=re.M))
     assert main(["cfd", "run", str(case), "--np", "1"]) == 0
     return case
 
@@ -55,7 +58,11 @@ def test_the_arm_ends_the_cycle_where_the_motion_puts_it(rig_case):
     end = max((p for p in rig_case.iterdir() if re.fullmatch(r"[0-9.]+", p.name) and p.name != "0"),
               key=lambda p: float(p.name))
     A = MOTION.amplitude
-    tip = int(np.argmax(generated[:, :2] @ [math.cos(A), math.sin(A)]))
+    axis = np.array([math.cos(A), math.sin(A), 0.0])
+    along = generated @ axis
+    off_axis = np.linalg.norm(generated - along[:, None] * axis, axis=1)
+    on_arm = np.flatnonzero((off_axis < 2e-3) & (along < 0.21))  # the arm's tip: 1 mm across, 0.2 m out
+    tip = on_arm[np.argmax(along[on_arm])]
     moved = ascii_points(end / "polyMesh/points")
     expected = rotation_about_z(np.array([-A]))[0] @ generated[tip]
     np.testing.assert_allclose(moved[tip], expected, atol=1e-6)
