@@ -61,7 +61,7 @@ def test_the_arm_ends_the_cycle_where_the_motion_puts_it(rig_case):
     axis = np.array([math.cos(A), math.sin(A), 0.0])
     along = generated @ axis
     off_axis = np.linalg.norm(generated - along[:, None] * axis, axis=1)
-    on_arm = np.flatnonzero((off_axis < 2e-3) & (along < 0.21))  # the arm's tip: 1 mm across, 0.2 m out
+    on_arm = np.flatnonzero((off_axis < 1.5e-3) & (along < 0.2002))  # on the arm: its tip is 1 mm across at 0.2 m
     tip = on_arm[np.argmax(along[on_arm])]
     moved = ascii_points(end / "polyMesh/points")
     expected = rotation_about_z(np.array([-A]))[0] @ generated[tip]
