@@ -30,10 +30,13 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from dragfit.atomic import atomic_write
 from dragfit.cfd.case_manifest import MANIFEST, RUN_SUMMARY
 from dragfit.cfd.foam_dict import foam_file
 from dragfit.cfd.openfoam_case import decompose_dict, read_manifest
+from dragfit.cfd.tethered_rig import settle_times
 from dragfit.errors import DragfitError, InputError, SolverNotFoundError
 
 INSTALL = "sudo apt-get install -y --no-install-recommends openfoam"
@@ -298,6 +301,11 @@ def run_case(case, n_ranks: int = 1, report=None, mesh_only: bool = False) -> di
     say = report or (lambda message: None)
     env = openfoam_env()
     tools = list(MESH_TOOLS) + (["topoSet"] if manifest["motion"] == "mrf" else []) + ["pimpleFoam"]
+    if "rig" in manifest:
+        tools.append("moveDynamicMesh")
+        if n_ranks > 1:  # its start mesh is 0/polyMesh/points: decomposing it is not verified
+            raise InputError(f"--np: the two-arm rig's morphing mesh runs on one rank (its start mesh in "
+                             f"0/polyMesh is not decomposed); expected 1, got {n_ranks}")
     if n_ranks > 1:
         tools += ["decomposePar", "mpirun"]
     require_tools(tools, env)
@@ -336,8 +344,10 @@ def _run(case: Path, manifest: dict, n_ranks: int, say, env: dict, mesh_only: bo
             say(f"WARNING: the prism layers collapsed: {100 * layers['arm_coverage']:.0f} % of the requested "
                 f"layers over the arm (below {100 * MIN_LAYER_COVERAGE:.0f} %); the near-wall resolution is "
                 f"mostly that of the snapped cells (log.snappyHexMesh)")
+    if "rig" in manifest:
+        summary["check_mesh_extremes"] = premove(case, env, say, wall)
     if not mesh_only:
-        shutil.copytree(case / "0.orig", case / "0")
+        shutil.copytree(case / "0.orig", case / "0", dirs_exist_ok=True)  # the rig's 0/polyMesh stays
         progress = SolverProgress(float(manifest["end_time_s"]), say)
         if n_ranks > 1:
             with atomic_write(case / "system" / "decomposeParDict") as handle:
@@ -361,6 +371,95 @@ def _run(case: Path, manifest: dict, n_ranks: int, say, env: dict, mesh_only: bo
         say(progress.line() + f"; done in {wall['pimpleFoam']:.0f} s")
         summary.update(_solver_fields(progress), complete=True)
     return _write_summary(case, summary, wall, started)
+
+
+#: checkMesh's verdict of every step of moveDynamicMesh (it checks the mesh after each move)
+_STEP = re.compile(r"^Time = (\S+)$(.*?)(?=^Time = |\Z)", re.M | re.S)
+
+
+def sweep_quality(text: str) -> dict:
+    """Return the worst mesh over the steps of a ``moveDynamicMesh`` log: steps, failed steps, max skewness, max non-orthogonality."""
+    steps = [(float(m.group(1)), m.group(2)) for m in _STEP.finditer(text)]
+    skew = [float(s.group(1)) for _, body in steps if (s := _SKEW.search(body))]
+    ortho = [float(s.group(1)) for _, body in steps if (s := _NON_ORTHO.search(body))]
+    failed = [time for time, body in steps if "Mesh OK." not in body]
+    return {"steps": len(steps), "failed_steps": len(failed), "max_skewness": max(skew, default=None),
+            "max_non_orthogonality": max(ortho, default=None)}
+
+
+def premove(case: Path, env: dict, say, wall: dict) -> dict:
+    """Move the rig's mesh from mid-stroke to theta = 2A and 0, check it at both; start it at theta = 0.
+
+    The steps of ``Allrun`` (dragfit.cfd.openfoam_case.PREMOVE) in a sub-case ``premove/``:
+    ``moveDynamicMesh`` through the pre-move table (pseudo-time 1: theta = 2A, 3: theta = 0),
+    then the settling runs at theta = 0 (:func:`dragfit.cfd.tethered_rig.settle_times`), checkMesh
+    at theta = 2A and at the settled theta = 0. The settled points become ``0/polyMesh/points``,
+    the mesh the solver starts from; ``constant/polyMesh/points`` stay the generated mesh, the
+    reference of both the motion solver and the arm's ``solidBodyMotionDisplacement`` (which reads
+    ``constant/polyMesh/points`` whatever ``points0`` says: with the generated mesh in ``points0``
+    and the settled one in ``constant``, the arm jumped by theta = 0's displacement twice, 6 mm at
+    the tip, in the solver's first step). Raises :class:`SolverRunError` naming the log if either extreme fails
+    checkMesh.
+
+    Returns ``{"theta_2A": verdict, "theta_0": verdict, "sweep": worst over every step,
+    "settle_max_move_m": the largest point move of the last settling run [m]}``.
+    """
+    sub = case / "premove"
+    shutil.rmtree(sub, ignore_errors=True)
+    for folder in ("system", "constant", "0"):
+        (sub / folder).mkdir(parents=True)
+    shutil.copy2(case / "system" / "controlDict.premove", sub / "system" / "controlDict")
+    for name in ("fvSchemes", "fvSolution"):
+        shutil.copy2(case / "system" / name, sub / "system" / name)
+    shutil.copy2(case / "constant" / "dynamicMeshDict", sub / "constant" / "dynamicMeshDict")
+    shutil.copytree(case / "constant" / "polyMesh", sub / "constant" / "polyMesh")
+    shutil.copy2(case / "constant" / "premove.dat", sub / "constant" / "motion.dat")
+    shutil.copy2(case / "0.orig" / "pointDisplacement", sub / "0" / "pointDisplacement")
+    say("moveDynamicMesh: the mesh from mid-stroke to theta = 2A and 0 (log.moveDynamicMesh)")
+    move = ["moveDynamicMesh", "-case", str(sub)]
+    wall["moveDynamicMesh"] = run_tool(case, move, "log.moveDynamicMesh", env)
+    control = sub / "system" / "controlDict"
+    text = control.read_text(encoding="utf-8")
+    text = re.sub(r"^startFrom\s+\S+;", "startFrom       latestTime;", text, flags=re.M)
+    text = re.sub(r"^writeControl\s+\S+;", "writeControl    timeStep;", text, flags=re.M)
+    times = settle_times()
+    for time_name in times:
+        control.write_text(re.sub(r"^endTime\s+\S+;", f"endTime         {time_name};", text, flags=re.M),
+                           encoding="utf-8")
+        log = f"log.moveDynamicMesh.settle-{time_name}"
+        wall[f"moveDynamicMesh settle {time_name}"] = run_tool(case, move, log, env)
+    verdicts = {}
+    for key, pseudo in (("theta_2A", "1"), ("theta_0", times[-1])):
+        log = f"log.checkMesh.{key.replace('_', '-')}"
+        wall[f"checkMesh {key}"] = run_tool(case, ["checkMesh", "-case", str(sub), "-time", pseudo], log, env)
+        verdicts[key] = parse_check_mesh((case / log).read_text(encoding="utf-8", errors="replace"))
+    verdicts["sweep"] = sweep_quality((case / "log.moveDynamicMesh").read_text(encoding="utf-8", errors="replace"))
+    before = times[-2] if len(times) > 1 else "3"
+    verdicts["settle_max_move_m"] = float(np.max(np.linalg.norm(
+        ascii_points(sub / times[-1] / "polyMesh" / "points") - ascii_points(sub / before / "polyMesh" / "points"),
+        axis=1)))
+    for key in ("theta_2A", "theta_0"):
+        v = verdicts[key]
+        if not v["ok"]:
+            raise SolverRunError(f"checkMesh: the rig's mesh at {key.replace('_', ' = ')} failed {v['failed_checks'] or 'some'} "
+                                 f"mesh checks (skewness {v['max_skewness']}, non-orthogonality "
+                                 f"{v['max_non_orthogonality']}); see {case / ('log.checkMesh.' + key.replace('_', '-'))}")
+    start = case / "0" / "polyMesh"
+    start.mkdir(parents=True, exist_ok=True)
+    shutil.copy2(sub / times[-1] / "polyMesh" / "points", start / "points")
+    shutil.rmtree(sub)
+    say(f"checkMesh: mesh OK at theta = 2A (skewness {verdicts['theta_2A']['max_skewness']:.3g}) and theta = 0 "
+        f"(skewness {verdicts['theta_0']['max_skewness']:.3g}); worst over {verdicts['sweep']['steps']} moves "
+        f"{verdicts['sweep']['max_skewness']:.3g}; the last settling run moved points by at most "
+        f"{1e3 * verdicts['settle_max_move_m']:.3g} mm")
+    return verdicts
+
+
+def ascii_points(path: Path) -> np.ndarray:
+    """Return the points of an ASCII ``pointField`` file (OpenFOAM's ``polyMesh/points``), (n, 3) float. [m]"""
+    text = path.read_text(encoding="utf-8")
+    body = text[text.index("(", text.index("}")) + 1:text.rindex(")")]
+    return np.array(body.replace("(", " ").replace(")", " ").split(), dtype=float).reshape(-1, 3)
 
 
 def _solver_fields(progress: SolverProgress) -> dict:
