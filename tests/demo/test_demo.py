@@ -182,7 +182,7 @@ def test_report_captions_every_figure_and_embeds_it_in_html(bundled_demo):
     out = bundled_demo
     report = (out / "report.md").read_text()
     images = re.findall(r"^!\[(Fig\. [0-9]+[ab]?): [^\]]+\]\(([^)]+)\)$", report, re.M)
-    assert len(images) == len(list((out / "figures").glob("*.png"))) == 16
+    assert len(images) == len(list((out / "figures").glob("*.png"))) == 17
     for number, target in images:
         assert f"![{number}: " in report and f"*{number}.* " in report.split(target, 1)[1].split("###")[0]
     page = parse((out / "report.html").read_text())
