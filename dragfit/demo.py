@@ -1,9 +1,10 @@
 """``dragfit demo``: the whole pipeline on the bundled CFD data, into one report folder (issue 7).
 
-meshes -> ingest every case of ``cfd_data/`` -> identify -> validate -> simulate (Fig. 9, the
-Fig. 10 and 11 sweeps, the tethered offsets of Fig. 14) -> ``report.md`` with every figure, the
-coefficient table in all formats, and a summary of the paper's findings (MODEL.md section 7),
-each marked reproduced or not with the numbers. No network and no OpenFOAM needed.
+meshes -> the forces of every bundled case (:mod:`dragfit.cfd_data`, or the raw case folders of
+a ``--cfd-data`` folder, ingested) -> identify -> validate -> simulate (Fig. 9, the Fig. 10 and
+11 sweeps, the tethered offsets of Fig. 14) -> ``report.md`` with every figure, the coefficient
+table in all formats, and a summary of the paper's findings (docs/model.md section 7), each
+marked reproduced or not with the numbers. No network, no OpenFOAM and no source checkout needed.
 """
 
 from __future__ import annotations
@@ -12,14 +13,16 @@ import json
 import math
 import os
 import shutil
-import tempfile
 import time
 import warnings
 from pathlib import Path
 
 import numpy as np
 
+from dragfit import cfd_data
 from dragfit.atomic import atomic_write, temporary_dir
+from dragfit.cfd import UnmappedZoneWarning, ingest
+from dragfit.cfd.case_manifest import MANIFEST
 from dragfit.coefficients import strip_theory_table
 from dragfit.errors import InputError
 from dragfit.identify.bundle import CONVERGENCE, motion_kind, table_cases
@@ -28,51 +31,89 @@ from dragfit.validate.findings import score
 from dragfit.validate.report import MODEL_NAMES, caption, pair_markdown
 from dragfit.validate.speed import speed_interval
 
-#: The bundled cases, produced by `dragfit cfd run` (see cfd_data/README.md).
-CFD_DATA = Path(__file__).resolve().parents[1] / "cfd_data"
 #: Impulsive cases at further rates, beside the bundled ones: used by the speed-exponent fit only.
 RATES = "rates"
 #: Oscillations at large Keulegan-Carpenter numbers: their Morison fit is reported, not in the table.
 HIGH_KC = "high-kc"
 #: The two-arm rig (cfd setup --arms 2): validated beside the isolated sculling cases, not in the table.
 TWO_ARM = "two-arm"
+#: The folders of cases the demo reads: the top level (the table's cases and the sculling runs), then
+#: :data:`RATES`, :data:`HIGH_KC` and :data:`TWO_ARM` (optional: a folder without cases is none).
+GROUPS = ("", RATES, HIGH_KC, TWO_ARM)
 
 
 def find_cases(cfd_dir) -> list[Path]:
     """Return the case folders of ``cfd_dir`` (those holding a case manifest), sorted by name."""
-    from dragfit.cfd.case_manifest import MANIFEST
-
     cfd_dir = Path(cfd_dir)
     cases = sorted(p.parent for p in cfd_dir.glob(f"*/{MANIFEST}"))
     if not cases:
-        raise InputError(f"{cfd_dir}: no CFD case folders (with {MANIFEST}) found; expected the bundled "
-                         "cfd_data/ of a dragfit source checkout, or --cfd-data DIR")
+        raise InputError(f"{cfd_dir}: no CFD case folders (with {MANIFEST}) found; expected a folder of case "
+                         "folders as 'dragfit cfd collect' writes them (a source checkout's cfd_data/)")
     return cases
 
 
-def run_demo(out_dir, cfd_dir=None, progress=print) -> dict:
-    """Run the pipeline and write the report folder ``out_dir``; return the summary (JSON-ready)."""
+def load_cases(cfd_dir=None, note=print) -> tuple[dict[str, list], dict | None]:
+    """Return the forces datasets of each folder of :data:`GROUPS`, and the mesh errors of their level.
 
+    cfd_dir : a folder of raw case folders (``dragfit cfd collect``'s layout, such as a checkout's
+        ``cfd_data/``), each ingested here; None: the bundled data, :mod:`dragfit.cfd_data`.
+    note : called with each warning of an ingest (a zone mapped to no segment).
+    The mesh errors are the ``shipped`` block of ``convergence/convergence.json`` beside the cases
+    (:func:`~dragfit.identify.uncertainty.discretisation_errors`), None without one.
+    """
+    if cfd_dir is None:
+        groups = {group: [cfd_data.load(name) for name in cfd_data.names(group)] for group in GROUPS}
+        disc = discretisation_errors(cfd_data.analysis(CONVERGENCE.as_posix()))
+        return groups, {**disc, "source": f"cfd_data/{CONVERGENCE.as_posix()}"}  # the file it is a copy of
+    root = Path(cfd_dir)
+    groups = {}
+    for group in GROUPS:
+        folders = find_cases(root / group) if not group or list((root / group).glob(f"*/{MANIFEST}")) else []
+        groups[group] = [_ingest(folder, note) for folder in folders]
+    series = root / CONVERGENCE
+    return groups, discretisation_errors(series) if series.is_file() else None
+
+
+def _ingest(folder: Path, note):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", UnmappedZoneWarning)
+        ds = ingest([folder])
+    for warning in caught:  # a zone of no segment: expected of some layouts, said once per case
+        note(f"note: {warning.message}")
+    return ds
+
+
+def run_demo(out_dir, cfd_dir=None, progress=print) -> dict:
+    """Run the pipeline and write the report folder ``out_dir``; return the summary (JSON-ready).
+
+    cfd_dir : a folder of raw CFD case folders (see :func:`load_cases`); None: the bundled data.
+    """
     start = time.perf_counter()
     final = Path(out_dir)
     _check_out(final)
-    root = Path(cfd_dir or CFD_DATA)
-    case_dirs = find_cases(root)
-    extra = {name: find_cases(root / name) if list((root / name).glob("*/dragfit-case.json")) else []
-             for name in (RATES, HIGH_KC, TWO_ARM)}
+    step = _stepper(progress, start)
+    step("CFD cases" if cfd_dir is None else f"ingest {cfd_dir}")
+    groups, discretisation = load_cases(cfd_dir, step)
     # build the report in a sibling folder and move it into place at the end: a failed run
     # leaves no half-written report behind
     out = temporary_dir(final)
     try:
-        summary = _run(out, case_dirs, start, progress, extra)
+        summary = _run(out, groups, discretisation, start, step)
         if final.exists():
             shutil.rmtree(final)
         os.replace(out, final)
     finally:
         if out.exists():
             shutil.rmtree(out)
-    progress(f"dragfit demo [{time.perf_counter() - start:5.1f} s] done -> {final / 'report.md'}")
+    step(f"done -> {final / 'report.md'}")
     return summary
+
+
+def _stepper(progress, start: float):
+    """Return ``step(text)``: ``progress`` of a line with the time since ``start``."""
+    def step(text: str) -> None:
+        progress(f"dragfit demo [{time.perf_counter() - start:5.1f} s] {text}")
+    return step
 
 
 def _check_out(final: Path) -> None:
@@ -81,8 +122,8 @@ def _check_out(final: Path) -> None:
                          "earlier demo report to replace")
 
 
-def _run(out: Path, case_dirs, start: float, progress, extra=None) -> dict:
-    from dragfit.cfd import UnmappedZoneWarning, ingest, write_forces
+def _run(out: Path, groups: dict, discretisation, start: float, step) -> dict:
+    from dragfit.cfd import write_forces
     from dragfit.coefficients import write_csv, write_netcdf, write_table
     from dragfit.geometry import CONFIGURATIONS, build_arm
     from dragfit.geometry.export import export_arm
@@ -95,29 +136,20 @@ def _run(out: Path, case_dirs, start: float, progress, extra=None) -> dict:
     from dragfit.validate.report import plot_pair, write_report
 
     figures = out / "figures"
-    step = lambda text: progress(f"dragfit demo [{time.perf_counter() - start:5.1f} s] {text}")
 
     step("meshes")
     for configuration in CONFIGURATIONS:
         export_arm(build_arm(configuration), out / "meshes", formats=("stl", "vtu"))
 
-    step("ingest")
-    datasets = []
-    for case_dir in case_dirs:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always", UnmappedZoneWarning)
-            ds = ingest([case_dir])
-        for warning in caught:  # the base cap is no segment: expected, said once per case
-            step(f"note: {warning.message}")
+    datasets = groups[""]
+    for ds in datasets:
         write_forces(ds, out / "forces" / f"{ds.attrs['case']}.nc")
-        datasets.append(ds)
 
     # impulsive cases give law (1), an oscillation the added mass; sculling cases only validate
     identified = table_cases(datasets)
     step(f"identify ({len(identified)} cases)")
-    series = Path(case_dirs[0]).parent / CONVERGENCE   # the mesh errors of the cases' level, if measured
     ident = identify(identified, inputs=[{"path": str(p), "sha256": s, "case": c} for p, s, c in _inputs(identified)],
-                     discretisation=discretisation_errors(series) if series.is_file() else None)
+                     discretisation=discretisation)
     table = ident.table
     coefficients = {"json": write_table(table, out / "coefficients" / "coefficients.json"),
                     "csv": write_csv(table, out / "coefficients" / "coefficients.csv"),
@@ -125,13 +157,10 @@ def _run(out: Path, case_dirs, start: float, progress, extra=None) -> dict:
     identification_figures = write_figures(ident, figures)
 
     step("speed exponents")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UnmappedZoneWarning)
-        more = {name: [ingest([case_dir]) for case_dir in dirs] for name, dirs in (extra or {}).items()}
-    exponents, fitted = _exponents(datasets + more.get(RATES, []), table)
+    exponents, fitted = _exponents(datasets + groups[RATES], table)
 
     step("validate")
-    checked = [ds for ds in datasets if motion_kind(ds) != "oscillation"] + more.get(TWO_ARM, [])
+    checked = [ds for ds in datasets if motion_kind(ds) != "oscillation"] + groups[TWO_ARM]
     validation = validate(checked, table, table_name=str(coefficients["json"].relative_to(out)), fitted=fitted)
     pairs = validation.get("two_arm", {}).get("series", [])
     # the two-arm CFD beside the isolated arm and law (1), in the layout of Fig. 14
@@ -154,7 +183,7 @@ def _run(out: Path, case_dirs, start: float, progress, extra=None) -> dict:
         summary["two_arm"] = validation["two_arm"]
     summary["beyond_quasi_steady"] = _beyond(ident, validation["sculling"], exponents,
                                              [ds for ds in identified if motion_kind(ds) == "oscillation"],
-                                             more.get(HIGH_KC, []))
+                                             groups[HIGH_KC])
     figure_list = [*identification_figures, *simulation_figures.values(), *pair_figures]
     with atomic_write(out / "summary.json") as handle:
         json.dump(summary, handle, indent=2)
@@ -468,227 +497,3 @@ def _beyond_lines(beyond: dict) -> list[str]:
     if v9 is not None:
         lines += ["", f"Fig. 9 gait with the straight arm's exponents of its impulsive cases: V/L = {v9:.4f} 1/s."]
     return lines
-
-
-# --- the expected numbers of the bundled data (README section and demo test) -------------------
-
-REPO = Path(__file__).resolve().parents[1]
-#: The committed expected results of `dragfit demo` on cfd_data/, and the README that quotes them.
-EXPECTED = REPO / "tests" / "demo" / "expected_results.json"
-README = REPO / "README.md"
-#: |skill| at or below this is a tie (both tables predict the same force, e.g. F_T = 0 on a straight arm). [-]
-TIE = 1e-9
-BEGIN = "<!-- expected-results: begin (written by python3 -m dragfit.demo --write-expected) -->"
-END = "<!-- expected-results: end -->"
-
-
-def expected_results(summary: dict) -> dict:
-    """Return every number the README quotes for the bundled data, from a demo summary (JSON-ready)."""
-    c = summary["coefficients"]
-    shipped = c["uncertainty"].get("shipped_level")
-    segments = [{"index": i + 1, "lambda_N": c["lambda_N"][i], "lambda_N_ci": c["lambda_N_ci"][i],
-                 "lambda_T": c["lambda_T"][i], "lambda_T_ci": c["lambda_T_ci"][i],
-                 "lambda_N_norm": c["lambda_N_norm"][i], "lambda_T_norm": c["lambda_T_norm"][i],
-                 "lambda_T_source": c["lambda_T_source"][i],
-                 "lambda_N_mesh_error": None if shipped is None else shipped["lambda_N_rel_error"][i]}
-                for i in range(len(c["lambda_N"]))]
-    return {
-        "regenerate": "python3 -m dragfit.demo --write-expected",
-        "cases": [x["case"] for x in summary["cases"]],
-        "segments": segments,
-        "tangential_segments": c["tangential_segments"],
-        "tangential_ratio": {"default": c["tangential_ratio"], **c["tangential_ratio_estimates"],
-                             "ci": c["tangential_ratio_ci"]},
-        "in_sample": [{"case": v["case"], "r2_pooled": v["r2_pooled"], "nrmse_pooled": v["nrmse_pooled"],
-                       "skill_vs_strip": v["skill_vs_strip"]} for v in summary["validation"]],
-        "held_out": [{"case": e["case"], "r2": e["r2_held_out"], "nrmse": e["nrmse_held_out"],
-                      "skill_vs_strip": e["skill_vs_strip"], "fallback": bool(e["fallback"])}
-                     for e in summary["leave_one_out"]],
-        "fig9": {"V_over_L": summary["fig9"]["V_over_L"], "V_over_L_ci": summary["fig9"]["V_over_L_ci"],
-                 "cycles": summary["fig9"]["cycles"], "strip_V_over_L": summary["fig9"]["strip_V_over_L"]},
-        "findings": {"all": summary["reproduced"], "data": summary["data_findings_reproduced"],
-                     "structural": summary["structural_checks_passed"],
-                     "not_reproduced": [f["id"] for f in summary["findings"] if not f["reproduced"]]},
-        "beyond_quasi_steady": _beyond_expected(summary.get("beyond_quasi_steady") or {}),
-        "shipped_level": None if shipped is None else {
-            "level": shipped["level"], "reference": sorted(set(shipped["reference"])),
-            "lambda_N_rel_error_min": min(shipped["lambda_N_rel_error"]),
-            "lambda_N_rel_error_max": max(shipped["lambda_N_rel_error"]),
-            "lambda_T_rel_error": [v for v in (shipped["lambda_T_rel_error"] or []) if v is not None],
-            "arm_F_N_rel_error": shipped["arm_F_N_rel_error"], "arm_F_T_rel_error": shipped["arm_F_T_rel_error"],
-            "r_rel_error": shipped["r_rel_error"]},
-    }
-
-
-def _beyond_expected(beyond: dict) -> dict:
-    """Return the added mass, sculling and exponent numbers the README quotes."""
-    added = beyond.get("added_mass")
-    fits = (beyond.get("exponents") or {}).get("fits", {})
-    column = lambda fit, key: [r[key] for r in fit["segments"]] if fit else []
-    return {
-        "added_mass_cases": added["cases"] if added else [],
-        "C_a_N": column(added, "C_a_N"), "C_a_N_ci": column(added, "C_a_N_ci"), "KC": column(added, "KC"),
-        "C_a_stokes_wang": column(added, "C_a_stokes_wang"),
-        "high_kc": [{"cases": h["cases"], "C_a_N": column(h, "C_a_N"), "KC": column(h, "KC")}
-                    for h in beyond.get("added_mass_high_kc", [])],
-        "sculling": [{k: case[k] for k in ("case", "amplitude_deg", "thrust_peak_offset_deg", "thrust_max_offset_deg",
-                                           "thrust_at_30deg_N",
-                                           "median_nrmse_F_N")} for case in beyond.get("sculling", [])],
-        "exponents": {f"{configuration} F_{c}": {"cases": doc["cases"],
-                                                 "segments": [r["segment"] for r in doc[f"F_{c}"]["segments"]],
-                                                 "n": [r["n"] for r in doc[f"F_{c}"]["segments"]],
-                                                 "n_ci": [r["n_ci"] for r in doc[f"F_{c}"]["segments"]],
-                                                 "quadratic": [r["quadratic"] for r in doc[f"F_{c}"]["segments"]]}
-                      for configuration, doc in fits.items() for c in ("N", "T") if "error" not in doc[f"F_{c}"]},
-        "fig9_V_over_L_fitted": (beyond.get("exponents") or {}).get("fig9_V_over_L"),
-    }
-
-
-def _pct(x) -> str:
-    return f"{100 * x:+.1f} %"
-
-
-def _bound(x) -> str:
-    return f"{100 * x:.1f} %"
-
-
-def readme_section(expected: dict) -> str:
-    """Return the README's "What the bundled data give" body, every number from ``expected``."""
-    e = expected
-    rows = ["| segment | λ_N [kg/m] | 95 % interval | λ_T [kg/m] | 95 % interval | λ̃_N [kg/m] | λ̃_T [kg/m] | "
-            "λ_T from | λ_N mesh error |", "|---|---|---|---|---|---|---|---|---|"]
-    for s in e["segments"]:
-        mesh = "not assessed" if s["lambda_N_mesh_error"] is None else _bound(s["lambda_N_mesh_error"])
-        rows.append(f"| {s['index']} | {s['lambda_N']:.4f} | {s['lambda_N_ci'][0]:.4f} – {s['lambda_N_ci'][1]:.4f} | "
-                    f"{s['lambda_T']:.4f} | {s['lambda_T_ci'][0]:.4f} – {s['lambda_T_ci'][1]:.4f} | "
-                    f"{s['lambda_N_norm']:.3f} | {s['lambda_T_norm']:.3f} | {s['lambda_T_source']} | {mesh} |")
-    r = e["tangential_ratio"]
-    lists = "; ".join(f"{case} {', '.join(map(str, segs)) or 'none'}" for case, segs in e["tangential_segments"].items())
-    held = "; ".join(f"{h['case']} R² {h['r2']:.3f}, skill {h['skill_vs_strip']['pooled']:+.2f} "
-                     f"(F_N {h['skill_vs_strip']['F_N']:+.2f}, F_T {h['skill_vs_strip']['F_T']:+.2f})"
-                     for h in e["held_out"])
-    skills = [(f"{h['case']} {k}", h["skill_vs_strip"][k]) for h in e["held_out"] for k in ("F_N", "F_T")
-              if h["skill_vs_strip"][k] is not None]
-    worse = [name for name, value in skills if value < -TIE]
-    ties = [name for name, value in skills if abs(value) <= TIE]
-    ins = "; ".join(f"{v['case']} {v['r2_pooled']:.3f}" for v in e["in_sample"])
-    f9 = e["fig9"]
-    f = e["findings"]
-    text = ["`dragfit demo` on the committed `cfd_data/` (four OpenFOAM v1912 runs of the suckered arm; "
-            "`cfd_data/README.md`) gives the table below. Intervals are 95 %, from the uncertainty budget of "
-            "each coefficient (sampling within the runs, spread between the cases, the mesh error of the shipped "
-            "level, and for the extrapolated λ_T the uncertainty of r), whose coverage is checked on synthetic "
-            "cases with correlated noise (`tests/identify/test_coverage.py`, `python3 benchmarks/run.py coverage`).",
-            "", *rows, "",
-            f"λ_T is measured on the paper's segments ({lists}) and extrapolated elsewhere as λ̃_N / r. "
-            f"r = {r['default']:.2f} (95 % {r['ci'][0]:.2f} – {r['ci'][1]:.2f}) is the ratio of the means over the "
-            f"concave arm's segments; the mean of the per-segment ratios gives {r['mean_of_ratios']:.2f} (the paper: "
-            "3.2, its sentence reads either way; the ratio of means is the default because the mean of ratios "
-            "weights each segment by 1/λ̃_T, so the tip segments with the smallest, least certain λ_T dominate it).",
-            "",
-            f"Out of sample (each case predicted by the table identified from the other three; the straight arm "
-            f"held out leaves no coupling κ, so its training uses λ_T = λ̃_N/3.2): {held}. Skill = 1 − MSE/MSE of "
-            "the strip-theory table, which uses no CFD: "
-            + (f"the CFD table is worse than strip theory for {', '.join(worse)}" if worse
-               else "the CFD table beats strip theory for every case and component")
-            + (f", and no better for {', '.join(ties)} (both tables predict F_T = 0 where v_T = 0)." if ties else ".")
-            + f" In sample, the pooled R² is {ins}.", "",
-            f"The Fig. 9 gait (A = 20°, ψ = 30°, ω = 40°/s) swims at V/L = {f9['V_over_L']:.3f} 1/s (95 % "
-            f"{f9['V_over_L_ci'][0]:.3f} – {f9['V_over_L_ci'][1]:.3f}, from the coefficient intervals), steady after "
-            f"{f9['cycles']} cycles; the strip-theory table gives {f9['strip_V_over_L']:.3f} 1/s. Of the paper's "
-            f"findings, {f['all']} checks pass: {f['data']} of those that depend on the CFD, and {f['structural']} "
-            "structural checks that hold or fail for any positive table (mirror symmetry, time scaling, the "
-            f"tethered closed form); not reproduced: {', '.join(f['not_reproduced']) or 'none'}."]
-    shipped = e["shipped_level"]
-    if shipped:
-        lam_T = shipped["lambda_T_rel_error"]
-        text += ["", f"The discretisation error of the bundled cases' mesh level ({shipped['level']}), from the "
-                 "convergence series of `cfd_data/convergence/` (against the Richardson value where the series "
-                 "converges monotonically, else the difference from the finest level plus its band): λ_N "
-                 f"{_bound(shipped['lambda_N_rel_error_min'])} to {_bound(shipped['lambda_N_rel_error_max'])} per segment"
-                 + (f", λ_T {_bound(min(lam_T))} to {_bound(max(lam_T))} on the segments with tangential data" if lam_T
-                    else "")
-                 + f"; the arm-total normal force {_bound(shipped['arm_F_N_rel_error'])}"
-                 + (f", tangential force {_bound(shipped['arm_F_T_rel_error'])}" if shipped["arm_F_T_rel_error"]
-                    is not None else "")
-                 + (f", r {_bound(shipped['r_rel_error'])}" if shipped["r_rel_error"] is not None else "")
-                 + " (the goal is 5 %; `cfd_data/README.md`)."]
-    text += _beyond_section(e.get("beyond_quasi_steady") or {}, f9["V_over_L"])
-    text += ["", "`tests/demo/test_demo.py` checks every number here against `tests/demo/expected_results.json`; "
-             "after new CFD data, `python3 -m dragfit.demo --write-expected` rewrites both."]
-    return "\n".join(text)
-
-
-def _beyond_section(b: dict, v9: float) -> list[str]:
-    """Return the README paragraphs on the added mass, the sculling CFD and the speed exponents."""
-    text = []
-    if b.get("C_a_N"):
-        worst = max(abs(m / t - 1) for m, t in zip(b["C_a_N"][1:], b["C_a_stokes_wang"][1:]))
-        text += ["", f"Added mass, from {', '.join(b['added_mass_cases'])} (the table's; KC "
-                 f"{min(b['KC']):.2g}–{max(b['KC']):.2g}; Morison fit per segment, 95 %): C_a,N = "
-                 + ", ".join(f"{v:.2f} [{lo:.2f}, {hi:.2f}]" for v, (lo, hi) in zip(b["C_a_N"], b["C_a_N_ci"]))
-                 + " for segments 1 to 10; Stokes–Wang's small-KC theory gives "
-                 + ", ".join(f"{v:.2f}" for v in b["C_a_stokes_wang"])
-                 + f" (within {worst:.0%} on segments 2–10; potential flow alone: 1)."]
-    for h in b.get("high_kc", []):
-        text += ["", f"At large amplitude ({', '.join(h['cases'])}, KC {min(h['KC']):.2g}–{max(h['KC']):.3g}, not in "
-                 "the table) the Morison inertia coefficient is " + ", ".join(f"{v:.2f}" for v in h["C_a_N"])
-                 + ": where KC is large it carries the wake's force and is no added mass."]
-    for case in b.get("sculling", []):
-        peak, at = case["thrust_peak_offset_deg"], case["thrust_at_30deg_N"]
-        models = ", ".join(f"{name} {at[k] * 1e3:.3g} mN ({at[k] / at['cfd']:.0%}), peak at {peak[k]:g}°"
-                           for k, name in (("law1", "law (1)"), ("law1_added_mass", "with added mass"),
-                                           ("law_n", "the fitted |v|^n law")) if k in at)
-        text += ["", f"Sculling CFD {case['case']} (A = {case['amplitude_deg']:g}°, ω = 1 rad/s; validation only, "
-                 f"not in the table): one arm's tethered thrust at ψ = 30° is {at['cfd'] * 1e3:.3g} mN in the CFD, "
-                 f"whose thrust curve over ψ = 0–60° peaks at {peak['cfd']:g}° (its maximum over all ψ is at "
-                 f"{case['thrust_max_offset_deg']['cfd']:.1f}°, law (1)'s at {case['thrust_max_offset_deg']['law1']:.1f}°); "
-                 f"{models}."]
-    for name, fit in b.get("exponents", {}).items():
-        inside = sum(fit["quadratic"])
-        text += ["", f"Speed exponent, {name} ({', '.join(fit['cases'])}): n = "
-                 + ", ".join(f"{n:.2f}" for n in fit["n"]) + f" on segments {fit['segments'][0]}–{fit['segments'][-1]}"
-                 f"; n = 2 lies inside the 95 % interval on {inside} of {len(fit['n'])}."]
-    if b.get("fig9_V_over_L_fitted") is not None:
-        text += ["", f"With the exponents of the straight arm's impulsive cases the Fig. 9 gait swims at "
-                 f"V/L = {b['fig9_V_over_L_fitted']:.3f} 1/s (quadratic law: {v9:.3f} 1/s)."]
-    return text
-
-
-def replace_section(readme_text: str, body: str) -> str:
-    """Return ``readme_text`` with the text between :data:`BEGIN` and :data:`END` replaced by ``body``."""
-    start, stop = readme_text.index(BEGIN) + len(BEGIN), readme_text.index(END)
-    return readme_text[:start] + "\n" + body + "\n" + readme_text[stop:]
-
-
-def write_expected(cfd_dir=None, expected_path=EXPECTED, readme=README) -> dict:
-    """Run the demo on ``cfd_dir`` (default the bundled data), write the expected results and the README section."""
-    with tempfile.TemporaryDirectory() as tmp:
-        summary = run_demo(Path(tmp) / "report", cfd_dir, progress=lambda text: None)
-    expected = expected_results(summary)
-    with atomic_write(expected_path) as handle:
-        json.dump(expected, handle, indent=1)
-        handle.write("\n")
-    text = Path(readme).read_text(encoding="utf-8")
-    with atomic_write(readme) as handle:
-        handle.write(replace_section(text, readme_section(expected)))
-    return expected
-
-
-def main(argv=None) -> int:
-    """``python3 -m dragfit.demo --write-expected``: regenerate the expected numbers and the README section."""
-    import argparse
-    import sys
-
-    parser = argparse.ArgumentParser(prog="python3 -m dragfit.demo", description=main.__doc__)
-    parser.add_argument("--write-expected", action="store_true", required=True,
-                        help=f"rewrite {EXPECTED.relative_to(REPO)} and the README section from cfd_data/")
-    parser.parse_args(argv)
-    expected = write_expected()
-    print(f"{EXPECTED}: {len(expected['segments'])} segments, r = {expected['tangential_ratio']['default']:.3f}; "
-          f"{README} section rewritten", file=sys.stderr)
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -14,6 +14,8 @@ from dragfit.limits import read_json
 MANIFEST = "dragfit-case.json"
 #: the run summary that ``dragfit cfd run`` writes beside the manifest
 RUN_SUMMARY = "dragfit-run.json"
+#: its copy, with the logs summarised, that ``dragfit cfd collect`` keeps (the layout of cfd_data/)
+COLLECTED_SUMMARY = "run-summary.json"
 SCHEMA = "dragfit.case/1"
 
 

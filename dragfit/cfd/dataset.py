@@ -137,19 +137,29 @@ def build_dataset(table: pd.DataFrame, targets: dict[tuple, Target], *, n_segmen
         if name.startswith("moment"):
             meta["comment"] = "about the solver's centre of rotation; NaN for components the files do not give"
         ds[name] = xr.Variable(("time", "segment", "component"), arr, meta)
-    motion = Impulsive(omega) if motion is None else motion
-    theta, rate, accel = motion.state(time)
-    name = "omega t" if isinstance(motion, Impulsive) else f"of the {motion.kind} motion"
-    ds["theta"] = xr.Variable("time", theta, {"units": "rad", "long_name": f"rotation angle {name}"})
-    ds["omega"] = xr.Variable("time", rate, {"units": "rad/s", "long_name": "rotation rate d theta / dt"})
-    ds["omega_dot"] = xr.Variable("time", accel, {"units": "rad/s^2", "long_name": "angular acceleration"})
-    ds.attrs["motion"] = json.dumps(to_record(motion))
+    add_motion(ds, Impulsive(omega) if motion is None else motion)
     _add_unmapped(ds, values, pos, unmapped, scalars, scale)
     ds.attrs.update(attrs)
     ds.attrs.setdefault("schema", SCHEMA)
     ds.attrs.setdefault("dragfit_version", __version__)
     ds.attrs.setdefault("created", _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"))
     validate(ds, source)
+    return ds
+
+
+#: The variables :func:`add_motion` derives from the time axis and the motion record.
+MOTION_VARIABLES = ("theta", "omega", "omega_dot")
+
+
+def add_motion(ds: xr.Dataset, motion: Motion) -> xr.Dataset:
+    """Return ``ds`` with ``theta`` [rad], ``omega`` [rad/s], ``omega_dot`` [rad/s^2] of ``motion`` at its
+    times and the ``motion`` attribute (JSON) that records it; ``ds`` is changed in place."""
+    theta, rate, accel = motion.state(ds["time"].values)
+    name = "omega t" if isinstance(motion, Impulsive) else f"of the {motion.kind} motion"
+    ds["theta"] = xr.Variable("time", theta, {"units": "rad", "long_name": f"rotation angle {name}"})
+    ds["omega"] = xr.Variable("time", rate, {"units": "rad/s", "long_name": "rotation rate d theta / dt"})
+    ds["omega_dot"] = xr.Variable("time", accel, {"units": "rad/s^2", "long_name": "angular acceleration"})
+    ds.attrs["motion"] = json.dumps(to_record(motion))
     return ds
 
 

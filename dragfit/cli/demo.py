@@ -1,4 +1,4 @@
-"""``dragfit demo``: the whole pipeline on the bundled data, with a report (CLI.md)."""
+"""``dragfit demo``: the whole pipeline on the bundled data, with a report (docs/cli.md)."""
 
 from __future__ import annotations
 
@@ -14,7 +14,9 @@ def register(sub) -> None:
                                    "validation and a summary of the paper's findings. No network and no OpenFOAM "
                                    "needed.")
     p.add_argument("--out", default="dragfit-demo", metavar="DIR", help="report folder (default: dragfit-demo)")
-    p.add_argument("--cfd-data", metavar="DIR", help="folder of CFD cases (default: the bundled cfd_data/)")
+    p.add_argument("--cfd-data", metavar="DIR", help="a folder of raw CFD case folders, ingested, in the layout of a "
+                                                     "source checkout's cfd_data/ (default: the CFD data bundled "
+                                                     "with the package, the same cases ingested)")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object instead of text")
     p.set_defaults(func=run)
 

@@ -7,6 +7,7 @@ from pathlib import Path
 
 from dragfit.cli._common import emit_json, parse_count, parse_float, progress
 from dragfit.cli.units import RATE, quantity
+from dragfit.errors import InputError
 from dragfit.outputs import check_outputs
 from dragfit.geometry import CONFIGURATIONS
 
@@ -21,7 +22,12 @@ def register(sub) -> None:
                                    "folder) into force(time, segment, component) [N], theta(time) [rad] and the "
                                    "case metadata. A case written by 'dragfit cfd setup' supplies --config, "
                                    "--omega, --frame, the geometry and the patch map from its dragfit-case.json.")
-    p.add_argument("paths", nargs="+", metavar="PATH", help="force files, or an OpenFOAM case/postProcessing folder")
+    p.add_argument("paths", nargs="*", metavar="PATH", help="force files, or an OpenFOAM case/postProcessing folder")
+    p.add_argument("--bundled", metavar="NAME",
+                   help="instead of PATH: a CFD case bundled with dragfit, by its folder in a source checkout's "
+                        "cfd_data/ (e.g. sculling-A20, convergence/straight-k-2); no checkout needed")
+    p.add_argument("--list-bundled", action="store_true", help="list the bundled CFD cases (NAME, case, motion, "
+                                                                "steps) and exit")
     p.add_argument("--case", metavar="NAME", help="case name (default: the manifest's, else the first path's name)")
     p.add_argument("--config", choices=(*CONFIGURATIONS, "imported"), help="arm configuration (required without a case manifest)")
     p.add_argument("--omega", metavar="RAD_PER_S",
@@ -47,24 +53,36 @@ def register(sub) -> None:
                         "up with --surface-output, or Fluent ASCII surface exports (flow time in the names)")
     p.add_argument("--segments", metavar="N", help="with --surfaces: cut the arm into N segments [-] (default: the "
                                                    "geometry's), no new run needed")
-    p.add_argument("--out", required=True, metavar="FORCES.nc", help="output NetCDF file")
+    p.add_argument("--out", metavar="FORCES.nc", help="output NetCDF file (required but with --list-bundled)")
     p.add_argument("--json", action="store_true", help="print one JSON object summarising the dataset")
     p.set_defaults(func=run)
+
+
+#: The reading options, which a bundled case (ingested already, from its manifest) does not take.
+READING = ("case", "config", "omega", "map", "map_pattern", "frame", "geometry", "kinematic", "rho",
+           "cumulative_bins", "surfaces", "segments")
 
 
 def run(args) -> int:
     from dragfit.cfd import ingest, write_forces
     from dragfit.cfd.dataset import unmapped_zones
 
+    if args.list_bundled:
+        return _list_bundled(args.json)
+    if not args.paths and args.bundled is None:
+        raise InputError("PATH: missing; expected force files or an OpenFOAM case folder, or --bundled NAME")
+    if args.out is None:
+        raise InputError("--out: missing; expected the output NetCDF file")
     omega = None if args.omega is None else quantity(args.omega, "--omega", RATE, "rad/s")
     check_outputs(args.paths, [("--out", args.out)])
     rho = None if args.rho is None else parse_float(args.rho, "--rho")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        ds = ingest(args.paths, case=args.case, config=args.config, omega=omega, fmt=args.format,
-                    mapping=args.map, frame=args.frame, geometry=args.geometry, rho=rho,
-                    kinematic=args.kinematic, cumulative_bins=args.cumulative_bins, patterns=args.map_pattern,
-                    surfaces=args.surfaces, n_segments=None if args.segments is None else parse_count(args.segments, "--segments"))
+        ds = _bundled(args) if args.bundled is not None else ingest(
+            args.paths, case=args.case, config=args.config, omega=omega, fmt=args.format, mapping=args.map,
+            frame=args.frame, geometry=args.geometry, rho=rho, kinematic=args.kinematic,
+            cumulative_bins=args.cumulative_bins, patterns=args.map_pattern, surfaces=args.surfaces,
+            n_segments=None if args.segments is None else parse_count(args.segments, "--segments"))
     out = write_forces(ds, Path(args.out))
     for w in caught:  # after the write: a failed one prints its error line alone
         progress(f"dragfit ingest: warning: {w.message}")
@@ -79,3 +97,48 @@ def run(args) -> int:
                    "complete": None if "complete" not in ds.attrs else bool(ds.attrs["complete"]),
                    "unmapped": unmapped_zones(ds)})
     return 0
+
+
+def _bundled(args):
+    """Return the bundled case ``args.bundled``; InputError for paths or reading options beside it."""
+    from dragfit import cfd_data
+
+    given = [f"--{name.replace('_', '-')}" for name in READING if getattr(args, name) not in (None, False, [])]
+    if args.paths or given or args.format != "auto":
+        extra = ", ".join([*(["PATH"] if args.paths else []), *given, *(["--format"] if args.format != "auto" else [])])
+        raise InputError(f"--bundled: takes only --out and --json, not {extra}; the bundled case was ingested from "
+                         "its manifest already")
+    try:
+        return cfd_data.load(args.bundled)
+    except InputError as exc:
+        raise InputError(f"--bundled {args.bundled}: unknown bundled case; expected one of "
+                         f"{', '.join(cfd_data.names())} (dragfit ingest --list-bundled)") from exc
+
+
+def _list_bundled(as_json: bool) -> int:
+    """Print the bundled CFD cases, one line each (or one JSON object); return 0."""
+    from dragfit import cfd_data
+
+    rows = [cfd_data.describe(name) for name in cfd_data.names()]
+    if as_json:
+        emit_json({"bundled": rows})
+        return 0
+    keys = ("name", "case", "configuration", "frame", "resolution", "steps", "motion")
+    table = [[str(r[k]) if k != "motion" else _motion_text(r[k]) for k in keys] for r in rows]
+    widths = [max(len(k), *(len(line[i]) for line in table)) for i, k in enumerate(keys)]
+    for line in [list(keys), *table]:
+        print("  ".join(cell.ljust(w) for cell, w in zip(line, widths)).rstrip())
+    return 0
+    width = max(len(r["name"]) for r in rows)
+    print(f"{'NAME':{width}s}  {'case':16s} {'configuration':13s} {'frame':8s} {'level':6s} {'steps':>6s}  motion")
+    for r in rows:
+        motion = ", ".join(f"{k} {v:g}" if isinstance(v, float) else f"{k} {v}" for k, v in r["motion"].items())
+        print(f"{r['name']:{width}s}  {r['case']:16s} {r['configuration']:13s} {r['frame']:8s} "
+              f"{str(r['resolution']):6s} {r['steps']:>6}  {motion}")
+    return 0
+
+
+def _motion_text(record: dict) -> str:
+    """Return a motion record as one cell: its kind, then name=value (numbers in %g)."""
+    rest = [f"{k}={v:g}" if isinstance(v, (int, float)) else f"{k}={v}" for k, v in record.items() if k != "kind"]
+    return " ".join([record["kind"], *rest])

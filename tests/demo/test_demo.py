@@ -17,6 +17,8 @@ from dragfit.identify import identify
 from dragfit.sim.gaits import FIG9
 from dragfit.sim.swim import swim
 from tests.demo.synthetic_cases import PAPER_CASES, write_cases
+from tools.expected_results import (BEGIN, COMMAND, END, EXPECTED, README, REPO, expected_results, mismatches,
+                                    readme_section)
 
 REPORT_FILES = ["report.md", "summary.json", "coefficients/coefficients.json", "coefficients/coefficients.csv",
                 "coefficients/coefficients.nc", "validation/validation.json", "validation/validation.md",
@@ -79,14 +81,16 @@ def bundled_demo(tmp_path_factory):
 def test_demo_on_the_bundled_data(bundled_demo):
     # The README's main job: the real OpenFOAM cases of cfd_data/. Every file of the report is
     # there, and the summary's numbers are those of direct API calls on the same files.
+    # The demo reads the compact copy inside the package (dragfit.cfd_data); this second path
+    # ingests the raw folders of the checkout.
     from dragfit.cfd import UnmappedZoneWarning, ingest
-    from dragfit.demo import CFD_DATA, find_cases
+    from dragfit.demo import find_cases
 
     out = bundled_demo
     for name in REPORT_FILES:
         assert (out / name).stat().st_size > 0, name
     summary = json.loads((out / "summary.json").read_text())
-    cases = find_cases(CFD_DATA)
+    cases = find_cases(REPO / "cfd_data")
     assert sorted(c["case"] for c in summary["cases"]) == sorted(
         json.loads((c / "dragfit-case.json").read_text())["case"] for c in cases)
     datasets = []
@@ -118,31 +122,13 @@ def test_demo_on_the_bundled_data(bundled_demo):
     assert summary["fig9"]["V_over_L_ci"][0] < summary["fig9"]["V_over_L"] < summary["fig9"]["V_over_L_ci"][1]
 
 
-def _assert_close(found, expected, path="expected"):
-    """Compare JSON-like trees: numbers to 1e-6 relative (the demo is deterministic: fixed seeds)."""
-    if isinstance(expected, dict):
-        assert isinstance(found, dict) and set(found) == set(expected), (path, set(found) ^ set(expected))
-        for key in expected:
-            _assert_close(found[key], expected[key], f"{path}.{key}")
-    elif isinstance(expected, list):
-        assert isinstance(found, list) and len(found) == len(expected), path
-        for k, (a, b) in enumerate(zip(found, expected)):
-            _assert_close(a, b, f"{path}[{k}]")
-    elif isinstance(expected, float):
-        assert found == pytest.approx(expected, rel=1e-6, abs=1e-12), path
-    else:
-        assert found == expected, path
-
-
 def test_bundled_numbers_are_the_committed_expected_results_and_the_readme_quotes_them(bundled_demo):
     # Every number of README.md's "What the bundled data give" comes from tests/demo/expected_results.json
     # (the section is rendered from it), and that file is what the demo gives today. Both change only
-    # with cfd_data/ or the method: regenerate with `python3 -m dragfit.demo --write-expected`.
-    from dragfit.demo import BEGIN, END, EXPECTED, README, expected_results, readme_section
-
+    # with cfd_data/ or the method: regenerate with `python3 -m tools.expected_results`.
     summary = json.loads((bundled_demo / "summary.json").read_text())
     committed = json.loads(EXPECTED.read_text())
-    _assert_close(expected_results(summary), committed)
+    assert not mismatches(expected_results(summary), committed), f"stale: {COMMAND}"
     text = README.read_text(encoding="utf-8")
     section = text[text.index(BEGIN) + len(BEGIN):text.index(END)]
     assert section.strip() == readme_section(committed).strip()

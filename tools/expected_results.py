@@ -1,0 +1,267 @@
+"""The demo's expected numbers on the bundled data: ``tests/demo/expected_results.json`` and README.md's section.
+
+    python3 -m tools.expected_results                 # rerun the demo, rewrite both (after new data or a method change)
+    python3 tools/expected_results.py --check REPORT  # compare a demo report's summary.json with the committed numbers
+
+Developer tooling of the source tree (not installed with the package). ``tests/demo/test_demo.py``
+checks that the demo gives the committed numbers and that the README quotes them; ``.ci/run``
+checks the demo of the installed wheel with ``--check`` (run as a script from outside the source
+tree, so the wheel's dragfit is the one imported).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import tempfile
+from pathlib import Path
+
+from dragfit.atomic import atomic_write
+from dragfit.demo import run_demo
+
+REPO = Path(__file__).resolve().parents[1]
+#: The command that rewrites the expected results and the README section.
+COMMAND = "python3 -m tools.expected_results"
+#: The committed expected results of `dragfit demo` on cfd_data/, and the README that quotes them.
+EXPECTED = REPO / "tests" / "demo" / "expected_results.json"
+README = REPO / "README.md"
+#: |skill| at or below this is a tie (both tables predict the same force, e.g. F_T = 0 on a straight arm). [-]
+TIE = 1e-9
+BEGIN = f"<!-- expected-results: begin (written by {COMMAND}) -->"
+END = "<!-- expected-results: end -->"
+
+
+def expected_results(summary: dict) -> dict:
+    """Return every number the README quotes for the bundled data, from a demo summary (JSON-ready)."""
+    c = summary["coefficients"]
+    shipped = c["uncertainty"].get("shipped_level")
+    segments = [{"index": i + 1, "lambda_N": c["lambda_N"][i], "lambda_N_ci": c["lambda_N_ci"][i],
+                 "lambda_T": c["lambda_T"][i], "lambda_T_ci": c["lambda_T_ci"][i],
+                 "lambda_N_norm": c["lambda_N_norm"][i], "lambda_T_norm": c["lambda_T_norm"][i],
+                 "lambda_T_source": c["lambda_T_source"][i],
+                 "lambda_N_mesh_error": None if shipped is None else shipped["lambda_N_rel_error"][i]}
+                for i in range(len(c["lambda_N"]))]
+    return {
+        "regenerate": COMMAND,
+        "cases": [x["case"] for x in summary["cases"]],
+        "segments": segments,
+        "tangential_segments": c["tangential_segments"],
+        "tangential_ratio": {"default": c["tangential_ratio"], **c["tangential_ratio_estimates"],
+                             "ci": c["tangential_ratio_ci"]},
+        "in_sample": [{"case": v["case"], "r2_pooled": v["r2_pooled"], "nrmse_pooled": v["nrmse_pooled"],
+                       "skill_vs_strip": v["skill_vs_strip"]} for v in summary["validation"]],
+        "held_out": [{"case": e["case"], "r2": e["r2_held_out"], "nrmse": e["nrmse_held_out"],
+                      "skill_vs_strip": e["skill_vs_strip"], "fallback": bool(e["fallback"])}
+                     for e in summary["leave_one_out"]],
+        "fig9": {"V_over_L": summary["fig9"]["V_over_L"], "V_over_L_ci": summary["fig9"]["V_over_L_ci"],
+                 "cycles": summary["fig9"]["cycles"], "strip_V_over_L": summary["fig9"]["strip_V_over_L"]},
+        "findings": {"all": summary["reproduced"], "data": summary["data_findings_reproduced"],
+                     "structural": summary["structural_checks_passed"],
+                     "not_reproduced": [f["id"] for f in summary["findings"] if not f["reproduced"]]},
+        "beyond_quasi_steady": _beyond_expected(summary.get("beyond_quasi_steady") or {}),
+        "shipped_level": None if shipped is None else {
+            "level": shipped["level"], "reference": sorted(set(shipped["reference"])),
+            "lambda_N_rel_error_min": min(shipped["lambda_N_rel_error"]),
+            "lambda_N_rel_error_max": max(shipped["lambda_N_rel_error"]),
+            "lambda_T_rel_error": [v for v in (shipped["lambda_T_rel_error"] or []) if v is not None],
+            "arm_F_N_rel_error": shipped["arm_F_N_rel_error"], "arm_F_T_rel_error": shipped["arm_F_T_rel_error"],
+            "r_rel_error": shipped["r_rel_error"]},
+    }
+
+
+def _column(fit: dict | None, key: str) -> list:
+    """Return ``key`` of every segment row of a fit summary, [] without the fit."""
+    return [r[key] for r in fit["segments"]] if fit else []
+
+
+def _beyond_expected(beyond: dict) -> dict:
+    """Return the added mass, sculling and exponent numbers the README quotes."""
+    added = beyond.get("added_mass")
+    fits = (beyond.get("exponents") or {}).get("fits", {})
+    return {
+        "added_mass_cases": added["cases"] if added else [],
+        "C_a_N": _column(added, "C_a_N"), "C_a_N_ci": _column(added, "C_a_N_ci"), "KC": _column(added, "KC"),
+        "C_a_stokes_wang": _column(added, "C_a_stokes_wang"),
+        "high_kc": [{"cases": h["cases"], "C_a_N": _column(h, "C_a_N"), "KC": _column(h, "KC")}
+                    for h in beyond.get("added_mass_high_kc", [])],
+        "sculling": [{k: case[k] for k in ("case", "amplitude_deg", "thrust_peak_offset_deg", "thrust_max_offset_deg",
+                                           "thrust_at_30deg_N",
+                                           "median_nrmse_F_N")} for case in beyond.get("sculling", [])],
+        "exponents": {f"{configuration} F_{c}": {"cases": doc["cases"],
+                                                 "segments": [r["segment"] for r in doc[f"F_{c}"]["segments"]],
+                                                 "n": [r["n"] for r in doc[f"F_{c}"]["segments"]],
+                                                 "n_ci": [r["n_ci"] for r in doc[f"F_{c}"]["segments"]],
+                                                 "quadratic": [r["quadratic"] for r in doc[f"F_{c}"]["segments"]]}
+                      for configuration, doc in fits.items() for c in ("N", "T") if "error" not in doc[f"F_{c}"]},
+        "fig9_V_over_L_fitted": (beyond.get("exponents") or {}).get("fig9_V_over_L"),
+    }
+
+
+def _bound(x) -> str:
+    return f"{100 * x:.1f} %"
+
+
+def readme_section(expected: dict) -> str:
+    """Return the README's "What the bundled data give" body, every number from ``expected``."""
+    e = expected
+    rows = ["| segment | λ_N [kg/m] | 95 % interval | λ_T [kg/m] | 95 % interval | λ̃_N [kg/m] | λ̃_T [kg/m] | "
+            "λ_T from | λ_N mesh error |", "|---|---|---|---|---|---|---|---|---|"]
+    for s in e["segments"]:
+        mesh = "not assessed" if s["lambda_N_mesh_error"] is None else _bound(s["lambda_N_mesh_error"])
+        rows.append(f"| {s['index']} | {s['lambda_N']:.4f} | {s['lambda_N_ci'][0]:.4f} – {s['lambda_N_ci'][1]:.4f} | "
+                    f"{s['lambda_T']:.4f} | {s['lambda_T_ci'][0]:.4f} – {s['lambda_T_ci'][1]:.4f} | "
+                    f"{s['lambda_N_norm']:.3f} | {s['lambda_T_norm']:.3f} | {s['lambda_T_source']} | {mesh} |")
+    r = e["tangential_ratio"]
+    lists = "; ".join(f"{case} {', '.join(map(str, segs)) or 'none'}" for case, segs in e["tangential_segments"].items())
+    held = "; ".join(f"{h['case']} R² {h['r2']:.3f}, skill {h['skill_vs_strip']['pooled']:+.2f} "
+                     f"(F_N {h['skill_vs_strip']['F_N']:+.2f}, F_T {h['skill_vs_strip']['F_T']:+.2f})"
+                     for h in e["held_out"])
+    skills = [(f"{h['case']} {k}", h["skill_vs_strip"][k]) for h in e["held_out"] for k in ("F_N", "F_T")
+              if h["skill_vs_strip"][k] is not None]
+    worse = [name for name, value in skills if value < -TIE]
+    ties = [name for name, value in skills if abs(value) <= TIE]
+    ins = "; ".join(f"{v['case']} {v['r2_pooled']:.3f}" for v in e["in_sample"])
+    f9 = e["fig9"]
+    f = e["findings"]
+    text = ["`dragfit demo` on the committed `cfd_data/` (four OpenFOAM v1912 runs of the suckered arm; "
+            "`cfd_data/README.md`) gives the table below. Intervals are 95 %, from the uncertainty budget of "
+            "each coefficient (sampling within the runs, spread between the cases, the mesh error of the shipped "
+            "level, and for the extrapolated λ_T the uncertainty of r), whose coverage is checked on synthetic "
+            "cases with correlated noise (`tests/identify/test_coverage.py`, `python3 benchmarks/run.py coverage`).",
+            "", *rows, "",
+            f"λ_T is measured on the paper's segments ({lists}) and extrapolated elsewhere as λ̃_N / r. "
+            f"r = {r['default']:.2f} (95 % {r['ci'][0]:.2f} – {r['ci'][1]:.2f}) is the ratio of the means over the "
+            f"concave arm's segments; the mean of the per-segment ratios gives {r['mean_of_ratios']:.2f} (the paper: "
+            "3.2, its sentence reads either way; the ratio of means is the default because the mean of ratios "
+            "weights each segment by 1/λ̃_T, so the tip segments with the smallest, least certain λ_T dominate it).",
+            "",
+            f"Out of sample (each case predicted by the table identified from the other three; the straight arm "
+            f"held out leaves no coupling κ, so its training uses λ_T = λ̃_N/3.2): {held}. Skill = 1 − MSE/MSE of "
+            "the strip-theory table, which uses no CFD: "
+            + (f"the CFD table is worse than strip theory for {', '.join(worse)}" if worse
+               else "the CFD table beats strip theory for every case and component")
+            + (f", and no better for {', '.join(ties)} (both tables predict F_T = 0 where v_T = 0)." if ties else ".")
+            + f" In sample, the pooled R² is {ins}.", "",
+            f"The Fig. 9 gait (A = 20°, ψ = 30°, ω = 40°/s) swims at V/L = {f9['V_over_L']:.3f} 1/s (95 % "
+            f"{f9['V_over_L_ci'][0]:.3f} – {f9['V_over_L_ci'][1]:.3f}, from the coefficient intervals), steady after "
+            f"{f9['cycles']} cycles; the strip-theory table gives {f9['strip_V_over_L']:.3f} 1/s. Of the paper's "
+            f"findings, {f['all']} checks pass: {f['data']} of those that depend on the CFD, and {f['structural']} "
+            "structural checks that hold or fail for any positive table (mirror symmetry, time scaling, the "
+            f"tethered closed form); not reproduced: {', '.join(f['not_reproduced']) or 'none'}."]
+    shipped = e["shipped_level"]
+    if shipped:
+        lam_T = shipped["lambda_T_rel_error"]
+        text += ["", f"The discretisation error of the bundled cases' mesh level ({shipped['level']}), from the "
+                 "convergence series of `cfd_data/convergence/` (against the Richardson value where the series "
+                 "converges monotonically, else the difference from the finest level plus its band): λ_N "
+                 f"{_bound(shipped['lambda_N_rel_error_min'])} to {_bound(shipped['lambda_N_rel_error_max'])} per segment"
+                 + (f", λ_T {_bound(min(lam_T))} to {_bound(max(lam_T))} on the segments with tangential data" if lam_T
+                    else "")
+                 + f"; the arm-total normal force {_bound(shipped['arm_F_N_rel_error'])}"
+                 + (f", tangential force {_bound(shipped['arm_F_T_rel_error'])}" if shipped["arm_F_T_rel_error"]
+                    is not None else "")
+                 + (f", r {_bound(shipped['r_rel_error'])}" if shipped["r_rel_error"] is not None else "")
+                 + " (the goal is 5 %; `cfd_data/README.md`)."]
+    text += _beyond_section(e.get("beyond_quasi_steady") or {}, f9["V_over_L"])
+    text += ["", "`tests/demo/test_demo.py` checks every number here against `tests/demo/expected_results.json`; "
+             f"after a method change `{COMMAND}` rewrites both (after new CFD data, `python3 -m "
+             "tools.bundle_cfd_data` does it too)."]
+    return "\n".join(text)
+
+
+def _beyond_section(b: dict, v9: float) -> list[str]:
+    """Return the README paragraphs on the added mass, the sculling CFD and the speed exponents."""
+    text = []
+    if b.get("C_a_N"):
+        worst = max(abs(m / t - 1) for m, t in zip(b["C_a_N"][1:], b["C_a_stokes_wang"][1:]))
+        text += ["", f"Added mass, from {', '.join(b['added_mass_cases'])} (the table's; KC "
+                 f"{min(b['KC']):.2g}–{max(b['KC']):.2g}; Morison fit per segment, 95 %): C_a,N = "
+                 + ", ".join(f"{v:.2f} [{lo:.2f}, {hi:.2f}]" for v, (lo, hi) in zip(b["C_a_N"], b["C_a_N_ci"]))
+                 + " for segments 1 to 10; Stokes–Wang's small-KC theory gives "
+                 + ", ".join(f"{v:.2f}" for v in b["C_a_stokes_wang"])
+                 + f" (within {worst:.0%} on segments 2–10; potential flow alone: 1)."]
+    for h in b.get("high_kc", []):
+        text += ["", f"At large amplitude ({', '.join(h['cases'])}, KC {min(h['KC']):.2g}–{max(h['KC']):.3g}, not in "
+                 "the table) the Morison inertia coefficient is " + ", ".join(f"{v:.2f}" for v in h["C_a_N"])
+                 + ": where KC is large it carries the wake's force and is no added mass."]
+    for case in b.get("sculling", []):
+        peak, at = case["thrust_peak_offset_deg"], case["thrust_at_30deg_N"]
+        models = ", ".join(f"{name} {at[k] * 1e3:.3g} mN ({at[k] / at['cfd']:.0%}), peak at {peak[k]:g}°"
+                           for k, name in (("law1", "law (1)"), ("law1_added_mass", "with added mass"),
+                                           ("law_n", "the fitted |v|^n law")) if k in at)
+        text += ["", f"Sculling CFD {case['case']} (A = {case['amplitude_deg']:g}°, ω = 1 rad/s; validation only, "
+                 f"not in the table): one arm's tethered thrust at ψ = 30° is {at['cfd'] * 1e3:.3g} mN in the CFD, "
+                 f"whose thrust curve over ψ = 0–60° peaks at {peak['cfd']:g}° (its maximum over all ψ is at "
+                 f"{case['thrust_max_offset_deg']['cfd']:.1f}°, law (1)'s at {case['thrust_max_offset_deg']['law1']:.1f}°); "
+                 f"{models}."]
+    for name, fit in b.get("exponents", {}).items():
+        inside = sum(fit["quadratic"])
+        text += ["", f"Speed exponent, {name} ({', '.join(fit['cases'])}): n = "
+                 + ", ".join(f"{n:.2f}" for n in fit["n"]) + f" on segments {fit['segments'][0]}–{fit['segments'][-1]}"
+                 f"; n = 2 lies inside the 95 % interval on {inside} of {len(fit['n'])}."]
+    if b.get("fig9_V_over_L_fitted") is not None:
+        text += ["", f"With the exponents of the straight arm's impulsive cases the Fig. 9 gait swims at "
+                 f"V/L = {b['fig9_V_over_L_fitted']:.3f} 1/s (quadratic law: {v9:.3f} 1/s)."]
+    return text
+
+
+def replace_section(readme_text: str, body: str) -> str:
+    """Return ``readme_text`` with the text between :data:`BEGIN` and :data:`END` replaced by ``body``."""
+    start, stop = readme_text.index(BEGIN) + len(BEGIN), readme_text.index(END)
+    return readme_text[:start] + "\n" + body + "\n" + readme_text[stop:]
+
+
+def write_expected(cfd_dir=None, expected_path=EXPECTED, readme=README) -> dict:
+    """Run the demo on ``cfd_dir`` (default the bundled data), write the expected results and the README section."""
+    with tempfile.TemporaryDirectory() as tmp:
+        summary = run_demo(Path(tmp) / "report", cfd_dir, progress=lambda text: None)
+    expected = expected_results(summary)
+    with atomic_write(expected_path) as handle:
+        json.dump(expected, handle, indent=1)
+        handle.write("\n")
+    text = Path(readme).read_text(encoding="utf-8")
+    with atomic_write(readme) as handle:
+        handle.write(replace_section(text, readme_section(expected)))
+    return expected
+
+
+def mismatches(found, expected, path: str = "expected", rel: float = 1e-6, abs_tol: float = 1e-12) -> list[str]:
+    """Return where the JSON-like tree ``found`` differs from ``expected``: numbers beyond ``rel`` (or
+    ``abs_tol``), anything else unequal. The demo is deterministic (fixed seeds); 1e-6 is far below
+    the 3-4 digits the README quotes."""
+    if isinstance(expected, dict):
+        if not isinstance(found, dict) or set(found) != set(expected):
+            return [f"{path}: keys {sorted(set(found) ^ set(expected)) if isinstance(found, dict) else found!r}"]
+        return [m for key in expected for m in mismatches(found[key], expected[key], f"{path}.{key}", rel, abs_tol)]
+    if isinstance(expected, list):
+        if not isinstance(found, list) or len(found) != len(expected):
+            return [f"{path}: {found!r} is not a list of {len(expected)}"]
+        return [m for k, (a, b) in enumerate(zip(found, expected)) for m in mismatches(a, b, f"{path}[{k}]", rel, abs_tol)]
+    if isinstance(expected, float) and isinstance(found, (int, float)) and not isinstance(found, bool):
+        return [] if math.isclose(found, expected, rel_tol=rel, abs_tol=abs_tol) else [f"{path}: {found!r} != {expected!r}"]
+    return [] if found == expected else [f"{path}: {found!r} != {expected!r}"]
+
+
+def main(argv=None) -> int:
+    """Rewrite the expected numbers and the README section, or ``--check`` a demo report against them."""
+    parser = argparse.ArgumentParser(prog=COMMAND, description=__doc__.splitlines()[0])
+    parser.add_argument("--check", metavar="REPORT", help="a dragfit demo report folder: compare its summary.json "
+                                                          "with the committed expected results; write nothing")
+    args = parser.parse_args(argv)
+    if args.check:
+        summary = json.loads((Path(args.check) / "summary.json").read_text(encoding="utf-8"))
+        found = mismatches(expected_results(summary), json.loads(EXPECTED.read_text(encoding="utf-8")))
+        for line in found:
+            print(f"{args.check}: {line}", file=sys.stderr)
+        print(f"{args.check}: {'differs from' if found else 'gives'} {EXPECTED.relative_to(REPO)}", file=sys.stderr)
+        return 1 if found else 0
+    expected = write_expected()
+    print(f"{EXPECTED}: {len(expected['segments'])} segments, r = {expected['tangential_ratio']['default']:.3f}; "
+          f"{README} section rewritten", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
