@@ -92,8 +92,8 @@ def run_demo(out_dir, cfd_dir=None, progress=print) -> dict:
     final = Path(out_dir)
     _check_out(final)
     step = _stepper(progress, start)
-    step("CFD cases" if cfd_dir is None else f"ingest {cfd_dir}")
     groups, discretisation = load_cases(cfd_dir, step)
+    step(f"{sum(map(len, groups.values()))} CFD cases " + ("(bundled)" if cfd_dir is None else f"ingested from {cfd_dir}"))
     # build the report in a sibling folder and move it into place at the end: a failed run
     # leaves no half-written report behind
     out = temporary_dir(final)

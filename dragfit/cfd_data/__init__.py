@@ -2,7 +2,7 @@
 
 A checkout's ``cfd_data/`` holds the OpenFOAM runs as the solver wrote them (129 MB of text: the
 provenance). An installed dragfit carries their compact copy here, so that ``dragfit demo``,
-the notebooks and ``dragfit ingest --bundled NAME`` need no checkout (docs/formats.md section 3):
+the notebooks and ``dragfit ingest --bundled NAME`` need no checkout (docs/data-model.md section 3):
 
 - ``NAME/forces.nc``: the forces dataset that ``dragfit ingest cfd_data/NAME`` makes, reduced to
   what every analysis reads: ``force(time, segment, component)`` and ``unmapped_force(time, zone,
