@@ -21,7 +21,7 @@ import numpy as np
 
 from dragfit import cfd_data
 from dragfit.atomic import atomic_write, temporary_dir
-from dragfit.cfd import UnmappedZoneWarning, ingest
+from dragfit.cfd import UnmappedZoneWarning, ingest, write_forces
 from dragfit.cfd.case_manifest import MANIFEST
 from dragfit.coefficients import strip_theory_table
 from dragfit.errors import InputError
@@ -93,7 +93,8 @@ def run_demo(out_dir, cfd_dir=None, progress=print) -> dict:
     _check_out(final)
     step = _stepper(progress, start)
     groups, discretisation = load_cases(cfd_dir, step)
-    step(f"{sum(map(len, groups.values()))} CFD cases " + ("(bundled)" if cfd_dir is None else f"ingested from {cfd_dir}"))
+    counts = ", ".join(f"{len(groups[g])} in {g or 'the top level'}" for g in GROUPS)
+    step(f"CFD cases: {counts} ({'bundled' if cfd_dir is None else f'ingested from {cfd_dir}'})")
     # build the report in a sibling folder and move it into place at the end: a failed run
     # leaves no half-written report behind
     out = temporary_dir(final)
@@ -123,7 +124,6 @@ def _check_out(final: Path) -> None:
 
 
 def _run(out: Path, groups: dict, discretisation, start: float, step) -> dict:
-    from dragfit.cfd import write_forces
     from dragfit.coefficients import write_csv, write_netcdf, write_table
     from dragfit.geometry import CONFIGURATIONS, build_arm
     from dragfit.geometry.export import export_arm

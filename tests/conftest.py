@@ -40,6 +40,11 @@ SLOW = {
     "tests/identify/test_bundle.py::test_bundle_recovers_the_table_with_provenance": "identify with figures",
     "tests/fuzz/test_faults.py::test_a_signal_during_a_write_leaves_no_temporary_file": "subprocesses and signals",
     "tests/fuzz/test_resources.py::test_hostile_resources_are_refused_in_bounded_memory_and_time": "subprocesses",
+    "tests/sim/test_cli.py::test_simulate_json_matches_the_api": "dragfit simulate runs as processes",
+    "tests/sim/test_added_mass_option.py::test_cli_added_mass_choices": "dragfit simulate runs as processes",
+    "tests/test_cli_units.py::test_single_run_starts_on_numpy_and_hands_long_runs_to_the_kernel": "numba compilation",
+    "tests/identify/test_added_mass.py::test_intervals_cover_on_correlated_noise": "a coverage study",
+    "tests/geometry/test_imported.py": "boolean mesh operations on imported surfaces",
 }
 
 

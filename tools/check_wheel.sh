@@ -44,6 +44,7 @@ step "smoke test"
 dragfit="$work/venv/bin/dragfit"
 [ "$("$dragfit" --version)" = "dragfit $version" ] || fail "dragfit --version: $("$dragfit" --version), expected $version"
 "$py" - "$repo" <<'EOF'
+import importlib.util
 import sys
 from pathlib import Path
 
@@ -53,6 +54,7 @@ from dragfit import cfd_data
 where = Path(dragfit.__file__).resolve()
 assert Path(sys.argv[1]).resolve() not in where.parents, f"dragfit imported from the source tree: {where}"
 assert "site-packages" in where.parts, where
+assert importlib.util.find_spec("tools") is None, "the developer tools were installed with the wheel"
 assert len(cfd_data.names()) >= 27 and cfd_data.load("sculling-A20").sizes["time"] > 0
 print(f"check_wheel: dragfit {dragfit.__version__} from {where.parent}, {len(cfd_data.names())} bundled cases",
       file=sys.stderr)
