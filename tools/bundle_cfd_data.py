@@ -3,8 +3,9 @@
     python3 -m tools.bundle_cfd_data          # after a new run is collected into cfd_data/
     python3 -m tools.bundle_cfd_data --check  # write nothing; exit 1 if the compact data are out of date
 
-Run from the root of the source tree. When anything changed, the demo is rerun on the new data
-and its expected numbers rewritten (``tests/demo/expected_results.json`` and README.md's section,
+Run from the root of the source tree. When a case the demo reads changed (the top level,
+``rates/``, ``high-kc/``, ``convergence/convergence.json``), the demo is rerun on the new data and
+its expected numbers rewritten (``tests/demo/expected_results.json`` and README.md's section,
 :mod:`tools.expected_results`; ``--no-expected`` skips that): one command after a new run.
 
 Developer tooling of the source tree (not installed with the package). Every folder under
@@ -37,7 +38,9 @@ from dragfit import cfd_data
 from dragfit.atomic import atomic_write
 from dragfit.cfd import ingest
 from dragfit.cfd.case_manifest import COLLECTED_SUMMARY, MANIFEST
+from dragfit.demo import GROUPS
 from dragfit.errors import DragfitError
+from dragfit.identify.bundle import CONVERGENCE
 from tools.expected_results import write_expected
 
 REPO = Path(__file__).resolve().parents[1]
@@ -123,6 +126,14 @@ def _copy(source: Path, dest: Path, relative: str) -> list[tuple[str, str, bytes
     return [] if dest.is_file() and dest.read_bytes() == data else [("write", relative, data)]
 
 
+def demo_reads(relative: str) -> bool:
+    """Return True if the compact file ``relative`` is one ``dragfit demo`` reads (its cases or mesh errors)."""
+    case, _, name = relative.rpartition("/")
+    if name not in (cfd_data.FORCES, MANIFEST, COLLECTED_SUMMARY):  # an analysis: the demo reads one
+        return relative == CONVERGENCE.as_posix()
+    return case.rpartition("/")[0] in GROUPS
+
+
 def apply(todo, out: Path = cfd_data.ROOT) -> None:
     """Carry out :func:`plan` in ``out``: each file written atomically, removed cases deleted."""
     for action, relative, data in todo:
@@ -152,7 +163,7 @@ def main(argv=None) -> int:
     total = sum(p.stat().st_size for p in cfd_data.ROOT.rglob("*") if p.is_file() and p.suffix != ".py")
     print(f"dragfit/cfd_data: {len(cfd_data.names())} cases, {total / 1e6:.2f} MB; {len(todo)} files changed",
           file=sys.stderr)
-    if todo and not args.no_expected:
+    if any(map(demo_reads, (relative for _, relative, _ in todo))) and not args.no_expected:
         expected = write_expected()
         print(f"tests/demo/expected_results.json and README.md rewritten from the demo on them "
               f"({len(expected['cases'])} cases)", file=sys.stderr)

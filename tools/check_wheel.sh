@@ -55,7 +55,10 @@ where = Path(dragfit.__file__).resolve()
 assert Path(sys.argv[1]).resolve() not in where.parents, f"dragfit imported from the source tree: {where}"
 assert "site-packages" in where.parts, where
 assert importlib.util.find_spec("tools") is None, "the developer tools were installed with the wheel"
-assert len(cfd_data.names()) >= 27 and cfd_data.load("sculling-A20").sizes["time"] > 0
+raw = Path(sys.argv[1]) / "cfd_data"
+assert cfd_data.names() == sorted(p.parent.relative_to(raw).as_posix() for p in raw.rglob("dragfit-case.json")), \
+    "the wheel lacks cases of the source tree's cfd_data/"
+assert cfd_data.load("sculling-A20").sizes["time"] > 0
 print(f"check_wheel: dragfit {dragfit.__version__} from {where.parent}, {len(cfd_data.names())} bundled cases",
       file=sys.stderr)
 EOF

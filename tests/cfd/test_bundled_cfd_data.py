@@ -29,7 +29,7 @@ from dragfit.cfd.case_manifest import COLLECTED_SUMMARY, MANIFEST
 from dragfit.cfd.dataset import MOTION_VARIABLES
 from dragfit.cli import main
 from dragfit.errors import InputError
-from tools.bundle_cfd_data import COMMAND, RAW, analyses, apply, cases, compact, plan, to_bytes
+from tools.bundle_cfd_data import COMMAND, RAW, analyses, apply, cases, compact, demo_reads, plan, to_bytes
 
 REPO = RAW.parent
 RAW_CASES = cases(RAW)
@@ -156,6 +156,14 @@ def test_the_tool_adds_a_new_run_and_drops_a_removed_one(tmp_path):
     shutil.rmtree(raw / "oscillation-2")
     apply(plan(raw, out), out)
     assert not (out / "oscillation-2").exists()
+
+
+def test_the_demo_is_rerun_only_for_what_it_reads():
+    # the cases of dragfit.demo.GROUPS and the mesh errors; a new convergence or MRF run is not its input
+    assert all(map(demo_reads, ["sculling-A20/forces.nc", "rates/straight-2rad/dragfit-case.json",
+                                "high-kc/oscillation-20/run-summary.json", "convergence/convergence.json"]))
+    assert not any(map(demo_reads, ["convergence/no-layers.json", "convergence/straight-k-2/forces.nc",
+                                    "convergence/sculling/sculling-A10-k-3/forces.nc", "mrf/straight-k-2-mrf/forces.nc"]))
 
 
 def test_unknown_names_list_the_known_ones():
