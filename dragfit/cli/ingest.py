@@ -53,7 +53,7 @@ def register(sub) -> None:
                         "up with --surface-output, or Fluent ASCII surface exports (flow time in the names)")
     p.add_argument("--segments", metavar="N", help="with --surfaces: cut the arm into N segments [-] (default: the "
                                                    "geometry's), no new run needed")
-    p.add_argument("--out", metavar="FORCES.nc", help="output NetCDF file (required but with --list-bundled)")
+    p.add_argument("--out", metavar="FORCES.nc", help="output NetCDF file (required, except with --list-bundled)")
     p.add_argument("--json", action="store_true", help="print one JSON object summarising the dataset")
     p.set_defaults(func=run)
 
@@ -108,11 +108,10 @@ def _bundled(args):
         extra = ", ".join([*(["PATH"] if args.paths else []), *given, *(["--format"] if args.format != "auto" else [])])
         raise InputError(f"--bundled: takes only --out and --json, not {extra}; the bundled case was ingested from "
                          "its manifest already")
-    try:
-        return cfd_data.load(args.bundled)
-    except InputError as exc:
+    if args.bundled not in cfd_data.names():
         raise InputError(f"--bundled {args.bundled}: unknown bundled case; expected one of "
-                         f"{', '.join(cfd_data.names())} (dragfit ingest --list-bundled)") from exc
+                         f"{', '.join(cfd_data.names())} (dragfit ingest --list-bundled)")
+    return cfd_data.load(args.bundled)
 
 
 def _list_bundled(as_json: bool) -> int:
