@@ -19,6 +19,7 @@ import yaml  # mkdocs' dependency, in the test extra
 
 import dragfit
 from dragfit.cli import main
+from tools.expected_results import mismatches
 
 ROOT = Path(__file__).resolve().parents[1]
 PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))
@@ -82,3 +83,13 @@ def _shipped(path: Path, package: str, glob: str) -> bool:
         return False
     relative = path.relative_to(root).as_posix()
     return fnmatch(relative, glob) or fnmatch(relative, glob.removeprefix("**/"))
+
+
+def test_the_expected_numbers_check_can_fail():
+    # the comparison behind tests/demo and the wheel's demo check (tools/expected_results.py --check)
+    expected = {"r": 2.519384781618705, "cases": ["straight-k-1"], "ci": [1.5, 3.5], "n": 10}
+    assert mismatches(dict(expected), expected) == []
+    assert mismatches({**expected, "r": 2.519384781618705 * (1 + 1e-9)}, expected) == []  # round-off
+    assert mismatches({**expected, "r": 2.52}, expected) == ["expected.r: 2.52 != 2.519384781618705"]
+    assert mismatches({**expected, "ci": [1.5]}, expected) and mismatches({**expected, "n": 11}, expected)
+    assert mismatches({k: v for k, v in expected.items() if k != "n"}, expected) == ["expected: keys ['n']"]
