@@ -29,6 +29,7 @@ SLOW = {
     "tests/test_docs.py::test_a_broken_link_fails_the_build": "an mkdocs build",
     "tests/validate/test_sculling.py": "sculling validations on synthetic CFD with tethered sweeps",
     "tests/validate/test_validate.py::test_cli_writes_report": "dragfit validate with leave-one-out",
+    "tests/validate/test_sculling_convergence.py": "synthetic sculling series through the convergence analysis",
     "tests/sim/test_sweep.py::test_local_pool_and_dask_cluster_give_the_same_numbers": "a Dask cluster",
     "tests/sim/test_dynamics.py::test_compiled_kernel_equals_the_numpy_integrator": "numba compilation",
     "tests/sim/test_mujoco_export.py::test_mujoco_agrees_with_dragfit_simulate": "MuJoCo runs to steady state",
