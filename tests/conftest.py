@@ -34,6 +34,7 @@ SLOW = {
     "tests/sim/test_dynamics.py::test_compiled_kernel_equals_the_numpy_integrator": "numba compilation",
     "tests/sim/test_mujoco_export.py::test_mujoco_agrees_with_dragfit_simulate": "MuJoCo runs to steady state",
     "tests/sim/test_figures.py": "simulations and sweeps for the figures",
+    "tests/sim/test_elastica.py": "PyElastica rod runs",
     "tests/identify/test_cli.py::test_identify_writes_table_and_exports": "dragfit identify with figures",
     "tests/identify/test_cli.py::test_figures_are_print_resolution_pngs": "dragfit identify with figures",
     "tests/identify/test_coverage.py": "a coverage study over synthetic cases",

@@ -36,7 +36,7 @@ import xarray as xr
 
 from dragfit import cfd_data
 from dragfit.atomic import atomic_write
-from dragfit.cfd import ingest
+from dragfit.cfd import UnmappedZoneWarning, ingest
 from dragfit.cfd.case_manifest import COLLECTED_SUMMARY, MANIFEST
 from dragfit.demo import GROUPS
 from dragfit.errors import DragfitError
@@ -66,7 +66,7 @@ def analyses(raw: Path = RAW) -> list[str]:
 def compact_dataset(raw: Path, name: str) -> xr.Dataset:
     """Return the compact forces dataset of the case ``raw/name``: its fresh ingest, reduced and made path-free."""
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # the base cap maps to no segment on purpose
+        warnings.simplefilter("ignore", UnmappedZoneWarning)  # the base cap maps to no segment on purpose
         return compact(ingest([raw / name]), raw, name)
 
 

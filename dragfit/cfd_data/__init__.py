@@ -1,6 +1,6 @@
 """The bundled CFD results: every case of the source tree's ``cfd_data/``, ingested, inside the package.
 
-A checkout's ``cfd_data/`` holds the OpenFOAM runs as the solver wrote them (129 MB of text: the
+A checkout's ``cfd_data/`` holds the OpenFOAM runs as the solver wrote them (over 100 MB of text: the
 provenance). An installed dragfit carries their compact copy here, so that ``dragfit demo``,
 the notebooks and ``dragfit ingest --bundled NAME`` need no checkout (docs/data-model.md section 3):
 
