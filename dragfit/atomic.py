@@ -1,18 +1,28 @@
-"""Atomic output: a file appears complete under its final name, or not at all.
+"""Atomic output: a file, a set of files or a folder appears complete under its final name, or not at all.
 
-Write to a temporary file in the destination folder, then rename (atomic on POSIX).
+Write to a temporary file (or folder) in the destination folder, then rename (atomic on
+POSIX). Every rename first asks the output policy (:func:`dragfit.outputs.guard_replace`,
+:func:`dragfit.outputs.check_replace_folder`), so no writer can put a file onto an input, a
+symbolic link, a device or a pipe, or replace a folder dragfit did not write.
 """
 
 from __future__ import annotations
 
 import contextlib
+import contextvars
 import hashlib
+import json
 import os
+import shutil
 import tempfile
 from pathlib import Path
-from typing import Iterator
+from typing import Iterable, Iterator
 
-from dragfit.outputs import write_error
+from dragfit.errors import InputError
+from dragfit.outputs import MARKER, check_replace_folder, guard_replace, marker_record, write_error
+
+#: The files of the running :func:`all_or_nothing` block, ``[(temporary, final)]``; None outside one.
+_GROUP: contextvars.ContextVar[list | None] = contextvars.ContextVar("dragfit_atomic_group", default=None)
 
 
 @contextlib.contextmanager
@@ -23,18 +33,26 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     the destination's suffix, since some writers pick the format from it. On any exception
     (also Ctrl-C, SIGTERM, SIGHUP: dragfit.outputs.signals_raise) the temporary file is removed
     and ``path`` is left untouched; a full disk, a read-only folder or a folder in the way
-    becomes one :class:`~dragfit.errors.OutputError` line naming ``path``.
+    becomes one :class:`~dragfit.errors.OutputError` line naming ``path``. Within
+    :func:`all_or_nothing` the rename waits for the end of that block.
     """
     path = Path(path)
     tmp = None
+    group = _GROUP.get()
     try:
+        guard_replace(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, name = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=f".tmp{path.suffix}", dir=path.parent)
         os.close(fd)
         tmp = Path(name)
         yield tmp
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the file the usual mode
-        os.replace(tmp, path)
+        if group is None:
+            guard_replace(path)
+            os.replace(tmp, path)
+        else:
+            group.append((tmp, path))
+            tmp = None  # the block's to rename or remove
     except OSError as exc:
         error = write_error(exc, path)
         if error is None:
@@ -46,6 +64,45 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
 
 
 @contextlib.contextmanager
+def all_or_nothing() -> Iterator[None]:
+    """Within the block, the files that :func:`atomic_path` writes appear together at its end, or none.
+
+    Each is written complete under its temporary name; when the block succeeds they are all
+    checked (:func:`dragfit.outputs.guard_replace`) and then renamed into place, so a failure in
+    the third file of a command leaves the first two as they were, not new beside old. A file
+    written twice keeps its last version. Nested blocks join the outer one. Nothing in the block
+    may read back a file it wrote (it is not in place yet).
+    """
+    if _GROUP.get() is not None:
+        yield
+        return
+    pending: list[tuple[Path, Path]] = []
+    token = _GROUP.set(pending)
+    try:
+        yield
+        final = {}
+        for tmp, path in pending:
+            if path in final:
+                final[path].unlink()
+            final[path] = tmp
+        for path in final:
+            guard_replace(path)
+        for path, tmp in final.items():
+            try:
+                os.replace(tmp, path)
+            except OSError as exc:
+                error = write_error(exc, path)
+                if error is None:
+                    raise
+                raise error from exc
+    finally:
+        _GROUP.reset(token)
+        for tmp, _ in pending:
+            if tmp.exists():
+                tmp.unlink()
+
+
+@contextlib.contextmanager
 def atomic_write(path: str | os.PathLike, mode: str = "w", **open_kwargs) -> Iterator:
     """Open a temporary file for writing that replaces ``path`` when the block succeeds."""
     if "b" not in mode:
@@ -54,6 +111,98 @@ def atomic_write(path: str | os.PathLike, mode: str = "w", **open_kwargs) -> Ite
     with atomic_path(path) as tmp:
         with open(tmp, mode, **open_kwargs) as handle:
             yield handle
+
+
+@contextlib.contextmanager
+def atomic_folder(path: str | os.PathLike, option: str, command: str, inputs: Iterable = ()) -> Iterator[Path]:
+    """Yield a new empty folder beside ``path``; when the block succeeds, it becomes ``path``.
+
+    The new folder gets the marker :data:`~dragfit.outputs.MARKER` (what ``command`` wrote in
+    it), which lets a later command replace it. An existing ``path`` is replaced only if the
+    output policy allows it (:func:`~dragfit.outputs.check_replace_folder`, checked again at
+    the end: the work may have taken minutes), and only after the new folder is complete: it
+    is moved aside, the new folder renamed into place, and then the old one removed. On any
+    failure the temporary folder goes and ``path`` is as it was. ``option`` names ``path`` in
+    messages; ``inputs`` are the command's inputs, which ``path`` must not hold.
+    """
+    path = Path(path)
+    tmp = temporary_dir(path)
+    token = _GROUP.set(None)  # the folder is the unit: its files go straight into the temporary folder
+    try:
+        yield tmp
+        record = marker_record(tmp, command)
+        (tmp / MARKER).write_text(json.dumps(record, indent=1) + "\n", encoding="utf-8")
+        aside = None
+        if os.path.lexists(path):
+            check_replace_folder(option, path, inputs)
+            aside = Path(tempfile.mkdtemp(prefix=f".{path.name}.old.", dir=path.parent))
+            os.replace(path, aside / "old")
+        try:
+            os.replace(tmp, path)
+        except BaseException:
+            if aside is not None:
+                os.replace(aside / "old", path)
+            raise
+        if aside is not None:
+            shutil.rmtree(aside)
+    except OSError as exc:
+        error = write_error(exc, path)
+        if error is None:
+            raise
+        raise error from exc
+    finally:
+        _GROUP.reset(token)
+        if tmp.exists():
+            shutil.rmtree(tmp)
+
+
+#: The hidden folder inside a folder that holds its earlier entries while they are set aside.
+SET_ASIDE = ".dragfit-earlier"
+
+
+@contextlib.contextmanager
+def set_aside(folder: str | os.PathLike, entries: Iterable[str]) -> Iterator:
+    """Move ``entries`` (paths relative to ``folder``) into ``folder/.dragfit-earlier``; yield ``discard``.
+
+    For a command that replaces earlier results in place (``cfd run``): they are kept until the
+    new ones are far enough to stand (the block calls ``discard()``, which removes them). If the
+    block fails before that, whatever it wrote under those names is removed and the earlier
+    entries are moved back, exactly as they were. A holding folder left by a command that was
+    killed is refused, not overwritten.
+    """
+    folder = Path(folder)
+    holding = folder / SET_ASIDE
+    entries = [e for e in entries if os.path.lexists(folder / e)]
+    if os.path.lexists(holding):
+        raise InputError(f"{holding}: earlier results set aside by a command that did not finish; move them back "
+                         f"into {folder} (or delete them) first")
+    done = not entries
+    moved = []
+    if entries:
+        holding.mkdir()
+    try:
+        for rel in entries:
+            (holding / rel).parent.mkdir(parents=True, exist_ok=True)
+            os.replace(folder / rel, holding / rel)
+            moved.append(rel)
+
+        def discard() -> None:
+            nonlocal done
+            if not done:
+                shutil.rmtree(holding)
+                done = True
+
+        yield discard
+    finally:
+        if not done:
+            for rel in reversed(moved):
+                target = folder / rel
+                if target.is_dir() and not target.is_symlink():
+                    shutil.rmtree(target)
+                elif os.path.lexists(target):
+                    target.unlink()
+                os.replace(holding / rel, target)
+            shutil.rmtree(holding)
 
 
 def write_netcdf(ds, path: str | os.PathLike) -> Path:
@@ -98,10 +247,7 @@ def _umask() -> int:
     return mask
 
 
-def sha256_file(path: str | os.PathLike, chunk: int = 1 << 20) -> str:
+def sha256_file(path: str | os.PathLike) -> str:
     """Return the hex SHA-256 digest of a file's bytes."""
-    digest = hashlib.sha256()
     with open(path, "rb") as handle:
-        for block in iter(lambda: handle.read(chunk), b""):
-            digest.update(block)
-    return digest.hexdigest()
+        return hashlib.file_digest(handle, "sha256").hexdigest()

@@ -10,8 +10,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import shutil
 import tempfile
 import time
 import warnings
@@ -19,9 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
-from dragfit.atomic import atomic_write, temporary_dir
+from dragfit.atomic import atomic_folder, atomic_write
 from dragfit.coefficients import strip_theory_table
 from dragfit.errors import InputError
+from dragfit.outputs import check_folder_target, check_replace_folder
 from dragfit.identify.bundle import CONVERGENCE, motion_kind, table_cases
 from dragfit.identify.uncertainty import discretisation_errors
 from dragfit.validate.findings import score
@@ -53,29 +52,23 @@ def run_demo(out_dir, cfd_dir=None, progress=print) -> dict:
 
     start = time.perf_counter()
     final = Path(out_dir)
-    _check_out(final)
     root = Path(cfd_dir or CFD_DATA)
+    check_demo_target(final, root)
     case_dirs = find_cases(root)
     extra = {name: find_cases(root / name) if (root / name).is_dir() else [] for name in (RATES, HIGH_KC)}
-    # build the report in a sibling folder and move it into place at the end: a failed run
-    # leaves no half-written report behind
-    out = temporary_dir(final)
-    try:
+    # the report is built in a sibling folder and moved into place at the end: a failed run
+    # leaves no half-written report behind, and an earlier report stands until the new one does
+    with atomic_folder(final, "out_dir", "dragfit demo", [root]) as out:
         summary = _run(out, case_dirs, start, progress, extra)
-        if final.exists():
-            shutil.rmtree(final)
-        os.replace(out, final)
-    finally:
-        if out.exists():
-            shutil.rmtree(out)
     progress(f"dragfit demo [{time.perf_counter() - start:5.1f} s] done -> {final / 'report.md'}")
     return summary
 
 
-def _check_out(final: Path) -> None:
-    if final.exists() and (not final.is_dir() or (any(final.iterdir()) and not (final / "summary.json").exists())):
-        raise InputError(f"--out {final}: exists and is not a dragfit demo report; expected a new folder or an "
-                         "earlier demo report to replace")
+def check_demo_target(out_dir: Path, cfd_dir: Path) -> None:
+    """Raise InputError unless the report folder ``out_dir`` may be (re)written: new, empty, or an
+    earlier report dragfit wrote and no one changed, not holding the CFD data ``cfd_dir``."""
+    check_folder_target("out_dir", out_dir)
+    check_replace_folder("out_dir", out_dir, [cfd_dir])
 
 
 def _run(out: Path, case_dirs, start: float, progress, extra=None) -> dict:

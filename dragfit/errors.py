@@ -14,6 +14,21 @@ class InputError(DragfitError, ValueError):
     """Bad user input: the message names the file, line or field, what was found and what was expected."""
 
 
+class ParameterError(InputError):
+    """A bad value of a named parameter of a library function.
+
+    The message begins with the parameter's name as Python spells it (``omega: expected a
+    positive rate [rad/s], got 0``); ``also`` names the other parameters the message mentions
+    (a remedy: ``allow_incomplete``). The command line shows each as its option instead
+    (``--omega``, ``--allow-incomplete``): a library never names a command-line flag.
+    """
+
+    def __init__(self, parameter: str, detail: str, also: tuple[str, ...] = ()):
+        super().__init__(f"{parameter}{'' if detail[:1] in (' ', ':') else ': '}{detail}")
+        self.parameter = parameter
+        self.also = tuple(also)
+
+
 class FormatError(InputError):
     """A file whose content does not match the format it is read as."""
 

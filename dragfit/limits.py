@@ -10,11 +10,7 @@ the error says which.
 from __future__ import annotations
 
 import dataclasses
-import json
 import os
-import re
-from pathlib import Path
-from stat import S_ISDIR, S_ISREG
 
 from dragfit.errors import FormatError, InputError
 
@@ -133,60 +129,3 @@ def check_lines(data: bytes, path, offset: int = 0) -> None:
                              f"in a force file); raise it with the environment variable "
                              f"{LIMITS['line_bytes'].variable}=N")
         pos = last + 1
-
-
-_STRING = re.compile(r'"(?:[^"\\]|\\.)*"')
-_BRACKETS = re.compile(r"[\[\]{}]")
-
-
-def json_depth(text: str) -> int:
-    """Return the deepest nesting of arrays and objects in JSON ``text`` (strings ignored)."""
-    depth = deepest = 0
-    for match in _BRACKETS.finditer(_STRING.sub("", text)):
-        depth += 1 if match.group() in "[{" else -1
-        deepest = max(deepest, depth)
-    return deepest
-
-
-def loads_json(text: str, source) -> object:
-    """Return ``json.loads(text)`` after the size and depth limits; bad JSON is a FormatError naming ``source``.
-
-    The depth is checked first because Python's parser recurses: a deep document is a
-    RecursionError there, not a message. NaN and Infinity parse; the readers reject them by field.
-    """
-    check("json_bytes", len(text), str(source))
-    check("json_depth", json_depth(text), str(source))
-    try:
-        return json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise FormatError(f"{source}: line {exc.lineno}: not valid JSON ({exc.msg})") from None
-
-
-def regular_size(path: Path, what: str, error=FormatError) -> int:
-    """Return the size [bytes] of the regular file ``path``; ``error`` naming it and ``what`` was
-    expected for a missing file, a folder, a device, pipe or socket, or one that cannot be read."""
-    try:
-        st = os.stat(path)
-    except FileNotFoundError:
-        raise error(f"{path}: no such file; expected {what}") from None
-    except OSError as exc:
-        raise error(f"{path}: {exc.strerror}; expected {what}") from None
-    if S_ISDIR(st.st_mode):
-        raise error(f"{path}: is a folder; expected {what}")
-    if not S_ISREG(st.st_mode):
-        raise error(f"{path}: not a regular file (a device, pipe or socket); expected {what}")
-    return st.st_size
-
-
-def read_json(path, what: str) -> object:
-    """Return the JSON document of the file ``path``, checked against the limits before it is read.
-
-    what : what the file should be, for the messages ("a dragfit case manifest").
-    """
-    path = Path(path)
-    check("json_bytes", regular_size(path, what, InputError), str(path))
-    try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError as exc:
-        raise FormatError(f"{path}: not a UTF-8 text file ({exc.reason}); expected {what}") from None
-    return loads_json(text, path)

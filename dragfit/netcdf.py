@@ -11,6 +11,7 @@ from pathlib import Path
 import xarray as xr
 
 from dragfit.errors import FormatError
+from dragfit.inputs import regular_size
 from dragfit.limits import check
 
 #: What h5py raises on a corrupt or truncated file (measured by tests/fuzz: a bad metadata
@@ -20,7 +21,7 @@ CORRUPT_HDF5 = (OSError, ValueError, KeyError, RuntimeError, TypeError, IndexErr
 
 def load_netcdf(path: Path, what: str) -> xr.Dataset:
     """Return the NetCDF-4 file ``path`` loaded into memory; FormatError naming ``what`` if it is not one."""
-    check("file_bytes", path.stat().st_size, str(path))
+    check("file_bytes", regular_size(path, what), str(path))
     try:
         with xr.open_dataset(path, engine="h5netcdf") as ds:
             return ds.load()

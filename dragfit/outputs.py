@@ -1,28 +1,41 @@
-"""The output policy of every command that writes (docs/limits.md, "Outputs").
+"""The output policy of every command that writes or removes a path (docs/limits.md, "Outputs").
 
-Checked before any work, so that a bad destination costs nothing and loses nothing:
+One rule, checked here and nowhere else, before any work (so that a bad destination costs
+nothing and loses nothing) and again at the moment a file or folder is put in place
+(:func:`guard_replace`, called by :mod:`dragfit.atomic`):
 
-- an output that is one of the command's inputs, or another of its outputs, is refused,
-  naming both paths (same file after resolving links, or the same inode);
-- an output file must be a new name or a regular file: a folder, a symbolic link, a device
-  (``/dev/full``), a pipe or a socket is refused, and so is a parent that is a file or a
-  folder that cannot be written;
-- a folder is replaced (``--force``) only if dragfit wrote it: it holds the marker
-  ``dragfit-case.json`` and nothing else than what ``cfd setup`` writes (:data:`CASE_ENTRIES`);
-  never a case that has been run (its results, :data:`RUN_ENTRIES`), ``.``, a folder above it,
-  a symbolic link, or a folder that holds one of the command's inputs;
+- never an input: an output that is one of the command's inputs, or another of its outputs, is
+  refused naming both (same file after resolving links, or the same inode), and so is an
+  existing file inside an input folder;
+- never a symbolic link (the link, not its target, would be replaced), a folder, a device
+  (``/dev/full``), a pipe or a socket in the place of an output file;
+- never a folder dragfit cannot prove it made: a folder that a command replaces as a whole
+  (``cfd setup --force``, ``cfd collect --out``, ``demo --out``) must hold the marker
+  :data:`MARKER`, which records every file dragfit wrote there with its SHA-256, and nothing
+  else: not a file added or changed since (a run's results, a user's notes), not one of the
+  command's inputs; and never ``.`` or a folder above it;
+- nothing removed before the new output is complete: files and folders are built under a
+  temporary name and moved into place at the end (:mod:`dragfit.atomic`); a folder that is
+  replaced is moved aside first and removed only once the new one stands;
 - a write that fails (full disk, read-only file system, permission) is one line naming the
   file (:func:`write_error`), raised by :mod:`dragfit.atomic`, which removes its temporary file;
 - warnings of numpy and friends never surround the one error line (:func:`quiet_warnings`);
 - SIGTERM and SIGHUP raise :class:`~dragfit.errors.Terminated` like Ctrl-C raises
   KeyboardInterrupt (:func:`signals_raise`), so the temporary files go as they do on Ctrl-C.
+
+``option`` in the checks names the destination in messages: a command-line option (``--out``)
+or a library parameter (``out``, raised as a :class:`~dragfit.errors.ParameterError` that the
+command line shows as its option).
 """
 
 from __future__ import annotations
 
 import contextlib
+import contextvars
 import errno
 import fnmatch
+import hashlib
+import json
 import math
 import os
 import signal
@@ -33,16 +46,29 @@ import warnings
 from pathlib import Path
 from typing import Iterable, Iterator
 
-from dragfit.errors import DragfitWarning, InputError, OutputError, Terminated
+from dragfit.errors import DragfitWarning, InputError, OutputError, ParameterError, Terminated
 
-#: Top-level names of a case folder as ``cfd setup`` writes it: ``--force`` replaces such a folder.
-#: The first is the marker, dragfit.cfd.case_manifest.MANIFEST, spelled out here because that
-#: package imports pandas and xarray, and this module is imported by the CLI at start-up.
-CASE_ENTRIES = ("dragfit-case.json", "Allrun", "0.orig", "constant", "system")
-#: Top-level names that ``cfd run`` and the OpenFOAM tools add: results of a run, which ``--force``
-#: never deletes (a run may have taken hours); anything else is not dragfit's at all.
-RUN_ENTRIES = ("dragfit-run.json", "run-summary.json", "postProcessing", "log.*", "processor*", "[0-9]*",
-               "*.foam", "dynamicCode")
+#: The marker of a folder dragfit wrote as a whole: ``{"schema", "command", "files": {path: sha256}}``,
+#: every file below the folder but the marker itself, paths relative and with ``/``.
+MARKER = "dragfit-written.json"
+MARKER_SCHEMA = "dragfit.written/1"
+#: Top-level names that ``cfd run`` and the OpenFOAM tools add to a case: results of a run, which
+#: a replacement never deletes (a run may have taken hours); named as such in the messages.
+RUN_ENTRIES = ("dragfit-run.json", "run-summary.json", "postProcessing", "log.*", "processor*", "*.foam",
+               "dynamicCode")
+
+
+def is_time_name(name: str) -> bool:
+    """Return True for a name OpenFOAM reads as a time folder (a finite number: ``0``, ``0.05``, ``2024``)."""
+    try:
+        return math.isfinite(float(name))
+    except ValueError:
+        return False
+
+
+def is_run_result(name: str) -> bool:
+    """Return True if a case's top-level entry ``name`` is a run's result: :data:`RUN_ENTRIES` or a time folder."""
+    return is_time_name(name) or any(fnmatch.fnmatchcase(name, p) for p in RUN_ENTRIES)
 
 _WRITE_ERRORS = {errno.ENOSPC: "no space left on the device (disk full)",
                  errno.EDQUOT: "disk quota exceeded",
@@ -54,6 +80,18 @@ _WRITE_ERRORS = {errno.ENOSPC: "no space left on the device (disk full)",
                  errno.ENOTDIR: "a parent is a file, not a folder",
                  errno.ENOENT: "the folder does not accept new files (a virtual file system such as /proc?)"}
 
+#: The inputs of the running command (keys of :func:`_key`, and their folders), which no write may
+#: replace; None outside :func:`protecting_inputs` (a library call: the caller's business).
+_PROTECTED: contextvars.ContextVar[dict | None] = contextvars.ContextVar("dragfit_protected_inputs", default=None)
+
+
+def _error(option: str, detail: str, also: tuple[str, ...] = ()) -> InputError:
+    """Return the refusal of destination ``option`` (``detail`` follows it after a space): a
+    ParameterError for a library parameter, which the command line shows as its option."""
+    if option.startswith("-") or " " in option:
+        return InputError(f"{option} {detail}")
+    return ParameterError(option, f" {detail}", also)
+
 
 def _key(path: Path) -> tuple:
     """Return what identifies a file: its device and inode if it exists, else its resolved path."""
@@ -64,31 +102,60 @@ def _key(path: Path) -> tuple:
         return ("path", os.path.realpath(path))  # realpath: no error on a symlink loop
 
 
+def is_inside(path, folder) -> bool:
+    """Return True if ``path`` is ``folder`` or lies below it (links resolved)."""
+    real, top = Path(os.path.realpath(path)), Path(os.path.realpath(folder))
+    return real == top or top in real.parents
+
+
+@contextlib.contextmanager
+def protecting_inputs() -> Iterator[None]:
+    """Within the block (one command), every input named to :func:`check_outputs` is protected:
+    :func:`guard_replace` refuses a write onto it, whichever writer attempts it."""
+    token = _PROTECTED.set({"files": {}, "folders": []})
+    try:
+        yield
+    finally:
+        _PROTECTED.reset(token)
+
+
+def protect(inputs: Iterable) -> None:
+    """Add ``inputs`` (files or folders) to the running command's protected inputs (if any)."""
+    protected = _PROTECTED.get()
+    if protected is None:
+        return
+    for path in map(Path, inputs):
+        protected["files"][_key(path)] = path
+        if path.is_dir():
+            protected["folders"].append(path)
+
+
 def check_outputs(inputs: Iterable, outputs: Iterable[tuple[str, object]]) -> None:
     """Raise InputError if an output is an input or another output, or cannot be a file.
 
     inputs : paths read by the command, files or folders: an output that is an input, or an
-        existing file inside an input folder, is refused; a new file inside a folder is allowed
+        existing file inside an input folder, is refused; a new file inside a folder is allowed.
+        They stay protected for the rest of the command (:func:`protecting_inputs`).
     outputs : ``(option, path)`` of each output file, ``path`` None for an option not given
     """
     given = [(option, Path(path)) for option, path in outputs if path is not None]
     inputs = [Path(p) for p in inputs]
+    protect(inputs)
     seen_inputs = {_key(p): p for p in inputs}
-    folders = [Path(os.path.realpath(p)) for p in inputs if p.is_dir()]
+    folders = [p for p in inputs if p.is_dir()]
     seen: dict[tuple, tuple[str, Path]] = {}
     for option, path in given:
         key = _key(path)
         if key in seen_inputs:
-            raise InputError(f"{option} {path}: is the input {seen_inputs[key]}; expected a new file name "
-                             "(the input would be replaced)")
-        real = Path(os.path.realpath(path))
+            raise _error(option, f"{path}: is the input {seen_inputs[key]}; expected a new file name "
+                                 "(the input would be replaced)")
         for folder in folders:
-            if path.exists() and folder in real.parents:
-                raise InputError(f"{option} {path}: an existing file inside the input folder {folder}; expected "
-                                 "a new file name (a file of the input would be replaced)")
+            if path.exists() and is_inside(path, folder):
+                raise _error(option, f"{path}: an existing file inside the input folder {folder}; expected "
+                                     "a new file name (a file of the input would be replaced)")
         if key in seen:
             other_option, other = seen[key]
-            raise InputError(f"{option} {path}: is also {other_option} {other}; expected a different file for each output")
+            raise _error(option, f"{path}: is also {other_option} {other}; expected a different file for each output")
         seen[key] = (option, path)
         check_file_target(option, path)
 
@@ -101,28 +168,54 @@ def check_file_target(option: str, path) -> None:
     except (FileNotFoundError, NotADirectoryError):  # a missing parent is made; one that is a file is named below
         st = None
     except OSError as exc:
-        raise InputError(f"{option} {path}: {exc.strerror}; expected a file name") from None
+        raise _error(option, f"{path}: {exc.strerror}; expected a file name") from None
     if st is not None:
-        if stat.S_ISLNK(st.st_mode):
-            raise InputError(f"{option} {path}: is a symbolic link; expected a regular file or a new name "
-                             "(the link, not its target, would be replaced)")
-        if stat.S_ISDIR(st.st_mode):
-            raise InputError(f"{option} {path}: is a folder; expected a file name")
-        if not stat.S_ISREG(st.st_mode):
-            raise InputError(f"{option} {path}: is not a regular file (a device, pipe or socket); expected a file name")
+        _check_file_kind(option, path, st)
     _check_parent(option, path)
+
+
+def _check_file_kind(option: str, path: Path, st: os.stat_result) -> None:
+    if stat.S_ISLNK(st.st_mode):
+        raise _error(option, f"{path}: is a symbolic link; expected a regular file or a new name "
+                             "(the link, not its target, would be replaced)")
+    if stat.S_ISDIR(st.st_mode):
+        raise _error(option, f"{path}: is a folder; expected a file name")
+    if not stat.S_ISREG(st.st_mode):
+        raise _error(option, f"{path}: is not a regular file (a device, pipe or socket); expected a file name")
+
+
+def guard_replace(path) -> None:
+    """Raise InputError if a complete new file may not be renamed onto ``path`` now.
+
+    The last check of every write (:mod:`dragfit.atomic`), whatever the writer checked before:
+    ``path`` must be new or a regular file, and not one of the running command's inputs.
+    """
+    path = Path(path)
+    try:
+        st = os.lstat(path)
+    except (FileNotFoundError, NotADirectoryError):
+        st = None
+    if st is not None:
+        _check_file_kind("the output", path, st)
+    protected = _PROTECTED.get()
+    if protected is None or st is None:
+        return
+    key = _key(path)
+    if key in protected["files"] or any(is_inside(path, folder) for folder in protected["folders"]):
+        raise InputError(f"the output {path}: is an input of this command (or inside one); expected a new file "
+                         "name (the input would be replaced)")
 
 
 def check_folder_target(option: str, path) -> None:
     """Raise InputError unless ``path`` is a folder that can be written into, or can be made."""
     path = Path(path)
     if path.is_symlink() and not path.exists():
-        raise InputError(f"{option} {path}: a broken symbolic link or a loop; expected a folder to write into")
+        raise _error(option, f"{path}: a broken symbolic link or a loop; expected a folder to write into")
     if path.exists() and not path.is_dir():
-        raise InputError(f"{option} {path}: exists and is not a folder; expected a folder to write into")
+        raise _error(option, f"{path}: exists and is not a folder; expected a folder to write into")
     if path.is_dir():
         if not os.access(path, os.W_OK | os.X_OK):
-            raise InputError(f"{option} {path}: folder cannot be written (permission denied)")
+            raise _error(option, f"{path}: folder cannot be written (permission denied)")
         return
     _check_parent(option, path)
 
@@ -132,59 +225,133 @@ def _check_parent(option: str, path: Path) -> None:
     parent = Path(os.path.abspath(path)).parent
     while not parent.exists() and parent != parent.parent:
         if parent.is_symlink():
-            raise InputError(f"{option} {path}: {parent} is a broken symbolic link; expected a folder")
+            raise _error(option, f"{path}: {parent} is a broken symbolic link; expected a folder")
         parent = parent.parent
     if not parent.is_dir():
-        raise InputError(f"{option} {path}: {parent} is a file, not a folder")
+        raise _error(option, f"{path}: {parent} is a file, not a folder")
     if not os.access(parent, os.W_OK | os.X_OK):
-        raise InputError(f"{option} {path}: folder {parent} cannot be written (permission denied)")
+        raise _error(option, f"{path}: folder {parent} cannot be written (permission denied)")
 
 
 def check_not_current(option: str, path) -> None:
     """Raise InputError if the folder ``path`` is the current folder or holds it (it would be replaced)."""
-    here, target = Path(os.path.realpath(Path.cwd())), Path(os.path.realpath(path))
-    if target == here or target in here.parents:
-        raise InputError(f"{option} {path}: is the current folder or holds it; dragfit never replaces it")
+    if is_inside(Path.cwd(), path):
+        raise _error(option, f"{path}: is the current folder or holds it; dragfit never replaces it")
 
 
-def check_replace_folder(option: str, path) -> None:
-    """Raise InputError unless the existing folder ``path`` may be replaced (``--force``).
+# --- folders dragfit wrote: the marker ----------------------------------------------------------
 
-    Only a case folder dragfit wrote and no one ran: it holds ``dragfit-case.json`` and only
-    :data:`CASE_ENTRIES` at its top level (so never a folder holding anything else, inputs
-    included). Never the current folder or one above it, or a symbolic link.
+def folder_files(folder) -> dict[str, str]:
+    """Return ``{relative path: sha256}`` of every file below ``folder`` but the marker.
+
+    A symbolic link is recorded as ``link -> target``, anything else that is no regular file or
+    folder (a pipe, a socket) as ``special``, an empty folder as ``folder``: none of them is
+    something dragfit writes, so each makes a folder differ from its marker.
     """
-    marker = CASE_ENTRIES[0]
+    folder = Path(folder)
+    found = {}
+    for root, dirs, files in os.walk(folder):
+        here = Path(root)
+        for name in sorted(dirs):
+            path = here / name
+            if path.is_symlink():
+                found[path.relative_to(folder).as_posix()] = f"link -> {os.readlink(path)}"
+            elif not any(os.scandir(path)):
+                found[path.relative_to(folder).as_posix()] = "folder"
+        for name in sorted(files):
+            path = here / name
+            rel = path.relative_to(folder).as_posix()
+            if rel == MARKER:
+                continue
+            st = os.lstat(path)
+            if stat.S_ISLNK(st.st_mode):
+                found[rel] = f"link -> {os.readlink(path)}"
+            elif stat.S_ISREG(st.st_mode):
+                with open(path, "rb") as handle:
+                    found[rel] = hashlib.file_digest(handle, "sha256").hexdigest()
+            else:
+                found[rel] = "special"
+    return dict(sorted(found.items()))
+
+
+def marker_record(folder, command: str) -> dict:
+    """Return the marker of ``folder`` as it stands: what ``command`` wrote there (:data:`MARKER`)."""
+    return {"schema": MARKER_SCHEMA, "command": command, "files": folder_files(folder)}
+
+
+def _marker_files(option: str, path: Path) -> dict[str, str]:
+    """Return the files the marker of the folder ``path`` records; refuse a missing or unreadable one."""
+    marker = path / MARKER
+    if not marker.is_file() or marker.is_symlink():
+        raise _error(option, f"{path}: has no {MARKER}, so dragfit did not write it (or cannot show it did); "
+                             "dragfit replaces only a folder it wrote (remove it yourself or choose a new name)")
+    try:
+        with open(marker, "rb") as handle:
+            doc = json.loads(handle.read(64 * 1024 ** 2))
+    except (OSError, ValueError):
+        doc = None
+    files = doc.get("files") if isinstance(doc, dict) and doc.get("schema") == MARKER_SCHEMA else None
+    if not isinstance(files, dict):
+        raise _error(option, f"{path}: its {MARKER} is not dragfit's record of the folder; dragfit replaces only "
+                             "a folder it wrote (remove it yourself or choose a new name)")
+    return files
+
+
+def check_replace_folder(option: str, path, inputs: Iterable = ()) -> None:
+    """Raise InputError unless the existing folder ``path`` may be replaced as a whole.
+
+    Only a folder dragfit wrote and no one changed: it holds :data:`MARKER`, and every file below
+    it is one the marker records, unchanged (SHA-256). Never the current folder or one above
+    it, a symbolic link, a folder holding one of ``inputs``, a case that has been run (its
+    results, :data:`RUN_ENTRIES`), or a folder with anything else in it. An empty folder may
+    always be replaced.
+    """
     path = Path(path)
     if path.is_symlink():
-        raise InputError(f"{option} {path}: is a symbolic link; --force replaces only a folder dragfit wrote, "
-                         "give the folder itself")
+        raise _error(option, f"{path}: is a symbolic link; dragfit replaces only a folder it wrote, "
+                             "give the folder itself")
+    if not path.exists():
+        return
+    if not path.is_dir():
+        raise _error(option, f"{path}: exists and is not a folder")
+    for item in map(Path, inputs):
+        if is_inside(item, path):
+            raise _error(option, f"{path}: holds the input {item}; expected a folder that does not hold the "
+                                 "command's inputs (they would be deleted with it)")
     check_not_current(option, path)
-    if not (path / marker).is_file():
-        raise InputError(f"{option} {path}: has no {marker}, so dragfit did not write it; --force replaces only "
-                         "a folder dragfit wrote (remove it yourself or choose a new name)")
+    if not any(path.iterdir()):
+        return
+    try:
+        recorded = _marker_files(option, path)
+    except InputError:
+        recorded = None
     for entry in sorted(os.listdir(path)):
-        if entry in CASE_ENTRIES:
+        if is_run_result(entry) and entry not in (recorded or {}) \
+                and not any(rel.startswith(f"{entry}/") for rel in recorded or {}):
+            raise _error(option, f"{path}: holds {entry!r}, results of a run; dragfit never replaces those "
+                                 "(delete the folder yourself or choose a new name)")
+    if recorded is None:
+        _marker_files(option, path)  # raises the reason
+    for rel, digest in folder_files(path).items():
+        if rel in recorded and recorded[rel] == digest:
             continue
-        if any(fnmatch.fnmatchcase(entry, p) for p in RUN_ENTRIES):
-            raise InputError(f"{option} {path}: holds {entry!r}, results of a run; --force replaces only a case "
-                             "that has not been run (delete it yourself or choose a new name)")
-        raise InputError(f"{option} {path}: holds {entry!r}, which dragfit does not write; --force replaces "
-                         "only a folder dragfit wrote (move it out or choose a new name)")
+        what = "which was changed since dragfit wrote it" if rel in recorded else "which dragfit did not write"
+        raise _error(option, f"{path}: holds {rel!r}, {what}; dragfit replaces only a folder it wrote, "
+                             "unchanged (move it out or choose a new name)")
 
 
-def check_case_target(option: str, path, force: bool) -> None:
+def check_case_target(option: str, path, force: bool, inputs: Iterable = ()) -> None:
     """Raise InputError unless ``path`` may become a case folder: new, empty, or (``force``) one dragfit wrote."""
     path = Path(path)
     if path.is_symlink():
-        raise InputError(f"{option} {path}: is a symbolic link; expected a folder name (the link, not its "
-                         "target, would be replaced)")
+        raise _error(option, f"{path}: is a symbolic link; expected a folder name (the link, not its "
+                             "target, would be replaced)")
     if path.exists() and not path.is_dir():
-        raise InputError(f"{option} {path}: exists and is not a folder")
+        raise _error(option, f"{path}: exists and is not a folder")
     if path.is_dir() and any(path.iterdir()):
         if not force:
-            raise InputError(f"{option} {path}: folder exists and is not empty; use --force to replace it")
-        check_replace_folder(option, path)
+            raise _error(option, f"{path}: folder exists and is not empty; use force to replace it", ("force",))
+        check_replace_folder(option, path, inputs)
     _check_parent(option, path)
 
 

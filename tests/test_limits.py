@@ -8,7 +8,7 @@ import os
 
 import pytest
 
-from dragfit import limits, outputs
+from dragfit import inputs, limits, outputs
 from dragfit.errors import FormatError, InputError
 from dragfit.limits import LimitError
 from dragfit.sim.gaits import Sculling
@@ -16,16 +16,16 @@ from dragfit.sim.ranges import check_gait
 
 
 def test_json_depth_ignores_brackets_inside_strings():
-    assert limits.json_depth('{"a": [1, {"b": "[[[{{{"}], "c": "\\"]]"}') == 3
-    assert limits.json_depth("[]") == 1 and limits.json_depth('"x"') == 0
+    assert inputs.json_depth('{"a": [1, {"b": "[[[{{{"}], "c": "\\"]]"}') == 3
+    assert inputs.json_depth("[]") == 1 and inputs.json_depth('"x"') == 0
 
 
 def test_deep_json_is_a_limit_error_not_a_recursion_error():
     with pytest.raises(LimitError, match="100,000 levels exceeds the limit of 64.*DRAGFIT_MAX_JSON_DEPTH"):
-        limits.loads_json("[" * 100_000 + "]" * 100_000, "deep.json")
-    assert limits.loads_json(json.dumps([[[1]]]), "ok.json") == [[[1]]]
+        inputs.loads_json("[" * 100_000 + "]" * 100_000, "deep.json")
+    assert inputs.loads_json(json.dumps([[[1]]]), "ok.json") == [[[1]]]
     with pytest.raises(FormatError, match="bad.json: line 1: not valid JSON"):
-        limits.loads_json("{", "bad.json")
+        inputs.loads_json("{", "bad.json")
 
 
 def test_a_limit_is_raised_or_lowered_by_its_variable(monkeypatch):
@@ -89,20 +89,3 @@ def test_outputs_see_the_same_file_through_a_link(tmp_path):
     with pytest.raises(InputError, match="is the input"):
         outputs.check_outputs([tmp_path / "in.out"], [("--out", tmp_path / "alias.out")])
     outputs.check_outputs([tmp_path / "in.out"], [("--out", tmp_path / "new.nc"), ("--csv", None)])
-
-
-def test_case_entries_are_what_cfd_setup_writes(tmp_path):
-    """--force recognises a case by these names: they must be exactly what a fresh set-up holds,
-    and a fresh set-up must be replaceable by a second one."""
-    from dragfit.cfd.case_manifest import MANIFEST
-    from dragfit.cfd.openfoam_case import make_spec, write_case
-    from dragfit.geometry import ArmParameters
-
-    spec = make_spec("straight", 1.0, params=ArmParameters(n_sucker_pairs=0), resolution="smoke")
-    case = write_case(spec, tmp_path / "case")
-    assert outputs.CASE_ENTRIES[0] == MANIFEST
-    assert sorted(os.listdir(case)) == sorted(outputs.CASE_ENTRIES)
-    write_case(spec, case, force=True)
-    (case / "log.blockMesh").write_text("a run began\n")
-    with pytest.raises(InputError, match="results of a run"):
-        write_case(spec, case, force=True)

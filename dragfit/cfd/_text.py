@@ -17,8 +17,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from dragfit import inputs
 from dragfit.errors import FormatError
-from dragfit.limits import check, check_lines, regular_size
+from dragfit.limits import check_lines
 
 _NON_SPACE = re.compile(rb"\S")
 _TABS = bytes.maketrans(b"\t", b" ")
@@ -26,9 +27,7 @@ _TABS = bytes.maketrans(b"\t", b" ")
 
 def read_head(path: Path, size: int = 8192) -> bytes:
     """Return the first ``size`` bytes of a text file (LF endings); reject empty and binary files."""
-    regular_size(path, "a force file")
-    with open(path, "rb") as handle:
-        head = handle.read(size)
+    head = inputs.read_head(path, "a force file", size)
     _check_text(head, head, path)
     return head.replace(b"\r\n", b"\n").replace(b"\r", b"\n")
 
@@ -65,17 +64,12 @@ def read_text_bytes(path: Path, digests: dict | None = None) -> bytes:
     """Return the file's bytes with CRLF/CR turned into LF; reject empty, binary and oversized files.
 
     ``digests``, if given, receives ``{path: Digest}`` of the bytes as stored, so that the
-    inputs' hashes cost no second read (``Digest.result()`` gives the hex sha256). The size
-    is checked before reading and the line lengths before parsing (dragfit.limits), so a huge
-    file or a line of millions of fields is refused instead of held and tokenised.
+    inputs' hashes cost no second read (``Digest.result()`` gives the hex sha256). The size is
+    checked before reading (:mod:`dragfit.inputs`, which also refuses a pipe or a device) and the
+    line lengths before parsing (:mod:`dragfit.limits`), so a huge file or a line of millions of
+    fields is refused instead of held and tokenised.
     """
-    check("file_bytes", regular_size(path, "a force file"), str(path))
-    try:
-        data = Path(path).read_bytes()
-    except FileNotFoundError:
-        raise FormatError(f"{path}: no such file") from None
-    except IsADirectoryError:
-        raise FormatError(f"{path}: is a folder; expected a force file") from None
+    data = inputs.read_bytes(path, "a force file")
     _check_text(data, data[:4096], path)
     check_lines(data, path)
     if digests is not None:

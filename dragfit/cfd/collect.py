@@ -13,24 +13,22 @@ built beside DEST and moved into place at the end: a failure leaves DEST as it w
 from __future__ import annotations
 
 import json
-import os
 import re
 import shutil
-import tempfile
 from pathlib import Path
 
-from dragfit.atomic import atomic_write, sha256_file
-from dragfit.errors import InputError
+from dragfit.atomic import atomic_folder, atomic_write, sha256_file
+from dragfit.cfd.case_manifest import COLLECTED_SUMMARY, RUN_SUMMARY, load_run_summary
+from dragfit.errors import InputError, ParameterError
 from dragfit.geometry.export import stl_digest
+from dragfit.inputs import read_bytes
+from dragfit.outputs import is_inside, check_folder_target, check_replace_folder
 
 CONSTANT = ("dynamicMeshDict", "transportProperties", "turbulenceProperties", "MRFProperties")
 
 
 def _read(path: Path) -> str:
-    try:
-        return path.read_text(errors="replace")
-    except FileNotFoundError:
-        raise InputError(f"{path}: missing; expected the file a finished `dragfit cfd run` leaves") from None
+    return read_bytes(path, "the file a finished `dragfit cfd run` leaves", error=InputError).decode("utf-8", "replace")
 
 
 def log_facts(case: Path) -> dict:
@@ -55,7 +53,7 @@ def log_facts(case: Path) -> dict:
 
 
 def _copy_kept(case: Path, dest: Path, summary: dict) -> None:
-    (dest / "system").mkdir(parents=True)
+    (dest / "system").mkdir()
     for path in sorted((case / "system").iterdir()):
         if path.is_file():
             shutil.copy2(path, dest / "system" / path.name)
@@ -75,37 +73,36 @@ def _copy_kept(case: Path, dest: Path, summary: dict) -> None:
             shutil.copy2(source, dest / "postProcessing" / fo.name / "0" / kind)
     stl = case / "constant" / "triSurface" / "arm.stl"
     summary = {**summary, **log_facts(case), "stl_sha256": sha256_file(stl), "stl_geometry_sha256": stl_digest(stl)}
-    with atomic_write(dest / "run-summary.json") as handle:
+    with atomic_write(dest / COLLECTED_SUMMARY) as handle:
         json.dump(summary, handle, indent=1)
         handle.write("\n")
 
 
 def collect(case, dest) -> Path:
-    """Copy the kept files of the finished run ``case`` into ``dest`` (replacing it); return ``dest``.
+    """Copy the kept files of the finished run ``case`` into ``dest``; return ``dest``.
 
-    Raises InputError naming the file when ``case`` is no finished run (no ``dragfit-run.json``
-    with a step count, a missing log, force file or folder).
+    ``dest`` is new, empty, or a folder an earlier collect wrote and no one changed since (the
+    output policy, :func:`dragfit.outputs.check_replace_folder`); it is replaced only once the
+    new copy is complete. Raises InputError naming the file when ``case`` is no finished run (no
+    ``dragfit-run.json`` with a step count, a missing log, force file or folder).
     """
     case, dest = Path(case), Path(dest)
-    try:
-        summary = json.loads(_read(case / "dragfit-run.json"))
-    except json.JSONDecodeError as exc:
-        raise InputError(f"{case / 'dragfit-run.json'}: not JSON ({exc.msg})") from None
+    check_collect_target(case, dest)
+    summary = load_run_summary(case / RUN_SUMMARY)
     if "steps" not in summary:
-        raise InputError(f"{case / 'dragfit-run.json'}: the run did not finish (no 'steps'); expected a case after "
-                         "`dragfit cfd run` without --mesh-only")
-    if dest.resolve() == case.resolve() or case.resolve() in dest.resolve().parents:
-        raise InputError(f"--out {dest}: inside the case {case}; expected a folder elsewhere (e.g. cfd_data/NAME)")
-    dest.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{dest.name}.", dir=dest.parent))
-    try:
+        raise InputError(f"{case / RUN_SUMMARY}: the run did not finish (no 'steps'); expected a case after "
+                         "`dragfit cfd run` to its end time (not one that stopped after meshing)")
+    with atomic_folder(dest, "dest", "dragfit cfd collect", [case]) as tmp:
         try:
-            _copy_kept(case, tmp / "case", summary)
+            _copy_kept(case, tmp, summary)
         except FileNotFoundError as exc:
             raise InputError(f"{exc.filename}: missing; expected the files a finished `dragfit cfd run` leaves") from None
-        if dest.exists():
-            shutil.rmtree(dest)
-        os.replace(tmp / "case", dest)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
     return dest
+
+
+def check_collect_target(case: Path, dest: Path) -> None:
+    """Raise InputError unless ``dest`` may receive the collected copy of ``case`` (before any work)."""
+    if is_inside(dest, case):
+        raise ParameterError("dest", f" {dest}: inside the case {case}; expected a folder elsewhere (e.g. cfd_data/NAME)")
+    check_replace_folder("dest", dest, [case])
+    check_folder_target("dest", dest)

@@ -23,7 +23,8 @@ from dragfit.cfd.mapping import Target
 from dragfit.cfd.motion import Impulsive, Motion, to_record
 from dragfit.cfd.raw import COMPONENTS, QUANTITIES
 from dragfit.errors import FormatError, InputError
-from dragfit.limits import check, loads_json
+from dragfit.inputs import loads_json
+from dragfit.limits import check
 from dragfit.netcdf import load_netcdf
 
 SCHEMA = "dragfit.forces/1"
@@ -253,9 +254,7 @@ def write_forces(ds: xr.Dataset, path) -> Path:
 def read_forces(path) -> xr.Dataset:
     """Return a forces dataset read from NetCDF, loaded into memory and validated."""
     path = Path(path)
-    if not path.is_file():
-        raise InputError(f"{path}: no such file; expected a forces dataset (NetCDF) written by dragfit ingest")
-    ds = load_netcdf(path, "a NetCDF forces dataset")
+    ds = load_netcdf(path, "a NetCDF forces dataset (written by dragfit ingest)")
     for name in ("component", "zone", "report"):
         if name in ds.coords:  # NetCDF gives back fixed or variable strings; make them plain str objects
             ds.coords[name] = ds[name].astype(object)

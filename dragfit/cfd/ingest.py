@@ -21,9 +21,10 @@ from dragfit.cfd import fluent_report, registry, surface_fields
 from dragfit.cfd.dataset import FRAMES, build_dataset, unmapped_zones
 from dragfit.cfd.mapping import parse_map, parse_patterns, resolve_column, split_report_name
 from dragfit.cfd.raw import RawForces, merge_tables
-from dragfit.cfd.case_manifest import MANIFEST, RUN_SUMMARY, read_case_manifest
+from dragfit.cfd.case_manifest import MANIFEST, RUN_SUMMARY, read_case_manifest, load_run_summary
 from dragfit.cfd.motion import Impulsive, from_record
 from dragfit.errors import DragfitWarning, FormatError, InputError
+from dragfit.inputs import read_json_object
 from dragfit.geometry import CONFIGURATIONS, ArmParameters, geometry_to_attrs, parse_geometry_record, read_geometry
 from dragfit.geometry.manifest import IMPORTED
 
@@ -128,10 +129,9 @@ def find_manifest(paths: list[Path]) -> tuple[Path | None, dict | None]:
 def _warn_incomplete(case_dir: Path) -> bool:
     """Return True, with a warning, when the case's run summary (``dragfit cfd run``) says it was interrupted."""
     summary = case_dir / RUN_SUMMARY
-    try:
-        run = json.loads(summary.read_text(encoding="utf-8"))
-    except (OSError, ValueError):  # no run by dragfit, or unreadable: nothing to say about it
+    if not summary.exists():  # no run by dragfit: nothing to say about it
         return False
+    run = load_run_summary(summary)
     if run.get("complete") is False:
         warnings.warn(f"{case_dir}: the run is incomplete: interrupted at t = {run.get('interrupted_at_s', 0):.5g} s "
                       f"of {run.get('target_end_time_s', float('nan')):.5g} s ({summary}); the forces end there",
@@ -185,7 +185,7 @@ def _record_of(geometry, case_record) -> dict:
     if isinstance(geometry, dict):
         return geometry
     if geometry is not None:
-        found = json.loads(Path(geometry).read_text(encoding="utf-8"))
+        found = read_json_object(geometry, "a mesh or case manifest (JSON)")
         return found.get("geometry", found)
     return case_record["geometry"]
 
@@ -350,8 +350,9 @@ def _surface_stl(manifest_path, geometry_path) -> Path | None:
     if manifest_path is not None:
         return manifest_path.parent / "constant" / "triSurface" / "arm.stl"
     if isinstance(geometry_path, (str, Path)):
-        files = json.loads(Path(geometry_path).read_text(encoding="utf-8")).get("files", {})
-        return Path(geometry_path).parent / files["stl"] if "stl" in files else None
+        files = read_json_object(geometry_path, "a mesh manifest (JSON)").get("files") or {}
+        stl = files.get("stl") if isinstance(files, dict) else None
+        return Path(geometry_path).parent / stl if isinstance(stl, str) else None
     return None
 
 

@@ -41,15 +41,13 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import shutil
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
 from dragfit import __version__
-from dragfit.atomic import atomic_write
+from dragfit.atomic import atomic_folder, atomic_write
 from dragfit.cfd.case_manifest import MANIFEST, SCHEMA, read_case_manifest
 from dragfit.cfd.foam_dict import OPENFOAM_VERSION, foam_file, vec
 from dragfit.cfd.motion import (LEGACY, Impulsive, Motion, Oscillation, Sculling, from_record, motion_table,
@@ -685,17 +683,15 @@ def write_case(spec: CaseSpec, out, force: bool = False) -> Path:
     """Write the complete case folder ``out``; return its path.
 
     A folder that exists and is not empty is refused (:class:`InputError`) unless ``force``,
-    which replaces it if it is a case dragfit set up and no one ran (dragfit.outputs, the
-    output policy). The case is written into a temporary sibling and renamed into place, so a
-    failure never leaves a half-written case.
+    which replaces it if it is a case dragfit set up and no one ran or changed (dragfit.outputs,
+    the output policy: its marker lists every file, unchanged). The case is written into a
+    temporary sibling and renamed into place, so a failure never leaves a half-written case.
     """
     out = Path(out)
-    check_case_target("--out", out, force)
+    inputs = [spec.arm_dir] if spec.arm_dir else []
+    check_case_target("out", out, force, inputs)
     arm = build_arm(spec.configuration, spec.params, spec.bend) if spec.arm_dir is None else read_arm_folder(spec.arm_dir)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.parent / f".{out.name}.tmp-{os.getpid()}"
-    shutil.rmtree(tmp, ignore_errors=True)
-    try:
+    with atomic_folder(out, "out", "dragfit cfd setup", inputs) as tmp:
         for rel, text in case_files(spec, arm).items():
             path = tmp / rel
             path.parent.mkdir(parents=True, exist_ok=True)
@@ -706,11 +702,6 @@ def write_case(spec: CaseSpec, out, force: bool = False) -> Path:
         with atomic_write(tmp / MANIFEST) as handle:
             json.dump(case_manifest(spec, arm), handle, indent=1)
             handle.write("\n")
-        if out.exists():
-            shutil.rmtree(out)
-        os.replace(tmp, out)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
     return out
 
 

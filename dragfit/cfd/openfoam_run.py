@@ -30,11 +30,12 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from dragfit.atomic import atomic_write
-from dragfit.cfd.case_manifest import MANIFEST, RUN_SUMMARY
+from dragfit.atomic import atomic_write, set_aside
+from dragfit.cfd.case_manifest import MANIFEST, RUN_SUMMARY, load_run_summary
 from dragfit.cfd.foam_dict import foam_file
 from dragfit.cfd.openfoam_case import decompose_dict, read_manifest
 from dragfit.errors import DragfitError, InputError, SolverNotFoundError
+from dragfit.outputs import is_time_name
 
 INSTALL = "sudo apt-get install -y --no-install-recommends openfoam"
 DEBIAN_PROJECT_DIR = "/usr/share/openfoam"
@@ -255,20 +256,59 @@ def fatal_message(log: Path) -> str:
     return lines[-1] if lines else "no output"
 
 
-def clean_results(case: Path) -> None:
-    """Remove earlier solver output (time folders, processor folders, postProcessing, 0)."""
-    for child in case.iterdir():
-        if not child.is_dir():
-            continue
+#: What a run adds to its case besides its logs: the solver's output at the top level, and the mesh.
+RESULT_NAMES = ("postProcessing", "dynamicCode", "0")
+MESH_FOLDERS = ("constant/polyMesh", "constant/extendedFeatureEdgeMesh")
+
+
+def _made_by_a_run(path: Path, case: Path, manifest: dict) -> bool:
+    """Return True if the result entry ``path`` has the form a solver run of this case gives it.
+
+    For a case run before runs recorded what they wrote: a time folder holds the solver's
+    ``uniform/time``; ``0`` holds the fields of ``0.orig``; ``processorN`` a decomposed mesh; and
+    ``postProcessing`` only the case's own function objects.
+    """
+    name = path.name
+    if name == "0":
+        orig = {p.name for p in (case / "0.orig").iterdir()} if (case / "0.orig").is_dir() else set()
+        return all(p.name in orig or p.name in ("uniform", "polyMesh") for p in path.iterdir())
+    if name.startswith("processor"):
+        return (path / "constant").is_dir()
+    if name == "postProcessing":
+        objects = set(manifest.get("function_objects") or {})
+        objects |= {(manifest.get("surface_output") or {}).get("function_object")}
+        return all(p.name in objects for p in path.iterdir())
+    if is_time_name(name):
+        return (path / "uniform" / "time").is_file()
+    return False
+
+
+def earlier_results(case: Path, manifest: dict) -> list[str]:
+    """Return the entries of ``case`` (relative paths) that an earlier run wrote: to set aside.
+
+    An entry OpenFOAM would take for a run's result (a time folder, ``processor*``,
+    ``postProcessing``, ``0``, ``dynamicCode``) that no run of dragfit can be shown to have
+    written (the run summary's ``written``, else :func:`_made_by_a_run`) is refused: a user's
+    ``2024/`` is neither deleted nor read as results.
+    """
+    summary = case / RUN_SUMMARY
+    written = set(load_run_summary(summary).get("written") or ()) if summary.exists() else set()
+    found = [RUN_SUMMARY] if summary.exists() else []
+    for child in sorted(case.iterdir()):
         name = child.name
-        if name.startswith("processor") or name in ("postProcessing", "0", "dynamicCode"):
-            shutil.rmtree(child)
-        else:
-            try:
-                float(name)
-            except ValueError:
-                continue
-            shutil.rmtree(child)
+        if not (name in RESULT_NAMES or name.startswith("processor") or is_time_name(name)):
+            continue
+        if not child.is_dir() or child.is_symlink() or not (name in written or _made_by_a_run(child, case, manifest)):
+            raise InputError(f"{child}: no run of dragfit wrote it, but OpenFOAM would read it as part of this "
+                             "case's results; move it out of the case folder")
+        found.append(name)
+    return found + [rel for rel in MESH_FOLDERS if (case / rel).exists()]
+
+
+def run_products(case: Path) -> list[str]:
+    """Return the top-level entries of ``case`` that a run writes (logs, results, the run summary)."""
+    return sorted(p.name for p in case.iterdir() if p.name in (*RESULT_NAMES, RUN_SUMMARY)
+                  or p.name.startswith(("processor", "log.")) or is_time_name(p.name))
 
 
 def record_mesh_report(case: Path, manifest: dict, layers: dict) -> None:
@@ -306,9 +346,17 @@ def run_case(case, n_ranks: int = 1, report=None, mesh_only: bool = False) -> di
 
 
 def _run(case: Path, manifest: dict, n_ranks: int, say, env: dict, mesh_only: bool) -> dict:
+    earlier = earlier_results(case, manifest)
+    if earlier:
+        say(f"dragfit cfd run: the earlier run's results ({', '.join(earlier)}) are set aside until the new mesh "
+            "passes checkMesh, and restored if it does not")
+    with set_aside(case, earlier) as discard:
+        return _mesh_and_solve(case, manifest, n_ranks, say, env, mesh_only, discard)
+
+
+def _mesh_and_solve(case: Path, manifest: dict, n_ranks: int, say, env: dict, mesh_only: bool, discard) -> dict:
     wall = {}
     started = time.monotonic()
-    clean_results(case)
     for argv in (["blockMesh"], ["surfaceFeatureExtract"], ["snappyHexMesh", "-overwrite"]):
         say(f"{argv[0]}: running (log.{argv[0]})")
         wall[argv[0]] = run_tool(case, argv, f"log.{argv[0]}", env)
@@ -321,6 +369,7 @@ def _run(case: Path, manifest: dict, n_ranks: int, say, env: dict, mesh_only: bo
                              f"({check['cells']} cells); see {case / 'log.checkMesh'}; try another --resolution")
     say(f"checkMesh: {check['cells']} cells, mesh OK (non-orthogonality {check['max_non_orthogonality']:.3g}, "
         f"skewness {check['max_skewness']:.3g}) in {sum(wall.values()):.0f} s")
+    discard()  # the new mesh stands: the earlier results, of another mesh, go
     summary = {"schema": "dragfit.run/1", "case": manifest.get("case"), "resolution": manifest.get("resolution"),
                "motion": manifest.get("motion"), "n_ranks": int(n_ranks), "cells": check["cells"],
                "check_mesh": check}
@@ -364,8 +413,9 @@ def _run(case: Path, manifest: dict, n_ranks: int, say, env: dict, mesh_only: bo
 
 
 def _solver_fields(progress: SolverProgress) -> dict:
+    courant = progress.courant_max
     return {"steps": progress.steps, "end_time_s": progress.time, "target_end_time_s": progress.end_time,
-            "courant_max_last": progress.courant_max}
+            "courant_max_last": courant if courant == courant else None}  # NaN (no step yet) is no JSON
 
 
 def _write_summary(case: Path, summary: dict, wall: dict, started: float) -> dict:
@@ -375,8 +425,9 @@ def _write_summary(case: Path, summary: dict, wall: dict, started: float) -> dic
                     "wall_total_s": round(time.monotonic() - started, 2),
                     "cpu_s": round(children.ru_utime + children.ru_stime, 2),
                     "peak_rss_mb": round(children.ru_maxrss / 1024.0, 1),
-                    "logs": sorted(p.name for p in case.glob("log.*"))})
+                    "logs": sorted(p.name for p in case.glob("log.*")),
+                    "written": sorted({*run_products(case), RUN_SUMMARY})})  # what a later run may set aside
     with atomic_write(case / RUN_SUMMARY) as handle:
-        json.dump(summary, handle, indent=1)
+        json.dump(summary, handle, indent=1, allow_nan=False)
         handle.write("\n")
     return summary

@@ -11,6 +11,7 @@ layout, not on a file Fluent wrote).
 
 from __future__ import annotations
 
+import io
 import re
 from pathlib import Path
 
@@ -19,6 +20,7 @@ import pandas as pd
 
 from dragfit.cfd.raw import SurfaceFrame
 from dragfit.errors import FormatError, InputError
+from dragfit.inputs import read_bytes
 
 NAME = "fluent-surface"
 #: Fluent export columns read, by role.
@@ -41,8 +43,9 @@ def flow_time(path) -> float:
 def read(path) -> SurfaceFrame:
     """Return the :class:`SurfaceFrame` of one Fluent ASCII surface export (module docstring)."""
     path = Path(path)
+    data = read_bytes(path, "a Fluent ASCII surface export")
     try:
-        table = pd.read_csv(path, skipinitialspace=True)
+        table = pd.read_csv(io.BytesIO(data), skipinitialspace=True)
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
         raise FormatError(f"{path}: not a Fluent ASCII export ({exc})") from None
     table.columns = [c.strip() for c in table.columns]

@@ -19,6 +19,7 @@ import pandas as pd
 
 from dragfit.cfd.raw import SurfaceFrame
 from dragfit.errors import FormatError
+from dragfit.inputs import read_bytes
 
 NAME = "openfoam-surface"
 
@@ -129,7 +130,7 @@ def read_vtk_polydata(path, fields=("p", "wallShearStress"), polygons: _Polygons
     polygons : the connectivity of the previous file, reused when this file's is identical.
     """
     source = str(path)
-    data = Path(path).read_bytes()
+    data = read_bytes(path, "a legacy VTK surface file")
     if not data.startswith(b"# vtk DataFile") or b"DATASET POLYDATA" not in data[:400]:
         raise FormatError(f"{source}: not a legacy VTK POLYDATA file; expected OpenFOAM's surfaces output "
                           "(surfaceFormat vtk, legacy true, format ascii)")

@@ -17,8 +17,8 @@ from pathlib import Path
 
 from dragfit import __version__
 from dragfit.cli.units import RULE
-from dragfit.errors import DragfitError, InputError, Terminated
-from dragfit.outputs import input_error, quiet_warnings, signals_raise, symlink_loop
+from dragfit.errors import DragfitError, InputError, ParameterError, Terminated
+from dragfit.outputs import input_error, protecting_inputs, quiet_warnings, signals_raise, symlink_loop
 
 #: Subcommand modules, in the order of the data flow, with the one-line summary of each.
 COMMANDS = {
@@ -112,15 +112,48 @@ def negative_values(argv: list[str]) -> list[str]:
 _NEGATIVE = re.compile(r"^-[0-9.]")
 
 
+def options_of(parser: argparse.ArgumentParser, args: argparse.Namespace) -> dict[str, str]:
+    """Return ``{parameter: option}`` of the command ``args`` ran: each option's destination, and the
+    library parameters the command's module names in ``set_defaults(parameters={...})``."""
+    flags: dict[str, str] = {}
+    while parser is not None:
+        chosen = None
+        for action in parser._actions:  # argparse keeps no public list of a parser's options
+            if isinstance(action, argparse._SubParsersAction):
+                chosen = action.choices.get(getattr(args, action.dest, None))
+            elif action.option_strings:
+                flags[action.dest] = next((o for o in action.option_strings if o.startswith("--")),
+                                          action.option_strings[0])
+        parser = chosen
+    return {**flags, **getattr(args, "parameters", {})}
+
+
+def as_options(exc: ParameterError, flags: dict[str, str]) -> str:
+    """Return the message of a library's ParameterError with its parameters named as options."""
+    text = str(exc)
+    if exc.parameter in flags:
+        text = flags[exc.parameter] + text[len(exc.parameter):]
+    for name in exc.also:
+        if name in flags:
+            text = re.sub(rf"(?<![\w-]){re.escape(name)}(?![\w-])", flags[name], text)
+    return text
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; return the exit code (also used as the console script)."""
     argv = sys.argv[1:] if argv is None else argv
     debug = "--debug" in argv
+    flags: dict[str, str] = {}
     try:
-        with signals_raise(), quiet_warnings(debug):
+        with signals_raise(), quiet_warnings(debug), protecting_inputs():
             argv = negative_values(argv)
-            args = build_parser(_chosen(argv)).parse_args(argv)
+            parser = build_parser(_chosen(argv))
+            args = parser.parse_args(argv)
+            flags = options_of(parser, args)
             return int(args.func(args) or 0)
+    except ParameterError as exc:
+        print(f"dragfit: error: {_one_line(as_options(exc, flags))}", file=sys.stderr)
+        return 2
     except InputError as exc:
         print(f"dragfit: error: {_one_line(exc)}", file=sys.stderr)
         return 2

@@ -10,6 +10,7 @@ from dragfit.cfd.motion import KINDS, PAPER_POWER_RATIO, Oscillation, Sculling, 
 from dragfit.cli._common import emit_json, parse_count, parse_float, progress
 from dragfit.cli.units import ANGLE, RATE, quantity
 from dragfit.errors import InputError
+from dragfit.outputs import check_outputs
 from dragfit.geometry import CONFIGURATIONS, DEFAULT_BENDS, parse_overrides
 
 
@@ -73,7 +74,7 @@ def register(sub) -> None:
                    help="also write p and the wall shear stress on every wall face at every step "
                         "(postProcessing/armSurfaces, legacy VTK), for 'dragfit ingest CASE --surfaces'")
     s.add_argument("--json", action="store_true", help="print one JSON object: the case and its manifest")
-    s.set_defaults(func=run_setup)
+    s.set_defaults(func=run_setup, parameters={"n_ranks": "--np"})
 
     r = actions.add_parser("run", help="mesh and run a case",
                            description="Run blockMesh, surfaceFeatureExtract, snappyHexMesh, checkMesh, "
@@ -113,7 +114,7 @@ def register(sub) -> None:
     c.add_argument("case", metavar="CASE", help="a folder after `dragfit cfd run`")
     c.add_argument("--out", required=True, metavar="DEST", help="folder to write (replaced if it exists)")
     c.add_argument("--json", action="store_true", help="print the run summary as one JSON object")
-    c.set_defaults(func=run_collect)
+    c.set_defaults(func=run_collect, parameters={"dest": "--out"})
 
 
 #: the motion options, and the motions they apply to
@@ -202,6 +203,7 @@ def run_convergence(args) -> int:
     if not 0 < target < 1:
         raise InputError(f"--target: expected a fraction in (0, 1), got {args.target!r}")
     window = parse_float(args.window, "--window")
+    check_outputs(args.cases, [("--out", args.out)])
     sculling = [is_sculling_case(case) for case in args.cases]
     if any(sculling) and not all(sculling):
         raise InputError("cfd convergence: a series is either sculling cases or impulsive ones; got both: "

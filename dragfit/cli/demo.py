@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from dragfit.cli._common import emit_json, progress
-from dragfit.outputs import check_folder_target, check_not_current
 
 
 def register(sub) -> None:
@@ -16,14 +15,12 @@ def register(sub) -> None:
     p.add_argument("--out", default="dragfit-demo", metavar="DIR", help="report folder (default: dragfit-demo)")
     p.add_argument("--cfd-data", metavar="DIR", help="folder of CFD cases (default: the bundled cfd_data/)")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object instead of text")
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, parameters={"out_dir": "--out", "cfd_dir": "--cfd-data"})
 
 
 def run(args) -> int:
     from dragfit.demo import run_demo, summary_lines
 
-    check_folder_target("--out", args.out)
-    check_not_current("--out", args.out)  # the report folder is replaced as a whole
     summary = run_demo(args.out, args.cfd_data, progress=progress)
     if args.json:
         emit_json(summary)

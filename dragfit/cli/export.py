@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from dragfit.cli._common import emit_json, progress
+from dragfit.cli.simulate import coefficient_inputs
+from dragfit.outputs import check_folder_target, check_outputs
 
 
 def register(sub) -> None:
@@ -26,8 +30,10 @@ def register(sub) -> None:
 
 def run_mujoco(args) -> int:
     from dragfit.coefficients import load_table
-    from dragfit.sim.mujoco_export import export_mujoco
+    from dragfit.sim.mujoco_export import MODEL, SCRIPT, export_mujoco
 
+    check_folder_target("--out", args.out)
+    check_outputs(coefficient_inputs(args), [("--out", Path(args.out) / name) for name in (MODEL, SCRIPT)])
     table = load_table(args.coefficients)
     written = export_mujoco(table, args.out)
     progress(f"dragfit export mujoco: {table.name}, {len(table.lambda_N)} segments per arm -> "

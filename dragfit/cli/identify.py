@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
+from dragfit.atomic import all_or_nothing
 from dragfit.cli._common import emit_json, parse_float, progress
 from dragfit.errors import InputError
 from dragfit.outputs import check_folder_target, check_outputs
@@ -75,6 +77,11 @@ def parse_segment_lists(items) -> dict:
 
 
 def run(args) -> int:
+    with all_or_nothing():  # the table, its exports, the plots and the exponents appear together or not at all
+        return _run(args)
+
+
+def _run(args) -> int:
     from dragfit.atomic import sha256_file
     from dragfit.cfd import read_forces
     from dragfit.cfd.dataset import check_complete, check_distinct_runs
@@ -83,7 +90,9 @@ def run(args) -> int:
     from dragfit.identify.uncertainty import discretisation_errors
 
     window = parse_float(args.transient_window, "--transient-window")
-    check_outputs(args.forces, [("--out", args.out), ("--csv", args.csv), ("--netcdf", args.netcdf)])
+    convergence = [args.convergence] if args.convergence else []
+    outputs = [("--out", args.out), ("--csv", args.csv), ("--netcdf", args.netcdf), ("--exponent", args.exponent)]
+    check_outputs([*args.forces, *convergence], outputs)
     if args.plots:
         check_folder_target("--plots", args.plots)
     datasets, inputs = [], []
@@ -95,6 +104,9 @@ def run(args) -> int:
         inputs.append({"path": str(path), "sha256": sha256_file(path), "case": str(ds.attrs.get("case")),
                        "upstream": json.loads(ds.attrs["inputs"])})
     check_distinct_runs(inputs)
+    # the solver files the datasets were ingested from are inputs too: never written over
+    check_outputs([str(u["path"]) for item in inputs for u in item["upstream"] if os.path.lexists(str(u["path"]))],
+                  outputs)
     if args.exponent:
         _write_exponent(args.exponent, datasets, window, inputs)
     if all(dataset_motion(ds.attrs, str(path)).kind != "impulsive" for ds, path in zip(datasets, args.forces)):

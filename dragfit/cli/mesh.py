@@ -5,8 +5,9 @@ from __future__ import annotations
 from dragfit.cli._common import emit_json, parse_count, parse_float, progress
 from dragfit.errors import InputError
 from dragfit.geometry import CONFIGURATIONS, DEFAULT_BENDS, build_arm, parse_overrides
-from dragfit.geometry.export import FORMATS, export_arm
-from dragfit.outputs import check_folder_target
+from dragfit.geometry.export import FORMATS, arm_files, export_arm
+from dragfit.geometry.imported import arm_name
+from dragfit.outputs import check_folder_target, check_outputs
 
 IMPORT = "import"
 #: options of ``mesh import`` only, with their defaults (a configuration run refuses them)
@@ -42,7 +43,7 @@ def register(sub) -> None:
     g.add_argument("--scale", metavar="FACTOR", help="multiply the surface and centreline coordinates to get m "
                                                       "(0.001 for mm); default 1")
     p.add_argument("--json", action="store_true", help="print one JSON object with the files and the segment table")
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, parameters={"formats": "--format"})
 
 
 def _point(text, field: str):
@@ -57,8 +58,6 @@ def _point(text, field: str):
 def _imported(args):
     from dragfit.geometry.imported import import_files
 
-    if args.surface is None:
-        raise InputError("mesh import: SURFACE missing; expected a closed surface file (STL, OBJ, PLY, VTU, ...)")
     if args.set:
         raise InputError("--set: not with import (the surface file is the geometry)")
     opts = {k: (getattr(args, k) if getattr(args, k) is not None else v) for k, v in _IMPORT_OPTIONS.items()}
@@ -71,11 +70,21 @@ def run(args) -> int:
     check_folder_target("--out", args.out)
     formats = [f.strip() for f in args.format.split(",") if f.strip()]
     if args.configuration == IMPORT:
-        arm = _imported(args)
+        if args.surface is None:
+            raise InputError("mesh import: SURFACE missing; expected a closed surface file (STL, OBJ, PLY, VTU, ...)")
+        inputs = [p for p in (args.surface, args.centreline) if p is not None]
+        name = arm_name(args.surface)
     else:
         given = [f"--{k.replace('_', '-')}" for k in _IMPORT_OPTIONS if getattr(args, k) is not None]
         if args.surface is not None or given:
             raise InputError(f"{args.surface or ' '.join(given)}: only with 'dragfit mesh import SURFACE'")
+        inputs, name = [], args.configuration
+    # every file the command writes, checked against its inputs first: 'mesh import arm.stl' in the
+    # folder of arm.stl would otherwise write arm.stl over its own input
+    check_outputs(inputs, [(f"--out ({kind})", path) for kind, path in arm_files(name, args.out, formats).items()])
+    if args.configuration == IMPORT:
+        arm = _imported(args)
+    else:
         params, bend = parse_overrides(args.set, bend=DEFAULT_BENDS[args.configuration])
         arm = build_arm(args.configuration, params, bend)
     written = export_arm(arm, args.out, formats)

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import math
+import os
 import warnings
 from pathlib import Path
 
 from dragfit import limits
+from dragfit.atomic import all_or_nothing
 from dragfit.cli._common import emit_json, parse_float, progress, require_finite
 from dragfit.cli.units import ANGLE, RATE, in_unit, quantity
 from dragfit.errors import DragfitWarning, InputError
@@ -103,9 +105,9 @@ def check_run_options(args) -> None:
 
 
 def coefficient_inputs(args) -> list[Path]:
-    """Return the coefficient table file among the inputs (none for a bundled name)."""
-    path = Path(args.coefficients)
-    return [path] if path.exists() else []
+    """Return the files among the inputs: the coefficient table (none for a bundled name), the exponents."""
+    names = (args.coefficients, getattr(args, "exponent", None))
+    return [Path(name) for name in names if name is not None and os.path.lexists(name)]
 
 
 def positive(value: float, field: str, unit: str) -> float:
@@ -146,6 +148,11 @@ def gait_values(args) -> dict:
 
 
 def run(args) -> int:
+    with all_or_nothing():  # every file of the command appears at its end, or none
+        return _run(args)
+
+
+def _run(args) -> int:
     from dragfit.sim.ranges import check_gait
     from dragfit.sim.sweep import make_gait
     from dragfit.sim.swim import tether

@@ -7,6 +7,7 @@ import sys
 import warnings
 
 from dragfit import limits
+from dragfit.atomic import all_or_nothing
 from dragfit.cli._common import emit_json, parse_float, progress, require_finite
 from dragfit.cli.simulate import (add_run_options, check_run_options, coefficient_inputs, load_run_table, positive,
                                   undulation_options)
@@ -79,6 +80,11 @@ def _parse_values(text: str, field: str) -> list[float]:
 
 
 def run(args) -> int:
+    with all_or_nothing():  # every file of the command appears at its end, or none
+        return _run(args)
+
+
+def _run(args) -> int:
     from dragfit.sim.ranges import check_grid
     from dragfit.sim.sweep import run_sweep, runs_list, write_sweep
 

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from dragfit.atomic import all_or_nothing
 from dragfit.cli._common import emit_json, parse_float, progress
 from dragfit.errors import InputError
-from dragfit.outputs import check_folder_target
+from dragfit.outputs import check_folder_target, check_outputs
 
 
 def register(sub) -> None:
@@ -37,14 +38,21 @@ def _skill(skill) -> str:
 
 
 def run(args) -> int:
+    with all_or_nothing():  # every file of the command appears at its end, or none
+        return _run(args)
+
+
+def _run(args) -> int:
     from dragfit.cfd import read_forces
-    from dragfit.cli.simulate import load_run_table
+    from dragfit.cli.simulate import coefficient_inputs, load_run_table
     from dragfit.coefficients import load_table
     from dragfit.validate import validate
-    from dragfit.validate.report import write_report
+    from dragfit.validate.report import REPORT_FILES, write_report
 
     if args.out:
         check_folder_target("--out", args.out)
+    check_outputs([*args.forces, *coefficient_inputs(args)],
+                  [("--out", Path(args.out) / name) for name in REPORT_FILES] if args.out else [])
     table = load_table(args.coefficients)
     fitted = load_run_table(args) if args.exponent else None
     window = None if args.transient_window is None else parse_float(args.transient_window, "--transient-window")

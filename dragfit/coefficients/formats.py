@@ -23,24 +23,13 @@ from dragfit.netcdf import load_netcdf
 from dragfit.coefficients.table import (ADDED_MASS, COLUMNS, NUMERIC, OPTIONAL, SCHEMA, CoefficientTable,
                                         table_from_dict)
 from dragfit.errors import FormatError, InputError
-from dragfit.limits import loads_json, read_json
+from dragfit.inputs import loads_json, read_json, read_text
 
 _UNITS = {"index": "1", "l": "m", "d": "m", "c": "1", "lambda_T_source": "", "added_mass_N": "kg", "C_a_N": "1"}
 
 
 def _unit(column: str) -> str:
     return "kg/m" if column.startswith("lambda_") and column != "lambda_T_source" else _UNITS[column]
-
-
-def _read_text(path: Path) -> str:
-    try:
-        return path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such file") from None
-    except IsADirectoryError:
-        raise InputError(f"{path}: is a folder; expected a coefficient table file") from None
-    except UnicodeDecodeError as exc:
-        raise FormatError(f"{path}: not a UTF-8 text file ({exc.reason})") from None
 
 
 # --- JSON -------------------------------------------------------------------------------------
@@ -52,7 +41,7 @@ def read_table(path) -> CoefficientTable:
     table of COEFFICIENTS.md; :class:`~dragfit.errors.InputError` for a missing file.
     """
     path = Path(path)
-    doc = read_json(path, "a coefficient table file")  # NaN / Infinity parse; validation rejects them by name
+    doc = read_json(path, "a coefficient table file")
     return table_from_dict(doc, str(path))
 
 
@@ -92,7 +81,7 @@ def write_csv(table: CoefficientTable, path) -> Path:
 def read_csv(path) -> CoefficientTable:
     """Return the table of a CSV written by :func:`write_csv`, validated like a JSON table."""
     path = Path(path)
-    text = _read_text(path)
+    text = read_text(path, "a coefficient table file (CSV)", "json_bytes", InputError)
     first, _, body = text.partition("\n")
     prefix = f"# {SCHEMA} "
     if not first.startswith(prefix):

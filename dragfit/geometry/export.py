@@ -26,8 +26,8 @@ import meshio
 import numpy as np
 
 from dragfit import __version__
-from dragfit.atomic import atomic_path, atomic_write
-from dragfit.errors import InputError
+from dragfit.atomic import all_or_nothing, atomic_path, atomic_write
+from dragfit.errors import InputError, ParameterError
 from dragfit.geometry.arm import SegmentedArm
 
 #: Extra formats of ``dragfit mesh --format``; STL, JSON and CSV are always written.
@@ -154,18 +154,24 @@ def export_arm(arm: SegmentedArm, out_dir, formats=("stl",)) -> dict[str, Path]:
     Always the STL, the segments CSV and the manifest JSON (CLI.md); ``formats`` adds any of
     ``vtu``, ``msh``, ``obj``.
     """
+    paths = arm_files(arm.name, out_dir, formats)
+    with all_or_nothing():  # a failure in the last file leaves the folder as it was
+        written = {"stl": write_stl(arm, paths["stl"])}
+        for fmt in formats:
+            if fmt in ("vtu", "msh"):
+                written[fmt] = write_meshio(arm, paths[fmt], fmt)
+            elif fmt == "obj":
+                written[fmt] = write_obj(arm, paths["obj"])
+        written["csv"] = write_segments_csv(arm, paths["csv"])
+        written["json"] = write_manifest(arm, paths["json"], {kind: p.name for kind, p in written.items()})
+    return written
+
+
+def arm_files(name: str, out_dir, formats=("stl",)) -> dict[str, Path]:
+    """Return ``{kind: path}`` of the files :func:`export_arm` writes for the arm ``name`` into ``out_dir``."""
     unknown = [f for f in formats if f not in FORMATS]
     if unknown:
-        raise InputError(f"--format: unknown {', '.join(unknown)}; expected any of {', '.join(FORMATS)}")
-    out_dir = Path(out_dir)
-    stem = out_dir / arm.name
-    written = {"stl": write_stl(arm, stem.with_suffix(".stl"))}
-    for fmt in formats:
-        if fmt in ("vtu", "msh"):
-            written[fmt] = write_meshio(arm, stem.with_suffix(f".{fmt}"), fmt)
-        elif fmt == "obj":
-            written[fmt] = write_obj(arm, stem.with_suffix(".obj"))
-    written["csv"] = write_segments_csv(arm, out_dir / f"{arm.name}.segments.csv")
-    written["json"] = write_manifest(arm, stem.with_suffix(".json"),
-                                     {kind: p.name for kind, p in written.items()})
-    return written
+        raise ParameterError("formats", f"unknown {', '.join(unknown)}; expected any of {', '.join(FORMATS)}")
+    stem = Path(out_dir) / name
+    return {"stl": stem.with_suffix(".stl"), **{fmt: stem.with_suffix(f".{fmt}") for fmt in formats if fmt != "stl"},
+            "csv": stem.parent / f"{name}.segments.csv", "json": stem.with_suffix(".json")}

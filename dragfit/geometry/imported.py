@@ -22,6 +22,7 @@ like a :class:`~dragfit.geometry.arm.SegmentedArm`, so ``mesh import`` writes wh
 from __future__ import annotations
 
 import dataclasses
+import io
 import json
 import math
 import re
@@ -34,7 +35,9 @@ import pandas as pd
 import trimesh
 
 from dragfit.atomic import sha256_file
-from dragfit.errors import InputError
+from dragfit.errors import FormatError, InputError
+from dragfit.inputs import read_bytes, read_json, regular_size
+from dragfit.limits import check
 from dragfit.geometry.arm import BASE, SegmentedArm, patch_name
 from dragfit.geometry.centreline import in_plane_normals
 from dragfit.geometry.manifest import IMPORTED as CONFIGURATION, ROTATION_AXIS, SCHEMA
@@ -100,8 +103,7 @@ def imported_record(name: str, params: ArmParameters, segments: pd.DataFrame, ce
 def read_surface(path, scale: float = 1.0) -> trimesh.Trimesh:
     """Return the triangle surface in ``path``, coordinates multiplied by ``scale``. [m]"""
     path = Path(path)
-    if not path.is_file():
-        raise InputError(f"{path}: no such file; expected a closed surface (STL, OBJ, PLY, VTU, ...)")
+    check("file_bytes", regular_size(path, "a closed surface (STL, OBJ, PLY, VTU, ...)", InputError), str(path))
     try:
         if path.suffix.lower() in TRIMESH_SUFFIXES:
             mesh = trimesh.load(path, force="mesh", process=True)
@@ -158,10 +160,9 @@ def check_surface(mesh: trimesh.Trimesh, source: str) -> trimesh.Trimesh:
 def read_centreline(path) -> np.ndarray:
     """Return the centreline points (m, 3) [m] of a CSV with columns ``x_m,y_m,z_m``, base to tip."""
     path = Path(path)
+    data = read_bytes(path, "a CSV with columns x_m,y_m,z_m", error=InputError)
     try:
-        table = pd.read_csv(path)
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such file; expected a CSV with columns x_m,y_m,z_m") from None
+        table = pd.read_csv(io.BytesIO(data))
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
         raise InputError(f"{path}: not a CSV ({exc}); expected columns x_m,y_m,z_m") from None
     missing = [c for c in CENTRELINE_COLUMNS if c not in table.columns]
@@ -419,8 +420,13 @@ def import_files(surface, centreline=None, n_segments: int = 10, *, axis: str = 
                              "or --axis straight")
         line = read_centreline(centreline) * scale
         source["centreline"] = {"path": Path(centreline).name, "sha256": sha256_file(centreline)}
-    stem = name or re.sub(r"[^A-Za-z0-9_-]", "_", surface.stem)  # no dots: the writers add suffixes
-    return import_arm(mesh, line, n_segments, name=stem, normal=normal, source=source)
+    return import_arm(mesh, line, n_segments, name=name or arm_name(surface), normal=normal, source=source)
+
+
+def arm_name(surface) -> str:
+    """Return the name of the arm imported from the file ``surface``: its stem, without dots (the
+    writers add suffixes), which names the files ``mesh import`` writes."""
+    return re.sub(r"[^A-Za-z0-9_-]", "_", Path(surface).stem)
 
 
 # --- reading back what ``mesh import`` wrote ------------------------------------------------
@@ -435,7 +441,7 @@ def read_segmented_stl(path, labels: dict[str, int]) -> tuple[trimesh.Trimesh, n
     labels : ``{solid name: face label}``; a solid not in it is an error naming the file.
     """
     path = Path(path)
-    text = path.read_text(encoding="ascii", errors="replace")
+    text = read_bytes(path, "the arm's multi-solid ASCII STL", error=InputError).decode("ascii", "replace")
     triangles, face_label = [], []
     for match in _SOLID.finditer(text):
         name = match.group(1)
@@ -458,8 +464,8 @@ def read_arm_folder(folder) -> ImportedArm:
     found = []
     for path in sorted(folder.glob("*.json")):
         try:
-            record = json.loads(path.read_text(encoding="utf-8"))
-        except (UnicodeDecodeError, json.JSONDecodeError):
+            record = read_json(path, "a manifest of 'dragfit mesh import'")
+        except FormatError:  # another JSON file beside the arm's
             continue
         if isinstance(record, dict) and record.get("configuration") == CONFIGURATION:
             found.append((path, record))

@@ -14,7 +14,7 @@ from pathlib import Path
 import pandas as pd
 
 from dragfit.errors import InputError
-from dragfit.limits import loads_json, read_json
+from dragfit.inputs import loads_json, read_json
 from dragfit.geometry.parameters import CONFIGURATIONS, DEFAULT_BENDS, ArmParameters, Bend
 
 SCHEMA = "dragfit.geometry/1"

@@ -39,7 +39,8 @@ from pathlib import Path
 import numpy as np
 
 from dragfit.cfd import UnmappedZoneWarning, ingest
-from dragfit.cfd.case_manifest import MANIFEST, read_case_manifest
+from dragfit.cfd.case_manifest import (COLLECTED_SUMMARY, MANIFEST, RUN_SUMMARY, load_run_summary,
+                                       read_case_manifest)
 from dragfit.cfd.openfoam_case import resolution_mesh
 from dragfit.errors import InputError
 from dragfit.identify.kinematics import case_kinematics
@@ -281,9 +282,9 @@ def series_report(per_level: dict, costs: dict, shipped: int, target: float = 0.
 
 def read_run_summary(case: Path) -> dict:
     """Return the run summary of a case: run-summary.json as collected, or dragfit-run.json as run."""
-    for name in ("run-summary.json", "dragfit-run.json"):  # collected into cfd_data/, or as run
-        if (case / name).is_file():
-            return json.loads((case / name).read_text(encoding="utf-8"))
+    for name in (COLLECTED_SUMMARY, RUN_SUMMARY):  # collected into cfd_data/, or as run
+        if (case / name).exists():
+            return load_run_summary(case / name)
     raise InputError(f"{case}: no run-summary.json or dragfit-run.json; expected a case run by `dragfit cfd run`")
 
 

@@ -29,7 +29,7 @@ import xarray as xr
 from dragfit.cfd import to_arm_frame
 from dragfit.cfd.motion import Impulsive, Motion, from_record
 from dragfit.errors import InputError
-from dragfit.limits import loads_json
+from dragfit.inputs import loads_json
 
 E_Z = np.array([0.0, 0.0, 1.0])
 

@@ -24,13 +24,14 @@ quadrature into a nominal ``confidence`` interval value +- z u (z the normal qua
 
 from __future__ import annotations
 
-import json
+import dataclasses
 import math
 from pathlib import Path
 
 import numpy as np
 
 from dragfit.errors import InputError
+from dragfit.inputs import Field, check_fields, read_json_object
 from dragfit.identify.lsq import block_bootstrap_weights
 
 #: Description of the sampling bootstrap, recorded in the table's method.
@@ -190,6 +191,14 @@ def interval(value, u, confidence: float) -> np.ndarray:
 
 SHIPPED_KEYS = ("level", "reference", "lambda_N_rel_error", "lambda_T_rel_error", "arm_F_N_rel_error",
                 "arm_F_T_rel_error", "r_rel_error")
+#: A relative discretisation error: a magnitude [-], never negative; null where not assessed.
+_REL_ERROR = Field("number", "-", low=0.0, nullable=True)
+#: The ``shipped`` block of a convergence.json (dragfit.convergence/1), as :func:`discretisation_errors` reads it.
+SHIPPED_FIELDS = {"level": Field("string", required=True), "reference": Field("any", required=True),
+                  "lambda_N_rel_error": Field("array", required=True),
+                  "lambda_T_rel_error": Field("array", required=True, nullable=True),
+                  **{key: dataclasses.replace(_REL_ERROR, required=True)
+                     for key in ("arm_F_N_rel_error", "arm_F_T_rel_error", "r_rel_error")}}
 
 
 def discretisation_errors(path) -> dict | None:
@@ -204,32 +213,22 @@ def discretisation_errors(path) -> dict | None:
     if path is None:
         return None
     path = Path(path)
-    try:
-        doc = json.loads(path.read_text())
-    except (OSError, ValueError) as exc:
-        raise InputError(f"{path}: cannot read the convergence series ({exc}); expected a convergence.json") from None
-    block = doc.get("shipped") if isinstance(doc, dict) else None
-    if not isinstance(block, dict):
-        raise InputError(f"{path}: field 'shipped': missing; expected the relative errors of the shipped mesh level")
-    out = {"source": str(path)}
-    for key in SHIPPED_KEYS:
-        if key not in block:
-            raise InputError(f"{path}: field 'shipped.{key}': missing")
-        out[key] = block[key]
+    doc = read_json_object(path, "a mesh-convergence series (convergence.json of dragfit cfd convergence)")
+    block = check_fields(doc, {"shipped": Field("object", required=True)}, path)["shipped"]
+    check_fields(block, SHIPPED_FIELDS, path, "shipped.")
+    out = {"source": str(path), **{key: block[key] for key in SHIPPED_KEYS}}
     for key in ("lambda_N_rel_error", "lambda_T_rel_error"):
         out[key] = _per_segment(out[key], path, key)
     if out["lambda_N_rel_error"] is None:
         raise InputError(f"{path}: field 'shipped.lambda_N_rel_error': expected one number per segment, got null")
-    for key in ("arm_F_N_rel_error", "arm_F_T_rel_error", "r_rel_error"):
-        if out[key] is not None and not isinstance(out[key], (int, float)):
-            raise InputError(f"{path}: field 'shipped.{key}': expected a number or null, got {out[key]!r}")
     return out
 
 
 def _per_segment(values, path, key):
+    """Return the per-segment relative errors [-] as an array, NaN where null; each a number >= 0 or null."""
     if values is None:
         return None
-    try:
-        return np.array([np.nan if v is None else float(v) for v in values])
-    except (TypeError, ValueError):
-        raise InputError(f"{path}: field 'shipped.{key}': expected a list of numbers or nulls, got {values!r}") from None
+    for k, value in enumerate(values):
+        if not _REL_ERROR.accepts(value):
+            raise InputError(f"{path}: field 'shipped.{key}[{k}]': expected {_REL_ERROR.expected()}, got {value!r}")
+    return np.array([np.nan if v is None else float(v) for v in values])

@@ -235,6 +235,10 @@ def _fmt(value) -> str:
     return "n/a" if value is None else f"{value:.3f}"
 
 
+#: The files of the report that every validation writes (the figures are named after the cases).
+REPORT_FILES = ("validation.json", "validation.md")
+
+
 def write_report(result: dict, datasets, table, out_dir) -> dict[str, Path]:
     """Write ``validation.json``, ``validation.md`` and the figures into ``out_dir``; return the paths."""
     out = Path(out_dir)
@@ -253,12 +257,12 @@ def write_report(result: dict, datasets, table, out_dir) -> dict[str, Path]:
         name = f"sculling_{_slug(case['case'])}.png"
         written[name] = plot_sculling(case, by_case[case["case"]], table, out / name)
         figures[case["case"]] = name
-    with atomic_write(out / "validation.json") as handle:
+    with atomic_write(out / REPORT_FILES[0]) as handle:
         json.dump(result, handle, indent=2, allow_nan=False)
-    written["json"] = out / "validation.json"
-    with atomic_write(out / "validation.md") as handle:
+    written["json"] = out / REPORT_FILES[0]
+    with atomic_write(out / REPORT_FILES[1]) as handle:
         handle.write(markdown(result, figures))
-    written["markdown"] = out / "validation.md"
+    written["markdown"] = out / REPORT_FILES[1]
     return written
 
 

@@ -12,7 +12,7 @@ import pytest
 from dragfit.cli import main
 
 
-@pytest.mark.parametrize("summary, message", [(None, "dragfit-run.json: missing"),
+@pytest.mark.parametrize("summary, message", [(None, "dragfit-run.json: no such file"),
                                               ({"cells": 10}, "the run did not finish"),
                                               ({"cells": 10, "steps": 5}, "run/system: missing")])
 def test_collect_of_an_unfinished_run_is_a_clear_error(tmp_path, capsys, summary, message):

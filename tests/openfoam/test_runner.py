@@ -96,3 +96,73 @@ def test_progress_reports_time_step_and_courant():
         progress.feed(line)
     assert progress.steps == 2 and progress.time == 0.006 and progress.courant_max == 0.9
     assert lines[-1].startswith("pimpleFoam: t = 0.006 s of 1 s (1%), step 2, Courant max 0.9, deltaT 0.004 s, ETA ")
+
+
+# --- earlier results: set aside, restored on failure, removed once the new mesh stands (issue 22) --
+
+#: What the stand-in tools write, as the real ones do: blockMesh and snappyHexMesh a mesh, pimpleFoam
+#: a time folder (with uniform/time) and the forces of the case's function object.
+_WRITES = {"blockMesh": "mkdir -p constant/polyMesh && echo new > constant/polyMesh/points",
+           "pimpleFoam": "mkdir -p 0.5/uniform postProcessing/forces_seg01/0 && echo t > 0.5/uniform/time "
+                         "&& echo new > postProcessing/forces_seg01/0/force.dat"}
+
+
+def writing_tools(folder, fail: str | None = None):
+    fake_tools(folder, CHECK_OK, fail=fail)
+    for name, command in _WRITES.items():
+        if name != fail:
+            (folder / name).write_text(f"#!/bin/sh\n{command}\necho {name} ran\n")
+
+
+def _tree(case):
+    """Every file below ``case`` but the logs, with its bytes: what a restored case must give back."""
+    return {str(p.relative_to(case)): p.read_bytes() for p in sorted(case.rglob("*"))
+            if p.is_file() and not p.name.startswith("log.")}
+
+
+def test_failed_run_restores_the_earlier_results(case, tmp_path, monkeypatch):
+    """A first run (stand-ins) leaves results; a second whose snappyHexMesh fails gives them back
+    byte for byte, with the failing tool's log in place; nothing is left set aside."""
+    bin_dir = tmp_path / "bin"
+    bin_dir.mkdir()
+    writing_tools(bin_dir)
+    monkeypatch.setenv("PATH", f"{bin_dir}:/usr/bin:/bin")
+    first = run_case(case)
+    assert {"0", "0.5", "postProcessing", "dragfit-run.json"} <= set(first["written"])
+    before = _tree(case)
+    writing_tools(bin_dir, fail="snappyHexMesh")
+    with pytest.raises(SolverRunError, match="snappyHexMesh failed"):
+        run_case(case)
+    assert _tree(case) == before
+    assert "FOAM FATAL" in (case / "log.snappyHexMesh").read_text()
+    assert not (case / ".dragfit-earlier").exists()
+
+
+def test_run_replaces_the_earlier_results_once_the_mesh_stands(case, tmp_path, monkeypatch):
+    bin_dir = tmp_path / "bin"
+    bin_dir.mkdir()
+    writing_tools(bin_dir)
+    monkeypatch.setenv("PATH", f"{bin_dir}:/usr/bin:/bin")
+    run_case(case)
+    (case / "postProcessing" / "forces_seg01" / "0" / "force.dat").write_text("earlier\n")
+    run_case(case)
+    assert (case / "postProcessing" / "forces_seg01" / "0" / "force.dat").read_text() == "new\n"
+    assert not (case / ".dragfit-earlier").exists()
+
+
+@pytest.mark.parametrize("name, make", [("2024", lambda p: (p / "photo.jpg").write_text("mine")),
+                                        ("processor0", lambda p: (p / "notes.txt").write_text("mine")),
+                                        ("postProcessing", lambda p: (p / "myProbes").mkdir())])
+def test_run_refuses_a_folder_no_run_wrote(case, tmp_path, monkeypatch, capsys, name, make):
+    """A user's folder that OpenFOAM would read as results is neither deleted nor run over."""
+    bin_dir = tmp_path / "bin"
+    bin_dir.mkdir()
+    writing_tools(bin_dir)
+    monkeypatch.setenv("PATH", f"{bin_dir}:/usr/bin:/bin")
+    (case / name).mkdir()
+    make(case / name)
+    before = _tree(case)
+    assert main(["cfd", "run", str(case)]) == 2
+    err = capsys.readouterr().err
+    assert f"{case / name}: no run of dragfit wrote it" in err and err.count("\n") == 1
+    assert _tree(case) == before and not (case / "log.blockMesh").exists()
