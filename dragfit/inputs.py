@@ -20,6 +20,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import numbers
 import os
 import re
 from pathlib import Path
@@ -28,6 +29,7 @@ from typing import Mapping
 
 from dragfit.errors import FormatError, InputError
 from dragfit.limits import check
+from dragfit.outputs import first_non_finite
 
 
 def _open(path: Path, what: str, error) -> tuple[int, os.stat_result]:
@@ -133,23 +135,11 @@ def loads_json(text: str, source) -> object:
                           "(which one holds?)") from None
     except json.JSONDecodeError as exc:
         raise FormatError(f"{source}: line {exc.lineno}: not valid JSON ({exc.msg})") from None
-    where = _first_non_finite(doc)
+    where = first_non_finite(doc)
     if where is not None:
         raise FormatError(f"{source}: field '{where}': NaN or Infinity, which JSON does not allow; expected a "
                           "finite number")
     return doc
-
-
-def _first_non_finite(obj, path: str = "") -> str | None:
-    if isinstance(obj, float):
-        return None if math.isfinite(obj) else (path or "(value)")
-    items = obj.items() if isinstance(obj, dict) else enumerate(obj) if isinstance(obj, list) else ()
-    for key, value in items:
-        name = f"{path}[{key}]" if isinstance(key, int) else (f"{path}.{key}" if path else str(key))
-        found = _first_non_finite(value, name)
-        if found is not None:
-            return found
-    return None
 
 
 def read_json(path, what: str, error=InputError) -> object:
@@ -214,10 +204,10 @@ class Field:
             return self.nullable
         if self.kind == "any":
             return True
-        if self.kind in ("number", "integer"):
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
+        if self.kind in ("number", "integer"):  # numbers.Real: numpy's scalars too (NetCDF attributes)
+            if isinstance(value, bool) or type(value).__name__ == "bool_" or not isinstance(value, numbers.Real):
                 return False
-            if self.kind == "integer" and not isinstance(value, int):
+            if self.kind == "integer" and not isinstance(value, numbers.Integral):
                 return False
             if not math.isfinite(value):
                 return False
@@ -228,25 +218,29 @@ class Field:
         return isinstance(value, python) and (not self.choices or value in self.choices)
 
 
-def check_fields(doc, fields: Mapping[str, Field], source, prefix: str = "") -> dict:
+def check_fields(doc, fields: Mapping[str, Field], source, prefix: str = "", what: str = "field") -> dict:
     """Return ``doc`` if every field named in ``fields`` is as its :class:`Field` says; raise FormatError.
 
     Fields the schema does not name are left alone (informative fields, later additions);
-    ``prefix`` is the path of ``doc`` in its document, for the message (``motion.``).
+    ``prefix`` is the path of ``doc`` in its document, for the message (``motion.``); ``what``
+    names a field there (``attribute`` for a NetCDF file's).
     """
-    if not isinstance(doc, dict):
-        raise FormatError(f"{source}: field '{prefix.rstrip('.') or '(document)'}': expected a JSON object, "
+    if not isinstance(doc, Mapping):
+        raise FormatError(f"{source}: {what} '{prefix.rstrip('.') or '(document)'}': expected a JSON object, "
                           f"got {_shown(doc)}")
     for name, spec in fields.items():
         if name not in doc:
             if spec.required:
-                raise FormatError(f"{source}: field '{prefix}{name}': missing; expected {spec.expected()}")
+                raise FormatError(f"{source}: {what} '{prefix}{name}': missing; expected {spec.expected()}")
             continue
         if not spec.accepts(doc[name]):
-            raise FormatError(f"{source}: field '{prefix}{name}': expected {spec.expected()}, got {_shown(doc[name])}")
+            raise FormatError(f"{source}: {what} '{prefix}{name}': expected {spec.expected()}, "
+                              f"got {_shown(doc[name])}")
     return doc
 
 
 def _shown(value) -> str:
+    if hasattr(value, "tolist"):  # a numpy scalar or array (NetCDF attributes)
+        value = value.tolist()
     text = json.dumps(value) if isinstance(value, (dict, list, str, bool)) or value is None else repr(value)
     return text if len(text) <= 60 else text[:57] + "..."

@@ -48,7 +48,8 @@ def read(path) -> RawForces:
         raise FormatError(f"{path}: header but no data rows; expected rows of {len(names)} numbers")
     time = values[:, 0]
     check_increasing(time, path, 2)
-    return RawForces(table=make_table(time, {(n, "", ""): values[:, j + 1] for j, n in enumerate(names[1:])}),
+    return RawForces(table=make_table(time, {(n, "", ""): values[:, j + 1] for j, n in enumerate(names[1:])},
+                                      source=path),
                      files=[path], format=NAME, solver="unknown (CSV)", digests=digests)
 
 

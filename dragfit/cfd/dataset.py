@@ -21,17 +21,33 @@ from dragfit import __version__
 from dragfit.atomic import write_netcdf
 from dragfit.cfd.mapping import Target
 from dragfit.cfd.motion import Impulsive, Motion, to_record
-from dragfit.cfd.raw import COMPONENTS, QUANTITIES
+from dragfit.cfd.raw import COMPONENTS, QUANTITIES, check_time_axis
 from dragfit.errors import FormatError, InputError
-from dragfit.inputs import loads_json
+from dragfit.cfd.case_manifest import CONFIGURATION_NAMES
+from dragfit.inputs import Field, check_fields, loads_json
 from dragfit.limits import check
 from dragfit.netcdf import load_netcdf
 
 SCHEMA = "dragfit.forces/1"
 FRAMES = ("inertial", "rotating")
 UNITS = {"force": "N", "moment": "N m"}
-_REQUIRED_ATTRS = ("schema", "case", "configuration", "omega_rad_s", "arm_geometry", "frame", "solver",
-                   "format", "inputs")
+#: The attributes of a forces dataset, with their types, ranges and units (docs/data-model.md section 3).
+ATTRIBUTES = {
+    "schema": Field("string", choices=(SCHEMA,), required=True),
+    "case": Field("string", required=True),
+    "configuration": Field("string", choices=CONFIGURATION_NAMES, required=True),
+    "omega_rad_s": Field("number", "rad/s", low=0.0, open_low=True, required=True),
+    "arm_geometry": Field("string", required=True),  # JSON text, read by dragfit.geometry.manifest
+    "frame": Field("string", choices=FRAMES, required=True),
+    "solver": Field("string", required=True),
+    "format": Field("string", required=True),
+    "inputs": Field("string", required=True),  # JSON text: [{"path", "sha256"}, ...]
+    "motion": Field("string"),  # JSON text, read by dragfit.cfd.motion
+    "density_kg_m3": Field("number", "kg/m^3", low=0.0, open_low=True),
+    "complete": Field("integer", low=0, high=1),
+    "case_manifest": Field("string"),
+    "force_units": Field("string"),
+}
 
 
 def _assign(table: pd.DataFrame, targets: dict[tuple, Target], n_segments: int, source: str):
@@ -185,20 +201,16 @@ def validate(ds: xr.Dataset, source: str = "dataset") -> xr.Dataset:
     """Return ``ds`` if it is a forces dataset of schema ``dragfit.forces/1``; raise FormatError naming the field."""
     if ds.attrs.get("schema") != SCHEMA:
         raise FormatError(f"{source}: attribute 'schema' is {ds.attrs.get('schema')!r}; expected {SCHEMA!r}")
-    missing = [a for a in _REQUIRED_ATTRS if a not in ds.attrs]
+    missing = [a for a, spec in ATTRIBUTES.items() if spec.required and a not in ds.attrs]
     if missing:
-        raise FormatError(f"{source}: attributes {missing} missing; expected {list(_REQUIRED_ATTRS)}")
+        raise FormatError(f"{source}: attributes {missing} missing; expected {[a for a, f in ATTRIBUTES.items() if f.required]}")
     if ds.attrs["frame"] not in FRAMES:
         raise FormatError(f"{source}: attribute 'frame' is {ds.attrs['frame']!r}; expected one of {FRAMES}")
+    check_fields(ds.attrs, ATTRIBUTES, source, what="attribute")
     if "force" not in ds or ds["force"].dims != ("time", "segment", "component"):
         raise FormatError(f"{source}: variable 'force' missing or not (time, segment, component)")
-    omega = ds.attrs["omega_rad_s"]
-    if not (isinstance(omega, (int, float, np.number)) and np.isfinite(omega) and omega > 0):
-        raise FormatError(f"{source}: attribute 'omega_rad_s' is {omega!r}; expected a positive rotation rate [rad/s]")
     check("segments", ds.sizes["segment"], f"{source}: dimension 'segment'")
-    time = ds["time"].values
-    if time.size == 0 or not np.all(np.isfinite(time)) or np.any(np.diff(time) <= 0):
-        raise FormatError(f"{source}: coordinate 'time' empty, not finite or not strictly increasing")
+    check_time_axis(ds["time"].values, f"{source}: coordinate 'time'")
     n = ds.sizes["segment"]
     if not np.array_equal(ds["segment"].values, np.arange(1, n + 1)):
         raise FormatError(f"{source}: coordinate 'segment' is {ds['segment'].values.tolist()}; expected 1..{n}")
@@ -209,8 +221,6 @@ def validate(ds: xr.Dataset, source: str = "dataset") -> xr.Dataset:
             raise FormatError(f"{source}: variable {name!r} holds NaN or inf; expected finite values")
     if "moment" in ds and np.isinf(ds["moment"].values).any():
         raise FormatError(f"{source}: variable 'moment' holds inf; expected finite values (NaN: not given)")
-    if not isinstance(ds.attrs["inputs"], str):
-        raise FormatError(f"{source}: attribute 'inputs' is not JSON; expected a list of {{path, sha256}}")
     inputs = loads_json(ds.attrs["inputs"], f"{source}: attribute 'inputs'")
     if not isinstance(inputs, list) or not all(isinstance(i, dict) and {"path", "sha256"} <= set(i) for i in inputs):
         raise FormatError(f"{source}: attribute 'inputs': expected a list of {{path, sha256}}")

@@ -82,7 +82,7 @@ def read(path) -> RawForces:
     if not columns:
         raise FormatError(f"{path}: no force rows; expected 'Forces - Direction Vector (1 0 0)', a 'Zone Pressure "
                           "Viscous Total' header and a row per zone")
-    return RawForces(table=make_table([0.0], columns), files=[path], format=NAME, solver="Fluent",
+    return RawForces(table=make_table([0.0], columns, source=path), files=[path], format=NAME, solver="Fluent",
                      digests=digests)
 
 

@@ -159,7 +159,7 @@ def read(paths, *, hash_files: bool = True) -> RawForces:
     if step_name == "Time Step" or (time_name is not None and step_name not in STEP_COLUMNS):
         table = _transient(paths, columns, values, lines, time_name)
     else:
-        table = _steady(columns, values, time_name)
+        table = _steady(columns, values, time_name, paths[0])
     return RawForces(table=table, files=paths, format=NAME, solver="Fluent", digests=digests)
 
 
@@ -198,7 +198,7 @@ def _transient(paths, columns, values, lines, time_name) -> pd.DataFrame:
                           "before; expected time to increase with the step index (a restart repeats steps)")
     reports = [c for c in columns[int(not legacy):] if c != time_name]
     picked = _take(values, rows, [columns.index(c) for c in reports])
-    return make_table(time, picked, [(c, "", "") for c in reports])
+    return make_table(time, picked, [(c, "", "") for c in reports], source=where)
 
 
 def _take(values: np.ndarray, rows: np.ndarray, cols: list[int]) -> np.ndarray:
@@ -214,10 +214,10 @@ def _take(values: np.ndarray, rows: np.ndarray, cols: list[int]) -> np.ndarray:
     return values[np.ix_(rows, cols)]
 
 
-def _steady(columns, values, time_name) -> pd.DataFrame:
+def _steady(columns, values, time_name, source) -> pd.DataFrame:
     last = values[np.argmax(values[:, 0])]  # the converged (highest) iteration
     reports = [c for c in columns[1:] if c != time_name]
-    return make_table([0.0], {(c, "", ""): last[[columns.index(c)]] for c in reports})
+    return make_table([0.0], {(c, "", ""): last[[columns.index(c)]] for c in reports}, source=source)
 
 
 def write(path, time, forces_by_zone: dict, *, moments_by_zone: dict | None = None, steps=None,

@@ -16,7 +16,7 @@ import pandas as pd
 
 from dragfit.atomic import atomic_write
 from dragfit.cfd._text import line_of, parse_numeric_block, read_text_bytes
-from dragfit.cfd.raw import LEVELS, RawForces
+from dragfit.cfd.raw import RawForces, make_table
 from dragfit.errors import FormatError
 
 NAME = "fluent-xy"
@@ -57,9 +57,8 @@ def read(path) -> RawForces:
             raise FormatError(f"{path}: curve {label!r}: x value {float(series.index[series.index.duplicated()][0])!r} "
                               "appears twice; expected one point per time")
         curves[label] = series
-    table = pd.concat(curves.values(), axis=1, join="outer", sort=True)
-    table.index.name = "time"
-    table.columns = pd.MultiIndex.from_tuples([(label, "", "") for label in curves], names=LEVELS)
+    union = pd.concat(curves.values(), axis=1, join="outer", sort=True)  # the union of the curves' x values
+    table = make_table(union.index, union.to_numpy(), [(label, "", "") for label in curves], source=path)
     return RawForces(table=table, files=[path], format=NAME, solver="Fluent", digests=digests)
 
 

@@ -23,7 +23,7 @@ from dragfit.cfd.mapping import parse_map, parse_patterns, resolve_column, split
 from dragfit.cfd.raw import RawForces, merge_tables
 from dragfit.cfd.case_manifest import MANIFEST, RUN_SUMMARY, read_case_manifest, load_run_summary
 from dragfit.cfd.motion import Impulsive, from_record
-from dragfit.errors import DragfitWarning, FormatError, InputError
+from dragfit.errors import DragfitWarning, FormatError, InputError, ParameterError
 from dragfit.inputs import read_json_object
 from dragfit.geometry import CONFIGURATIONS, ArmParameters, geometry_to_attrs, parse_geometry_record, read_geometry
 from dragfit.geometry.manifest import IMPORTED
@@ -221,17 +221,28 @@ def _read(layout: str, paths: list[Path], cumulative_bins: bool) -> list[RawForc
     return [module.read(paths[0])]
 
 
+def check_density(rho) -> float | None:
+    """Return the density ``rho`` [kg/m^3] if it is a positive finite number (or None); ParameterError otherwise.
+
+    A negative density flips every force it multiplies and zero erases them: refused on every
+    path that uses one (kinematic forces, OpenFOAM surface fields).
+    """
+    if rho is not None and (isinstance(rho, bool) or not isinstance(rho, (int, float)) or not math.isfinite(rho)
+                            or rho <= 0):
+        raise ParameterError("rho", f"expected a positive density [kg/m^3], got {rho!r}")
+    return None if rho is None else float(rho)
+
+
 def _density(record: dict, rho: float | None, kinematic: bool) -> tuple[float | None, float]:
     """Return ``(density [kg/m^3] to record or None, factor on the forces)``: rho multiplies only kinematic input."""
     density = record.get("density_kg_m3")
     if not kinematic:
         if rho is not None:
-            raise InputError("--rho: given without --kinematic; the density only converts kinematic OpenFOAM forces "
-                             "(N/(kg/m^3)) to N; forces already in N must not be multiplied again")
+            raise ParameterError("rho", "given without kinematic; the density only converts kinematic OpenFOAM "
+                                 "forces (N/(kg/m^3)) to N; forces already in N must not be multiplied again",
+                                 ("kinematic",))
         return density, 1.0
     density = rho if rho is not None else (density or DEFAULT_RHO)
-    if not (isinstance(density, (int, float)) and density > 0 and math.isfinite(density)):
-        raise InputError(f"--rho {density!r}: expected a positive density in kg/m^3")
     return float(density), float(density)
 
 
@@ -258,6 +269,7 @@ def ingest(paths, case: str | None = None, config: str | None = None, omega: flo
     n_segments : with ``surfaces``, cut the arm into this many segments (default: the geometry's)
     """
     paths = [Path(p) for p in ([paths] if isinstance(paths, (str, Path)) else paths)]
+    rho = check_density(rho)
     if not paths:
         raise InputError("no input files; expected force files or an OpenFOAM case folder")
     for path in paths:
@@ -373,5 +385,7 @@ def _surface_inputs(paths, record, manifest_path, geo_attrs, params, n_segments,
         density = float(rho if rho is not None else record.get("density_kg_m3", DEFAULT_RHO))
         raw = surface_fields.surface_forces(surface_fields.OPENFOAM, folder, line, n, omega, frame, density)
         return [raw], geo_attrs, params, density, density
+    if rho is not None:
+        raise ParameterError("rho", "not with Fluent surface exports, whose pressure and shear are in Pa already")
     raw = surface_fields.surface_forces(surface_fields.FLUENT, paths, line, n, omega, frame, None)
     return [raw], geo_attrs, params, None, 1.0

@@ -17,6 +17,7 @@ earlier rows from its first time on. OpenFOAM writes kinematic forces (divided b
 
 from __future__ import annotations
 
+import math
 import re
 from pathlib import Path
 
@@ -110,6 +111,8 @@ def read_file(path, digests: dict | None = None) -> tuple[np.ndarray, np.ndarray
     text = data.translate(_SPACES)  # one C pass: parentheses and tabs become field separators
     values = parse_numeric_block(text, len(columns) + 1, path, line_of(data, start), "numbers (time and components)",
                                  offset=start)
+    if layout != "ESI v2206+":  # the count of numbers is right; now their grouping into vectors
+        _check_vectors(data, start, len(columns), len(values), path)
     if not len(values):
         raise FormatError(f"{path}: header but no data rows; expected rows of a time and {len(columns)} numbers")
     time = values[:, 0]
@@ -117,8 +120,48 @@ def read_file(path, digests: dict | None = None) -> tuple[np.ndarray, np.ndarray
     return time, values[:, 1:], columns, layout
 
 
+#: Bytes that separate numbers in a force row (blanks, line ends, parentheses), as a lookup table.
+_SEPARATOR = np.zeros(256, dtype=bool)
+_SEPARATOR[list(b" \t\r\n()")] = True
+
+
+def _check_vectors(data: bytes, start: int, n_values: int, n_rows: int, path: Path, chunk: int = 1 << 23) -> None:
+    """Raise FormatError naming the first row whose parenthesised vectors are not groups of three numbers.
+
+    Parentheses become separators before parsing, so ``0.1 (1 2 3 4) (5 6) (7 8 9)`` passes the
+    count of numbers per row; here every innermost ``( ... )`` must hold three numbers, and the
+    file ``n_values / 3`` of them per row. Vectorised over windows of ``chunk`` bytes (about
+    70 MB/s; memory a few times the window), so a large file costs one more pass, not a copy.
+    """
+    pos, groups = start, 0
+    while pos < len(data):
+        end = data.find(b"\n", min(pos + chunk, len(data) - 1))
+        end = len(data) if end < 0 else end + 1
+        window = np.frombuffer(data, np.uint8, end - pos, pos)
+        separator = _SEPARATOR[window]
+        first = ~separator  # the first byte of each number
+        first[1:] &= separator[:-1]
+        numbers = np.cumsum(first, dtype=np.int64)
+        parens = np.flatnonzero((window == 40) | (window == 41))
+        kinds = window[parens]
+        inner = np.flatnonzero((kinds[:-1] == 40) & (kinds[1:] == 41))  # "(" then ")": an innermost group
+        sizes = numbers[parens[inner + 1]] - numbers[parens[inner]]
+        bad = np.flatnonzero(sizes != 3)
+        if bad.size:
+            line = line_of(data, pos + int(parens[inner[bad[0]]]))
+            raise FormatError(f"{path}: line {line}: a vector of {int(sizes[bad[0]])} numbers; expected each "
+                              "'( ... )' to hold three (x y z)")
+        groups += inner.size
+        pos = end
+    if groups != n_rows * (n_values // 3):
+        raise FormatError(f"{path}: {groups} vectors in {n_rows} rows; expected {n_values // 3} '(x y z)' per row")
+
+
 def _start_of(path: Path, strict: bool = True) -> tuple[float, float]:
-    """Return the order key of a file: (start-time folder, ``_<t>`` suffix or the folder time)."""
+    """Return the order key of a file: (start-time folder, ``_<t>`` suffix or the folder time) [s].
+
+    Both must be finite flow times >= 0: a folder ``nan`` or ``-1`` orders no restart.
+    """
     try:
         folder = float(path.parent.name)
     except ValueError:
@@ -128,6 +171,10 @@ def _start_of(path: Path, strict: bool = True) -> tuple[float, float]:
         folder = 0.0
     match = _FILE.match(path.name)
     start = float(match["start"]) if match and match["start"] else folder
+    for what, value in (("folder", folder), ("start time", start)):
+        if not (math.isfinite(value) and value >= 0):
+            raise FormatError(f"{path}: {what} {value!r} is no start time; expected a flow time >= 0 [s] "
+                              "(postProcessing/<object>/<startTime>/, force_<startTime>.dat)")
     return folder, start
 
 
@@ -145,10 +192,31 @@ def find_objects(root) -> dict[str, list[Path]]:
     return objects
 
 
-def merge_runs(runs: list[tuple[Path, np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
-    """Return ``(time, values)`` of runs applied in order, each replacing earlier rows from its first time on."""
+#: Relative precision of a start time in a folder or file name [-]: OpenFOAM names times with
+#: ``timePrecision`` significant digits, 6 by default, so a restart at 0.52359878 s is ``0.523599``.
+START_PRECISION = 1e-5
+
+
+def merge_runs(runs: list[tuple[Path, float, np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
+    """Return ``(time, values)`` of runs applied in order, each replacing earlier rows from its first time on.
+
+    runs : ``(file, start time [s], time, values)`` in start-time order. A run whose first row
+    lies before the start time its name declares (beyond the name's precision), or that starts
+    where another starts (folders ``0`` and ``0.0``) with other data, contradicts the restart
+    order and is refused; the same file twice (the same data) counts once.
+    """
     time, values = np.empty(0), None
-    for _, t, v in runs:
+    previous = None
+    for path, start, t, v in runs:
+        if t[0] < start - START_PRECISION * max(abs(start), 1.0):
+            raise FormatError(f"{path}: its first row is at t = {t[0]!r} s, before its start time {start!r} s; "
+                              "expected a restart's rows to begin at its start time (a file of another run?)")
+        if previous is not None and start == previous[1]:
+            if np.array_equal(t, previous[2]) and np.array_equal(v, previous[3]):
+                continue
+            raise FormatError(f"{path}: starts at t = {start!r} s like {previous[0]}, with other data; expected one "
+                              "run per start time (which one holds?)")
+        previous = (path, start, t, v)
         if values is None:
             time, values = t, v
             continue
@@ -166,14 +234,15 @@ def read_object(name: str, files: list[Path], *, cumulative_bins: bool = False, 
     time_ref, layouts, digests = None, set(), {}
     for stem, paths in sorted(by_stem.items()):
         runs, cols = [], None
-        for path in sorted(paths, key=lambda p: _start_of(p, strict=len(paths) > 1)):
+        strict = len(paths) > 1
+        for path in sorted(paths, key=lambda p: _start_of(p, strict)):
             t, v, c, layout = read_file(path, digests if hash_files else None)
             if cols is not None and c != cols:
                 raise FormatError(f"{path}: columns differ from those of {paths[0]}; expected every restart of "
                                   f"{name}/{stem} to write the same columns")
             cols = c
             layouts.add(layout)
-            runs.append((path, t, v))
+            runs.append((path, _start_of(path, strict)[1] if strict else float(t[0]), t, v))
         time, values = merge_runs(runs)
         if time_ref is None:
             time_ref = time
@@ -186,7 +255,8 @@ def read_object(name: str, files: list[Path], *, cumulative_bins: bool = False, 
             zone = f"{name}:bin{int(bin_) + 1}" if bin_ != "" else name
             columns[(zone, quantity, component)] = values[:, j]
     layout = " / ".join(sorted(layouts))
-    return RawForces(table=make_table(time_ref, columns), files=sorted(files), format=NAME,
+    return RawForces(table=make_table(time_ref, columns, source=f"function object {name!r}"), files=sorted(files),
+                     format=NAME,
                      solver=f"OpenFOAM ({layout})", digests=digests)
 
 

@@ -64,15 +64,41 @@ class SurfaceFrame:
 
 # --- OpenFOAM legacy VTK POLYDATA ------------------------------------------------------------
 
-def make_table(time, columns, keys: list[tuple[str, str, str]] | None = None) -> pd.DataFrame:
+def check_time_axis(time, source) -> np.ndarray:
+    """Return ``time`` (n_time,) float [s] if it is the time axis of a force series, else raise FormatError.
+
+    The one check every reader's series passes (:func:`make_table`), whatever its format: at
+    least one sample, every time finite and >= 0 (a flow time), strictly increasing (no sample
+    repeated, none out of order: a reader that merges restarts or sorts a format's points does so
+    before, and says which sample won). The message names ``source`` and the first bad sample.
+    """
+    time = np.asarray(time, dtype=float).reshape(-1)
+    if time.size == 0:
+        raise FormatError(f"{source}: no time samples; expected a force history")
+    bad = np.flatnonzero(~np.isfinite(time))
+    if bad.size:
+        raise FormatError(f"{source}: sample {bad[0] + 1}: time {time[bad[0]]!r}; expected a finite flow time [s]")
+    bad = np.flatnonzero(time < 0)
+    if bad.size:
+        raise FormatError(f"{source}: sample {bad[0] + 1}: time {time[bad[0]]!r} s; expected a flow time >= 0")
+    back = np.flatnonzero(np.diff(time) <= 0)
+    if back.size:
+        k = int(back[0])
+        what = "repeats" if time[k + 1] == time[k] else "comes before"
+        raise FormatError(f"{source}: sample {k + 2}: time {time[k + 1]!r} s {what} the one before ({time[k]!r} s); "
+                          "expected strictly increasing times")
+    return time
+
+
+def make_table(time, columns, keys: list[tuple[str, str, str]] | None = None, source="input") -> pd.DataFrame:
     """Return the standard table: index ``time`` [s], MultiIndex columns (zone, quantity, component).
 
     time : (n_time,) float
-        Sample times [s].
+        Sample times [s], checked by :func:`check_time_axis` (``source`` names the input in its message).
     columns : {(zone, quantity, component): (n_time,) float}, or (n_time, n_column) float with ``keys``
         The columns, in the order given. A 2-D array becomes the table without a copy.
     """
-    index = pd.Index(np.asarray(time, dtype=float), name="time")
+    index = pd.Index(check_time_axis(time, source), name="time")
     if keys is None:
         keys = list(columns)
         columns = np.column_stack([np.asarray(columns[k], dtype=float) for k in keys]) if keys else \

@@ -161,14 +161,12 @@ def surface_forces(layout: str, source, line, n_segments: int, omega: float, fra
         raise InputError(f"surfaces layout {layout!r}: expected {OPENFOAM} or {FLUENT}")
     time, f_p, f_v = integrate_frames(frames, line, n_segments, omega, frame, rho_pressure=scale,
                                       rho_shear=scale, shear_sign=SHEAR_SIGN[layout])
-    if np.any(np.diff(time) <= 0):
-        raise FormatError(f"{files[0].parent}: times repeat; expected one surface file per time")
     keys, columns = [], []
     for i in range(n_segments):
         for quantity, arr in (("force_pressure", f_p), ("force_viscous", f_v)):
             for k, c in enumerate("xyz"):
                 keys.append((patch_name(i + 1, n_segments), quantity, c))
                 columns.append(arr[:, i, k])
-    table = make_table(time, np.column_stack(columns), keys)
+    table = make_table(time, np.column_stack(columns), keys, source=f"{files[0].parent} (surface files)")
     solver = "OpenFOAM surfaces" if layout == OPENFOAM else "Fluent ASCII surface export"
     return RawForces(table, files, layout, solver)

@@ -50,22 +50,14 @@ def add_run_options(p) -> None:
 
 def load_run_table(args):
     """Return the coefficient table of ``--coefficients``, with ``--exponent``'s exponents if given."""
-    import json
-
     from dragfit.coefficients import load_table
+    from dragfit.identify.exponent import read_exponents
     from dragfit.sim.forces import FittedLawTable
 
     table = load_table(args.coefficients)
     if args.exponent is None:
         return table
-    path = Path(args.exponent)
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"--exponent {path}: no such file") from None
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise InputError(f"--exponent {path}: not JSON ({exc})") from None
-    return FittedLawTable.from_exponents(table, doc, str(path))
+    return FittedLawTable.from_exponents(table, read_exponents(args.exponent), str(args.exponent))
 
 
 def register(sub) -> None:

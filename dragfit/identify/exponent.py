@@ -27,13 +27,22 @@ import dataclasses
 import numpy as np
 import xarray as xr
 
-from dragfit.errors import FitError
+from dragfit.errors import FitError, FormatError
+from dragfit.inputs import Field, check_fields, read_json_object
 from dragfit.identify.added_mass import correlation_block
 from dragfit.identify.lsq import block_bootstrap_weights
 from dragfit.identify.normal import after_window
 
+SCHEMA = "dragfit.exponent/1"
 #: Relative spread of log|v| below which a segment's speeds do not determine n. [-]
 MIN_SPREAD = 0.05
+#: The largest speed exponent a document may give [-]: laminar drag is 1 (Stokes), bluff-body drag
+#: 2; beyond 4 |v|^n overflows the simulator's forces for speeds of a few m/s, so it is refused.
+MAX_EXPONENT = 4.0
+#: One segment's fit in a ``dragfit.exponent/1`` document, as the fitted law uses it.
+SEGMENT_FIELDS = {"segment": Field("integer", "-", low=1, required=True),
+                  "n": Field("number", "-", low=0.0, high=MAX_EXPONENT, open_low=True, required=True),
+                  "lambda_n": Field("number", "N (s/m)^n", low=0.0, open_low=True, required=True)}
 #: Slack on the interval when testing n = 2: noise-free data give an interval of round-off width. [-]
 ROUND_OFF = 1e-9
 
@@ -137,3 +146,29 @@ def fit_exponent(kins: list[xr.Dataset], component: str = "N", *, window: float 
                        quadratic=fitted & (ci[:, 0] - ROUND_OFF <= 2.0) & (2.0 <= ci[:, 1] + ROUND_OFF),
                        speed_range=speed_range, samples=m.sum(axis=0).astype(int),
                        cases=[k.attrs["case"] for k in kins], confidence=confidence)
+
+
+def read_exponents(path) -> dict:
+    """Return the ``dragfit.exponent/1`` document of the file ``path`` (``dragfit identify --exponent``), checked."""
+    return check_exponents(read_json_object(path, f"a speed-exponent fit ({SCHEMA}, from dragfit identify "
+                                                  "--exponent)"), path)
+
+
+def check_exponents(doc, source) -> dict:
+    """Return ``doc`` if it is a ``dragfit.exponent/1`` document: per component a fit with one row per
+    segment (:data:`SEGMENT_FIELDS`, each segment once) or an ``error``; FormatError naming the field."""
+    check_fields(doc, {"schema": Field("string", choices=(SCHEMA,), required=True), "F_N": Field("object"),
+                       "F_T": Field("object")}, source)
+    for c in ("N", "T"):
+        fit = doc.get(f"F_{c}")
+        if fit is None or "error" in fit:
+            continue
+        check_fields(fit, {"segments": Field("array", required=True)}, source, f"F_{c}.")
+        seen = set()
+        for k, row in enumerate(fit["segments"]):
+            check_fields(row, SEGMENT_FIELDS, source, f"F_{c}.segments[{k}].")
+            if row["segment"] in seen:
+                raise FormatError(f"{source}: field 'F_{c}.segments[{k}].segment': segment {row['segment']} appears "
+                                  "twice; expected one fit per segment")
+            seen.add(row["segment"])
+    return doc

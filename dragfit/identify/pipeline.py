@@ -30,7 +30,7 @@ from dragfit.identify.normal import after_window, case_mean, lambda_N_per_angle
 from dragfit.identify.tangential import (DEFAULT_RATIO_ESTIMATOR, PAPER_SEGMENTS, RATIO_ESTIMATORS,
                                          case_tangential_segments, coupling_per_angle, is_straight,
                                          lambda_T_per_angle)
-from dragfit.identify.uncertainty import BOOTSTRAP
+from dragfit.identify.uncertainty import BOOTSTRAP, check_segment_count
 
 #: Relative slack on an interval before a difference counts as a disagreement (rounding only:
 #: noise-free data give zero-width intervals). [-]
@@ -302,6 +302,7 @@ def identify(datasets, *, transient_window: float = DEFAULT_WINDOW, tangential_s
     kins = [k for k, m in zip(kins, moving) if not m]
     params_list = [p for p, m in zip(params_list, moving) if not m]
     params, n = params_list[0], params_list[0].n_segments
+    check_segment_count(discretisation, n)
     results = [_case_result(kin, transient_window, tangential_segments, tangential_threshold) for kin in kins]
 
     straight = [r for r in results if r.kappa_norm is not None]

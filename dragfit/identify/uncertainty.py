@@ -221,7 +221,24 @@ def discretisation_errors(path) -> dict | None:
         out[key] = _per_segment(out[key], path, key)
     if out["lambda_N_rel_error"] is None:
         raise InputError(f"{path}: field 'shipped.lambda_N_rel_error': expected one number per segment, got null")
+    reference = out["reference"]
+    if isinstance(reference, str):
+        out["reference"] = reference = [reference] * len(out["lambda_N_rel_error"])
+    if not (isinstance(reference, list) and all(isinstance(r, str) for r in reference)):
+        raise InputError(f"{path}: field 'shipped.reference': expected the reference of each segment's error "
+                         f"(a list of names such as 'finest', 'richardson'), got {reference!r}")
+    for key in ("reference", "lambda_T_rel_error"):
+        if out[key] is not None and len(out[key]) != len(out["lambda_N_rel_error"]):
+            raise InputError(f"{path}: field 'shipped.{key}': {len(out[key])} entries, but "
+                             f"'shipped.lambda_N_rel_error' has {len(out['lambda_N_rel_error'])}; expected one per segment")
     return out
+
+
+def check_segment_count(disc: dict | None, n_segments: int) -> None:
+    """Raise InputError if the discretisation errors ``disc`` are not of an arm of ``n_segments`` segments."""
+    if disc is not None and len(disc["lambda_N_rel_error"]) != n_segments:
+        raise InputError(f"{disc['source']}: field 'shipped.lambda_N_rel_error': {len(disc['lambda_N_rel_error'])} "
+                         f"segments, but the cases' arm has {n_segments}; expected the convergence series of this arm")
 
 
 def _per_segment(values, path, key):

@@ -109,7 +109,7 @@ def test_kinematic_forces_are_multiplied_once(fixtures, geometry, rule):
     ds = _ingest(fixtures / "openfoam_v1912", geometry, kinematic=True, rho=998.2)
     np.testing.assert_allclose(ds["force"].values, 998.2 * rule([1, 2, 3]), rtol=1e-12)
     np.testing.assert_allclose(ds["moment"].sel(component="z").values, [[99.82, 199.64]] * 3, rtol=1e-12)
-    with pytest.raises(InputError, match="--rho: given without --kinematic"):
+    with pytest.raises(InputError, match="rho: given without kinematic"):
         _ingest(fixtures / "openfoam_v1912", geometry, rho=998.2)
 
 

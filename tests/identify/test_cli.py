@@ -105,7 +105,7 @@ def test_segment_lists_threshold_estimator_and_convergence_options(forces_files,
                                             (["--transient-window", "9"], "no samples after the transient window"),
                                             (["--tangential-segments", "concave"], "expected CASE=LIST"),
                                             (["--tangential-segments", "concave=6-x"], "got '6-x'"),
-                                            (["--convergence", "absent.json"], "cannot read the convergence series")])
+                                            (["--convergence", "absent.json"], "absent.json: no such file; expected a mesh-convergence series")])
 def test_bad_input_exits_2_with_one_line_and_no_output(forces_files, tmp_path, capsys, extra, message):
     out = tmp_path / "c.json"
     assert main(["identify", *forces_files, "--out", str(out), *extra]) == 2

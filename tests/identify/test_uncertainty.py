@@ -21,7 +21,7 @@ from dragfit.identify.uncertainty import between_cases, discretisation_errors
 REPO = Path(__file__).resolve().parents[2]
 
 
-@pytest.mark.parametrize("content, message", [("{", "cannot read"), ("{}", "field 'shipped': missing"),
+@pytest.mark.parametrize("content, message", [("{", "not valid JSON"), ("{}", "field 'shipped': missing"),
                                               ('{"shipped": {"level": "k-2"}}', "shipped.reference"),
                                               ('{"shipped": {"level": "k-2", "reference": [], "lambda_N_rel_error": '
                                                '"x", "lambda_T_rel_error": null, "arm_F_N_rel_error": 0, '
