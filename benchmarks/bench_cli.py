@@ -21,7 +21,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 ENTRY = "import sys; from dragfit.cli import main; sys.exit(main())"
-FIG9 = ["simulate", "--amplitude", "20", "--offset", "30", "--omega", "40", "--json"]
+FIG9 = ["simulate", "--amplitude", "20", "--offset", "30", "--omega", "40deg/s", "--json"]
 HEAVY = ("numpy", "pandas", "xarray", "scipy", "trimesh", "numba", "matplotlib")
 
 

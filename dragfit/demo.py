@@ -2,7 +2,7 @@
 
 meshes -> ingest every case of ``cfd_data/`` -> identify -> validate -> simulate (Fig. 9, the
 Fig. 10 and 11 sweeps, the tethered offsets of Fig. 14) -> ``report.md`` with every figure, the
-coefficient table in all formats, and a summary of the paper's findings (MODEL.md section 7),
+coefficient table in all formats, and a summary of the paper's findings (docs/model.md section 7),
 each marked reproduced or not with the numbers. No network and no OpenFOAM needed.
 """
 
@@ -19,12 +19,16 @@ import numpy as np
 
 from dragfit.atomic import atomic_folder, atomic_write
 from dragfit.coefficients import strip_theory_table
-from dragfit.errors import InputError
+from dragfit.errors import InputError, ParameterError
+from dragfit.markdown import pipe_table
 from dragfit.outputs import check_folder_target, check_replace_folder
 from dragfit.identify.bundle import CONVERGENCE, motion_kind, table_cases
+from dragfit.identify.figures import figure_facts
 from dragfit.identify.uncertainty import discretisation_errors
 from dragfit.validate.findings import score
+from dragfit.validate.metrics import peak_cell
 from dragfit.validate.report import MODEL_NAMES, caption
+from dragfit.validate.sculling import OFFSETS_DEG
 from dragfit.validate.speed import speed_interval
 
 #: The bundled cases, produced by `dragfit cfd run` (see cfd_data/README.md).
@@ -42,8 +46,8 @@ def find_cases(cfd_dir) -> list[Path]:
     cfd_dir = Path(cfd_dir)
     cases = sorted(p.parent for p in cfd_dir.glob(f"*/{MANIFEST}"))
     if not cases:
-        raise InputError(f"{cfd_dir}: no CFD case folders (with {MANIFEST}) found; expected the bundled "
-                         "cfd_data/ of a dragfit source checkout, or --cfd-data DIR")
+        raise ParameterError("cfd_dir", f" {cfd_dir}: no CFD case folders (with {MANIFEST}) found; expected the "
+                             "bundled cfd_data/ of a dragfit source checkout, or a folder of such cases")
     return cases
 
 
@@ -84,7 +88,9 @@ def _run(out: Path, case_dirs, start: float, progress, extra=None) -> dict:
     from dragfit.validate.report import write_report
 
     figures = out / "figures"
-    step = lambda text: progress(f"dragfit demo [{time.perf_counter() - start:5.1f} s] {text}")
+
+    def step(text: str) -> None:  # one progress line, with the time since the start
+        progress(f"dragfit demo [{time.perf_counter() - start:5.1f} s] {text}")
 
     step("meshes")
     for configuration in CONFIGURATIONS:
@@ -103,7 +109,10 @@ def _run(out: Path, case_dirs, start: float, progress, extra=None) -> dict:
 
     # impulsive cases give law (1), an oscillation the added mass; sculling cases only validate
     identified = table_cases(datasets)
-    step(f"identify ({len(identified)} cases)")
+    kinds = [motion_kind(ds) for ds in identified]
+    step(f"identify ({len(identified)} of the {len(datasets)} cases: {kinds.count('impulsive')} impulsive for law (1)"
+         + (f", {kinds.count('oscillation')} oscillation for the added mass" if "oscillation" in kinds else "")
+         + "; the sculling cases validate)")
     series = Path(case_dirs[0]).parent / CONVERGENCE   # the mesh errors of the cases' level, if measured
     ident = identify(identified, inputs=[{"path": str(p), "sha256": s, "case": c} for p, s, c in _inputs(identified)],
                      discretisation=discretisation_errors(series) if series.is_file() else None)
@@ -295,8 +304,9 @@ def _summary(datasets, ident, validation, swimming, findings, seconds) -> dict:
     fig9 = {**swimming["run9"].summary(), "V_over_L_ci": swimming["speed"]["ci"],
             "V_over_L_ci_method": swimming["speed"]["method"], "strip_V_over_L": swimming["strip_speed"]}
     return {
-        "cases": [{"case": ds.attrs["case"], "configuration": ds.attrs["configuration"],
-                   "omega_rad_s": float(ds.attrs["omega_rad_s"]), "samples": int(ds.sizes["time"])} for ds in datasets],
+        "cases": [{"case": ds.attrs["case"], "configuration": ds.attrs["configuration"], "motion": motion_kind(ds),
+                   "motion_parameters": motion_words(ds), "omega_rad_s": float(ds.attrs["omega_rad_s"]),
+                   "samples": int(ds.sizes["time"])} for ds in datasets],
         "coefficients": {"lambda_N": table.lambda_N.tolist(), "lambda_T": table.lambda_T.tolist(),
                          "lambda_N_norm": table.segments["lambda_N_norm"].tolist(),
                          "lambda_T_norm": table.segments["lambda_T_norm"].tolist(),
@@ -323,9 +333,28 @@ def _summary(datasets, ident, validation, swimming, findings, seconds) -> dict:
     }
 
 
+def motion_words(ds) -> str:
+    """Return a forces dataset's motion in words: ``omega 1 rad/s``, ``A 20 deg, omega 1 rad/s, 3 cycles``,
+    ``amplitude 2 deg, f 0.5 Hz, 2 cycles`` (the parameters of its kind; an oscillation has no single omega)."""
+    from dragfit.identify import dataset_motion
+
+    motion = dataset_motion(ds.attrs, str(ds.attrs.get("case")))
+    if motion.kind == "sculling":
+        return f"A {motion.amplitude_deg:g} deg, omega {motion.omega_rad_s:g} rad/s, {motion.cycles} cycles"
+    if motion.kind == "oscillation":
+        return f"amplitude {motion.amplitude_deg:g} deg, f {motion.frequency_hz:g} Hz, {motion.cycles} cycles"
+    return f"omega {motion.omega_rad_s:g} rad/s"
+
+
+def count_words(cases) -> str:
+    """Return the cases by motion in words: ``7 CFD cases (4 impulsive, 2 sculling, 1 oscillation)``."""
+    kinds = [c["motion"] for c in cases]
+    return f"{len(cases)} CFD cases (" + ", ".join(f"{kinds.count(k)} {k}" for k in dict.fromkeys(kinds)) + ")"
+
+
 def summary_lines(summary: dict) -> list[str]:
     """Return the one-screen text summary of a demo run."""
-    lines = [f"dragfit demo: {len(summary['cases'])} CFD cases -> coefficients -> swimming "
+    lines = [f"dragfit demo: {count_words(summary['cases'])} -> coefficients -> swimming "
              f"({summary['wall_time_s']:.0f} s)", ""]
     c = summary["coefficients"]
     lines.append("segment  lambda_N [kg/m]  95 % interval        lambda_T [kg/m]  95 % interval        lambda_T from")
@@ -365,22 +394,23 @@ def _report(summary: dict, ident, out: Path, figures) -> str:
              "## Findings of the paper (docs/model.md section 7)", "",
              f"Findings that depend on the CFD reproduced: {summary['data_findings_reproduced']}. Structural checks, "
              f"which hold or fail for any positive table by the model's symmetry or scaling: "
-             f"{summary['structural_checks_passed']}.", "",
-             "| figure | the paper | dragfit | criterion | kind | reproduced |", "|---|---|---|---|---|---|"]
-    for f in summary["findings"]:
-        lines.append(f"| {f['figure']} | {f['paper']} | {f['measured']} | {f['criterion']} | {f['kind']} | "
-                     f"{'yes' if f['reproduced'] else 'no'} |")
-    lines += ["", "## Cases", "", "| case | configuration | ω [rad/s] | samples |", "|---|---|---|---|"]
-    lines += [f"| {c['case']} | {c['configuration']} | {c['omega_rad_s']:g} | {c['samples']} |" for c in summary["cases"]]
+             f"{summary['structural_checks_passed']}.", ""]
+    lines += pipe_table(["figure", "the paper", "dragfit", "criterion", "kind", "reproduced"],
+                        [[f["figure"], f["paper"], f["measured"], f["criterion"], f["kind"],
+                          "yes" if f["reproduced"] else "no"] for f in summary["findings"]])
+    lines += ["", "## Cases", "", f"{count_words(summary['cases'])}, named by their folders in cfd_data/.", ""]
+    lines += pipe_table(["case", "configuration", "motion", "parameters", "samples"],
+                        [[c["case"], c["configuration"], c["motion"], c["motion_parameters"], c["samples"]]
+                         for c in summary["cases"]])
     lines += ["", "## Coefficients", "",
-              "Files: `coefficients/coefficients.json` (dragfit.coefficients/1), `.csv`, `.nc`.", "",
-              "| segment | l [m] | d [m] | c | λ_N [kg/m] | λ_N 95 % | λ_T [kg/m] | λ_T 95 % | λ̃_N [kg/m] | "
-              "λ̃_T [kg/m] | λ_T from |", "|---|---|---|---|---|---|---|---|---|---|---|"]
-    for row in ident.table.segments.itertuples(index=False):
-        lines.append(f"| {row.index} | {row.l:.4g} | {row.d:.4g} | {row.c:.4g} | {row.lambda_N:.4g} | "
-                     f"[{row.lambda_N_ci_low:.4g}, {row.lambda_N_ci_high:.4g}] | {row.lambda_T:.4g} | "
-                     f"[{row.lambda_T_ci_low:.4g}, {row.lambda_T_ci_high:.4g}] | {row.lambda_N_norm:.4g} | "
-                     f"{row.lambda_T_norm:.4g} | {row.lambda_T_source} |")
+              "Files: `coefficients/coefficients.json` (dragfit.coefficients/1), `.csv`, `.nc`.", ""]
+    lines += pipe_table(["segment", "l [m]", "d [m]", "c", "λ_N [kg/m]", "λ_N 95 %", "λ_T [kg/m]", "λ_T 95 %",
+                         "λ̃_N [kg/m]", "λ̃_T [kg/m]", "λ_T from"],
+                        [[row.index, f"{row.l:.4g}", f"{row.d:.4g}", f"{row.c:.4g}", f"{row.lambda_N:.4g}",
+                          f"[{row.lambda_N_ci_low:.4g}, {row.lambda_N_ci_high:.4g}]", f"{row.lambda_T:.4g}",
+                          f"[{row.lambda_T_ci_low:.4g}, {row.lambda_T_ci_high:.4g}]", f"{row.lambda_N_norm:.4g}",
+                          f"{row.lambda_T_norm:.4g}", row.lambda_T_source]
+                         for row in ident.table.segments.itertuples(index=False)])
     c = summary["coefficients"]
     both = ", ".join(f"{k.replace('_', ' ')} {v:.3g}" for k, v in c["tangential_ratio_estimates"].items())
     lines += ["", f"Tangential ratio r = {ident.ratio:.3g} ({ident.ratio_source}; both estimators: {both}).",
@@ -388,22 +418,22 @@ def _report(summary: dict, ident, out: Path, figures) -> str:
               "`coefficients/coefficients.json`, `method.uncertainty`.", "",
               "## Validation", "", "See [validation/validation.md](validation/validation.md) for every metric. "
               "Held out: each case predicted by the table identified from the other three (the headline); "
-              "skill = 1 − MSE_table / MSE_strip against the strip-theory table, which uses no CFD.", "",
-              "| case | R² held out | NRMSE held out | skill held out | R² in sample | skill in sample |",
-              "|---|---|---|---|---|---|"]
+              "skill = 1 − MSE_table / MSE_strip against the strip-theory table, which uses no CFD.", ""]
     held = {e["case"]: e for e in summary["leave_one_out"]}
-    for v in summary["validation"]:
-        e = held.get(v["case"], {})
-        lines.append(f"| {v['case']} | {_num(e.get('r2_held_out'))} | {_num(e.get('nrmse_held_out'))} | "
-                     f"{_num((e.get('skill_vs_strip') or {}).get('pooled'))} | {v['r2_pooled']:.4f} | "
-                     f"{_num(v['skill_vs_strip']['pooled'])} |")
+    lines += pipe_table(["case", "R² held out", "NRMSE held out", "skill held out", "R² in sample", "skill in sample"],
+                        [[v["case"], _num(held.get(v["case"], {}).get("r2_held_out")),
+                          _num(held.get(v["case"], {}).get("nrmse_held_out")),
+                          _num((held.get(v["case"], {}).get("skill_vs_strip") or {}).get("pooled")),
+                          f"{v['r2_pooled']:.4f}", _num(v["skill_vs_strip"]["pooled"])] for v in summary["validation"]])
     f9 = summary["fig9"]
     lines += ["", f"Fig. 9 gait: V/L = {f9['V_over_L']:.4f} 1/s, 95 % interval "
               + (f"[{f9['V_over_L_ci'][0]:.4f}, {f9['V_over_L_ci'][1]:.4f}]" if f9["V_over_L_ci"] else "n/a")
               + f" from the coefficient intervals; the strip-theory table gives {f9['strip_V_over_L']:.4f} 1/s."]
     lines += _beyond_lines(summary.get("beyond_quasi_steady") or {})
     lines += ["", "## Figures", "", "Numbered as the paper's figures they regenerate.", ""]
-    for (_, figure, title, text), rel in sorted((caption(Path(p).stem), Path(p).relative_to(out)) for p in figures):
+    facts = figure_facts(ident)
+    for (_, figure, title, text), rel in sorted((caption(Path(p).stem, facts.get(Path(p).stem)), Path(p).relative_to(out))
+                                                for p in figures):
         lines += [f"### {figure}: {title}", "", f"![{figure}: {title}]({rel.as_posix()})", "",
                   f"*{figure}.* {text}", ""]
     return "\n".join(lines)
@@ -419,22 +449,22 @@ def _beyond_lines(beyond: dict) -> list[str]:
                                                                   for h in beyond.get("added_mass_high_kc", [])]:
         lines += ["", f"Added mass from {', '.join(fit['cases'])} ({role}; Morison fit F_N = −λ_N v_N|v_N| − "
                   "m_a,N v̇_N per segment). Anchors: potential flow C_a = 1; Stokes–Wang's small-KC value "
-                  f"1 + 4 (πβ)^(-1/2) + (πβ)^(-3/2), β = d² f / ν, at f = {fit['frequency_hz']:g} Hz:", "",
-                  "| segment | KC | m_a,N [kg] | 95 % | C_a,N | 95 % | Stokes–Wang C_a |", "|---|---|---|---|---|---|---|"]
-        lines += [f"| {r['segment']} | {r['KC']:.3g} | {r['added_mass_N']:.4g} | [{r['added_mass_N_ci'][0]:.4g}, "
-                  f"{r['added_mass_N_ci'][1]:.4g}] | {r['C_a_N']:.3f} | [{r['C_a_N_ci'][0]:.3f}, {r['C_a_N_ci'][1]:.3f}] | "
-                  f"{r['C_a_stokes_wang']:.3f} |" for r in fit["segments"]]
+                  f"1 + 4 (πβ)^(-1/2) + (πβ)^(-3/2), β = d² f / ν, at f = {fit['frequency_hz']:g} Hz:", ""]
+        lines += pipe_table(["segment", "KC", "m_a,N [kg]", "95 %", "C_a,N", "95 %", "Stokes–Wang C_a"],
+                            [[r["segment"], f"{r['KC']:.3g}", f"{r['added_mass_N']:.4g}",
+                              f"[{r['added_mass_N_ci'][0]:.4g}, {r['added_mass_N_ci'][1]:.4g}]", f"{r['C_a_N']:.3f}",
+                              f"[{r['C_a_N_ci'][0]:.3f}, {r['C_a_N_ci'][1]:.3f}]", f"{r['C_a_stokes_wang']:.3f}"]
+                             for r in fit["segments"]])
     names = {"cfd": "CFD", **MODEL_NAMES}
     for case in beyond.get("sculling", []):
         keys = list(case["thrust_at_30deg_N"])
         lines += ["", f"Sculling CFD {case['case']} (A = {case['amplitude_deg']:g}°, ω = 1 rad/s, {case['cycles']} "
-                  "cycles; the cycles after the first), an isolated arm, not used by the table:", "",
-                  "| | " + " | ".join(names[k] for k in keys) + " |", "|---|" + "---|" * len(keys),
-                  "| thrust peak offset ψ in 0–60° [deg] | " + " | ".join(f"{case['thrust_peak_offset_deg'][k]:g}" for k in keys) + " |",
-                  "| thrust maximum over all ψ [deg] | " + " | ".join(f"{case['thrust_max_offset_deg'][k]:.1f}" for k in keys) + " |",
-                  "| thrust at ψ = 30° [mN] | " + " | ".join(f"{case['thrust_at_30deg_N'][k] * 1e3:.4g}" for k in keys) + " |",
-                  "| median NRMSE of F_N over segments | – | " + " | ".join(
-                      f"{case['median_nrmse_F_N'][k]:.3f}" for k in keys[1:]) + " |"]
+                  "cycles; the cycles after the first), an isolated arm, not used by the table:", ""]
+        lines += pipe_table(["", *(names[k] for k in keys)], [
+            ["thrust peak offset ψ in 0–60° [deg]", *(peak_cell(case["thrust_peak_offset_deg"][k], OFFSETS_DEG) for k in keys)],
+            ["thrust maximum over all ψ [deg]", *(f"{case['thrust_max_offset_deg'][k]:.1f}" for k in keys)],
+            ["thrust at ψ = 30° [mN]", *(f"{case['thrust_at_30deg_N'][k] * 1e3:.4g}" for k in keys)],
+            ["median NRMSE of F_N over segments", "–", *(f"{case['median_nrmse_F_N'][k]:.3f}" for k in keys[1:])]])
     fits = (beyond.get("exponents") or {}).get("fits", {})
     for configuration, doc in fits.items():
         for c in ("N", "T"):
@@ -506,7 +536,9 @@ def _beyond_expected(beyond: dict) -> dict:
     """Return the added mass, sculling and exponent numbers the README quotes."""
     added = beyond.get("added_mass")
     fits = (beyond.get("exponents") or {}).get("fits", {})
-    column = lambda fit, key: [r[key] for r in fit["segments"]] if fit else []
+    def column(fit, key):  # one field of every segment of a fit (none without the fit)
+        return [r[key] for r in fit["segments"]] if fit else []
+
     return {
         "added_mass_cases": added["cases"] if added else [],
         "C_a_N": column(added, "C_a_N"), "C_a_N_ci": column(added, "C_a_N_ci"), "KC": column(added, "KC"),
@@ -526,10 +558,6 @@ def _beyond_expected(beyond: dict) -> dict:
     }
 
 
-def _pct(x) -> str:
-    return f"{100 * x:+.1f} %"
-
-
 def _bound(x) -> str:
     return f"{100 * x:.1f} %"
 
@@ -537,13 +565,13 @@ def _bound(x) -> str:
 def readme_section(expected: dict) -> str:
     """Return the README's "What the bundled data give" body, every number from ``expected``."""
     e = expected
-    rows = ["| segment | λ_N [kg/m] | 95 % interval | λ_T [kg/m] | 95 % interval | λ̃_N [kg/m] | λ̃_T [kg/m] | "
-            "λ_T from | λ_N mesh error |", "|---|---|---|---|---|---|---|---|---|"]
-    for s in e["segments"]:
-        mesh = "not assessed" if s["lambda_N_mesh_error"] is None else _bound(s["lambda_N_mesh_error"])
-        rows.append(f"| {s['index']} | {s['lambda_N']:.4f} | {s['lambda_N_ci'][0]:.4f} – {s['lambda_N_ci'][1]:.4f} | "
-                    f"{s['lambda_T']:.4f} | {s['lambda_T_ci'][0]:.4f} – {s['lambda_T_ci'][1]:.4f} | "
-                    f"{s['lambda_N_norm']:.3f} | {s['lambda_T_norm']:.3f} | {s['lambda_T_source']} | {mesh} |")
+    rows = pipe_table(["segment", "λ_N [kg/m]", "95 % interval", "λ_T [kg/m]", "95 % interval", "λ̃_N [kg/m]",
+                       "λ̃_T [kg/m]", "λ_T from", "λ_N mesh error"],
+                      [[s["index"], f"{s['lambda_N']:.4f}", f"{s['lambda_N_ci'][0]:.4f} – {s['lambda_N_ci'][1]:.4f}",
+                        f"{s['lambda_T']:.4f}", f"{s['lambda_T_ci'][0]:.4f} – {s['lambda_T_ci'][1]:.4f}",
+                        f"{s['lambda_N_norm']:.3f}", f"{s['lambda_T_norm']:.3f}", s["lambda_T_source"],
+                        "not assessed" if s["lambda_N_mesh_error"] is None else _bound(s["lambda_N_mesh_error"])]
+                       for s in e["segments"]])
     r = e["tangential_ratio"]
     lists = "; ".join(f"{case} {', '.join(map(str, segs)) or 'none'}" for case, segs in e["tangential_segments"].items())
     held = "; ".join(f"{h['case']} R² {h['r2']:.3f}, skill {h['skill_vs_strip']['pooled']:+.2f} "
@@ -556,7 +584,11 @@ def readme_section(expected: dict) -> str:
     ins = "; ".join(f"{v['case']} {v['r2_pooled']:.3f}" for v in e["in_sample"])
     f9 = e["fig9"]
     f = e["findings"]
-    text = ["`dragfit demo` on the committed `cfd_data/` (four OpenFOAM v1912 runs of the suckered arm; "
+    beyond = e.get("beyond_quasi_steady") or {}
+    runs = (f"{len(e['cases'])} OpenFOAM v1912 runs of the suckered arm: {len(e['held_out'])} impulsive rotations, "
+            f"which the table is identified from, {len(beyond.get('added_mass_cases', []))} oscillation, which gives "
+            f"its added mass, and {len(beyond.get('sculling', []))} sculling strokes, which validate it")
+    text = [f"`dragfit demo` on the committed `cfd_data/` ({runs}; "
             "`cfd_data/README.md`) gives the table below. Intervals are 95 %, from the uncertainty budget of "
             "each coefficient (sampling within the runs, spread between the cases, the mesh error of the shipped "
             "level, and for the extrapolated λ_T the uncertainty of r), whose coverage is checked on synthetic "
@@ -618,13 +650,13 @@ def _beyond_section(b: dict, v9: float) -> list[str]:
                  + ": where KC is large it carries the wake's force and is no added mass."]
     for case in b.get("sculling", []):
         peak, at = case["thrust_peak_offset_deg"], case["thrust_at_30deg_N"]
-        models = ", ".join(f"{name} {at[k] * 1e3:.3g} mN ({at[k] / at['cfd']:.0%}), peak at {peak[k]:g}°"
+        models = ", ".join(f"{name} {at[k] * 1e3:.3g} mN ({at[k] / at['cfd']:.0%}), {_peak_words(peak[k])}"
                            for k, name in (("law1", "law (1)"), ("law1_added_mass", "with added mass"),
                                            ("law_n", "the fitted |v|^n law")) if k in at)
         text += ["", f"Sculling CFD {case['case']} (A = {case['amplitude_deg']:g}°, ω = 1 rad/s; validation only, "
                  f"not in the table): one arm's tethered thrust at ψ = 30° is {at['cfd'] * 1e3:.3g} mN in the CFD, "
-                 f"whose thrust curve over ψ = 0–60° peaks at {peak['cfd']:g}° (its maximum over all ψ is at "
-                 f"{case['thrust_max_offset_deg']['cfd']:.1f}°, law (1)'s at {case['thrust_max_offset_deg']['law1']:.1f}°); "
+                 f"whose thrust curve over ψ = 0–60° {_peak_words(peak['cfd'], 'peaks')}; its maximum over all ψ is at "
+                 f"{case['thrust_max_offset_deg']['cfd']:.1f}° (law (1)'s at {case['thrust_max_offset_deg']['law1']:.1f}°); "
                  f"{models}."]
     for name, fit in b.get("exponents", {}).items():
         inside = sum(fit["quadratic"])
@@ -635,6 +667,14 @@ def _beyond_section(b: dict, v9: float) -> list[str]:
         text += ["", f"With the exponents of the straight arm's impulsive cases the Fig. 9 gait swims at "
                  f"V/L = {b['fig9_V_over_L_fitted']:.3f} 1/s (quadratic law: {v9:.3f} 1/s)."]
     return text
+
+
+def _peak_words(where: float, verb: str = "peak") -> str:
+    """Return ``peak at 30°`` for a maximum inside the offset grid, or that it is the grid's edge (no peak)."""
+    if where in (min(OFFSETS_DEG), max(OFFSETS_DEG)):
+        return (f"still rises at the grid's edge, {where:g}°: no peak inside the grid" if verb == "peaks" else
+                f"largest at the grid's edge, {where:g}°")
+    return f"{verb} at {where:g}°"
 
 
 def replace_section(readme_text: str, body: str) -> str:

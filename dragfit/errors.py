@@ -11,7 +11,15 @@ class DragfitError(Exception):
 
 
 class InputError(DragfitError, ValueError):
-    """Bad user input: the message names the file, line or field, what was found and what was expected."""
+    """Bad user input: the message names the file, line or field, what was found and what was expected.
+
+    options : the library parameters the message names (a remedy: ``mapping``, ``allow_incomplete``),
+        spelled as Python spells them; the command line shows each as its option.
+    """
+
+    def __init__(self, *args, options: tuple[str, ...] = ()):
+        super().__init__(*args)
+        self.options = tuple(options)
 
 
 class ParameterError(InputError):
@@ -24,9 +32,8 @@ class ParameterError(InputError):
     """
 
     def __init__(self, parameter: str, detail: str, also: tuple[str, ...] = ()):
-        super().__init__(f"{parameter}{'' if detail[:1] in (' ', ':') else ': '}{detail}")
+        super().__init__(f"{parameter}{'' if detail[:1] in (' ', ':') else ': '}{detail}", options=tuple(also))
         self.parameter = parameter
-        self.also = tuple(also)
 
 
 class FormatError(InputError):

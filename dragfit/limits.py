@@ -48,13 +48,14 @@ class Limit:
 
 #: Every limit, by name. Real use for scale: the Fig. 10 grid is 200 runs, simulate's default
 #: step is 140 per period and converges in 10-40 periods, the paper's arm has 10 segments, the
-#: largest bundled force file is 1.3 MB with lines of 300 bytes, manifests nest 4 levels.
+#: largest bundled force file is 1.3 MB with lines of 300 bytes, manifests nest 4 levels, the
+#: bundled 3-cycle sculling case's motion table has 9,013 rows.
 LIMITS = {limit.name: limit for limit in (
-    Limit("runs", 100_000, "runs", "sweep grid: the product of the axes' lengths (raise with --max-runs)"),
-    Limit("steps", 10_000, "steps per period", "simulate/sweep --steps; the shape of every step is precomputed, "
+    Limit("runs", 100_000, "runs", "sweep grid: the product of the axes' lengths"),
+    Limit("steps", 10_000, "steps per period", "RK4 steps per gait period; the shape of every step is precomputed, "
                                              "about 40 KB a step: 10,000 steps take 0.5 GB"),
-    Limit("cycles", 100_000, "periods", "simulate/sweep --max-cycles"),
-    Limit("samples", 10_000_000, "steps", "--steps x --max-cycles of one run whose time series is kept: "
+    Limit("cycles", 100_000, "periods", "gait periods a run may take before it gives up"),
+    Limit("samples", 10_000_000, "steps", "steps per period x periods of one run whose time series is kept: "
                                          "allocated up front, 9 floats a step, 10 M steps = 0.7 GB"),
     Limit("segments", 100, "segments", "segments per arm (n_segments of a geometry, a table, a dataset)"),
     Limit("mesh_faces", 5_000_000, "triangles", "estimated faces of a generated arm mesh"),
@@ -63,6 +64,9 @@ LIMITS = {limit.name: limit for limit in (
     Limit("line_bytes", 1024 ** 2, "bytes", "length of one line in a force file"),
     Limit("json_bytes", 64 * 1024 ** 2, "bytes", "size of a JSON file (table, manifest)"),
     Limit("json_depth", 64, "levels", "nesting depth of a JSON document"),
+    Limit("motion_rows", 1_000_000, "rows", "rows of a prescribed motion's table, about 52 bytes each, which OpenFOAM "
+                                           "reads whole: the cycles times the rows of a cycle, more of them for a "
+                                           "shorter ramp"),
 )}
 
 

@@ -23,7 +23,7 @@ from dragfit.errors import InputError
     ("20", ANGLE, "deg", math.radians(20)),           # bare: the option's unit
     ("20deg", ANGLE, "deg", math.radians(20)),
     ("0.35rad", ANGLE, "deg", 0.35),
-    ("1", RATE, "rad/s", 1.0),                        # cfd --omega keeps rad/s
+    ("1", RATE, "rad/s", 1.0),                        # every --omega: rad/s
     ("57.3deg/s", RATE, "rad/s", math.radians(57.3)),
     ("1rad/s", RATE, "deg/s", 1.0),
     ("-1.5e1 deg", ANGLE, "deg", math.radians(-15)),  # exponent and a space are no unit
@@ -60,7 +60,7 @@ def test_negative_values_join_their_option():
 
 
 def test_negative_list_gets_dragfit_message(capsys, tmp_path):
-    code = main(["sweep", "--amplitude", "-5:5:5", "--offset", "30", "--omega", "40", "--out", str(tmp_path / "s.nc")])
+    code = main(["sweep", "--amplitude", "-5:5:5", "--offset", "30", "--omega", "40deg/s", "--out", str(tmp_path / "s.nc")])
     err = capsys.readouterr().err
     assert code == 2 and err.startswith("dragfit: error: --amplitude: expected a positive value [deg]")
     assert "expected one argument" not in err and not (tmp_path / "s.nc").exists()
@@ -111,7 +111,7 @@ def test_help_imports_no_heavy_stack():
 
 def test_units_give_the_same_run(capsys):
     """20deg / 30deg / 40deg/s and the same values in rad, rad/s give the identical run (JSON in SI)."""
-    main(["simulate", "--amplitude", "20", "--offset", "30", "--omega", "40", "--coefficients", "strip", "--json"])
+    main(["simulate", "--amplitude", "20", "--offset", "30", "--omega", "40deg/s", "--coefficients", "strip", "--json"])
     bare = json.loads(capsys.readouterr().out)
     main(["simulate", "--amplitude", "20deg", "--offset", f"{math.radians(30)!r}rad",
           "--omega", f"{math.radians(40)!r}rad/s", "--coefficients", "strip", "--json"])
@@ -121,7 +121,7 @@ def test_units_give_the_same_run(capsys):
 
 
 def test_tethered_json_has_no_swimming_speed(capsys):
-    main(["simulate", "--amplitude", "20", "--offset", "30", "--omega", "57.3", "--tethered",
+    main(["simulate", "--amplitude", "20", "--offset", "30", "--omega", "57.3deg/s", "--tethered",
           "--coefficients", "strip", "--json"])
     run = json.loads(capsys.readouterr().out)
     assert "V_over_L" not in run and "V" not in run and run["mean_axial_force"] > 0
@@ -149,11 +149,79 @@ def test_single_run_starts_on_numpy_and_hands_long_runs_to_the_kernel():
 
 
 def test_sweep_json_degrees_as_given_and_tethered_rows_without_speed(capsys, tmp_path):
-    main(["sweep", "--amplitude", "20", "--offset", "30", "--omega", "40", "--coefficients", "strip",
+    main(["sweep", "--amplitude", "20", "--offset", "30", "--omega", "40deg/s", "--coefficients", "strip",
           "--out", str(tmp_path / "s.nc"), "--json"])
     run = json.loads(capsys.readouterr().out)["runs"][0]
     assert (run["amplitude_deg"], run["offset_deg"], run["omega_deg_s"]) == (20.0, 30.0, 40.0)
-    main(["sweep", "--amplitude", "10", "--offset", "20,30", "--omega", "57.3", "--tethered", "--coefficients",
+    main(["sweep", "--amplitude", "10", "--offset", "20,30", "--omega", "57.3deg/s", "--tethered", "--coefficients",
           "strip", "--out", str(tmp_path / "t.nc"), "--json"])
     rows = json.loads(capsys.readouterr().out)["runs"]
     assert all("V_over_L" not in r and r["mean_axial_force"] > 0 for r in rows)
+
+
+def _omega_options(parser, prog=""):
+    for prog, action in _actions(parser):
+        if action.dest == "omega":
+            yield prog.strip(), action
+
+
+def test_a_bare_omega_means_rad_s_in_every_command():
+    """The unit rule (issue 22.3): every --omega of every command names rad/s in its help, and the
+    commands that take a gait read a bare number as rad/s: the same run as 'rad/s' spelled out."""
+    found = dict(_omega_options(build_parser()))
+    assert set(found) == {"ingest", "cfd setup", "simulate", "sweep"}
+    for prog, action in found.items():
+        assert "[rad/s]" in action.help and "deg/s]" not in action.help, (prog, action.help)
+        assert "RAD" in (action.metavar or "LIST") or action.metavar == "LIST", (prog, action.metavar)
+
+
+def test_bare_and_rad_s_give_the_same_run_and_deg_s_needs_its_unit(capsys, tmp_path):
+    base = ["--amplitude", "20", "--offset", "30", "--coefficients", "strip", "--tethered", "--json"]
+    runs = {}
+    for label, omega in (("bare", "0.7"), ("rad/s", "0.7rad/s"), ("deg/s", f"{math.degrees(0.7)!r}deg/s")):
+        assert main(["simulate", *base, "--omega", omega]) == 0
+        runs[label] = json.loads(capsys.readouterr().out)
+    assert runs["bare"] == runs["rad/s"]
+    assert runs["deg/s"]["omega_rad_s"] == pytest.approx(0.7, rel=1e-15)
+    assert main(["sweep", *base[:-1], "--omega", "0.7", "--out", str(tmp_path / "s.nc"), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["runs"][0]["omega_deg_s"] == pytest.approx(math.degrees(0.7), rel=1e-11)
+
+
+def test_a_bare_omega_that_looks_like_degrees_is_warned(capsys):
+    """--omega 40 is 40 rad/s now: a run of its own, with a warning naming the paper's spelling."""
+    assert main(["simulate", "--amplitude", "20", "--offset", "30", "--omega", "40", "--tethered",
+                 "--coefficients", "strip"]) == 0
+    err = capsys.readouterr().err
+    assert "dragfit: warning: --omega 40: read as 40 rad/s (2292 deg/s)" in err and "--omega 40deg/s" in err
+    assert main(["simulate", "--amplitude", "20", "--offset", "30", "--omega", "40deg/s", "--tethered",
+                 "--coefficients", "strip"]) == 0
+    assert "warning" not in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["simulate", "--amplitude", "20", "--ofset", "30", "--omega", "1"], "simulate: unknown option --ofset; did you "
+                                                                          "mean --offset?"),
+    (["cfd", "setup", "straight", "--omega", "1", "--resolutoin", "smoke", "--out", "c"], "cfd setup: unknown option "
+                                                                                          "--resolutoin; did you mean "
+                                                                                          "--resolution?"),
+    (["mesh", "straight", "--zzz", "1"], "mesh: unknown option --zzz; see 'dragfit mesh --help'"),
+    (["ingest", "README.md", "--out", "x.nc"], "README.md: not a force file"),  # not "--omega: missing"
+])
+def test_a_mistyped_option_or_a_wrong_file_says_so_first(capsys, argv, message):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"dragfit: error: {message}") and err.count("\n") == 1, err
+
+
+def test_np_has_one_default_the_case_keeps(tmp_path):
+    """`--np` was 2 at set-up and 1 at run; now set-up writes 1 unless told, and run takes what the case says."""
+    from dragfit.cfd.openfoam_run import set_up_ranks
+
+    parser = build_parser(["cfd"])
+    setup = parser.parse_args(["cfd", "setup", "straight", "--omega", "1", "--out", str(tmp_path / "a")])
+    run = parser.parse_args(["cfd", "run", str(tmp_path / "a")])
+    assert setup.np == "1" and run.np is None
+    for ranks in ("1", "3"):
+        assert main(["cfd", "setup", "straight", "--omega", "1", "--resolution", "smoke", "--set", "n_sucker_pairs=0",
+                     "--np", ranks, "--out", str(tmp_path / ranks)]) == 0
+        assert set_up_ranks(tmp_path / ranks) == int(ranks)

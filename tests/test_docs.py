@@ -64,3 +64,16 @@ def test_readme_links_resolve():
     assert "docs/index.md" in links and "docs/cli.md" in links
     for target in links:
         assert (ROOT / target).exists(), target
+
+
+def test_the_package_cites_only_pages_that_exist():
+    """Docstrings, messages and the JSON schema cite docs/ pages (issue 22.4), never the files of the
+    project's brief (MODEL.md, CLI.md, shared/spec/...) that a user of the package does not have."""
+    package = ROOT / "dragfit"
+    files = [*package.rglob("*.py"), *package.rglob("*.json")]
+    for path in files:
+        text = path.read_text(encoding="utf-8")
+        for bad in ("MODEL.md", "CLI.md", "COEFFICIENTS.md", "FORMATS.md", "OPENFOAM.md", "shared/spec"):
+            assert bad not in text, f"{path.relative_to(ROOT)}: cites {bad}"
+        for page in re.findall(r"docs/([\w-]+\.md)", text):
+            assert (DOCS / page).is_file(), f"{path.relative_to(ROOT)}: cites docs/{page}, which does not exist"

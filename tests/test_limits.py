@@ -70,7 +70,7 @@ def test_joint_ranges_refuse_the_body_and_past_180_degrees():
 
 def test_crossing_warning_matches_the_geometry():
     """A straight arm from the anchor at y = W/2 = 0.05 m, length L = 0.2 m, reaches the body axis
-    when sin(-Phi) > W / (2 L) = 0.25, i.e. Phi < -14.4775 deg (MODEL.md 5)."""
+    when sin(-Phi) > W / (2 L) = 0.25, i.e. Phi < -14.4775 deg (docs/model.md 5)."""
     edge = math.degrees(math.asin(0.25))
     assert check_gait(_sculling(20, 20 - edge + 0.01)) is None
     assert "cross the body axis" in check_gait(_sculling(20, 20 - edge - 0.01))

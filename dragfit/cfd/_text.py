@@ -105,11 +105,6 @@ def check_increasing(time, path: Path, first_line: int, expected: str = "strictl
                           f"{float(time[k])!r}; expected {expected}")
 
 
-def is_blank(block: bytes) -> bool:
-    """Return True if ``block`` holds only whitespace (stops at the first other byte)."""
-    return _NON_SPACE.search(block) is None
-
-
 def parse_numeric_block(block: bytes, ncol: int, path: Path, first_line: int, what: str = "values",
                         sep: str = r"\s+", offset: int = 0) -> np.ndarray:
     r"""Return ``(n_row, ncol)`` float of whitespace-separated numbers; FormatError names the first bad line.

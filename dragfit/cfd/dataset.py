@@ -65,8 +65,8 @@ def _assign(table: pd.DataFrame, targets: dict[tuple, Target], n_segments: int, 
             continue
         if target.component is None:
             raise InputError(f"{source}: column {key[0]!r} maps to segment {target.segment} but its name gives no "
-                             f"force component; expected a name such as fx-seg01, or --map {key[0]}="
-                             f"{target.segment}:x")
+                             f"force component; expected a name such as fx-seg01, or mapping {key[0]}="
+                             f"{target.segment}:x", options=("mapping",))
         if target.segment > n_segments:
             raise InputError(f"{source}: column {key[0]!r} maps to segment {target.segment}; the arm has segments "
                              f"1..{n_segments}")
@@ -74,7 +74,7 @@ def _assign(table: pd.DataFrame, targets: dict[tuple, Target], n_segments: int, 
         if cell in cells:
             raise InputError(f"{source}: segment {target.segment} {target.quantity} {target.component} appears twice: "
                              f"columns {_name(cells[cell])!r} and {_name(key)!r}; expected one column per segment "
-                             "and component (use --map)")
+                             "and component (say which with mapping)", options=("mapping",))
         cells[cell] = key
     return cells, unmapped, scalars
 
@@ -122,7 +122,7 @@ def build_dataset(table: pd.DataFrame, targets: dict[tuple, Target], *, n_segmen
     if not cells:
         zones = sorted({k[0] for k in table.columns})
         raise InputError(f"{source}: no column maps to a segment; zones found: {', '.join(zones)}; expected names "
-                         "such as seg01, segment_1, arm-seg-1, fx-seg01, or --map ZONE=SEGMENT")
+                         "such as seg01, segment_1, arm-seg-1, fx-seg01, or mapping ZONE=SEGMENT", options=("mapping",))
     values = table.to_numpy(dtype=float)
     pos = {key: i for i, key in enumerate(table.columns)}
     used = [pos[cells[k]] for k in cells]
@@ -231,7 +231,7 @@ def check_complete(ds: xr.Dataset, source, allow: bool = False) -> None:
     """Raise InputError if ingest recorded the run as incomplete (``complete = 0``), unless ``allow``."""
     if ds.attrs.get("complete", 1) == 0 and not allow:
         raise InputError(f"{source}: the run ended before its case's end time (attribute complete = 0); "
-                         "expected a complete run, or pass --allow-incomplete to use it anyway")
+                         "expected a complete run, or pass allow_incomplete to use it anyway", options=("allow_incomplete",))
 
 
 def check_distinct_runs(inputs: list[dict]) -> None:
@@ -274,7 +274,7 @@ def read_forces(path) -> xr.Dataset:
 def to_arm_frame(ds: xr.Dataset, variable: str = "force") -> xr.DataArray:
     """Return ``force_arm(time, segment, component)``: the force in the arm (rotating) frame [N].
 
-    For ``frame = inertial`` the components are rotated by -theta(t) about +z (MODEL.md
+    For ``frame = inertial`` the components are rotated by -theta(t) about +z (docs/model.md
     section 2); for ``rotating`` (MRF) they already are in the arm frame.
     """
     force = ds[variable]

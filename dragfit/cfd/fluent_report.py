@@ -1,4 +1,4 @@
-"""Fluent report files (``*.out``) and legacy force-monitor history files (FORMATS.md).
+"""Fluent report files (``*.out``) and legacy force-monitor history files (docs/formats.md).
 
 A report file is a quoted title line, a redundant two-name line, then the column list in
 parentheses, then space-separated rows. Column 0 is ``Iteration`` (steady) or ``Time Step``

@@ -25,10 +25,10 @@ from dragfit.cfd.case_manifest import MANIFEST, RUN_SUMMARY, read_case_manifest,
 from dragfit.cfd.motion import Impulsive, from_record
 from dragfit.errors import DragfitWarning, FormatError, InputError, ParameterError
 from dragfit.inputs import read_json_object
+from dragfit.water import DENSITY
 from dragfit.geometry import CONFIGURATIONS, ArmParameters, geometry_to_attrs, parse_geometry_record, read_geometry
 from dragfit.geometry.manifest import IMPORTED
 
-DEFAULT_RHO = 1000.0  # [kg/m^3] water, MODEL.md
 
 
 class UnmappedZoneWarning(DragfitWarning):
@@ -45,8 +45,9 @@ def _agree(option: str, given, record: dict, field: str, manifest_path: Path | N
     if given is None or stored is None:
         return stored if given is None else given
     if not (same(given, stored) if same else given == stored):
-        raise InputError(f"{option} {given!r} contradicts the case manifest {manifest_path}: {field} is {stored!r}; "
-                         f"drop {option} (the manifest describes the run) or ingest the files without the manifest")
+        raise ParameterError(option, f" {given!r} contradicts the case manifest {manifest_path}: {field} is "
+                             f"{stored!r}; drop {option} (the manifest describes the run) or ingest the files without "
+                             "the manifest", (option,))
     return given
 
 
@@ -63,8 +64,8 @@ def check_map_used(mapping: dict, zones: list[tuple[str, str, str]]) -> None:
             names.add(split_report_name(zone)[2])
     unused = [zone for zone in mapping if zone not in names]
     if unused:
-        raise InputError(f"--map {unused[0]}: matches no zone of the inputs; zones found: "
-                         f"{', '.join(sorted({z for z, _, _ in zones}))}")
+        raise ParameterError("mapping", f" {unused[0]}: matches no zone of the inputs; zones found: "
+                             f"{', '.join(sorted({z for z, _, _ in zones}))}")
 
 
 def check_distinct(digests: dict[Path, str]) -> None:
@@ -97,7 +98,7 @@ def completeness(time, record: dict, source: str, warn: bool = True) -> int | No
     if not warn:  # already said (an interrupted run, :func:`_warn_incomplete`)
         return 0
     warnings.warn(f"{source}: the run ends at t = {last:.6g} s, {last / end:.0%} of the manifest's end time "
-                  f"{end:.6g} s; recorded as complete = 0 (dragfit identify refuses it without --allow-incomplete)",
+                  f"{end:.6g} s; recorded as complete = 0 (dragfit identify refuses it unless allowed explicitly)",
                   IncompleteRunWarning, stacklevel=3)
     return 0
 
@@ -170,12 +171,12 @@ def _geometry(config, geometry, record, manifest_path):
         g = parse_geometry_record(record["geometry"], f"{manifest_path}: field 'geometry'")
     else:
         if config is None:
-            raise InputError("--config: missing; expected one of straight, concave, convex (no case manifest "
-                             f"{MANIFEST} found beside the inputs)")
+            raise ParameterError("config", "missing; expected one of straight, concave, convex (no case manifest "
+                                 f"{MANIFEST} found beside the inputs)")
         return config, geometry_to_attrs(config), None
     configuration, params, bend = g
     if config is not None and config != configuration:
-        raise InputError(f"--config {config!r} differs from the geometry's configuration {configuration!r}")
+        raise ParameterError("config", f" {config!r} differs from the geometry's configuration {configuration!r}")
     record = _record_of(geometry, record) if configuration == IMPORTED else None
     return configuration, geometry_to_attrs(configuration, params, bend, record), params
 
@@ -217,7 +218,7 @@ def _read(layout: str, paths: list[Path], cumulative_bins: bool) -> list[RawForc
     if layout == fluent_report.NAME:
         return [module.read(paths)]
     if paths[0].is_dir():
-        raise InputError(f"{paths[0]}: is a folder; --format {layout} reads files (folders: openfoam)")
+        raise InputError(f"{paths[0]}: is a folder; the format {layout} reads files (folders: openfoam)")
     return [module.read(paths[0])]
 
 
@@ -242,7 +243,7 @@ def _density(record: dict, rho: float | None, kinematic: bool) -> tuple[float | 
                                  "forces (N/(kg/m^3)) to N; forces already in N must not be multiplied again",
                                  ("kinematic",))
         return density, 1.0
-    density = rho if rho is not None else (density or DEFAULT_RHO)
+    density = rho if rho is not None else (density or DENSITY)
     return float(density), float(density)
 
 
@@ -277,32 +278,14 @@ def ingest(paths, case: str | None = None, config: str | None = None, omega: flo
             raise InputError(f"{path}: " + ("a broken symbolic link or a loop" if path.is_symlink() else
                                              "no such file or folder"))
     if fmt not in registry.FORMATS:
-        raise InputError(f"--format {fmt!r}: expected one of {', '.join(registry.FORMATS)}")
+        raise ParameterError("fmt", f" {fmt!r}: expected one of {', '.join(registry.FORMATS)}")
+    units = None if surfaces else _expand(paths, fmt)  # first: a file that is no force export says so at once
     manifest_path, record = find_manifest(paths)
     record = record or {}
-    case = case or record.get("case") or paths[0].resolve().name
-    motion = from_record(record, str(manifest_path)) if "motion" in record else None
-    if motion is not None and not isinstance(motion, Impulsive):
-        if omega is not None:
-            raise InputError(f"--omega: the case manifest {manifest_path} prescribes a {motion.kind} motion, which "
-                             "gives theta(t); --omega applies to impulsive cases only")
-        omega = record.get("omega_rad_s")
-    else:
-        motion = None  # impulsive: theta = omega t at the manifest's rate; --omega must agree with it
-        omega = _agree("--omega", omega, record, "omega_rad_s", manifest_path, _same_omega)
-    if omega is None:
-        raise InputError("--omega: missing; expected the rotation rate in rad/s (no case manifest "
-                         f"{MANIFEST} found beside the inputs)")
-    if not isinstance(omega, (int, float)) or not math.isfinite(omega) or omega <= 0:
-        raise InputError(f"--omega {omega!r}: expected a positive finite rotation rate in rad/s")
-    config = _agree("--config", config, record, "configuration", manifest_path)
-    if config is not None and config not in (*CONFIGURATIONS, IMPORTED):
-        raise InputError(f"--config {config!r}: expected one of {', '.join((*CONFIGURATIONS, IMPORTED))}")
-    frame = _agree("--frame", frame, record, "frame", manifest_path) or "inertial"
-    if frame not in FRAMES:
-        raise InputError(f"--frame {frame!r}: expected one of {', '.join(FRAMES)}")
-    if motion is None and frame == "rotating" and omega:
-        motion = Impulsive(float(omega), "mrf")  # a rotating-frame (MRF) run: the motion record says so
+    # the case's folder names it, as the user sees it (cfd_data/straight-1rad), not the name it was set up
+    # under (the manifest's 'case', straight-k-1 before it was collected there)
+    case = case or (manifest_path.parent.name if manifest_path else paths[0].resolve().name)
+    motion, omega, config, frame = run_description(record, manifest_path, omega, config, frame)
     configuration, geo_attrs, params = _geometry(config, geometry, record if manifest_path else None, manifest_path)
     params = params or ArmParameters()
     explicit = _manifest_map(record, manifest_path) if manifest_path else {}
@@ -315,9 +298,10 @@ def ingest(paths, case: str | None = None, config: str | None = None, omega: flo
         raws, geo_attrs, params, density, scale = _surface_inputs(paths, record, manifest_path, geo_attrs, params,
                                                                   n_segments, float(omega), frame, rho, geometry)
     elif n_segments is not None:
-        raise InputError("--segments: only with --surfaces (per-patch forces keep the run's segments)")
+        raise ParameterError("n_segments", "only with surfaces (per-patch forces keep the run's segments)",
+                             ("surfaces",))
     else:
-        raws = [raw for layout, unit in _expand(paths, fmt) for raw in _read(layout, unit, cumulative_bins)]
+        raws = [raw for layout, unit in units for raw in _read(layout, unit, cumulative_bins)]
     table = merge_tables(raws)
     check_map_used(user_map, list(table.columns))
     interrupted = manifest_path is not None and _warn_incomplete(manifest_path.parent)
@@ -325,11 +309,6 @@ def ingest(paths, case: str | None = None, config: str | None = None, omega: flo
         table = _common_times(table)
     targets = {key: resolve_column(key, explicit, patterns=compiled) for key in table.columns}
     source = ", ".join(str(p) for p in paths)
-    files = sorted({f for raw in raws for f in raw.files})
-    digests = {f: d for raw in raws for f, d in raw.digests.items()}
-    digests = {f: digests[f].result() if f in digests else sha256_file(f) for f in files}
-    if not surfaces:  # a steady surface field repeats itself from one time step's file to the next
-        check_distinct({f: digests[f] for f in files if f in set(paths)})  # the files named; a case's may coincide
     solver = record.get("openfoam")
     solvers = sorted({raw.solver for raw in raws})
     attrs = {
@@ -337,7 +316,7 @@ def ingest(paths, case: str | None = None, config: str | None = None, omega: flo
         "omega_rad_s": float(omega), "frame": frame,
         "solver": f"OpenFOAM {solver}" if solver and all(r.format == "openfoam" for r in raws) else "; ".join(solvers),
         "format": "; ".join(sorted({raw.format for raw in raws})),
-        "inputs": json.dumps([{"path": str(f), "sha256": digests[f]} for f in files]),
+        "inputs": json.dumps(input_record(raws, paths, surfaces)),
         "force_units": "N" + (f" (kinematic input multiplied by density {scale:g} kg/m^3)" if scale != 1.0 else ""),
     }
     if density is not None:
@@ -355,6 +334,50 @@ def ingest(paths, case: str | None = None, config: str | None = None, omega: flo
         warnings.warn(f"{source}: zones mapped to no segment, kept as extra variables: {', '.join(extra)}",
                       UnmappedZoneWarning, stacklevel=2)
     return ds
+
+
+def run_description(record: dict, manifest_path, omega, config, frame):
+    """Return ``(motion or None, omega [rad/s], configuration, frame)`` of the run: the options where the
+    case manifest ``record`` says nothing, refused where they contradict it (a prescribed motion gives
+    theta(t) itself; an impulsive one, theta = omega t, needs omega; None: the impulsive motion)."""
+    motion = from_record(record, str(manifest_path)) if "motion" in record else None
+    if motion is not None and not isinstance(motion, Impulsive):
+        if omega is not None:
+            raise ParameterError("omega", f"the case manifest {manifest_path} prescribes a {motion.kind} motion, "
+                                 "which gives theta(t); omega applies to impulsive cases only", ("omega",))
+        omega = record.get("omega_rad_s")
+    else:
+        motion = None  # impulsive: theta = omega t at the manifest's rate; an omega given must agree with it
+        omega = _agree("omega", omega, record, "omega_rad_s", manifest_path, _same_omega)
+    if omega is None:
+        raise ParameterError("omega", "missing; expected the rotation rate in rad/s (no case manifest "
+                             f"{MANIFEST} found beside the inputs)")
+    if not isinstance(omega, (int, float)) or not math.isfinite(omega) or omega <= 0:
+        raise ParameterError("omega", f" {omega!r}: expected a positive finite rotation rate in rad/s")
+    config = _agree("config", config, record, "configuration", manifest_path)
+    if config is not None and config not in (*CONFIGURATIONS, IMPORTED):
+        raise ParameterError("config", f" {config!r}: expected one of {', '.join((*CONFIGURATIONS, IMPORTED))}")
+    frame = _agree("frame", frame, record, "frame", manifest_path) or "inertial"
+    if frame not in FRAMES:
+        raise ParameterError("frame", f" {frame!r}: expected one of {', '.join(FRAMES)}")
+    if motion is None and frame == "rotating":
+        motion = Impulsive(float(omega), "mrf")  # a rotating-frame (MRF) run: the motion record says so
+    return motion, omega, config, frame
+
+
+def input_record(raws, paths, surfaces: bool) -> list[dict]:
+    """Return the provenance ``[{"path", "sha256"}]`` of every file read; refuse two named files of one content.
+
+    Only the files named on the command line are compared: inside one OpenFOAM case two objects may
+    write byte-identical files (zero moments of a symmetric arm), and a steady surface field repeats
+    itself from one time step's file to the next.
+    """
+    files = sorted({f for raw in raws for f in raw.files})
+    digests = {f: d for raw in raws for f, d in raw.digests.items()}
+    digests = {f: digests[f].result() if f in digests else sha256_file(f) for f in files}
+    if not surfaces:
+        check_distinct({f: digests[f] for f in files if f in set(paths)})
+    return [{"path": str(f), "sha256": digests[f]} for f in files]
 
 
 def _surface_stl(manifest_path, geometry_path) -> Path | None:
@@ -380,9 +403,9 @@ def _surface_inputs(paths, record, manifest_path, geo_attrs, params, n_segments,
     if len(paths) == 1 and paths[0].is_dir():
         if manifest_path is None or "surface_output" not in record:
             raise InputError(f"{paths[0]}: no surface output in the case manifest; expected a case set up with "
-                             "'dragfit cfd setup ... --surface-output' and run")
+                             "surface output ('dragfit cfd setup', docs/cfd.md) and run")
         folder = manifest_path.parent / "postProcessing" / record["surface_output"]["function_object"]
-        density = float(rho if rho is not None else record.get("density_kg_m3", DEFAULT_RHO))
+        density = float(rho if rho is not None else record.get("density_kg_m3", DENSITY))
         raw = surface_fields.surface_forces(surface_fields.OPENFOAM, folder, line, n, omega, frame, density)
         return [raw], geo_attrs, params, density, density
     if rho is not None:

@@ -14,7 +14,7 @@ import re
 
 import numpy as np
 
-from dragfit.errors import InputError
+from dragfit.errors import InputError, ParameterError
 from dragfit.geometry import patch_name
 
 _SEGMENT = re.compile(r"(?<![a-z0-9])(?:arm[-_ ]?)?seg(?:ment)?[-_ ]?0*(\d+)(?![0-9])")
@@ -59,22 +59,23 @@ def parse_map(items: list[str] | dict | None) -> dict[str, tuple[int | None, str
     for item in items:
         zone, sep, target = str(item).rpartition("=")
         if not sep or not zone:
-            raise InputError(f"--map {item!r}: expected ZONE=SEGMENT, ZONE=SEGMENT:COMPONENT or ZONE=none")
+            raise ParameterError("mapping", f" {item!r}: expected ZONE=SEGMENT, ZONE=SEGMENT:COMPONENT or ZONE=none")
         segment_text, _, component = target.partition(":")
         component = component.strip().lower() or None
         if component is not None and component not in ("x", "y", "z"):
-            raise InputError(f"--map {item!r}: component {component!r}: expected x, y or z")
+            raise ParameterError("mapping", f" {item!r}: component {component!r}: expected x, y or z")
         if segment_text.strip().lower() in _NO_SEGMENT:
             segment = None
         else:
             try:
                 segment = int(segment_text)
             except ValueError:
-                raise InputError(f"--map {item!r}: segment {segment_text!r}: expected an integer 1..n or 'none'") from None
+                raise ParameterError("mapping", f" {item!r}: segment {segment_text!r}: expected an integer 1..n or "
+                                     "'none'") from None
             if segment < 1:
-                raise InputError(f"--map {item!r}: segment {segment}: expected 1..n (1 = base segment)")
+                raise ParameterError("mapping", f" {item!r}: segment {segment}: expected 1..n (1 = base segment)")
         if zone in result:
-            raise InputError(f"--map: zone {zone!r} given twice")
+            raise ParameterError("mapping", f"zone {zone!r} given twice")
         result[zone] = (segment, component)
     return result
 
@@ -83,7 +84,7 @@ def auto_segment(name: str) -> int | None:
     """Return the segment number a zone name carries (``seg01`` -> 1), or None."""
     found = {int(m) for m in _SEGMENT.findall(name.lower())}
     if len(found) > 1:
-        raise InputError(f"zone {name!r}: names several segments {sorted(found)}; give it with --map")
+        raise InputError(f"zone {name!r}: names several segments {sorted(found)}; give it with mapping", options=("mapping",))
     return found.pop() if found else None
 
 
@@ -126,9 +127,9 @@ def parse_patterns(patterns: list[str] | None) -> list[re.Pattern]:
         try:
             pattern = re.compile(text)
         except re.error as exc:
-            raise InputError(f"--map-pattern {text!r}: not a regular expression ({exc})") from None
+            raise ParameterError("patterns", f" {text!r}: not a regular expression ({exc})") from None
         if "segment" not in pattern.groupindex:
-            raise InputError(f"--map-pattern {text!r}: expected a named group (?P<segment>...) for the segment number")
+            raise ParameterError("patterns", f" {text!r}: expected a named group (?P<segment>...) for the segment number")
         compiled.append(pattern)
     return compiled
 
@@ -140,13 +141,13 @@ def _by_pattern(zone: str, patterns: list[re.Pattern]) -> tuple[int, str | None]
             try:
                 segment = int(match["segment"])
             except ValueError:
-                raise InputError(f"zone {zone!r}: --map-pattern {pattern.pattern!r} gives segment "
-                                 f"{match['segment']!r}; expected an integer") from None
+                raise InputError(f"zone {zone!r}: patterns {pattern.pattern!r} gives segment "
+                                 f"{match['segment']!r}; expected an integer", options=("patterns",)) from None
             component = match.groupdict().get("component")
             component = component.strip().lower()[-1:] if component else None
             if component is not None and component not in "xyz":
-                raise InputError(f"zone {zone!r}: --map-pattern {pattern.pattern!r} gives component "
-                                 f"{match['component']!r}; expected x, y or z")
+                raise InputError(f"zone {zone!r}: patterns {pattern.pattern!r} gives component "
+                                 f"{match['component']!r}; expected x, y or z", options=("patterns",))
             return segment, component
     return None
 

@@ -1,4 +1,4 @@
-"""Prescribed rotations of the arm about +z in the CFD frame (MODEL.md sections 2 and 6).
+"""Prescribed rotations of the arm about +z in the CFD frame (docs/model.md sections 2 and 6).
 
 Three motion kinds, each a frozen dataclass with the motion's rotation angle, rate and
 angular acceleration as vectorised functions of time (:meth:`state`):
@@ -40,7 +40,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dragfit.errors import InputError
+from dragfit import limits
+from dragfit.errors import InputError, ParameterError
 
 KINDS = ("impulsive", "sculling", "oscillation")
 MESHES = ("rotation", "mrf")
@@ -53,13 +54,13 @@ TABLE_PAD = 8  # samples the table extends beyond the end time (the last step ma
 
 def _positive(name: str, value) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-        raise InputError(f"{name}: expected a positive finite number, got {value!r}")
+        raise ParameterError(name, f"expected a positive finite number, got {value!r}")
     return float(value)
 
 
 def _cycles(value) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or value != int(value) or value < 1:
-        raise InputError(f"--cycles: expected a whole number >= 1, got {value!r}")
+        raise ParameterError("cycles", f"expected a whole number >= 1, got {value!r}")
     return int(value)
 
 
@@ -78,7 +79,7 @@ class Impulsive:
     def __post_init__(self):
         value = self.omega_rad_s
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value == 0:
-            raise InputError(f"--omega: expected a finite non-zero rate in rad/s, got {value!r}")
+            raise ParameterError("omega_rad_s", f"expected a finite non-zero rate in rad/s, got {value!r}")
         if self.mesh not in MESHES:
             raise InputError(f"motion mesh: expected one of {', '.join(MESHES)}, got {self.mesh!r}")
 
@@ -120,22 +121,22 @@ class Sculling:
     kind = "sculling"
 
     def __post_init__(self):
-        _positive("--amplitude", self.amplitude_deg)
+        _positive("amplitude_deg", self.amplitude_deg)
         if self.amplitude_deg > 90:
-            raise InputError(f"--amplitude: expected A in (0, 90] deg, got {self.amplitude_deg!r}")
-        _positive("--omega", self.omega_rad_s)
+            raise ParameterError("amplitude_deg", f"expected A in (0, 90] deg, got {self.amplitude_deg!r}")
+        _positive("omega_rad_s", self.omega_rad_s)
         object.__setattr__(self, "cycles", _cycles(self.cycles))
         ratio = self.power_ratio
         if isinstance(ratio, bool) or not isinstance(ratio, (int, float)) or not 1.0 <= ratio <= 20.0:
-            raise InputError(f"--power-ratio: expected the power stroke's rate over the recovery's in [1, 20], "
-                             f"got {ratio!r}")
+            raise ParameterError("power_ratio", f"expected the power stroke's rate over the recovery's in [1, 20], "
+                                 f"got {ratio!r}")
         object.__setattr__(self, "power_ratio", float(ratio))
         if self.ramp_s is None:
             object.__setattr__(self, "ramp_s", DEFAULT_RAMP_FRACTION * self.strokes[0])
-        _positive("--ramp", self.ramp_s)
+        _positive("ramp_s", self.ramp_s)
         if self.ramp_s > self.strokes[0] / 2.0:
-            raise InputError(f"--ramp: expected at most half the power stroke, {self.strokes[0] / 2:.6g} s, "
-                             f"got {self.ramp_s!r} s")
+            raise ParameterError("ramp_s", f"expected at most half the power stroke, {self.strokes[0] / 2:.6g} s, "
+                                 f"got {self.ramp_s!r} s")
 
     @property
     def amplitude(self) -> float:
@@ -227,10 +228,10 @@ class Oscillation:
     kind = "oscillation"
 
     def __post_init__(self):
-        _positive("--amplitude", self.amplitude_deg)
+        _positive("amplitude_deg", self.amplitude_deg)
         if self.amplitude_deg > 90:
-            raise InputError(f"--amplitude: expected Theta in (0, 90] deg, got {self.amplitude_deg!r}")
-        _positive("--frequency", self.frequency_hz)
+            raise ParameterError("amplitude_deg", f"expected Theta in (0, 90] deg, got {self.amplitude_deg!r}")
+        _positive("frequency_hz", self.frequency_hz)
         object.__setattr__(self, "cycles", _cycles(self.cycles))
 
     @property
@@ -344,6 +345,8 @@ def table_times(motion: Sculling | Oscillation, tolerance: float = TABLE_TOLERAN
     per_period = math.ceil(motion.period / math.sqrt(8.0 * tolerance / motion.peak_acceleration))
     spacing = motion.period / per_period
     n = per_period * motion.cycles
+    limits.check("motion_rows", n + TABLE_PAD + 2, f"the {motion.kind} motion's table ({motion.cycles:,} cycle(s) of "
+                 f"{per_period:,} rows)")  # before the rows are made: a cycle count of 1e9 is a typo
     return spacing * np.arange(-1, n + TABLE_PAD + 1)
 
 

@@ -1,4 +1,4 @@
-"""OpenFOAM v1912 case of the paper's rotating-arm experiment (MODEL.md section 2).
+"""OpenFOAM v1912 case of the paper's rotating-arm experiment (docs/model.md section 2).
 
 :func:`write_case` turns a configuration and an angular speed into a complete, self-contained
 case folder: the arm's multi-solid STL (``constant/triSurface/arm.stl``, solids ``seg01``..
@@ -10,7 +10,7 @@ multiple-reference-frame zone, or a prescribed rotation theta(t) (sculling, osci
 pimpleFoam, one ``forces`` function object per patch, ``decomposeParDict``, an ``Allrun``
 script and the manifest ``dragfit-case.json`` (docs/data-model.md section 2).
 
-The frame is the CFD frame of MODEL.md section 2: base centre at the origin, arm along +x at
+The frame is the CFD frame of docs/model.md section 2: base centre at the origin, arm along +x at
 theta = 0, rotation about +z, oral side toward +y. Domain (default, the paper's 46 D x 31 D x
 20 D): x in [-15 D, 31 D] (the base 15 D from the upstream end of the axial extent),
 y in [-15 D, 16 D] (15 D from the lateral edge behind the arm), z in [-10 D, 10 D]; the swept
@@ -53,17 +53,16 @@ from dragfit.cfd.foam_dict import OPENFOAM_VERSION, foam_file, vec
 from dragfit.cfd.motion import (LEGACY, Impulsive, Motion, Oscillation, Sculling, from_record, motion_table,
                                 to_record)
 from dragfit.cfd.surface_output import surface_function_objects, surface_manifest
-from dragfit.errors import InputError
+from dragfit.errors import InputError, ParameterError
 from dragfit.outputs import check_case_target
 from dragfit.geometry import CONFIGURATIONS, DEFAULT_BENDS, ArmParameters, Bend, build_arm
 from dragfit.geometry.imported import read_arm_folder
 from dragfit.geometry.manifest import IMPORTED
 from dragfit.geometry.export import write_stl
+from dragfit.water import DENSITY, KINEMATIC_VISCOSITY
 
 MOTIONS = tuple(LEGACY)  # the impulsive motions by their manifest names: mesh rotation, MRF
 MOTION_TABLE = "constant/motion.dat"  # tabulated6DoFMotion's table of a prescribed motion
-RHO = 1000.0  # [kg/m^3] water (MODEL.md section 2)
-NU = 1.0e-6  # [m^2/s] mu / rho = 1.0e-3 / 1000
 FARFIELD = "farfield"
 MAX_CO = 0.9  # [-] controlDict maxCo
 
@@ -144,7 +143,7 @@ def layers_from_record(record) -> Layers | None:
     return Layers(int(record["n"]), float(record["expansion_ratio"]), float(record["final_thickness_rel"]))
 
 
-def boundary_layer_thickness(d, speed, nu: float = 1.0e-6):
+def boundary_layer_thickness(d, speed, nu: float = KINEMATIC_VISCOSITY):
     """Return the laminar boundary-layer thickness scale d / sqrt(Re_d) of a cylinder in cross-flow. [m]
 
     d : (n,) float
@@ -201,10 +200,10 @@ def resolution_mesh(resolution) -> Mesh:
     try:  # an integer, or the "k<index>" name the manifest records for unnamed levels
         k = int(str(resolution).removeprefix("k"))
     except ValueError:
-        raise InputError(f"--resolution: expected one of {', '.join(RESOLUTIONS)} or an integer "
-                         f"ladder index, got {resolution!r}") from None
+        raise ParameterError("resolution", f"expected one of {', '.join(RESOLUTIONS)} or an integer "
+                             f"ladder index, got {resolution!r}") from None
     if not -6 <= k <= 9:
-        raise InputError(f"--resolution: ladder index {k} out of range; expected -6..9")
+        raise ParameterError("resolution", f"ladder index {k} out of range; expected -6..9")
     return Mesh(k)
 
 
@@ -329,7 +328,7 @@ def control_dict(names, end_time: float, delta_t: float, max_delta_t: float, sur
     """
     functions = {f"forces_{n}": {
         "type": "forces", "libs": '("libforces.so")', "writeControl": "timeStep", "writeInterval": 1,
-        "log": "false", "patches": f"({n})", "rho": "rhoInf", "rhoInf": RHO, "CofR": "(0 0 0)",
+        "log": "false", "patches": f"({n})", "rho": "rhoInf", "rhoInf": DENSITY, "CofR": "(0 0 0)",
     } for n in names}
     if surface_output:
         functions.update(surface_function_objects(names))
@@ -358,7 +357,7 @@ def fv_schemes() -> dict:
 
 
 def fv_solution(pref_point) -> dict:
-    """Return fvSolution entries: GAMG pressure, smooth-solver velocity, PIMPLE (OPENFOAM.md)."""
+    """Return fvSolution entries: GAMG pressure, smooth-solver velocity, PIMPLE (docs/cfd.md)."""
     p = {"solver": "GAMG", "smoother": "GaussSeidel", "tolerance": 1e-6, "relTol": 0.01}
     return {
         "solvers": {
@@ -477,7 +476,7 @@ class CaseSpec:
     motion: Motion
     sweep: float = math.pi / 2
     domain: Domain = Domain()
-    n_ranks: int = 2
+    n_ranks: int = 1
     name: str = "case"
     arm_dir: str | None = None  # the folder of an imported arm (configuration "imported")
     surface_output: bool = False
@@ -501,7 +500,7 @@ def reference_rate(motion: Motion) -> float:
 
 def make_spec(configuration: str, omega: float, *, params: ArmParameters | None = None,
               bend: Bend | None = None, resolution="coarse", motion: str | Motion = "mesh-rotation",
-              sweep: float = math.pi / 2, domain: Domain | None = None, n_ranks: int = 2,
+              sweep: float = math.pi / 2, domain: Domain | None = None, n_ranks: int = 1,
               name: str = "case", layers: Layers | None = Layers(), surface_output: bool = False,
               max_co: float = MAX_CO) -> CaseSpec:
     """Return a checked :class:`CaseSpec`; bad values raise :class:`InputError` naming the option.
@@ -533,7 +532,7 @@ def make_spec(configuration: str, omega: float, *, params: ArmParameters | None 
         if motion not in MOTIONS:
             raise InputError(f"motion: expected one of {', '.join(MOTIONS)}, got {motion!r}")
         if not (isinstance(omega, (int, float)) and math.isfinite(omega) and omega > 0):
-            raise InputError(f"--omega: expected a positive angular speed in rad/s, got {omega!r}")
+            raise ParameterError("omega", f"expected a positive angular speed in rad/s, got {omega!r}")
         motion = Impulsive(float(omega), LEGACY[motion])
     elif isinstance(motion, (Sculling, Oscillation)):
         if omega is not None and not math.isclose(omega, reference_rate(motion), rel_tol=1e-12):
@@ -543,11 +542,11 @@ def make_spec(configuration: str, omega: float, *, params: ArmParameters | None 
     else:
         raise InputError(f"motion: expected one of {', '.join(MOTIONS)} or a prescribed motion, got {motion!r}")
     if not (math.isfinite(sweep) and 0 < sweep <= 2 * math.pi):
-        raise InputError(f"--sweep: expected a rotation angle in (0, 360] deg, got {math.degrees(sweep):.6g} deg")
+        raise ParameterError("sweep", f"expected a rotation angle in (0, 360] deg, got {math.degrees(sweep):.6g} deg")
     if isinstance(max_co, bool) or not isinstance(max_co, (int, float)) or not 0 < max_co <= 2:
         raise InputError(f"max_co: expected a Courant number in (0, 2], got {max_co!r}")
     if int(n_ranks) != n_ranks or n_ranks < 1:
-        raise InputError(f"--np: expected a whole number >= 1, got {n_ranks!r}")
+        raise ParameterError("n_ranks", f"expected a whole number >= 1, got {n_ranks!r}")
     params = params or ArmParameters()
     bend = DEFAULT_BENDS[configuration] if bend is None else bend
     domain = domain or Domain()
@@ -583,12 +582,12 @@ def time_steps(spec: CaseSpec, finest: float, tip_radius: float) -> tuple[float,
 def check_layers(layers: Layers) -> None:
     """Raise :class:`InputError` naming the option if a layer setting is out of its range."""
     if not (int(layers.n) == layers.n and 1 <= layers.n <= 20):
-        raise InputError(f"--layers: expected a whole number of layers in 1..20, got {layers.n!r}")
+        raise ParameterError("layers", f"expected a whole number of layers in 1..20, got {layers.n!r}")
     if not (math.isfinite(layers.expansion_ratio) and 1.0 <= layers.expansion_ratio <= 2.0):
-        raise InputError(f"--layer-expansion: expected a ratio in [1, 2], got {layers.expansion_ratio!r}")
+        raise ParameterError("layer_expansion", f"expected a ratio in [1, 2], got {layers.expansion_ratio!r}")
     if not (math.isfinite(layers.final_thickness) and 0.05 <= layers.final_thickness <= 1.0):
-        raise InputError(f"--layer-final: expected a fraction of the surface cell in [0.05, 1], "
-                         f"got {layers.final_thickness!r}")
+        raise ParameterError("layer_final", f"expected a fraction of the surface cell in [0.05, 1], "
+                             f"got {layers.final_thickness!r}")
 
 
 def layer_estimates(spec: CaseSpec, arm) -> dict:
@@ -605,8 +604,10 @@ def layer_estimates(spec: CaseSpec, arm) -> dict:
     level = np.where(d < spec.mesh.tip_diameter_D * spec.params.D, spec.mesh.tip_level, spec.mesh.surface_level)
     surface = cell / 2.0 ** level
     layers = spec.mesh.layers
-    rounded = lambda a: [float(f"{v:.4g}") for v in a]  # noqa: E731 - a record, not an API
-    return {"delta_m": rounded(boundary_layer_thickness(d, spec.motion.peak_rate * centre, NU)),
+    def rounded(values) -> list[float]:  # four digits: a record for people, not an input
+        return [float(f"{v:.4g}") for v in values]
+
+    return {"delta_m": rounded(boundary_layer_thickness(d, spec.motion.peak_rate * centre)),
             "surface_cell_m": rounded(surface), "first_layer_m": rounded(layers.first_thickness * surface),
             "stack_m": rounded(layers.total_thickness * surface)}
 
@@ -639,7 +640,7 @@ def case_files(spec: CaseSpec, arm) -> dict[str, str]:
         "constant/dynamicMeshDict": foam_file("dynamicMeshDict", dynamic_mesh_dict(spec.motion),
                                               location="constant"),
         "constant/transportProperties": foam_file("transportProperties", {
-            "transportModel": "Newtonian", "nu": f"{NU:g}"}, location="constant"),
+            "transportModel": "Newtonian", "nu": f"{KINEMATIC_VISCOSITY:g}"}, location="constant"),
         "constant/turbulenceProperties": foam_file("turbulenceProperties", {"simulationType": "laminar"},
                                                    location="constant"),
         "0.orig/U": foam_file("U", field_u(names, spec.mesh_motion), cls="volVectorField", location="0"),
@@ -667,7 +668,7 @@ def case_manifest(spec: CaseSpec, arm) -> dict:
         "omega_rad_s": spec.omega, "frame": "inertial" if spec.mesh_motion == "mesh-rotation" else "rotating",
         "motion": spec.mesh_motion if isinstance(spec.motion, Impulsive) else to_record(spec.motion),
         "rotation_axis": {"origin_m": [0.0, 0.0, 0.0], "direction": [0.0, 0.0, 1.0]},
-        "density_kg_m3": RHO, "kinematic_viscosity_m2_s": NU,
+        "density_kg_m3": DENSITY, "kinematic_viscosity_m2_s": KINEMATIC_VISCOSITY,
         "end_time_s": spec.end_time, "resolution": resolution_name(spec.mesh),
         "patches": patches,
         "function_objects": {f"forces_{name}": name for name in arm.patch_names},

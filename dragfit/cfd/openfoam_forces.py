@@ -1,4 +1,4 @@
-"""OpenFOAM ``forces`` function-object files (FORMATS.md), every fork and version, with restarts.
+"""OpenFOAM ``forces`` function-object files (docs/formats.md), every fork and version, with restarts.
 
 - ESI v1612-v2112 (v1912 is the Debian package): ``force.dat``/``moment.dat``, rows of a time
   and parenthesised vectors; the header ``# Time (total_x ...) (pressure_x ...) (viscous_x ...)``

@@ -34,7 +34,8 @@ from dragfit.atomic import atomic_write, set_aside
 from dragfit.cfd.case_manifest import MANIFEST, RUN_SUMMARY, load_run_summary
 from dragfit.cfd.foam_dict import foam_file
 from dragfit.cfd.openfoam_case import decompose_dict, read_manifest
-from dragfit.errors import DragfitError, InputError, SolverNotFoundError
+from dragfit.errors import DragfitError, InputError, ParameterError, SolverNotFoundError
+from dragfit.inputs import read_text
 from dragfit.outputs import is_time_name
 
 INSTALL = "sudo apt-get install -y --no-install-recommends openfoam"
@@ -318,13 +319,27 @@ def record_mesh_report(case: Path, manifest: dict, layers: dict) -> None:
         handle.write("\n")
 
 
-def run_case(case, n_ranks: int = 1, report=None, mesh_only: bool = False) -> dict:
+def _quiet(message: str) -> None:
+    """The progress callback of a run that reports nothing."""
+
+
+def set_up_ranks(case: Path) -> int:
+    """Return the MPI ranks a case was set up for: ``numberOfSubdomains`` of its decomposeParDict (1 without one)."""
+    path = case / "system" / "decomposeParDict"
+    if not path.exists():
+        return 1
+    found = re.search(r"^\s*numberOfSubdomains\s+(\d+)\s*;", read_text(path, "a decomposeParDict", error=InputError), re.M)
+    return int(found.group(1)) if found else 1
+
+
+def run_case(case, n_ranks: int | None = None, report=None, mesh_only: bool = False) -> dict:
     """Mesh and run a case; return (and write as ``CASE/dragfit-run.json``) the run summary.
 
     case : path
         A folder written by ``dragfit cfd setup`` (it holds ``dragfit-case.json``).
-    n_ranks : int
-        MPI ranks for pimpleFoam; above 1 the case is decomposed (hierarchical) and run with
+    n_ranks : int, optional
+        MPI ranks for pimpleFoam (default: the ranks the case was set up for, :func:`set_up_ranks`);
+        above 1 the case is decomposed (hierarchical) and run with
         ``mpirun --allow-run-as-root --oversubscribe -np N``.
     report : callable(str), optional
         Receives progress lines (the CLI prints them on stderr).
@@ -333,9 +348,10 @@ def run_case(case, n_ranks: int = 1, report=None, mesh_only: bool = False) -> di
     if not case.is_dir():
         raise InputError(f"CASE {case}: no such folder")
     manifest = read_manifest(case)
+    n_ranks = set_up_ranks(case) if n_ranks is None else n_ranks
     if int(n_ranks) != n_ranks or n_ranks < 1:
-        raise InputError(f"--np: expected a whole number >= 1, got {n_ranks!r}")
-    say = report or (lambda message: None)
+        raise ParameterError("n_ranks", f"expected a whole number >= 1, got {n_ranks!r}")
+    say = report or _quiet
     env = openfoam_env()
     tools = list(MESH_TOOLS) + (["topoSet"] if manifest["motion"] == "mrf" else []) + ["pimpleFoam"]
     if n_ranks > 1:
@@ -366,7 +382,8 @@ def _mesh_and_solve(case: Path, manifest: dict, n_ranks: int, say, env: dict, me
     check = parse_check_mesh((case / "log.checkMesh").read_text(encoding="utf-8", errors="replace"))
     if not check["ok"]:
         raise SolverRunError(f"checkMesh: the mesh failed {check['failed_checks'] or 'some'} mesh checks "
-                             f"({check['cells']} cells); see {case / 'log.checkMesh'}; try another --resolution")
+                             f"({check['cells']} cells); see {case / 'log.checkMesh'}; try another mesh resolution "
+                             "(docs/cfd.md)")
     say(f"checkMesh: {check['cells']} cells, mesh OK (non-orthogonality {check['max_non_orthogonality']:.3g}, "
         f"skewness {check['max_skewness']:.3g}) in {sum(wall.values()):.0f} s")
     discard()  # the new mesh stands: the earlier results, of another mesh, go

@@ -10,7 +10,7 @@ from pathlib import Path
 
 from dragfit.cfd import csv_forces, fluent_forces, fluent_report, fluent_xy, openfoam_forces
 from dragfit.cfd._text import read_head
-from dragfit.errors import FormatError, InputError
+from dragfit.errors import FormatError, ParameterError
 
 #: reader modules by layout name, in the order sniffing tries them
 READERS = {m.NAME: m for m in (fluent_xy, fluent_report, openfoam_forces, fluent_forces, csv_forces)}
@@ -37,12 +37,12 @@ def detect(path) -> str:
         if module.sniff(head):
             return name
     first = head.split(b"\n", 1)[0][:60].decode("utf-8", "replace")
-    raise FormatError(f"{path}: unknown force-file layout (first line {first!r}); "
+    raise FormatError(f"{path}: not a force file (unknown force-file layout, first line {first!r}); "
                       f"known layouts: {known()}")
 
 
 def reader(name: str):
     """Return the reader module of a layout name."""
     if name not in READERS:
-        raise InputError(f"--format {name!r}: unknown layout; expected auto or one of: {known()}")
+        raise ParameterError("fmt", f" {name!r}: unknown layout; expected auto or one of: {known()}")
     return READERS[name]

@@ -37,7 +37,7 @@ import scipy.sparse as sp
 
 from dragfit.cfd import surface_fluent, surface_vtk
 from dragfit.cfd.raw import RawForces, SurfaceFrame, make_table
-from dragfit.errors import FormatError, InputError
+from dragfit.errors import FormatError, InputError, ParameterError
 from dragfit.geometry.arm import patch_name
 from dragfit.geometry.centreline import centreline
 from dragfit.geometry.imported import arclength, base_cap, import_arm, project, read_segmented_stl
@@ -89,13 +89,13 @@ def resegment(record: dict, n_segments: int, surface_stl=None) -> dict:
     multi-solid STL in ``constant/triSurface``), already in the CFD frame.
     """
     if int(n_segments) != n_segments or n_segments < 1:
-        raise InputError(f"--segments: expected a whole number >= 1, got {n_segments!r}")
+        raise ParameterError("n_segments", f"expected a whole number >= 1, got {n_segments!r}")
     if record.get("configuration") != IMPORTED:
         configuration, params, bend = parse_geometry_record(record)
         return geometry_record(configuration, params.replace(n_segments=int(n_segments)), bend)
     if surface_stl is None or not Path(surface_stl).is_file():
-        raise InputError(f"--segments: the imported arm's surface {surface_stl or ''} is missing; expected the "
-                         "case's constant/triSurface/arm.stl or the STL beside the --geometry manifest")
+        raise ParameterError("n_segments", f"the imported arm's surface {surface_stl or ''} is missing; expected "
+                             "the case's constant/triSurface/arm.stl or the STL beside the geometry manifest")
     n_old = int(record["parameters"]["n_segments"])
     names = {patch_name(i, n_old): i for i in range(1, n_old + 1)} | {"base": 0}
     mesh, _ = read_segmented_stl(surface_stl, names)

@@ -135,7 +135,8 @@ def read_vtk_polydata(path, fields=("p", "wallShearStress"), polygons: _Polygons
         raise FormatError(f"{source}: not a legacy VTK POLYDATA file; expected OpenFOAM's surfaces output "
                           "(surfaceFormat vtk, legacy true, format ascii)")
     if b"\nASCII" not in data[:400]:
-        raise FormatError(f"{source}: binary legacy VTK; expected format ascii (dragfit cfd setup --surface-output)")
+        raise FormatError(f"{source}: binary legacy VTK; expected format ascii, as the surface output of dragfit cfd "
+                          "setup writes it")
     p0, p1, n_points = _section(data, b"POINTS", source)
     f0, f1, n_faces = _section(data, b"POLYGONS", source)
     c0, c1, _ = _section(data, b"CELL_DATA", source)
@@ -196,8 +197,8 @@ def surface_files(folder) -> list[tuple[float, Path]]:
             raise FormatError(f"{sub}: {len(files)} .vtk files; expected one surface per time")
         found.append((t, files[0]))
     if not found:
-        raise FormatError(f"{folder}: no <time>/<surface>.vtk; expected the output of 'dragfit cfd setup "
-                          "--surface-output' after a run")
+        raise FormatError(f"{folder}: no <time>/<surface>.vtk; expected the surface output of a case that "
+                          "'dragfit cfd setup' wrote with it (docs/cfd.md), after a run")
     return sorted(found)
 
 

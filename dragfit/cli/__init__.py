@@ -1,4 +1,4 @@
-"""The ``dragfit`` command line: a thin layer over the Python API (CLI.md).
+"""The ``dragfit`` command line: a thin layer over the Python API (docs/cli.md).
 
 Each subcommand lives in its own module of this package, exposing
 ``register(subparsers)`` that adds its parser and sets ``func(args) -> int``.
@@ -9,6 +9,7 @@ Exit codes: 0 success; 2 bad input or usage (one line on stderr, no traceback);
 from __future__ import annotations
 
 import argparse
+import difflib
 import importlib
 import re
 import sys
@@ -17,7 +18,7 @@ from pathlib import Path
 
 from dragfit import __version__
 from dragfit.cli.units import RULE
-from dragfit.errors import DragfitError, InputError, ParameterError, Terminated
+from dragfit.errors import DragfitError, InputError, Terminated
 from dragfit.outputs import input_error, protecting_inputs, quiet_warnings, signals_raise, symlink_loop
 
 #: Subcommand modules, in the order of the data flow, with the one-line summary of each.
@@ -35,7 +36,7 @@ COMMANDS = {
 
 
 class _Parser(argparse.ArgumentParser):
-    """An argument parser whose usage errors are one line, as CLI.md asks."""
+    """An argument parser whose usage errors are one line, as docs/cli.md asks."""
 
     def error(self, message):  # noqa: D401 - argparse API
         where = self.prog.removeprefix("dragfit").strip()
@@ -112,6 +113,35 @@ def negative_values(argv: list[str]) -> list[str]:
 _NEGATIVE = re.compile(r"^-[0-9.]")
 
 
+def unknown_option(parser: argparse.ArgumentParser, argv: list[str]) -> str | None:
+    """Return the one-line error for the first ``--option`` of ``argv`` that its command does not know,
+    with the closest option it does know (``--ofset``: did you mean --offset?), or None.
+
+    Checked before argparse parses, which would first report a required option as missing
+    (``required: --offset``) and never say that ``--ofset`` was meant for it.
+    """
+    known, command = set(), []
+    while parser is not None:
+        chosen = None
+        for action in parser._actions:  # argparse keeps no public list of a parser's options
+            known.update(action.option_strings)
+            if isinstance(action, argparse._SubParsersAction):
+                chosen = next((action.choices[w] for w in argv if not w.startswith("-") and w in action.choices), None)
+        if chosen is not None:
+            command.append(chosen.prog.rsplit(" ", 1)[-1])
+        parser = chosen
+    for word in argv:
+        if word == "--":
+            return None
+        name = word.split("=", 1)[0]
+        if name.startswith("--") and name not in known and not any(k.startswith(name) for k in known):
+            close = difflib.get_close_matches(name, sorted(o for o in known if o.startswith("--")), n=1, cutoff=0.6)
+            where = " ".join(command)
+            return (f"{where}: " if where else "") + f"unknown option {name}" + (
+                f"; did you mean {close[0]}?" if close else f"; see 'dragfit {where + ' ' if where else ''}--help'")
+    return None
+
+
 def options_of(parser: argparse.ArgumentParser, args: argparse.Namespace) -> dict[str, str]:
     """Return ``{parameter: option}`` of the command ``args`` ran: each option's destination, and the
     library parameters the command's module names in ``set_defaults(parameters={...})``."""
@@ -128,14 +158,19 @@ def options_of(parser: argparse.ArgumentParser, args: argparse.Namespace) -> dic
     return {**flags, **getattr(args, "parameters", {})}
 
 
-def as_options(exc: ParameterError, flags: dict[str, str]) -> str:
-    """Return the message of a library's ParameterError with its parameters named as options."""
+def as_options(exc: InputError, flags: dict[str, str]) -> str:
+    """Return the message of a library's InputError with the parameters it names shown as options.
+
+    A ParameterError's leading parameter, and every parameter of ``exc.options`` where it stands
+    as a word (``allow_incomplete`` -> ``--allow-incomplete``); the library never names a flag.
+    """
     text = str(exc)
-    if exc.parameter in flags:
-        text = flags[exc.parameter] + text[len(exc.parameter):]
-    for name in exc.also:
+    parameter = getattr(exc, "parameter", None)
+    if parameter in flags:
+        text = flags[parameter] + text[len(parameter):]
+    for name in getattr(exc, "options", ()):
         if name in flags:
-            text = re.sub(rf"(?<![\w-]){re.escape(name)}(?![\w-])", flags[name], text)
+            text = re.sub(rf"(?<![\w./-]){re.escape(name)}(?![\w/-])", flags[name], text)
     return text
 
 
@@ -148,14 +183,14 @@ def main(argv: list[str] | None = None) -> int:
         with signals_raise(), quiet_warnings(debug), protecting_inputs():
             argv = negative_values(argv)
             parser = build_parser(_chosen(argv))
+            unknown = unknown_option(parser, argv)
+            if unknown:
+                raise InputError(unknown)
             args = parser.parse_args(argv)
             flags = options_of(parser, args)
             return int(args.func(args) or 0)
-    except ParameterError as exc:
-        print(f"dragfit: error: {_one_line(as_options(exc, flags))}", file=sys.stderr)
-        return 2
     except InputError as exc:
-        print(f"dragfit: error: {_one_line(exc)}", file=sys.stderr)
+        print(f"dragfit: error: {_one_line(as_options(exc, flags))}", file=sys.stderr)
         return 2
     except KeyboardInterrupt as exc:  # e.g. cfd run's RunInterrupted, which says where it stopped
         print(f"dragfit: {_one_line(exc) or 'interrupted'}", file=sys.stderr)

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import json
+import warnings
 from pathlib import Path
 
 from dragfit.atomic import atomic_write
 from dragfit.cfd.motion import KINDS, PAPER_POWER_RATIO, Oscillation, Sculling, to_record
 from dragfit.cli._common import emit_json, parse_count, parse_float, progress
-from dragfit.cli.units import ANGLE, RATE, quantity
-from dragfit.errors import InputError
+from dragfit.cli.units import ANGLE, RATE, RATE_UNIT, quantity, rate_warning
+from dragfit.errors import DragfitWarning, InputError
 from dragfit.outputs import check_outputs
 from dragfit.geometry import CONFIGURATIONS, DEFAULT_BENDS, parse_overrides
 
@@ -65,7 +66,8 @@ def register(sub) -> None:
                    help="outermost layer's thickness over the local surface cell [-]; default 0.4")
     s.add_argument("--no-layers", action="store_true",
                    help="no prism layers (the meshes of the layer-less cases of cfd_data/)")
-    s.add_argument("--np", default="2", metavar="N", help="ranks written into decomposeParDict [-]; default 2")
+    s.add_argument("--np", default="1", metavar="N", help="MPI ranks the case is set up for (decomposeParDict) [-]; "
+                                                      "default 1; 'cfd run' uses them unless told otherwise")
     s.add_argument("--force", action="store_true", help="replace CASE if it exists and is not empty")
     s.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override an ArmParameters field (n_sucker_pairs=0, D=0.03) or the bend "
@@ -74,17 +76,20 @@ def register(sub) -> None:
                    help="also write p and the wall shear stress on every wall face at every step "
                         "(postProcessing/armSurfaces, legacy VTK), for 'dragfit ingest CASE --surfaces'")
     s.add_argument("--json", action="store_true", help="print one JSON object: the case and its manifest")
-    s.set_defaults(func=run_setup, parameters={"n_ranks": "--np"})
+    s.set_defaults(func=run_setup, parameters={"n_ranks": "--np", "amplitude_deg": "--amplitude", "omega_rad_s": "--omega",
+                                               "ramp_s": "--ramp", "frequency_hz": "--frequency", "pairs": "--set",
+                                               "out": "--out"})
 
     r = actions.add_parser("run", help="mesh and run a case",
                            description="Run blockMesh, surfaceFeatureExtract, snappyHexMesh, checkMesh, "
                                        "decomposePar and pimpleFoam in CASE; logs stay in CASE/log.*; "
                                        "progress on stderr; summary in CASE/dragfit-run.json.")
     r.add_argument("case", metavar="CASE", help="a folder written by `dragfit cfd setup`")
-    r.add_argument("--np", default="1", metavar="N", help="MPI ranks for the solver [-]; default 1")
+    r.add_argument("--np", metavar="N", help="MPI ranks for the solver [-]; default: the ranks the case was set up "
+                                             "for (cfd setup --np, 1 by default)")
     r.add_argument("--mesh-only", action="store_true", help="stop after checkMesh")
     r.add_argument("--json", action="store_true", help="print the run summary as one JSON object")
-    r.set_defaults(func=run_run)
+    r.set_defaults(func=run_run, parameters={"n_ranks": "--np"})
 
     c = actions.add_parser("convergence", help="mesh convergence of the identified coefficients or of a sculling series",
                            description="Impulsive series: identify every level of a mesh series (straight cases, "
@@ -133,7 +138,10 @@ def _motion(args):
     for option in _REQUIRED[args.motion]:
         if getattr(args, option) is None:
             raise InputError(f"--{option}: missing; --motion {args.motion} needs --{' --'.join(_REQUIRED[args.motion])}")
-    omega = None if args.omega is None else quantity(args.omega, "--omega", RATE, "rad/s")
+    omega = None if args.omega is None else quantity(args.omega, "--omega", RATE, RATE_UNIT)
+    note = None if args.omega is None else rate_warning(args.omega, "--omega")
+    if note:
+        warnings.warn(note, DragfitWarning)  # printed after the set-up succeeds
     if args.motion == "impulsive":
         return omega, "mrf" if args.mrf else "mesh-rotation"
     cycles = 1 if args.cycles is None else parse_count(args.cycles, "--cycles")
@@ -185,7 +193,8 @@ def run_setup(args) -> int:
 def run_run(args) -> int:
     from dragfit.cfd.openfoam_run import run_case
 
-    summary = run_case(args.case, n_ranks=parse_count(args.np, "--np"), report=progress, mesh_only=args.mesh_only)
+    ranks = None if args.np is None else parse_count(args.np, "--np")
+    summary = run_case(args.case, n_ranks=ranks, report=progress, mesh_only=args.mesh_only)
     progress(f"dragfit cfd run: {args.case}: {summary['cells']} cells, "
              + (f"{summary['steps']} steps, " if "steps" in summary else "")
              + f"{summary['wall_total_s']:.0f} s wall; forces in {Path(args.case) / 'postProcessing'}")

@@ -1,4 +1,4 @@
-"""``dragfit demo``: the whole pipeline on the bundled data, with a report (CLI.md)."""
+"""``dragfit demo``: the whole pipeline on the bundled data, with a report (docs/cli.md)."""
 
 from __future__ import annotations
 

@@ -19,7 +19,7 @@ def register(sub) -> None:
                                        "and inertias, planar joints, drag coefficients as body user data) and "
                                        "DIR/simulate.py, which drives the prescribed sculling gait exactly and "
                                        "prints one JSON object with V_over_L: python3 DIR/simulate.py "
-                                       "--amplitude DEG --offset DEG --omega DEG_S --json. Needs 'pip install "
+                                       "--amplitude DEG --offset DEG --omega RAD_S --json (or --omega 40deg/s). Needs 'pip install "
                                        "dragfit[mujoco]' (or mujoco) to run, not to export.")
     m.add_argument("--coefficients", required=True, metavar="TABLE",
                    help="a coefficient table file, or 'bundled' / 'strip'")
@@ -38,7 +38,7 @@ def run_mujoco(args) -> int:
     written = export_mujoco(table, args.out)
     progress(f"dragfit export mujoco: {table.name}, {len(table.lambda_N)} segments per arm -> "
              f"{', '.join(str(p) for p in written.values())}; run: python3 {written['script']} "
-             "--amplitude 20 --offset 30 --omega 40 --json")
+             "--amplitude 20 --offset 30 --omega 40deg/s --json")
     if args.json:
         emit_json({"coefficients": table.name, "files": {k: str(v) for k, v in written.items()}})
     return 0

@@ -1,4 +1,4 @@
-"""``dragfit identify``: forces datasets of rotation cases -> the coefficient table (CLI.md, MODEL.md 3)."""
+"""``dragfit identify``: forces datasets of rotation cases -> the coefficient table (docs/cli.md, docs/model.md 3)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""``dragfit ingest``: per-zone CFD force exports -> the forces dataset (NetCDF), CLI.md."""
+"""``dragfit ingest``: per-zone CFD force exports -> the forces dataset (NetCDF), docs/cli.md."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import warnings
 from pathlib import Path
 
 from dragfit.cli._common import emit_json, parse_count, parse_float, progress
-from dragfit.cli.units import RATE, quantity
+from dragfit.cli.units import RATE, RATE_UNIT, quantity
 from dragfit.outputs import check_outputs
 from dragfit.geometry import CONFIGURATIONS
 
@@ -22,7 +22,8 @@ def register(sub) -> None:
                                    "case metadata. A case written by 'dragfit cfd setup' supplies --config, "
                                    "--omega, --frame, the geometry and the patch map from its dragfit-case.json.")
     p.add_argument("paths", nargs="+", metavar="PATH", help="force files, or an OpenFOAM case/postProcessing folder")
-    p.add_argument("--case", metavar="NAME", help="case name (default: the manifest's, else the first path's name)")
+    p.add_argument("--case", metavar="NAME", help="case name (default: the case folder's name, else the first path's "
+                                                  "name)")
     p.add_argument("--config", choices=(*CONFIGURATIONS, "imported"), help="arm configuration (required without a case manifest)")
     p.add_argument("--omega", metavar="RAD_PER_S",
                    help="rotation rate [rad/s], or with a unit: 1rad/s, 57.3deg/s (required without a case manifest)")
@@ -49,14 +50,15 @@ def register(sub) -> None:
                                                    "geometry's), no new run needed")
     p.add_argument("--out", required=True, metavar="FORCES.nc", help="output NetCDF file")
     p.add_argument("--json", action="store_true", help="print one JSON object summarising the dataset")
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, parameters={"fmt": "--format", "mapping": "--map", "patterns": "--map-pattern",
+                                         "n_segments": "--segments"})
 
 
 def run(args) -> int:
     from dragfit.cfd import ingest, write_forces
     from dragfit.cfd.dataset import unmapped_zones
 
-    omega = None if args.omega is None else quantity(args.omega, "--omega", RATE, "rad/s")
+    omega = None if args.omega is None else quantity(args.omega, "--omega", RATE, RATE_UNIT)
     check_outputs(args.paths, [("--out", args.out)])
     rho = None if args.rho is None else parse_float(args.rho, "--rho")
     with warnings.catch_warnings(record=True) as caught:

@@ -43,7 +43,8 @@ def register(sub) -> None:
     g.add_argument("--scale", metavar="FACTOR", help="multiply the surface and centreline coordinates to get m "
                                                       "(0.001 for mm); default 1")
     p.add_argument("--json", action="store_true", help="print one JSON object with the files and the segment table")
-    p.set_defaults(func=run, parameters={"formats": "--format"})
+    p.set_defaults(func=run, parameters={"formats": "--format", "file_format": "--format", "pairs": "--set",
+                                         "n_segments": "--segments"})
 
 
 def _point(text, field: str):

@@ -10,7 +10,7 @@ from pathlib import Path
 from dragfit import limits
 from dragfit.atomic import all_or_nothing
 from dragfit.cli._common import emit_json, parse_float, progress, require_finite
-from dragfit.cli.units import ANGLE, RATE, in_unit, quantity
+from dragfit.cli.units import ANGLE, RATE, RATE_UNIT, in_unit, quantity, rate_warning
 from dragfit.errors import DragfitWarning, InputError
 from dragfit.outputs import check_folder_target, check_outputs
 
@@ -63,15 +63,16 @@ def load_run_table(args):
 def register(sub) -> None:
     p = sub.add_parser("simulate",
                        description="Run the planar two-arm swimmer (docs/model.md sections 5-6) from rest to steady "
-                                   "state, or tethered. Angles in deg, angular speeds in deg/s (the recovery "
-                                   "stroke's; the power stroke is 6x faster). Reports V (m/s), V/L (1/s), the "
-                                   "number of periods, and for --tethered the mean axial force (N).")
+                                   "state, or tethered. Angles in deg, the angular speed in rad/s (the recovery "
+                                   "stroke's; the power stroke is 6x faster), or with a unit: the paper's Fig. 9 "
+                                   "gait is --amplitude 20 --offset 30 --omega 40deg/s. Reports V (m/s), V/L (1/s), "
+                                   "the number of periods, and for --tethered the mean axial force (N).")
     p.add_argument("--amplitude", required=True, metavar="DEG",
                    help="sculling amplitude A [deg], or with a unit: 20deg, 0.35rad")
     p.add_argument("--offset", required=True, metavar="DEG",
                    help="sculling offset psi [deg], or with a unit: 20deg, 0.35rad")
-    p.add_argument("--omega", required=True, metavar="DEG_PER_S",
-                   help="recovery-stroke angular speed [deg/s], or with a unit: 40deg/s, 0.7rad/s")
+    p.add_argument("--omega", required=True, metavar="RAD_PER_S",
+                   help="recovery-stroke angular speed [rad/s], or with a unit: 0.7rad/s, 40deg/s")
     p.add_argument("--B", metavar="DEG",
                    help="undulation amplitude [deg], or with a unit: 20deg, 0.35rad (--gait undulation)")
     p.add_argument("--k", metavar="WAVES", help="wavelengths along the arm [-] (--gait undulation)")
@@ -128,9 +129,12 @@ def gait_values(args) -> dict:
     check_run_options(args)
     values = {"amplitude": quantity(args.amplitude, "--amplitude", ANGLE, "deg"),
               "offset": quantity(args.offset, "--offset", ANGLE, "deg"),
-              "omega": quantity(args.omega, "--omega", RATE, "deg/s")}
+              "omega": quantity(args.omega, "--omega", RATE, RATE_UNIT)}
+    note = rate_warning(args.omega, "--omega")
+    if note:
+        warnings.warn(note, DragfitWarning)  # printed after the run succeeds
     positive(math.degrees(values["amplitude"]), "--amplitude", "deg")
-    positive(math.degrees(values["omega"]), "--omega", "deg/s")
+    positive(values["omega"], "--omega", RATE_UNIT)
     if not undulation_options(args):
         return values
     values["B"] = quantity(args.B, "--B", ANGLE, "deg")

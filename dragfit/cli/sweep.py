@@ -11,7 +11,7 @@ from dragfit.atomic import all_or_nothing
 from dragfit.cli._common import emit_json, parse_float, progress, require_finite
 from dragfit.cli.simulate import (add_run_options, check_run_options, coefficient_inputs, load_run_table, positive,
                                   undulation_options)
-from dragfit.cli.units import ANGLE, RATE, rounded, split_unit, to_si
+from dragfit.cli.units import ANGLE, ANGLE_UNIT, RATE, RATE_UNIT, rate_warning, rounded, split_unit, to_si
 from dragfit.errors import DragfitWarning, InputError
 from dragfit.outputs import check_folder_target, check_outputs
 
@@ -23,10 +23,13 @@ def register(sub) -> None:
     p = sub.add_parser("sweep",
                        description="Run all combinations of the gait parameters (docs/model.md sections 5-6) and write "
                                    "an xarray Dataset (one dimension per parameter, SI coordinates: rad, rad/s) "
-                                   f"as NetCDF. Each LIST is {LIST_HELP}, in deg (A, psi, B, chi) and deg/s (omega).")
+                                   f"as NetCDF. Each LIST is {LIST_HELP}, in deg (A, psi, B, chi) and rad/s (omega), "
+                                   "as every command reads a bare number; the paper's Fig. 10 grid of omega is "
+                                   "--omega 40:75:5deg/s.")
     p.add_argument("--amplitude", required=True, metavar="LIST", help="sculling amplitudes A [deg]")
     p.add_argument("--offset", required=True, metavar="LIST", help="sculling offsets psi [deg]")
-    p.add_argument("--omega", required=True, metavar="LIST", help="recovery angular speeds [deg/s]")
+    p.add_argument("--omega", required=True, metavar="LIST", help="recovery angular speeds [rad/s], or with a "
+                                                                  "unit for all: 40:75:5deg/s")
     p.add_argument("--B", metavar="LIST", help="undulation amplitudes [deg] (--gait undulation)")
     p.add_argument("--k", metavar="LIST", help="wavelengths along the arm [-] (--gait undulation)")
     p.add_argument("--chi", metavar="LIST", help="undulation phases [deg] (--gait undulation; default 0)")
@@ -45,8 +48,6 @@ def register(sub) -> None:
 
 def grid_values(args) -> dict:
     """Return the grid of ``args`` in SI (rad, rad/s), checking which lists belong to the gait."""
-    from dragfit.sim.sweep import count_values
-
     check_run_options(args)
     if args.workers < 1:
         raise InputError(f"--workers: expected at least 1, got {args.workers}")
@@ -55,28 +56,82 @@ def grid_values(args) -> dict:
     limits.check("runs", math.prod(sizes.values()), "the sweep grid (" + " x ".join(
         f"{n} {name}" for name, n in sizes.items()) + ")", "--max-runs", args.max_runs)
     grid = {name: _si(getattr(args, name), f"--{name}") for name in ("amplitude", "offset", "omega")}
-    for name, unit in (("amplitude", "deg"), ("omega", "deg/s")):
-        for v in grid[name]:
-            positive(math.degrees(v), f"--{name}", unit)
+    note = rate_warning(args.omega, "--omega")
+    if note:
+        warnings.warn(note, DragfitWarning)  # printed after the sweep succeeds
+    for v in grid["amplitude"]:
+        positive(math.degrees(v), "--amplitude", ANGLE_UNIT)
+    for v in grid["omega"]:
+        positive(v, "--omega", RATE_UNIT)
     if not undulation_options(args):
         return grid
     grid["B"] = _si(args.B, "--B")
-    grid["k"] = _parse_values(args.k, "--k")
+    grid["k"] = parse_values(args.k, "--k")
     grid["chi"] = _si(args.chi, "--chi") if args.chi is not None else [0.0]
     return grid
 
 
 def _si(text: str, field: str) -> list[float]:
-    """Return the LIST ``text`` of an angle [deg] or, for --omega, angular speed [deg/s] in SI (rad, rad/s)."""
+    """Return the LIST ``text`` of an angle [deg] or, for --omega, angular speed [rad/s] in SI (rad, rad/s)."""
     numbers, unit = split_unit(text)
-    units, default = (RATE, "deg/s") if field == "--omega" else (ANGLE, "deg")
-    return [to_si(v, unit, field, units, default) for v in _parse_values(numbers, field)]
+    units, default = (RATE, RATE_UNIT) if field == "--omega" else (ANGLE, ANGLE_UNIT)
+    return [to_si(v, unit, field, units, default) for v in parse_values(numbers, field)]
 
 
-def _parse_values(text: str, field: str) -> list[float]:
-    from dragfit.sim.sweep import parse_values  # with the simulator, not at start-up (dragfit.cli._chosen)
+#: The most values one axis of a sweep may have (its grid is checked against --max-runs as a whole).
+MAX_AXIS = 100_000
 
-    return parse_values(text, field)
+
+def count_values(text: str, field: str) -> int:
+    """Return how many values ``text`` (as :func:`parse_values`) gives, without making them (a grid check)."""
+    text = str(text).strip()
+    if ":" not in text:
+        return text.count(",") + 1
+    parts = text.split(":")
+    if len(parts) != 3:
+        raise InputError(f"{field}: expected START:STOP:STEP, got {text!r}")
+    start, stop, step = (_number(p, field, text) for p in parts)
+    if step <= 0 or stop < start:
+        raise InputError(f"{field}: expected STEP > 0 and STOP >= START in {text!r}")
+    count = (stop - start) / step
+    if not math.isfinite(count) or count > 1e15:
+        raise InputError(f"{field}: {text!r} gives more than 10^15 values; expected at most {MAX_AXIS}")
+    return int(math.floor(count + 1e-9)) + 1
+
+
+def parse_values(text: str, field: str) -> list[float]:
+    """Return the numbers of ``text``: comma-separated values or START:STOP:STEP (inclusive).
+
+    Units are the option's (:func:`_si` converts them); an InputError names ``field`` on anything else.
+    """
+    text = str(text).strip()
+    if not text:
+        raise InputError(f"{field}: expected a comma-separated list or START:STOP:STEP, got an empty value")
+    if ":" in text:
+        count = count_values(text, field)  # checks the three parts
+        start, _, step = (_number(p, field, text) for p in text.split(":"))
+        if count > MAX_AXIS:
+            raise InputError(f"{field}: {text!r} gives {count} values; expected at most {MAX_AXIS}")
+        return [start + step * k for k in range(count)]
+    values = [_number(p, field, text) for p in text.split(",")]
+    if len(set(values)) != len(values):
+        raise InputError(f"{field}: repeated values in {text!r}")
+    return values
+
+
+def _number(part, field, text):
+    try:
+        value = float(part)
+    except ValueError:
+        raise InputError(f"{field}: expected numbers in {text!r}, got {part.strip()!r}") from None
+    if not math.isfinite(value):
+        raise InputError(f"{field}: expected finite numbers in {text!r}, got {part.strip()!r}")
+    return value
+
+
+def _report_runs(done: int, total: int) -> None:
+    """The sweep's progress callback on a terminal: runs done of the total."""
+    progress(f"dragfit sweep: {done}/{total} runs")
 
 
 def run(args) -> int:
@@ -101,7 +156,7 @@ def _run(args) -> int:
     tty = sys.stderr.isatty()
     progress(f"dragfit sweep: {total} runs" + (f" on {args.scheduler}" if args.scheduler else
                                               f" with {args.workers} workers" if args.workers > 1 else ""))
-    report = (lambda done, n: progress(f"dragfit sweep: {done}/{n} runs")) if tty else None
+    report = _report_runs if tty else None
     ds = run_sweep(grid, args.gait, None, table, tethered=args.tethered, direction=args.direction,
                    steps_per_cycle=args.steps, rtol=rtol, max_cycles=args.max_cycles, workers=args.workers,
                    scheduler=args.scheduler, progress=report, added_mass=args.added_mass)

@@ -1,9 +1,10 @@
-"""Numbers with units at the command line: one rule for every option (docs/cli.md, ``dragfit --help``).
+"""Numbers with units at the command line: one rule for every option of every command (docs/cli.md).
 
-A bare number is in the unit that its option's help names in brackets (angles [deg], the gait's
-angular speeds [deg/s], the CFD rotation rate [rad/s], lengths [m], times [s]). Where a number
-could be read two ways, an angle or angular speed, it may carry its unit instead: ``20deg``,
-``0.35rad``, ``40deg/s``, ``0.7rad/s``. Everything past the command line is SI (rad, rad/s).
+A bare number means the same in every command: an angle in deg, an angular speed (every
+``--omega``: the CFD rotation rate, the gait's recovery stroke, ingest's rate) in rad/s, a length
+in m, a time in s; the option's help names the unit in brackets. The paper's deg/s (Fig. 9's
+40 deg/s) is given with its unit: ``--omega 40deg/s``; an angle may carry its unit too
+(``20deg``, ``0.35rad``). Everything past the command line is SI (rad, rad/s).
 """
 
 from __future__ import annotations
@@ -14,10 +15,13 @@ import re
 from dragfit.errors import InputError
 
 #: the unit rule, printed by ``dragfit --help`` and quoted in docs/cli.md
-RULE = ("Units: a bare number is in the unit its option names in brackets: angles [deg], the gait's angular "
-        "speeds [deg/s], the CFD rotation rate of 'cfd setup --omega' and 'ingest --omega' [rad/s], lengths [m], "
-        "times [s]. An angle or angular speed may carry its unit instead: 20deg, 0.35rad, 40deg/s, 0.7rad/s. "
-        "Files and JSON are SI (rad, rad/s), the unit in every name.")
+RULE = ("Units: a bare number means the same in every command: angles [deg], angular speeds [rad/s] (every "
+        "--omega), lengths [m], times [s]. The paper's degrees per second take their unit: --omega 40deg/s (Fig. 9); "
+        "an angle may carry one too: 20deg, 0.35rad. Files and JSON are SI (rad, rad/s), the unit in every name.")
+#: the unit of a bare angular speed, in every command
+RATE_UNIT = "rad/s"
+#: the unit of a bare angle, in every command
+ANGLE_UNIT = "deg"
 
 #: factor to SI of each unit an angle may carry [rad per unit]
 ANGLE = {"deg": math.pi / 180.0, "rad": 1.0}
@@ -68,3 +72,22 @@ def rounded(value: float) -> float:
     """Return ``value`` to 12 significant digits: a number given in degrees comes back as given
     (degrees(radians(30)) is 29.999999999999996), far above the precision of any result."""
     return float(f"{value:.12g}")
+
+
+#: A bare angular speed above this is far beyond the paper's (0.7-2 rad/s: the gaits' 40-75 deg/s,
+#: the CFD's 1 and 2 rad/s) and most likely meant in the deg/s that the gait options once took. [rad/s]
+LIKELY_DEGREES = 2.0 * math.pi
+
+
+def rate_warning(text: str, field: str) -> str | None:
+    """Return a warning for a bare angular speed ``text`` above :data:`LIKELY_DEGREES` (None otherwise)."""
+    number, unit = split_unit(str(text))
+    try:
+        values = [abs(float(v)) for v in number.replace(":", ",").split(",") if v.strip()]
+    except ValueError:
+        return None
+    if unit is not None or not values or max(values) <= LIKELY_DEGREES:
+        return None
+    big = max(values)
+    return (f"{field} {text}: read as {big:g} rad/s ({math.degrees(big):.4g} deg/s), as every command reads a bare "
+            f"angular speed; for the paper's degrees per second write {field} {text}deg/s")

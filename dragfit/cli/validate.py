@@ -1,4 +1,4 @@
-"""``dragfit validate``: the drag model with a coefficient table against the CFD forces (CLI.md)."""
+"""``dragfit validate``: the drag model with a coefficient table against the CFD forces (docs/cli.md)."""
 
 from __future__ import annotations
 

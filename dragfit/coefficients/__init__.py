@@ -1,7 +1,7 @@
-"""The coefficient table ``dragfit.coefficients/1`` (shared/spec/COEFFICIENTS.md).
+"""The coefficient table ``dragfit.coefficients/1`` (docs/coefficients.md).
 
 Per-segment drag coefficients lambda_N, lambda_T [kg/m] of the quadratic law F = lambda v^2
-(MODEL.md section 4): the table, its JSON Schema (``schema.json``, shipped in the package),
+(docs/model.md section 4): the table, its JSON Schema (``schema.json``, shipped in the package),
 JSON / CSV / NetCDF files, the strip-theory estimate, and :func:`load_table` by name or path.
 
 >>> from dragfit.coefficients import load_table

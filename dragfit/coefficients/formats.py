@@ -20,7 +20,7 @@ import pandas as pd
 from dragfit import atomic
 from dragfit.atomic import atomic_write
 from dragfit.netcdf import load_netcdf
-from dragfit.coefficients.table import (ADDED_MASS, COLUMNS, NUMERIC, OPTIONAL, SCHEMA, CoefficientTable,
+from dragfit.coefficients.table import (ADDED_MASS, BODY_LAMBDA, COLUMNS, NUMERIC, OPTIONAL, SCHEMA, CoefficientTable,
                                         table_from_dict)
 from dragfit.errors import FormatError, InputError
 from dragfit.inputs import loads_json, read_json, read_text
@@ -38,7 +38,7 @@ def read_table(path) -> CoefficientTable:
     """Return the table of a ``dragfit.coefficients/1`` JSON file, validated against the schema.
 
     Raises :class:`~dragfit.errors.FormatError` naming the file and field for every malformed
-    table of COEFFICIENTS.md; :class:`~dragfit.errors.InputError` for a missing file.
+    table of docs/coefficients.md; :class:`~dragfit.errors.InputError` for a missing file.
     """
     path = Path(path)
     doc = read_json(path, "a coefficient table file")
@@ -62,7 +62,7 @@ def _meta(table: CoefficientTable) -> dict:
 
 
 def write_csv(table: CoefficientTable, path) -> Path:
-    """Write one row per segment with the COEFFICIENTS.md field names (atomic); return the path.
+    """Write one row per segment with the docs/coefficients.md field names (atomic); return the path.
 
     The first line is ``# dragfit.coefficients/1 {JSON of name, units, arm, body, method,
     provenance}`` so that :func:`read_csv` restores the whole table; ``lambda_*_std`` is empty
@@ -172,8 +172,8 @@ def read_netcdf(path) -> CoefficientTable:
     doc = {"schema": SCHEMA, "name": str(attrs["name"]),
            "arm": {"D": float(attrs["D_m"]), "L": float(attrs["L_m"]), "n_segments": int(attrs["n_segments"])},
            "segments": _rows(frame),
-           "body": {"lambda_N": float(attrs.get("body_lambda_N_kg_m", 0.19)),
-                    "lambda_T": float(attrs.get("body_lambda_T_kg_m", 0.19))},
+           "body": {"lambda_N": float(attrs.get("body_lambda_N_kg_m", BODY_LAMBDA)),
+                    "lambda_T": float(attrs.get("body_lambda_T_kg_m", BODY_LAMBDA))},
            **meta}
     return table_from_dict(doc, str(path))
 

@@ -1,7 +1,7 @@
 """Strip-theory estimate of the drag coefficients, for users without CFD data.
 
 Each segment is taken as a circular cylinder of its centre diameter d_i and length l_i in
-cross-flow, with the quadratic drag of MODEL.md section 4:
+cross-flow, with the quadratic drag of docs/model.md section 4:
 
     lambda_N,i = 1/2 rho C_N d_i l_i  [kg/m],    lambda_T,i = lambda_N,i / r
 
@@ -20,16 +20,15 @@ import numpy as np
 
 from dragfit.coefficients.table import CoefficientTable, make_table
 from dragfit.errors import InputError
+from dragfit.water import DENSITY
 
 #: Cylinder cross-flow drag coefficient, middle of 1.0-1.2 at Re 200-1100 (see module doc). [-]
 DEFAULT_C_N = 1.1
 #: lambda~_N / lambda~_T of the paper's fully bent arm (Section IV-B). [-]
 PAPER_RATIO = 3.2
-#: Fresh water, MODEL.md section 2. [kg/m^3]
-WATER_DENSITY = 1000.0
 
 
-def strip_lambda_N(d, l, C_N: float = DEFAULT_C_N, rho: float = WATER_DENSITY):
+def strip_lambda_N(d, l, C_N: float = DEFAULT_C_N, rho: float = DENSITY):
     """Return lambda_N = 1/2 rho C_N d l of cylinders in cross-flow. [kg/m]
 
     d, l : (n,) float
@@ -43,7 +42,7 @@ def strip_lambda_N(d, l, C_N: float = DEFAULT_C_N, rho: float = WATER_DENSITY):
 
 
 def strip_theory_table(params=None, C_N: float = DEFAULT_C_N, ratio: float = PAPER_RATIO,
-                       rho: float = WATER_DENSITY) -> CoefficientTable:
+                       rho: float = DENSITY) -> CoefficientTable:
     """Return the strip-theory estimate for an arm (default :class:`ArmParameters`).
 
     params : ArmParameters, optional

@@ -1,7 +1,7 @@
-"""The coefficient table ``dragfit.coefficients/1`` (shared/spec/COEFFICIENTS.md) and its checks.
+"""The coefficient table ``dragfit.coefficients/1`` (docs/coefficients.md) and its checks.
 
 One :class:`CoefficientTable` per arm model: per-segment drag coefficients lambda_N, lambda_T
-[kg/m] of the quadratic law F = lambda v^2 (MODEL.md section 4), their normalised values
+[kg/m] of the quadratic law F = lambda v^2 (docs/model.md section 4), their normalised values
 lambda / c_i, spreads, and where each lambda_T came from. Every table, whether read from a file
 or built in memory, passes the same validation (:func:`validate_document`): the shipped JSON
 Schema, then the checks the schema cannot express (finite numbers, indices 1..n once each,
@@ -29,7 +29,7 @@ SCHEMA = "dragfit.coefficients/1"
 #: ``lambda_T_ci`` (JSON pairs [low, high], kg/m), NaN where a table has none (a v1 table).
 CI_COLUMNS = ("lambda_N_ci_low", "lambda_N_ci_high", "lambda_T_ci_low", "lambda_T_ci_high")
 
-#: Columns of :attr:`CoefficientTable.segments`, the per-segment fields of COEFFICIENTS.md.
+#: Columns of :attr:`CoefficientTable.segments`, the per-segment fields of docs/coefficients.md.
 #: l, d [m]; c [-]; every lambda [kg/m]; lambda_T_source "cfd" or "extrapolated".
 COLUMNS = ("index", "l", "d", "c", "lambda_N", "lambda_T", "lambda_N_norm", "lambda_T_norm",
            "lambda_N_std", "lambda_T_std", "lambda_T_source", *CI_COLUMNS)
@@ -62,7 +62,7 @@ def json_schema() -> dict:
 # eq=False: a DataFrame field has no boolean equality; compare tables with ``to_dict()``.
 @dataclass(frozen=True, eq=False)
 class CoefficientTable:
-    """Per-segment drag coefficients of one arm model (COEFFICIENTS.md).
+    """Per-segment drag coefficients of one arm model (docs/coefficients.md).
 
     name : str
         Table name, e.g. ``"octopus-arm-D20mm"``.
@@ -330,7 +330,46 @@ def validate_document(doc, source: str) -> dict:
         raise FormatError(f"{source}: field 'segments': missing segment indices {missing}; expected 1..{n} once each")
     if indices != sorted(indices):
         raise FormatError(f"{source}: field 'segments': expected segments ordered base (1) to tip ({n}), got {indices}")
+    for k, row in enumerate(doc["segments"]):
+        _check_relations(row, doc["arm"], f"{source}: field 'segments[{k}]", f" (segment index {row['index']})")
     return doc
+
+
+#: Relative tolerance of the table's derived fields [-]: written at full precision they agree to
+#: round-off (1e-16); 1e-6 leaves room for a table typed with seven digits, and none for a c of 1000.
+RELATION_RTOL = 1e-6
+
+
+def _agrees(value: float, expected: float) -> bool:
+    return abs(value - expected) <= RELATION_RTOL * abs(expected)
+
+
+def _check_relations(row: dict, arm: dict, where: str, which: str) -> None:
+    """Raise FormatError if a segment's derived fields contradict the fields they derive from.
+
+    c = (l D)/(d L); lambda_norm = lambda / c; an interval [low, high] has low <= value <= high
+    (within :data:`RELATION_RTOL`), and its normalised twin is the interval over c.
+    """
+    c = row["l"] * arm["D"] / (row["d"] * arm["L"])
+    if not _agrees(row["c"], c):
+        raise FormatError(f"{where}.c'{which}: {row['c']:g}, but (l D)/(d L) = {c:.6g} from l, d and the arm's D, L; "
+                          "expected them to agree (c is derived from them)")
+    for kind in ("N", "T"):
+        value = row[f"lambda_{kind}"]
+        norm = row.get(f"lambda_{kind}_norm")
+        if norm is not None and not _agrees(norm, value / row["c"]):
+            raise FormatError(f"{where}.lambda_{kind}_norm'{which}: {norm:g}, but lambda_{kind} / c = "
+                              f"{value / row['c']:.6g}; expected them to agree (lambda~ = lambda / c)")
+        ci = row.get(f"lambda_{kind}_ci")
+        if ci is not None:
+            low, high = ci
+            if not (low <= high and low - RELATION_RTOL * abs(value) <= value <= high + RELATION_RTOL * abs(value)):
+                raise FormatError(f"{where}.lambda_{kind}_ci'{which}: [{low:g}, {high:g}] does not hold lambda_{kind} = "
+                                  f"{value:g}; expected an interval [low, high] around the value")
+            norm_ci = row.get(f"lambda_{kind}_norm_ci")
+            if norm_ci is not None and not (_agrees(norm_ci[0], low / row["c"]) and _agrees(norm_ci[1], high / row["c"])):
+                raise FormatError(f"{where}.lambda_{kind}_norm_ci'{which}: {norm_ci}, but lambda_{kind}_ci / c = "
+                                  f"[{low / row['c']:.6g}, {high / row['c']:.6g}]; expected them to agree")
 
 
 def table_from_dict(doc, source: str = "table") -> CoefficientTable:

@@ -74,7 +74,7 @@ def build_arm(configuration: str = "straight", params: ArmParameters | None = No
     """Return the segmented arm of a configuration (``straight``, ``concave``, ``convex``).
 
     params : ArmParameters, optional
-        Geometry; the defaults of MODEL.md section 1 when omitted.
+        Geometry; the defaults of docs/model.md section 1 when omitted.
     bend : Bend, optional
         The centreline bend; the configuration's :data:`DEFAULT_BENDS` entry when omitted.
         The straight configuration takes no bend.

@@ -1,4 +1,4 @@
-"""The arm's centreline and the bending of the straight arm onto it (MODEL.md section 1).
+"""The arm's centreline and the bending of the straight arm onto it (docs/model.md section 1).
 
 The straight arm lies along +x from the base centre at the origin, so a point's x coordinate
 is its arclength along the centreline. Bending maps the centreline onto a planar curve in the
@@ -58,7 +58,7 @@ def in_plane_normals(tangents):
     tangents : (k, 3) float
         Unit tangents in the x-y plane.
 
-    For the CFD case's rotation about +z, n points in the direction of motion (MODEL.md 1).
+    For the CFD case's rotation about +z, n points in the direction of motion (docs/model.md 1).
     """
     t = np.asanyarray(tangents, dtype=float)
     return np.column_stack([0.0 - t[:, 1], t[:, 0], np.zeros(len(t))])

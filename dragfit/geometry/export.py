@@ -1,4 +1,4 @@
-"""Writers of a segmented arm for CFD mesh tools, and its manifest (CLI.md ``dragfit mesh``).
+"""Writers of a segmented arm for CFD mesh tools, and its manifest (docs/cli.md ``dragfit mesh``).
 
 - ASCII multi-solid STL, one solid per region (``seg01``..``segNN``, ``base``): the form that
   snappyHexMesh and Fluent Meshing read as separate regions.
@@ -102,7 +102,7 @@ def write_meshio(arm: SegmentedArm, path, file_format: str) -> Path:
                            field_data=field_data)
         kwargs = {"file_format": "gmsh22", "binary": False}
     else:
-        raise InputError(f"--format: expected one of {', '.join(FORMATS)}, got {file_format!r}")
+        raise ParameterError("file_format", f"expected one of {', '.join(FORMATS)}, got {file_format!r}")
     with atomic_path(path) as tmp:
         meshio.write(tmp, mesh, **kwargs)
     return Path(path)
@@ -151,7 +151,7 @@ def write_manifest(arm: SegmentedArm, path, files: dict | None = None) -> Path:
 def export_arm(arm: SegmentedArm, out_dir, formats=("stl",)) -> dict[str, Path]:
     """Write the arm's files into ``out_dir``; return ``{kind: path}``.
 
-    Always the STL, the segments CSV and the manifest JSON (CLI.md); ``formats`` adds any of
+    Always the STL, the segments CSV and the manifest JSON (docs/cli.md); ``formats`` adds any of
     ``vtu``, ``msh``, ``obj``.
     """
     paths = arm_files(arm.name, out_dir, formats)

@@ -1,12 +1,12 @@
 """A user's arm from CAD: a closed surface and its centreline, cut into dragfit's segments.
 
-``dragfit mesh import SURFACE --centreline LINE.csv --segments N`` (CLI.md). The surface is any
+``dragfit mesh import SURFACE --centreline LINE.csv --segments N`` (docs/cli.md). The surface is any
 closed triangle mesh that trimesh (STL, OBJ, PLY, OFF, GLB) or meshio (VTU, VTK, Gmsh, ...) reads;
 the centreline is a CSV with columns ``x_m,y_m,z_m`` from base to tip, or, with ``--axis straight``,
 the surface's principal axis from its wider end to the other.
 
 Checked on entry: the surface is watertight and one body, its size is plausible in metres, and
-the centreline lies inside it. The arm is then moved into the CFD frame of MODEL.md section 2
+the centreline lies inside it. The arm is then moved into the CFD frame of docs/model.md section 2
 (base centre at the origin, base tangent along +x, the bend, or the ``normal`` hint, toward +y,
 rotation about +z) and cut into N segments of equal centreline arclength; every face goes to the
 segment of its centroid's closest point on the centreline (the base cap, facing -x at the base,
@@ -35,7 +35,7 @@ import pandas as pd
 import trimesh
 
 from dragfit.atomic import sha256_file
-from dragfit.errors import FormatError, InputError
+from dragfit.errors import FormatError, InputError, ParameterError
 from dragfit.inputs import read_bytes, read_json, regular_size
 from dragfit.limits import check
 from dragfit.geometry.arm import BASE, SegmentedArm, patch_name
@@ -150,8 +150,9 @@ def check_surface(mesh: trimesh.Trimesh, source: str) -> trimesh.Trimesh:
     size = float(np.ptp(mesh.vertices, axis=0).max())
     lo, hi = SIZE_RANGE_M
     if not lo <= size <= hi:
-        hint = " (in mm? use --scale 0.001)" if size > hi else " (use --scale to convert to m)"
-        raise InputError(f"{source}: the surface is {size:.6g} long; expected an arm of {lo:g} to {hi:g} m{hint}")
+        hint = " (in mm? use scale 0.001)" if size > hi else " (use scale to convert to m)"
+        raise InputError(f"{source}: the surface is {size:.6g} long; expected an arm of {lo:g} to {hi:g} m{hint}",
+                         options=("scale",))
     if mesh.volume < 0:
         mesh.invert()
     return mesh
@@ -296,7 +297,8 @@ def cfd_transform(line, normal=None) -> tuple[np.ndarray, np.ndarray]:
         hint = off[far] if np.linalg.norm(off[far]) > 1e-6 * cum[-1] else np.eye(3)[np.argmin(np.abs(ex))]
     ey = hint - (hint @ ex) * ex
     if np.linalg.norm(ey) < 1e-9:
-        raise InputError(f"--normal {hint.tolist()}: parallel to the base tangent; expected a direction across the arm")
+        raise ParameterError("normal", f" {hint.tolist()}: parallel to the base tangent; expected a direction across "
+                             "the arm")
     ey /= np.linalg.norm(ey)
     return line[0].copy(), np.array([ex, ey, np.cross(ex, ey)])
 
@@ -374,7 +376,7 @@ def import_arm(mesh: trimesh.Trimesh, line, n_segments: int, *, name: str = CONF
                normal=None, source: dict | None = None) -> ImportedArm:
     """Return the segmented :class:`ImportedArm` of a checked surface and centreline (input frame). [m]"""
     if int(n_segments) != n_segments or not 1 <= n_segments <= 999:
-        raise InputError(f"--segments: expected a whole number of segments in 1..999, got {n_segments!r}")
+        raise ParameterError("n_segments", f"expected a whole number of segments in 1..999, got {n_segments!r}")
     n_segments = int(n_segments)
     check_inside(mesh, line, name)
     origin, R = cfd_transform(line, normal)
@@ -404,20 +406,21 @@ def import_files(surface, centreline=None, n_segments: int = 10, *, axis: str = 
                  normal=None, scale: float = 1.0, name: str | None = None) -> ImportedArm:
     """Return the :class:`ImportedArm` of a surface file and a centreline CSV (or ``axis="straight"``)."""
     if axis not in ("centreline", "straight"):
-        raise InputError(f"--axis: expected centreline or straight, got {axis!r}")
+        raise ParameterError("axis", f"expected centreline or straight, got {axis!r}")
     if not (math.isfinite(scale) and scale > 0):
-        raise InputError(f"--scale: expected a positive factor to metres, got {scale!r}")
+        raise ParameterError("scale", f"expected a positive factor to metres, got {scale!r}")
     surface = Path(surface)
     mesh = check_surface(read_surface(surface, scale), str(surface))
     source = {"surface": {"path": surface.name, "sha256": sha256_file(surface)}, "axis": axis, "scale": scale}
     if axis == "straight":
         if centreline is not None:
-            raise InputError("--centreline: not with --axis straight (the axis is the surface's principal axis)")
+            raise ParameterError("centreline", "not with axis straight (the axis is the surface's principal axis)",
+                                 ("axis",))
         line = principal_axis_line(mesh, base_at)
     else:
         if centreline is None:
-            raise InputError("--centreline: missing; expected a CSV with x_m,y_m,z_m from base to tip, "
-                             "or --axis straight")
+            raise ParameterError("centreline", "missing; expected a CSV with x_m,y_m,z_m from base to tip, "
+                                 "or axis straight", ("axis",))
         line = read_centreline(centreline) * scale
         source["centreline"] = {"path": Path(centreline).name, "sha256": sha256_file(centreline)}
     return import_arm(mesh, line, n_segments, name=name or arm_name(surface), normal=normal, source=source)

@@ -21,7 +21,7 @@ SCHEMA = "dragfit.geometry/1"
 #: The configuration of an arm from ``dragfit mesh import`` (:mod:`dragfit.geometry.imported`).
 IMPORTED = "imported"
 
-#: The CFD frame of MODEL.md section 2: base centre at the origin, rotation about +z.
+#: The CFD frame of docs/model.md section 2: base centre at the origin, rotation about +z.
 ROTATION_AXIS = {"origin_m": [0.0, 0.0, 0.0], "direction": [0.0, 0.0, 1.0]}
 
 

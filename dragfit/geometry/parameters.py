@@ -1,4 +1,4 @@
-"""Arm parameters and bend definitions (MODEL.md section 1), SI units throughout.
+"""Arm parameters and bend definitions (docs/model.md section 1), SI units throughout.
 
 The paper gives the frustum proportions (tip 0.1 D, L = 10 D) and 19 staggered sucker pairs;
 sucker sizes, their spacing and the bend shapes are dragfit's documented choices.
@@ -10,7 +10,7 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
-from dragfit.errors import InputError
+from dragfit.errors import InputError, ParameterError
 from dragfit.limits import check_arm
 
 CONFIGURATIONS = ("straight", "concave", "convex")
@@ -177,24 +177,24 @@ def parse_overrides(pairs, params: ArmParameters | None = None, bend: Bend | Non
         key, sep, text = pair.partition("=")
         key = key.strip()
         if not sep:
-            raise InputError(f"--set {pair!r}: expected KEY=VALUE")
+            raise ParameterError("pairs", f" {pair!r}: expected KEY=VALUE")
         degrees = key.endswith("_deg")
         name = key.removesuffix("_deg")
         is_bend = name in ("bend_angle", "bend_start")
         if not is_bend and name not in fields:
             known = ", ".join(sorted([*fields, "bend_angle", "bend_start"]))
-            raise InputError(f"--set {key}: unknown parameter; known: {known}")
+            raise ParameterError("pairs", f" {key}: unknown parameter; known: {known}")
         try:
             value = float(text)
         except ValueError:
-            raise InputError(f"--set {key}: expected a number, got {text!r}") from None
+            raise ParameterError("pairs", f" {key}: expected a number, got {text!r}") from None
         if degrees:
             if name not in ("sucker_row_angle", "bend_angle"):
-                raise InputError(f"--set {key}: only angles take the _deg suffix")
+                raise ParameterError("pairs", f" {key}: only angles take the _deg suffix")
             value = math.radians(value)
         if not is_bend and fields[name].type in ("int", int):
             if value != int(value):
-                raise InputError(f"--set {key}: expected a whole number, got {text!r}")
+                raise ParameterError("pairs", f" {key}: expected a whole number, got {text!r}")
             value = int(value)
         (bend_changes if is_bend else arm_changes)[name.removeprefix("bend_") if is_bend else name] = value
     return params.replace(**arm_changes), dataclasses.replace(bend, **bend_changes)

@@ -1,4 +1,4 @@
-"""The per-segment table of an arm (MODEL.md section 1, Fig. 3b).
+"""The per-segment table of an arm (docs/model.md section 1, Fig. 3b).
 
 Segments are equal arclength bins of the centreline, 1 (base) to n (tip). Centre, tangent
 and normal are those of the centreline at each segment's mid-arclength; they need no mesh.

@@ -1,4 +1,4 @@
-"""Identification of per-segment drag coefficients from CFD rotation cases (MODEL.md 3, Section IV).
+"""Identification of per-segment drag coefficients from CFD rotation cases (docs/model.md 3, Section IV).
 
 ``kinematics`` (segment velocities and frame forces of a rotating arm) -> ``normal`` (lambda_N
 per angle, Fig. 6) and ``tangential`` (lambda_T on the paper's segments, Fig. 8; r under both

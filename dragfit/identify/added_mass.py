@@ -37,9 +37,8 @@ import xarray as xr
 from dragfit.errors import FitError
 from dragfit.identify.lsq import ILL_CONDITIONED, block_bootstrap_weights
 from dragfit.identify.normal import after_window
+from dragfit.water import DENSITY, KINEMATIC_VISCOSITY
 
-DEFAULT_RHO = 1000.0  # [kg/m^3] water, when a dataset records no density
-DEFAULT_NU = 1.0e-6  # [m^2/s] water, as the OpenFOAM cases (constant/transportProperties)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -133,7 +132,7 @@ def potential_added_mass(d, l, rho: float) -> np.ndarray:
     return rho * math.pi * np.asarray(d, dtype=float) ** 2 * np.asarray(l, dtype=float) / 4.0
 
 
-def stokes_wang_added_mass(d, frequency: float, nu: float = DEFAULT_NU) -> np.ndarray:
+def stokes_wang_added_mass(d, frequency: float, nu: float = KINEMATIC_VISCOSITY) -> np.ndarray:
     """Return C_a of a circular cylinder oscillating with small amplitude in a viscous fluid : (n,) float. [-]
 
     Stokes (1851), Wang (1968), for KC << 1 and beta = d^2 f / nu >> 1: the inertia coefficient of
@@ -175,7 +174,7 @@ def morison_fit(kins: list[xr.Dataset], *, window: float = 0.0, n_boot: int = 20
     lam_b, mass_b = _solve(W, q, a, y, names)
     lam, mass = np.vstack([lam, lam_b]), np.vstack([mass, mass_b])
     first = kins[0]
-    rho = float(first.attrs.get("density_kg_m3", DEFAULT_RHO))
+    rho = float(first.attrs.get("density_kg_m3", DENSITY))  # water when a dataset records none
     potential = potential_added_mass(first["d"].values, first["l"].values, rho)
     return MorisonFit(
         lambda_N=lam[0], added_mass_N=mass[0], C_a_N=mass[0] / potential, potential_mass_N=potential,

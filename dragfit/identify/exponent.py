@@ -150,8 +150,8 @@ def fit_exponent(kins: list[xr.Dataset], component: str = "N", *, window: float 
 
 def read_exponents(path) -> dict:
     """Return the ``dragfit.exponent/1`` document of the file ``path`` (``dragfit identify --exponent``), checked."""
-    return check_exponents(read_json_object(path, f"a speed-exponent fit ({SCHEMA}, from dragfit identify "
-                                                  "--exponent)"), path)
+    return check_exponents(read_json_object(path, f"a speed-exponent fit ({SCHEMA}, as dragfit identify writes "
+                                                  "it)"), path)
 
 
 def check_exponents(doc, source) -> dict:

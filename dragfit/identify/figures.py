@@ -174,6 +174,27 @@ def figure8(ident, path) -> Path:
     return _save(fig, Path(path))
 
 
+def angle_spread(result) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Return ``(low, high, mean)`` : (n,) float of each segment's lambda_N over the angles after the window. [kg/m]"""
+    lam = result.lambda_N.transpose("time", "segment").values
+    return lam.min(axis=0), lam.max(axis=0), np.asarray(result.lambda_N_mean, dtype=float)
+
+
+def angle_spread_words(result) -> str:
+    """Return what Fig. 6 shows of one case in numbers: how far lambda_N moves over the angles, per segment."""
+    low, high, mean = angle_spread(result)
+    rel = (high - low) / mean
+    k_max, k_min = int(np.argmax(rel)), int(np.argmin(rel))
+    return (f"Here λ_N moves over the angles by {100 * rel[k_min]:.0f} % of its mean (segment {k_min + 1}) to "
+            f"{100 * rel[k_max]:.0f} % (segment {k_max + 1}: {low[k_max]:.3g} to {high[k_max]:.3g} kg/m); the median "
+            f"over the segments is {100 * float(np.median(rel)):.0f} %.")
+
+
+def figure_facts(ident) -> dict[str, dict]:
+    """Return ``{figure file stem: facts}`` of the figures whose captions quote the data (Fig. 6's spread)."""
+    return {f"fig6_lambda_N_{_slug(result.case)}": {"spread": angle_spread_words(result)} for result in ident.cases}
+
+
 def write_figures(ident, folder) -> list[Path]:
     """Write Figs. 5 and 6 for every case and Figs. 7 and 8 into ``folder``; return the files."""
     folder = Path(folder)

@@ -42,7 +42,7 @@ from dragfit.cfd import UnmappedZoneWarning, ingest
 from dragfit.cfd.case_manifest import (COLLECTED_SUMMARY, MANIFEST, RUN_SUMMARY, load_run_summary,
                                        read_case_manifest)
 from dragfit.cfd.openfoam_case import resolution_mesh
-from dragfit.errors import InputError
+from dragfit.errors import InputError, ParameterError
 from dragfit.identify.kinematics import case_kinematics
 from dragfit.identify.normal import after_window
 from dragfit.identify.pipeline import DEFAULT_WINDOW, identify
@@ -334,8 +334,8 @@ def analyse_series(paths, shipped: int, target: float = 0.05, window: float = DE
     """Return :func:`series_report` of the case folders ``paths`` (see :func:`read_series`)."""
     data, costs = read_series(paths)
     if shipped not in data:
-        raise InputError(f"--shipped k{shipped}: no case of the series is at that level; levels: "
-                         f"{', '.join(f'k{k}' for k in sorted(data))}")
+        raise ParameterError("shipped", f" k{shipped}: no case of the series is at that level; levels: "
+                             f"{', '.join(f'k{k}' for k in sorted(data))}")
     # the least-squares cross-check's bootstrap does not enter these quantities: its minimum size will do
     per_level = {k: level_quantities(v["straight"], v.get("bent"), window, n_boot=10) for k, v in data.items()}
     straight_costs = {k: v["straight"] for k, v in costs.items()

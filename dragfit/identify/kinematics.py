@@ -1,6 +1,6 @@
-"""Kinematics of the rotation cases and the forces in each segment's frame (MODEL.md section 3).
+"""Kinematics of the rotation cases and the forces in each segment's frame (docs/model.md section 3).
 
-An arm rotates rigidly about +z through its base centre at the origin (the CFD frame of MODEL.md
+An arm rotates rigidly about +z through its base centre at the origin (the CFD frame of docs/model.md
 section 2) by theta(t): theta = omega t for the impulsive cases, or a prescribed motion
 (:mod:`dragfit.cfd.motion`: sculling, oscillation) that the forces dataset records in its
 attribute ``motion``. Each segment's centre r_i, tangent t_i and normal n_i come from the geometry
@@ -133,13 +133,53 @@ def require_constant_rate(kin: xr.Dataset, purpose: str) -> None:
 
 def _check_rotation_axis(attrs: dict, source: str) -> None:
     record = loads_json(attrs["arm_geometry"], f"{source}: attribute 'arm_geometry'")
-    axis = record.get("rotation_axis", {"origin_m": [0, 0, 0], "direction": [0, 0, 1]})
-    origin = np.asarray(axis.get("origin_m", [0, 0, 0]), dtype=float)
-    direction = np.asarray(axis.get("direction", [0, 0, 1]), dtype=float)
+    axis = record.get("rotation_axis", {"origin_m": [0, 0, 0], "direction": [0, 0, 1]}) if isinstance(record, dict) \
+        else None
+    try:
+        origin = np.asarray(axis.get("origin_m", [0, 0, 0]), dtype=float)
+        direction = np.asarray(axis.get("direction", [0, 0, 1]), dtype=float)
+    except (AttributeError, TypeError, ValueError):  # not an object of two vectors
+        origin = direction = np.zeros(0)
     if origin.shape != (3,) or direction.shape != (3,) or np.linalg.norm(origin) > 1e-12 or \
-            np.linalg.norm(direction / np.linalg.norm(direction) - E_Z) > 1e-9:
+            not np.linalg.norm(direction) > 0 or np.linalg.norm(direction / np.linalg.norm(direction) - E_Z) > 1e-9:
         raise InputError(f"{source}: attribute 'arm_geometry': rotation_axis {axis}; expected the +z axis through "
                          "the origin (the CFD frame of docs/model.md section 2)")
+
+
+def _motion_state(motion, time, theta, source: str):
+    """Return ``(omega, omega_dot) : (n_time,)`` [rad/s, rad/s^2] of the motion, once ``theta`` is shown to follow it.
+
+    theta advances as the motion says (the dataset contract); a constant offset is a CFD frame
+    rotated about the axis, which to_arm_frame undoes, but any other difference means the
+    metadata are wrong.
+    """
+    if time.size == 0:
+        raise InputError(f"{source}: no time samples")
+    expected, rate, accel = motion.state(time)
+    offset = theta[0] - expected[0]
+    mismatch = np.max(np.abs(theta - offset - expected))
+    if mismatch > 1e-6 * max(1.0, np.max(np.abs(theta))):
+        law = "omega_rad_s * time" if isinstance(motion, Impulsive) else f"the {motion.kind} motion of attribute 'motion'"
+        raise InputError(f"{source}: variable 'theta' differs from {law} by up to {mismatch:.3g} rad; "
+                         "expected theta(t) of the motion")
+    return rate, accel
+
+
+def _segment_geometry(attrs: dict, params, bend):
+    """Return ``(centres, tangents, normals, l, d)`` of the segments at theta = 0: an imported arm's own
+    table, else the parametric arm's. (n, 3) [m], (n, 3), (n, 3) [-], (n,), (n,) [m]."""
+    from dragfit.geometry import segment_frames
+    from dragfit.geometry.manifest import recorded_segments
+
+    recorded = recorded_segments(attrs)
+    if recorded is None:
+        n = params.n_segments
+        centres, tangents, normals = segment_frames(params, bend)
+        s_mid = (np.arange(n) + 0.5) * params.segment_length
+        return centres, tangents, normals, np.full(n, params.segment_length), params.diameter(s_mid)
+    centres, tangents, normals = (recorded[[f"{k}_{a}{u}" for a in "xyz"]].to_numpy()
+                                  for k, u in (("centre", "_m"), ("tangent", ""), ("normal", "")))
+    return centres, tangents, normals, recorded["l_m"].to_numpy(), recorded["d_m"].to_numpy()
 
 
 def case_kinematics(ds: xr.Dataset, source: str | None = None) -> xr.Dataset:
@@ -161,8 +201,7 @@ def case_kinematics(ds: xr.Dataset, source: str | None = None) -> xr.Dataset:
     the centripetal -omega^2 r . n, r . t), and attributes ``case``,
     ``configuration``, ``omega_rad_s``, ``motion_kind``, ``D_m``, ``L_m``.
     """
-    from dragfit.geometry import aspect_factor, geometry_from_attrs, segment_frames
-    from dragfit.geometry.manifest import recorded_segments
+    from dragfit.geometry import aspect_factor, geometry_from_attrs
 
     case = str(ds.attrs.get("case", source or "dataset"))
     source = source or case
@@ -179,27 +218,8 @@ def case_kinematics(ds: xr.Dataset, source: str | None = None) -> xr.Dataset:
         raise InputError(f"{source}: attribute 'omega_rad_s' missing or not a number") from None
     time = ds["time"].values.astype(float)
     theta = ds["theta"].values.astype(float)
-    # theta advances as the motion says (the dataset contract); a constant offset is a CFD frame
-    # rotated about the axis, which to_arm_frame undoes, but any other difference means the
-    # metadata are wrong
-    if time.size == 0:
-        raise InputError(f"{source}: no time samples")
-    expected, rate, accel = motion.state(time)
-    offset = theta[0] - expected[0]
-    mismatch = np.max(np.abs(theta - offset - expected))
-    if mismatch > 1e-6 * max(1.0, np.max(np.abs(theta))):
-        law = "omega_rad_s * time" if isinstance(motion, Impulsive) else f"the {motion.kind} motion of attribute 'motion'"
-        raise InputError(f"{source}: variable 'theta' differs from {law} by up to {mismatch:.3g} rad; "
-                         "expected theta(t) of the motion")
-    recorded = recorded_segments(ds.attrs)  # an imported arm's own table; else the parametric arm's
-    if recorded is None:
-        centres, tangents, normals = segment_frames(params, bend)
-        s_mid = (np.arange(n) + 0.5) * params.segment_length
-        l, d = np.full(n, params.segment_length), params.diameter(s_mid)
-    else:
-        centres, tangents, normals = (recorded[[f"{k}_{a}{u}" for a in "xyz"]].to_numpy()
-                                      for k, u in (("centre", "_m"), ("tangent", ""), ("normal", "")))
-        l, d = recorded["l_m"].to_numpy(), recorded["d_m"].to_numpy()
+    rate, accel = _motion_state(motion, time, theta, source)
+    centres, tangents, normals, l, d = _segment_geometry(ds.attrs, params, bend)
     v_N, v_T = segment_velocities(omega, centres, tangents, normals)
     g_N, g_T = segment_velocities(1.0, centres, tangents, normals)  # [m/rad]: v = omega(t) g
     a_N, a_T = segment_accelerations(rate, accel, centres, tangents, normals)

@@ -1,4 +1,4 @@
-"""Identification of lambda_N, lambda_T per segment from rotation cases (MODEL.md section 3, Section IV).
+"""Identification of lambda_N, lambda_T per segment from rotation cases (docs/model.md section 3, Section IV).
 
 The paper's method, step by step: per case and segment, lambda_N(theta) after the transient window,
 averaged over the angles (Fig. 6); normalised by c_i and averaged over all cases (Fig. 7);
@@ -36,7 +36,7 @@ from dragfit.identify.uncertainty import BOOTSTRAP, check_segment_count
 #: noise-free data give zero-width intervals). [-]
 AGREEMENT_TOLERANCE = 1e-9
 
-#: Default transient window after the impulsive start (COEFFICIENTS.md's example). [s]
+#: Default transient window after the impulsive start (docs/coefficients.md's example). [s]
 DEFAULT_WINDOW = 0.2
 
 
@@ -252,7 +252,7 @@ def identify(datasets, *, transient_window: float = DEFAULT_WINDOW, tangential_s
              tangential_threshold: float | None = None, ratio_estimator: str = DEFAULT_RATIO_ESTIMATOR,
              discretisation: dict | None = None, n_boot: int = 200, confidence: float = 0.95, seed=0,
              name: str | None = None, inputs: list | None = None) -> Identification:
-    """Return lambda_N, lambda_T per segment identified from rotation cases (MODEL.md section 3).
+    """Return lambda_N, lambda_T per segment identified from rotation cases (docs/model.md section 3).
 
     datasets : list of xarray.Dataset
         Forces datasets (docs/data-model.md section 3) of one arm: any mix of straight and bent
@@ -285,77 +285,52 @@ def identify(datasets, *, transient_window: float = DEFAULT_WINDOW, tangential_s
     if not datasets:
         raise InputError("identify: no forces dataset given; expected one or more cases")
     _check_options(transient_window, tangential_threshold, n_boot, confidence, ratio_estimator)
-    kins = [case_kinematics(ds) for ds in datasets]
-    names = [k.attrs["case"] for k in kins]
-    if len(set(names)) != len(names):
-        raise InputError(f"identify: case names {names} repeat; expected each case once")
-    params_list = [geometry_from_attrs(ds.attrs, k.attrs["source"])[1] for ds, k in zip(datasets, kins)]
-    _same_arm(kins, params_list)
-    moving = [k.attrs["motion_kind"] != "impulsive" for k in kins]
-    if all(moving):
-        raise InputError(f"identify: cases {', '.join(names)} all have a prescribed motion; law (1)'s per-angle "
-                         "identification needs impulsive (constant-rate) cases (identify_added_mass fits "
-                         "lambda_N and the added mass of these alone)")
-    added = (morison_fit([k for k, m in zip(kins, moving) if m], window=transient_window, n_boot=int(n_boot),
-                         confidence=confidence, seed=seed) if any(moving) else None)
-    datasets = [ds for ds, m in zip(datasets, moving) if not m]
-    kins = [k for k, m in zip(kins, moving) if not m]
-    params_list = [p for p, m in zip(params_list, moving) if not m]
-    params, n = params_list[0], params_list[0].n_segments
+    datasets, kins, params, added = _law1_cases(datasets, transient_window, n_boot, confidence, seed)
+    n = params.n_segments
     check_segment_count(discretisation, n)
     results = [_case_result(kin, transient_window, tangential_segments, tangential_threshold) for kin in kins]
-
-    straight = [r for r in results if r.kappa_norm is not None]
-    kappa_norm = (np.mean([r.kappa_norm.mean("time").values for r in straight], axis=0) if straight
-                  else np.zeros(n))
-    results = [r if r.kappa_norm is not None else _with_tangential(r, kappa_norm, transient_window) for r in results]
-    bent = [r for r in results if r.lambda_T is not None]
-    cfd = np.unique(np.concatenate([r.tangential_segments for r in bent])) if bent else np.zeros(0, int)
-    full = [r for r in bent if r.configuration == "concave"] or bent
-    fb_segments = np.unique(np.concatenate([r.tangential_segments for r in full])) if full else np.zeros(0, int)
-    fb_rows = [k for k, r in enumerate(results) if any(r is f for f in full)]
-    extrapolated = np.setdiff1d(np.arange(1, n + 1), cfd)
+    tangential = _tangential_data(results, n, transient_window)
+    results = tangential.results
     lam_N_cases = np.array([r.lambda_N_norm for r in results])
     lam_T_cases = _per_case_T(results, n)
-    point = combine(lam_N_cases, lam_T_cases, fb_rows, fb_segments, extrapolated, ratio_estimator, PAPER_RATIO)
-    _check_positive(point.lambda_T_norm, cfd, bent)
+    point = combine(lam_N_cases, lam_T_cases, tangential.ratio_rows, tangential.ratio_segments,
+                    tangential.extrapolated, ratio_estimator, PAPER_RATIO)
+    _check_positive(point.lambda_T_norm, tangential.cfd, tangential.bent)
     ratio = float(point.ratio)
-    if fb_segments.size:
-        how = "sum of lambda~_N / sum of lambda~_T" if ratio_estimator == "ratio_of_means" else \
-            "mean of lambda~_N / lambda~_T"
-        ratio_source = f"data: {how} over segments {fb_segments.tolist()} of {', '.join(r.case for r in full)}"
-    else:
-        ratio_source = "paper's 3.2 (Section IV-B): no bent-arm case with tangential data given"
+    ratio_source = _ratio_source(tangential, ratio_estimator)
 
     rng = np.random.default_rng(seed)
-    rep_N, rep_T, blocks = replica_cases(results, kappa_norm, n, int(n_boot), rng)
-    reps = combine(rep_N, rep_T, fb_rows, fb_segments, extrapolated, ratio_estimator, PAPER_RATIO)
+    rep_N, rep_T, blocks = replica_cases(results, tangential.kappa_norm, n, int(n_boot), rng)
+    reps = combine(rep_N, rep_T, tangential.ratio_rows, tangential.ratio_segments, tangential.extrapolated,
+                   ratio_estimator, PAPER_RATIO)
     c = kins[0]["c"].values
-    budget = uncertainty_budget(point, reps, lam_N_cases, lam_T_cases, c, cfd, extrapolated, discretisation, confidence)
+    budget = uncertainty_budget(point, reps, lam_N_cases, lam_T_cases, c, tangential.cfd, tangential.extrapolated,
+                                discretisation, confidence)
 
     cut = [after_window(r.kinematics, transient_window) for r in results]
-    lsq = joint_least_squares(cut, [r.tangential_segments for r in results], fb_segments, ratio,
+    lsq = joint_least_squares(cut, [r.tangential_segments for r in results], tangential.ratio_segments, ratio,
                               n_boot=int(n_boot), confidence=confidence, seed=seed,
                               block=[blocks[r.case] for r in results], estimator=ratio_estimator)
     disagreements = _disagreements(point.lambda_N_norm, point.lambda_T_norm, budget["lambda_N_ci"],
-                                   budget["lambda_T_ci"], cfd, lsq, c)
+                                   budget["lambda_T_ci"], tangential.cfd, lsq, c)
 
     std_N = c * _pooled_std([r.lambda_N / r.kinematics["c"] for r in results], n)
-    std_T = c * _pooled_std([r.lambda_T / r.kinematics["c"].sel(segment=r.lambda_T["segment"]) for r in bent], n)
-    std_T[extrapolated - 1] = np.nan
-    source = np.where(np.isin(np.arange(1, n + 1), cfd), "cfd", "extrapolated")
+    std_T = c * _pooled_std([r.lambda_T / r.kinematics["c"].sel(segment=r.lambda_T["segment"])
+                             for r in tangential.bent], n)
+    std_T[tangential.extrapolated - 1] = np.nan
+    source = np.where(np.isin(np.arange(1, n + 1), tangential.cfd), "cfd", "extrapolated")
     uncertainty = _uncertainty_record(budget, blocks, discretisation, n_boot, confidence)
     method = {
         "name": "paper-section-IV",
         "transient_window_s": float(transient_window),
         **_tangential_record(tangential_segments, tangential_threshold),
         "tangential_ratio": ratio,
-        "tangential_ratio_estimator": ratio_estimator if fb_segments.size else "paper",
+        "tangential_ratio_estimator": ratio_estimator if tangential.ratio_segments.size else "paper",
         "tangential_ratio_estimates": point.ratio_estimates,
         "tangential_ratio_ci": budget["ratio"]["ci"],
         "tangential_ratio_source": ratio_source,
-        "coupling_subtracted": bool(straight),
-        "coupling_kappa_norm_kg_m": kappa_norm.tolist(),
+        "coupling_subtracted": tangential.coupling_subtracted,
+        "coupling_kappa_norm_kg_m": tangential.kappa_norm.tolist(),
         "lambda_N_definition": "-sgn(v_N) F_N / v_N^2 per angle after the window, mean over angles, "
                                "normalised by c and averaged over cases",
         "cases": [{"case": r.case, "configuration": r.configuration, "omega_rad_s": r.omega,
@@ -374,9 +349,75 @@ def identify(datasets, *, transient_window: float = DEFAULT_WINDOW, tangential_s
                        added_mass_N=None if added is None else added.added_mass_N,
                        C_a_N=None if added is None else added.C_a_N)
     return Identification(table=table, cases=results, lambda_N_norm=point.lambda_N_norm,
-                          lambda_T_norm=point.lambda_T_norm, kappa_norm=kappa_norm, ratio=ratio,
+                          lambda_T_norm=point.lambda_T_norm, kappa_norm=tangential.kappa_norm, ratio=ratio,
                           ratio_source=ratio_source, lsq=lsq, disagreements=disagreements,
                           ratio_estimates=point.ratio_estimates, uncertainty=uncertainty, added_mass=added)
+
+
+def _law1_cases(datasets, window: float, n_boot: int, confidence: float, seed):
+    """Return ``(datasets, kinematics, params, added mass)``: the impulsive cases, which give law (1) per
+    angle, and the Morison fit of the prescribed-motion cases among them (None without one)."""
+    kins = [case_kinematics(ds) for ds in datasets]
+    names = [k.attrs["case"] for k in kins]
+    if len(set(names)) != len(names):
+        raise InputError(f"identify: case names {names} repeat; expected each case once")
+    params_list = [geometry_from_attrs(ds.attrs, k.attrs["source"])[1] for ds, k in zip(datasets, kins)]
+    _same_arm(kins, params_list)
+    moving = [k.attrs["motion_kind"] != "impulsive" for k in kins]
+    if all(moving):
+        raise InputError(f"identify: cases {', '.join(names)} all have a prescribed motion; law (1)'s per-angle "
+                         "identification needs impulsive (constant-rate) cases (identify_added_mass fits "
+                         "lambda_N and the added mass of these alone)")
+    added = (morison_fit([k for k, m in zip(kins, moving) if m], window=window, n_boot=int(n_boot),
+                         confidence=confidence, seed=seed) if any(moving) else None)
+    keep = [k for k, m in enumerate(moving) if not m]
+    return [datasets[k] for k in keep], [kins[k] for k in keep], params_list[keep[0]], added
+
+
+@dataclasses.dataclass(frozen=True)
+class _Tangential:
+    """Where the cases give lambda_T (Section IV-B): the coupling subtracted, the segments measured and extrapolated.
+
+    results : the case results, the bent ones with lambda_T (coupling kappa subtracted)
+    kappa_norm : (n,) float  the straight cases' normalised coupling (zeros without one) [kg/m]
+    bent : the results with lambda_T; cfd : segments (1-based) with tangential data in any case
+    ratio_rows, ratio_segments : the fully bent arm's rows and segments that give r
+    extrapolated : segments whose lambda_T is lambda_N / r
+    """
+
+    results: list
+    kappa_norm: np.ndarray
+    coupling_subtracted: bool
+    bent: list
+    cfd: np.ndarray
+    full: list
+    ratio_segments: np.ndarray
+    ratio_rows: list
+    extrapolated: np.ndarray
+
+
+def _tangential_data(results, n: int, window: float) -> _Tangential:
+    """Return the tangential side of the identification: kappa from the straight cases, lambda_T on the bent."""
+    straight = [r for r in results if r.kappa_norm is not None]
+    kappa_norm = (np.mean([r.kappa_norm.mean("time").values for r in straight], axis=0) if straight
+                  else np.zeros(n))
+    results = [r if r.kappa_norm is not None else _with_tangential(r, kappa_norm, window) for r in results]
+    bent = [r for r in results if r.lambda_T is not None]
+    cfd = np.unique(np.concatenate([r.tangential_segments for r in bent])) if bent else np.zeros(0, int)
+    full = [r for r in bent if r.configuration == "concave"] or bent
+    ratio_segments = np.unique(np.concatenate([r.tangential_segments for r in full])) if full else np.zeros(0, int)
+    ratio_rows = [k for k, r in enumerate(results) if any(r is f for f in full)]
+    return _Tangential(results, kappa_norm, bool(straight), bent, cfd, full, ratio_segments, ratio_rows,
+                       np.setdiff1d(np.arange(1, n + 1), cfd))
+
+
+def _ratio_source(tangential: _Tangential, estimator: str) -> str:
+    """Return where r comes from, in words: the estimator over the fully bent arm's segments, or the paper."""
+    if not tangential.ratio_segments.size:
+        return "paper's 3.2 (Section IV-B): no bent-arm case with tangential data given"
+    how = "sum of lambda~_N / sum of lambda~_T" if estimator == "ratio_of_means" else "mean of lambda~_N / lambda~_T"
+    return (f"data: {how} over segments {tangential.ratio_segments.tolist()} of "
+            f"{', '.join(r.case for r in tangential.full)}")
 
 
 def identify_added_mass(datasets, *, transient_window: float = DEFAULT_WINDOW, n_boot: int = 200,

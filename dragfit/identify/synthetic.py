@@ -1,6 +1,6 @@
 """Forces datasets of rotation cases that follow a known coefficient table (for tests and demos).
 
-The forward model is the drag law (1) of MODEL.md section 4 at each segment centre, plus the
+The forward model is the drag law (1) of docs/model.md section 4 at each segment centre, plus the
 straight arm's normal-to-tangential coupling that Section IV-A reports:
 
     F_N,i = -lambda_N,i sgn(v_N,i) v_N,i^2
@@ -21,6 +21,7 @@ import xarray as xr
 from scipy.signal import lfilter
 
 from dragfit.identify.kinematics import rotation_about_z, segment_velocities
+from dragfit.water import DENSITY
 
 
 def drag_law_forces(lambda_N, lambda_T, v_N, v_T, kappa=None):
@@ -62,7 +63,7 @@ def ar1_noise(rng, shape, time, correlation_s: float) -> np.ndarray:
 def synthetic_case(lambda_N, lambda_T, configuration: str, omega: float, *, params=None, bend=None, kappa=None,
                    time=None, frame: str = "inertial", theta0: float = 0.0, transient_s: float = 0.0,
                    transient_amplitude: float = 0.0, noise: float = 0.0, noise_correlation_s: float = 0.0,
-                   seed=None, case: str | None = None, density: float = 1000.0) -> xr.Dataset:
+                   seed=None, case: str | None = None, density: float = DENSITY) -> xr.Dataset:
     """Return a forces dataset of one rotation case that follows the drag law exactly (plus options).
 
     lambda_N, lambda_T : (n,) float

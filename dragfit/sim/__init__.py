@@ -1,4 +1,4 @@
-"""The planar multi-arm swimmer (MODEL.md sections 4-7): model, gaits, fluid forces,
+"""The planar multi-arm swimmer (docs/model.md sections 4-7): model, gaits, fluid forces,
 momentum-formulation integrator, free and tethered runs, sweeps and figures.
 
 >>> import math

@@ -242,27 +242,3 @@ def plot_sweep(ds, directory) -> list[Path]:
         fig.tight_layout()
         paths.append(_save(fig, directory / f"sweep_{d}.png"))
     return paths
-
-
-def paper_figures(directory, coefficients="bundled", params=None) -> dict:
-    """Regenerate Figs. 9a, 9b, 10, 11, 12 and the tethered force against offset into
-    ``directory``; returns {name: path}."""
-    from dragfit.sim.gaits import FIG9, FIG10_GRID, FIG11_GRID, FIG12, Sculling
-    from dragfit.sim.sweep import run_sweep
-    from dragfit.sim.swim import steady_state_batch, swim
-
-    directory = Path(directory)
-    out = {}
-    run9 = swim(FIG9, params, coefficients)
-    out["fig09a"] = plot_snapshots(run9, directory / "fig09a.png")
-    out["fig09b"] = plot_velocity(run9, directory / "fig09b.png")
-    out["fig10"] = plot_fig10(run_sweep(FIG10_GRID, "sculling", params, coefficients), directory / "fig10.png")
-    und = run_sweep(FIG11_GRID, "undulation", params, coefficients)
-    base = steady_state_batch([Sculling(FIG11_GRID["amplitude"][0], FIG11_GRID["offset"][0],
-                                        FIG11_GRID["omega"][0])], params, coefficients)["V_over_L"][0]
-    out["fig11"] = plot_fig11(und, directory / "fig11.png", base)
-    out["fig12"] = plot_snapshots(swim(FIG12, params, coefficients), directory / "fig12.png")
-    teth = run_sweep({"amplitude": np.radians([10.0, 20.0]), "offset": np.radians(np.arange(20, 36, 5.0)),
-                      "omega": [1.0]}, "sculling", params, coefficients, tethered=True)
-    out["tethered"] = plot_tethered_offset(teth, directory / "tethered_force_vs_offset.png")
-    return out

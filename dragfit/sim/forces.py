@@ -30,7 +30,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dragfit.errors import InputError
+from dragfit.coefficients.table import BODY_LAMBDA
+from dragfit.errors import InputError, ParameterError
+from dragfit.water import DENSITY
 
 
 def quadratic_drag(w, tangent, lambda_T, lambda_N):
@@ -164,7 +166,7 @@ class Combined:
         return tuple(sum(p[i] for p in parts) for i in range(3))
 
 
-def cylinder_added_mass(params, density: float = 1000.0, coefficient: float = 1.0) -> AddedMass:
+def cylinder_added_mass(params, density: float = DENSITY, coefficient: float = 1.0) -> AddedMass:
     """Return the strip-theory added mass of the arm segments (none on the main body).
 
     m_N = C_a rho pi d^2 / 4 l along the normal, m_T = 0, J = m_N l^2 / 12. [kg], [kg m^2]
@@ -187,13 +189,13 @@ def table_added_mass(params, table) -> AddedMass:
     name = getattr(table, "name", "table")
     m_seg = getattr(table, "added_mass_N", None)
     if m_seg is None:
-        raise InputError(f"--added-mass table: table {name!r} has no added_mass_N; expected a table identified "
-                         "with a sculling or oscillation case (dragfit identify), or --added-mass strip")
+        raise ParameterError("added_mass", f" table: table {name!r} has no added_mass_N; expected a table identified "
+                             "with a sculling or oscillation case (dragfit identify), or added_mass strip", ("added_mass",))
     m_seg = np.asarray(m_seg, dtype=float)
     n = params.arm.n_segments
     if m_seg.shape != (n,) or not np.all(np.isfinite(m_seg)) or np.any(m_seg < 0):
-        raise InputError(f"--added-mass table: table {name!r}: added_mass_N {m_seg.tolist()}; expected {n} finite "
-                         "non-negative values [kg]")
+        raise ParameterError("added_mass", f" table: table {name!r}: added_mass_N {m_seg.tolist()}; expected {n} "
+                             "finite non-negative values [kg]")
     l = params.arm.segment_length
     m_N = np.concatenate([[0.0], np.tile(m_seg, params.n_arms)])
     return AddedMass(np.zeros_like(m_N), m_N, m_N * l**2 / 12.0)
@@ -211,14 +213,15 @@ def added_mass_kind(value) -> str:
         return "none"
     if value in ADDED_MASS:
         return value
-    raise InputError(f"--added-mass: expected one of {', '.join(ADDED_MASS)}, got {value!r}")
+    raise ParameterError("added_mass", f"expected one of {', '.join(ADDED_MASS)}, got {value!r}")
 
 
-def drag_from_coefficients(params, lambda_T, lambda_N, body_lambda_T=0.19, body_lambda_N=0.19) -> QuadraticDrag:
+def drag_from_coefficients(params, lambda_T, lambda_N, body_lambda_T=BODY_LAMBDA,
+                           body_lambda_N=BODY_LAMBDA) -> QuadraticDrag:
     """Return the drag of the swimmer: the body's coefficients then the arm's, on every arm.
 
     lambda_T, lambda_N : (n,) float  per segment, base to tip. [kg/m]
-    body_lambda_T, body_lambda_N : float  [kg/m] Default 0.19 (Section V).
+    body_lambda_T, body_lambda_N : float  [kg/m] Default :data:`~dragfit.coefficients.table.BODY_LAMBDA` (Section V).
     """
     lambda_T, lambda_N = np.asarray(lambda_T, float), np.asarray(lambda_N, float)
     n = params.n_segments
@@ -241,7 +244,8 @@ def drag_from_table(params, table) -> QuadraticDrag | PowerLawDrag:
                             np.concatenate([[2.0], np.tile(table.n_T, n)]),
                             np.concatenate([[2.0], np.tile(table.n_N, n)]))
     return drag_from_coefficients(params, table.lambda_T, table.lambda_N,
-                                  getattr(table, "body_lambda_T", 0.19), getattr(table, "body_lambda_N", 0.19))
+                                  getattr(table, "body_lambda_T", BODY_LAMBDA),
+                                  getattr(table, "body_lambda_N", BODY_LAMBDA))
 
 
 @dataclass(frozen=True)

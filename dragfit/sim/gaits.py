@@ -1,4 +1,4 @@
-"""Prescribed joint trajectories (MODEL.md section 6): sculling (eq. 3) and sculling with
+"""Prescribed joint trajectories (docs/model.md section 6): sculling (eq. 3) and sculling with
 undulation (eq. 4).
 
 A gait is any object with
@@ -9,7 +9,7 @@ A gait is any object with
 - ``phi(t)`` -> (n_t, n_joints) joint angles [rad] for t : (n_t,) [s];
 - ``phi_dot(t)`` -> (n_t, n_joints) joint rates [rad/s], right-continuous at the breakpoints.
 
-The angles are outward-positive (MODEL.md section 5) and every arm gets the same values
+The angles are outward-positive (docs/model.md section 5) and every arm gets the same values
 (mirror symmetry); a gait may instead return (n_t, n_arm, n_joints) arrays.
 """
 
@@ -39,7 +39,7 @@ class Sculling:
     n_joints : int      n [-] Default 10.
 
     phi_1 goes from psi + A down to psi - A in T/7, then back up in 6T/7, T = 7A / (3 omega)
-    (the paper's text; eq. 3 read literally has the opposite sign, MODEL.md section 6).
+    (the paper's text; eq. 3 read literally has the opposite sign, docs/model.md section 6).
     """
 
     amplitude: float
@@ -156,7 +156,7 @@ class Undulation:
                 "chi_rad": self.chi, "direction": self.direction}
 
 
-#: The paper's parameter sets (MODEL.md section 7), SI.
+#: The paper's parameter sets (docs/model.md section 7), SI.
 FIG9 = Sculling(math.radians(20), math.radians(30), math.radians(40))
 FIG12 = Undulation(math.radians(5), math.radians(20), math.radians(40), math.radians(10), 0.8, math.radians(20))
 #: Fig. 10 grid: A 5..25 step 5, psi 10..30 step 5, omega 40..75 step 5 (200 runs). [rad], [rad/s]

@@ -93,7 +93,9 @@ def cycle_shape(params, gaits, fluid, steps_per_cycle: int) -> CycleShape:
     step = period / N
     t = (np.arange(N)[:, None, None] + _C[:, None]) * step                # (N, 3, R)
     t_rate = t + np.array([_INSIDE, 0.0, -_INSIDE])[:, None] * step
-    per_run = lambda f, times: arm_angles(params, f(times.ravel())).reshape(N, 3, params.n_arms, -1)
+    def per_run(f, times):  # one gait's joint angles at its times, as (N, 3, n_arms, n_joints)
+        return arm_angles(params, f(times.ravel())).reshape(N, 3, params.n_arms, -1)
+
     phi = np.stack([per_run(g.phi, t[:, :, r]) for r, g in enumerate(gaits)], axis=2)
     phi_dot = np.stack([per_run(g.phi_dot, t_rate[:, :, r]) for r, g in enumerate(gaits)], axis=2)
     c, cd, tg, ad = chain_kinematics(params, phi, phi_dot)

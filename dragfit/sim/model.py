@@ -1,4 +1,4 @@
-"""The planar multi-arm swimmer (MODEL.md section 5): parameters, masses and chain kinematics.
+"""The planar multi-arm swimmer (docs/model.md section 5): parameters, masses and chain kinematics.
 
 Bodies are numbered 0 (the main body), then arm 0 segments 1..n (base to tip), arm 1 segments
 1..n, and so on: ``n_body = 1 + n_arm * n``. Everything here is in the swimmer (body) frame:
@@ -14,6 +14,7 @@ import numpy as np
 
 from dragfit.errors import InputError
 from dragfit.geometry import ArmParameters
+from dragfit.water import DENSITY
 
 
 @dataclass(frozen=True)
@@ -63,8 +64,8 @@ class SwimmerParameters:
     body_length: float = 0.05
     body_width: float = 0.10
     body_height: float = 0.02
-    body_density: float = 1000.0
-    arm_density: float = 1000.0
+    body_density: float = DENSITY  # neutrally buoyant in water
+    arm_density: float = DENSITY
     mounts: tuple = TWO_ARMS
 
     def __post_init__(self):

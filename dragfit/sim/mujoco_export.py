@@ -1,6 +1,6 @@
 """The two-arm swimmer as a MuJoCo model (MJCF) with the coefficient table's drag, ``dragfit export mujoco``.
 
-``swimmer.xml`` holds the swimmer of MODEL.md section 5 (:mod:`dragfit.sim.model`): the main body
+``swimmer.xml`` holds the swimmer of docs/model.md section 5 (:mod:`dragfit.sim.model`): the main body
 (a box with its mass and planar inertia m (a^2 + b^2) / 12) on three planar joints (slides x, y
 and a hinge about z: world coordinates of its centre and its heading), and each arm a chain of n
 hinges about z with one body per segment: a capsule of the segment's length and centre diameter
@@ -17,6 +17,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from dragfit.atomic import atomic_write
+from dragfit.coefficients.table import BODY_LAMBDA
 from dragfit.geometry import ArmParameters
 from dragfit.sim.model import SwimmerParameters, body_masses, segment_diameters
 
@@ -55,14 +56,14 @@ def arm_xml(params: SwimmerParameters, arm: int, lambda_T, lambda_N, indent: str
 
 def swimmer_mjcf(table, params: SwimmerParameters | None = None) -> str:
     """Return the MJCF text of the swimmer with the drag coefficients of ``table`` (a CoefficientTable)."""
-    # the swimmer of `dragfit simulate` (MODEL.md section 5), with the table's number of segments
+    # the swimmer of `dragfit simulate` (docs/model.md section 5), with the table's number of segments
     params = params or SwimmerParameters(arm=ArmParameters(n_segments=len(table.lambda_N)))
     mass, inertia = body_masses(params)
     a, b, c = params.body_length, params.body_width, params.body_height
     # the box's own inertia about z is the planar one of dragfit.sim.model; x and y complete the box
     I_body = (mass[0] * (b**2 + c**2) / 12.0, mass[0] * (a**2 + c**2) / 12.0, inertia[0])
     arms = "".join(arm_xml(params, k, table.lambda_T, table.lambda_N, "      ") for k in range(params.n_arms))
-    return f"""<!-- dragfit two-arm swimmer (MODEL.md section 5); drag table: {getattr(table, "name", "table")} -->
+    return f"""<!-- dragfit two-arm swimmer (docs/model.md section 5); drag table: {getattr(table, "name", "table")} -->
 <mujoco model="dragfit-swimmer">
   <compiler angle="radian" inertiafromgeom="false"/>
   <option timestep="0.001" gravity="0 0 0" density="0" viscosity="0">
@@ -73,7 +74,7 @@ def swimmer_mjcf(table, params: SwimmerParameters | None = None) -> str:
     <numeric name="arm_length_m" data="{_f(params.L)}"/>
   </custom>
   <worldbody>
-    <body name="body" user="{_f(getattr(table, "body_lambda_T", 0.19))} {_f(getattr(table, "body_lambda_N", 0.19))}">
+    <body name="body" user="{_f(getattr(table, "body_lambda_T", BODY_LAMBDA))} {_f(getattr(table, "body_lambda_N", BODY_LAMBDA))}">
       <joint name="x" type="slide" axis="1 0 0"/>
       <joint name="y" type="slide" axis="0 1 0"/>
       <joint name="yaw" type="hinge" axis="0 0 1"/>

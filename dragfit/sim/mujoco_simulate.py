@@ -1,11 +1,11 @@
 #!/usr/bin/env python3
 """Free swimming of the dragfit two-arm swimmer in MuJoCo, with the coefficient table's drag law.
 
-``python3 simulate.py --amplitude DEG --offset DEG --omega DEG_S [--json]`` next to ``swimmer.xml``
+``python3 simulate.py --amplitude DEG --offset DEG --omega RAD_S [--json]`` next to ``swimmer.xml``
 (written by ``dragfit export mujoco``) prints one JSON object with ``V_over_L`` [1/s]. Needs only
 numpy and mujoco; ``dragfit export mujoco`` copies this file into the export folder unchanged.
 
-The gait is prescribed exactly. The arm joints follow sculling (MODEL.md section 6: phi_1 from
+The gait is prescribed exactly. The arm joints follow sculling (docs/model.md section 6: phi_1 from
 psi + A down to psi - A in T/7, back in 6T/7, T = 7A / (3 omega); phi_i = 0 for i >= 2), set in
 ``qpos``/``qvel`` at every evaluation; only the body's planar coordinates q_b = (x, y, yaw) are
 integrated. With the joint accelerations a_j prescribed, MuJoCo's equations of motion give
@@ -48,7 +48,7 @@ ATOL = 1e-9  # [m/s]
 
 
 class Sculling:
-    """phi_1(t) of MODEL.md section 6, piecewise linear; angles [rad], rates [rad/s], times [s]."""
+    """phi_1(t) of docs/model.md section 6, piecewise linear; angles [rad], rates [rad/s], times [s]."""
 
     def __init__(self, amplitude: float, offset: float, omega: float):
         self.A, self.psi, self.omega = amplitude, offset, omega
@@ -218,11 +218,20 @@ def ellipsoid_mjcf(path) -> str:
     return ET.tostring(root, encoding="unicode")
 
 
+def _rate(text: str) -> float:
+    """Return an angular speed [rad/s]: a bare number in rad/s, or with a unit, 40deg/s or 0.7rad/s."""
+    for unit, factor in (("deg/s", math.pi / 180.0), ("rad/s", 1.0)):
+        if text.strip().endswith(unit):
+            return float(text.strip()[:-len(unit)]) * factor
+    return float(text)
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--amplitude", type=float, required=True, metavar="DEG", help="sculling amplitude A [deg]")
     p.add_argument("--offset", type=float, required=True, metavar="DEG", help="sculling offset psi [deg]")
-    p.add_argument("--omega", type=float, required=True, metavar="DEG_S", help="recovery-stroke speed [deg/s]")
+    p.add_argument("--omega", type=_rate, required=True, metavar="RAD_S",
+                   help="recovery-stroke speed [rad/s], as dragfit reads it, or with a unit: 40deg/s, 0.7rad/s")
     p.add_argument("--model", default=str(Path(__file__).with_name("swimmer.xml")), help="the MJCF file")
     p.add_argument("--rtol", type=float, default=1e-6, help="steady-state tolerance on V_k (default 1e-6)")
     p.add_argument("--builtin-fluid", choices=("inertia", "ellipsoid"),
@@ -230,16 +239,17 @@ def main(argv=None) -> int:
                         "inertia, water) or ellipsoid (fitted to the table's lambdas)")
     p.add_argument("--json", action="store_true", help="print one JSON object (the default output too)")
     args = p.parse_args(argv)
-    if not (args.amplitude > 0 and args.omega > 0 and math.isfinite(args.offset)):
-        print("simulate.py: error: --amplitude and --omega: expected positive angles [deg], [deg/s]", file=sys.stderr)
+    if not (args.amplitude > 0 and args.omega > 0 and math.isfinite(args.offset) and math.isfinite(args.omega)):
+        print("simulate.py: error: --amplitude and --omega: expected a positive angle [deg] and rate [rad/s]",
+              file=sys.stderr)
         return 2
     model = load_model(args.model, args.builtin_fluid)
-    gait = Sculling(math.radians(args.amplitude), math.radians(args.offset), math.radians(args.omega))
+    gait = Sculling(math.radians(args.amplitude), math.radians(args.offset), args.omega)
     V, cycles, converged = run(model, gait, args.rtol)
     L = float(model.numeric("arm_length_m").data[0])
     print(json.dumps({"V_over_L": V / L, "V": V, "cycles": cycles, "converged": converged, "period_s": gait.period,
                       "steps_per_cycle": STEPS_PER_CYCLE, "fluid": f"mujoco-{args.builtin_fluid}" if args.builtin_fluid else "table",
-                      "amplitude_deg": args.amplitude, "offset_deg": args.offset, "omega_deg_s": args.omega}))
+                      "amplitude_deg": args.amplitude, "offset_deg": args.offset, "omega_rad_s": args.omega}))
     return 0
 
 

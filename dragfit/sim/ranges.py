@@ -1,4 +1,4 @@
-"""The joint angles the swimmer model means (MODEL.md sections 5-6), checked before a run.
+"""The joint angles the swimmer model means (docs/model.md sections 5-6), checked before a run.
 
 Angles are outward-positive, Phi_j = phi_1 + ... + phi_j, segment j of the left arm along
 (-cos Phi_j, sin Phi_j) from its anchor at a rear corner of the body. So:
@@ -8,7 +8,7 @@ Angles are outward-positive, Phi_j = phi_1 + ... + phi_j, segment j of the left 
 - |Phi_j| > 180 deg is an arm wound past straight forward: refused (the angle is no longer
   what the gait parameters say, and the paper's gaits stay far inside);
 - an arm whose points reach the body axis (y < 0 for the left arm) crosses its mirror image:
-  still a valid run of the model (no contact, MODEL.md 5), so only a warning.
+  still a valid run of the model (no contact, docs/model.md 5), so only a warning.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from dragfit.errors import InputError
+from dragfit.errors import ParameterError
 from dragfit.sim.model import SwimmerParameters
 from dragfit.sim.sweep import make_gait
 
@@ -42,25 +42,29 @@ def check_gait(gait, params=None) -> str | None:
         half-width [m] and the segment length [m].
     """
     describe = gait.describe()
+    if not (math.isfinite(gait.period) and gait.period > 0):
+        raise ParameterError("omega", f"{describe['omega_rad_s']:g} rad/s gives a period of {gait.period:g} s; "
+                                      "expected a rate whose period is a finite time")
     psi, A = math.degrees(describe["offset_rad"]), math.degrees(describe["amplitude_rad"])
     Phi = cumulative_angles(gait)
     low = float(Phi[:, 0].min())
     if low < BODY - 1e-12:
-        raise InputError(f"--offset {psi:g} deg, --amplitude {A:g} deg: phi_1 reaches psi - A = "
-                         f"{math.degrees(low):.6g} deg; below -90 deg segment 1 points into the body "
-                         f"(expected psi - A >= -90 deg)")
+        raise ParameterError("offset", f" {psi:g} deg, amplitude {A:g} deg: phi_1 reaches psi - A = "
+                             f"{math.degrees(low):.6g} deg; below -90 deg segment 1 points into the body "
+                             f"(expected psi - A >= -90 deg)", ("amplitude",))
     worst = float(np.abs(Phi).max())
     if worst > WOUND + 1e-12:
         j = int(np.unravel_index(np.abs(Phi).argmax(), Phi.shape)[1]) + 1
-        raise InputError(f"--offset {psi:g} deg, --amplitude {A:g} deg"
-                         + (f", --B {math.degrees(describe['B_rad']):g} deg" if "B_rad" in describe else "")
-                         + f": the angle of segment {j} reaches {math.degrees(worst):.6g} deg; expected every "
-                         f"segment within +-180 deg of trailing straight behind (psi + A <= 180 deg)")
+        raise ParameterError("offset", f" {psi:g} deg, amplitude {A:g} deg"
+                             + (f", B {math.degrees(describe['B_rad']):g} deg" if "B_rad" in describe else "")
+                             + f": the angle of segment {j} reaches {math.degrees(worst):.6g} deg; expected every "
+                             f"segment within +-180 deg of trailing straight behind (psi + A <= 180 deg)",
+                             ("amplitude", "B"))
     params = params or SwimmerParameters()
     half_width = abs(params.mounts[0].anchor[1])
     y = half_width + params.L / params.n_segments * np.cumsum(np.sin(Phi), axis=-1)
     if y.min() < 0:
-        return (f"--offset {psi:g} deg, --amplitude {A:g} deg: the arms cross the body axis and each other "
+        return (f"offset {psi:g} deg, amplitude {A:g} deg: the arms cross the body axis and each other "
                 "during the stroke; the model has no contact, the run is valid as a model only")
     return None
 

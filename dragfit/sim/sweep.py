@@ -1,7 +1,8 @@
 """Sweeps over grids of gait parameters: vectorised batches, a local process pool or a Dask
 cluster, results as an xarray Dataset with one dimension per gait parameter.
 
-Grid values are SI (rad, rad/s); :func:`parse_values` reads the command line's degree lists.
+Grid values are SI (rad, rad/s); the command line's lists of values with units are read by
+:mod:`dragfit.cli.sweep`.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dragfit.errors import InputError
+from dragfit.errors import InputError, ParameterError
 from dragfit.sim.forces import added_mass_kind
 from dragfit.sim.gaits import Sculling, Undulation
 from dragfit.sim.swim import DEFAULT_ATOL, DEFAULT_MAX_CYCLES, DEFAULT_RTOL, DEFAULT_STEPS, steady_state_batch
@@ -26,54 +27,6 @@ GAIT_PARAMETERS = {"sculling": ("amplitude", "offset", "omega"),
 UNITS = {"amplitude": "rad", "offset": "rad", "omega": "rad/s", "B": "rad", "k": "1", "chi": "rad"}
 RESULTS = {"V": "m/s", "V_over_L": "1/s", "cycles": "1", "converged": "1",
            "mean_axial_force": "N", "mean_lateral_force": "N", "mean_yaw_moment": "N m"}
-
-
-def count_values(text: str, field: str) -> int:
-    """Return how many values ``text`` (as :func:`parse_values`) gives, without making them (a grid check)."""
-    text = str(text).strip()
-    if ":" not in text:
-        return text.count(",") + 1
-    parts = text.split(":")
-    if len(parts) != 3:
-        raise InputError(f"{field}: expected START:STOP:STEP, got {text!r}")
-    start, stop, step = (_number(p, field, text) for p in parts)
-    if step <= 0 or stop < start:
-        raise InputError(f"{field}: expected STEP > 0 and STOP >= START in {text!r}")
-    count = (stop - start) / step
-    if not math.isfinite(count) or count > 1e15:
-        raise InputError(f"{field}: {text!r} gives more than 10^15 values; expected at most 100000")
-    return int(math.floor(count + 1e-9)) + 1
-
-
-def parse_values(text: str, field: str) -> np.ndarray:
-    """Return the numbers of ``text``: comma-separated values or START:STOP:STEP (inclusive).
-
-    Units are whatever the caller's are (the CLI passes degrees and converts). Raises
-    InputError naming ``field`` on anything else.
-    """
-    text = str(text).strip()
-    if not text:
-        raise InputError(f"{field}: expected a comma-separated list or START:STOP:STEP, got an empty value")
-    if ":" in text:
-        count = count_values(text, field)  # checks the three parts
-        start, _, step = (_number(p, field, text) for p in text.split(":"))
-        if count > 100000:
-            raise InputError(f"{field}: {text!r} gives {count} values; expected at most 100000")
-        return start + step * np.arange(count)
-    values = np.array([_number(p, field, text) for p in text.split(",")])
-    if len(np.unique(values)) != len(values):
-        raise InputError(f"{field}: repeated values in {text!r}")
-    return values
-
-
-def _number(part, field, text):
-    try:
-        value = float(part)
-    except ValueError:
-        raise InputError(f"{field}: expected numbers in {text!r}, got {part.strip()!r}") from None
-    if not math.isfinite(value):
-        raise InputError(f"{field}: expected finite numbers in {text!r}, got {part.strip()!r}")
-    return value
 
 
 def make_gait(kind: str, values: dict, direction: str = "tip", n_joints: int = 10):
@@ -242,11 +195,11 @@ def _execute(jobs, workers, scheduler, progress, total):
         try:
             from dask.distributed import Client, as_completed
         except ImportError:
-            raise InputError("--scheduler: needs dask[distributed] (pip install 'dragfit[dask]')") from None
+            raise ParameterError("scheduler", "needs dask[distributed] (pip install 'dragfit[dask]')") from None
         try:
             client = Client(scheduler, timeout=_CONNECT_TIMEOUT_S)
         except (OSError, TimeoutError) as exc:
-            raise InputError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
+            raise ParameterError("scheduler", f" {scheduler}: cannot connect ({exc})") from None
         try:
             futures = client.map(run_job, jobs, pure=False)
             index = {f.key: i for i, f in enumerate(futures)}

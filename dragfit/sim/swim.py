@@ -1,6 +1,6 @@
 """Free swimming and tethered runs of the swimmer to steady state, with a results object.
 
-Free run (MODEL.md section 5): from rest, the cycle-mean forward velocity
+Free run (docs/model.md section 5): from rest, the cycle-mean forward velocity
 V_k = (x(kT) - x((k-1)T)) / T along the world x axis (the initial heading) is tracked until
 |V_k - V_{k-1}| <= rtol |V_k| + atol; V is that V_k, reported with k (the cycle count).
 
@@ -112,7 +112,7 @@ class SwimResult:
         return None if self.mean_force is None else float(self.mean_force[0])
 
     def summary(self) -> dict:
-        """Return the JSON-ready figures of CLI.md (V_over_L, V, cycles, converged, ...)."""
+        """Return the JSON-ready figures of docs/cli.md (V_over_L, V, cycles, converged, ...)."""
         # a tethered body does not swim: no V, V/L or steady-state count to report
         swims = {} if self.tethered else {"V_over_L": self.V_over_L, "V": self.V, "cycles": self.cycles,
                                            "converged": bool(self.converged)}
@@ -215,7 +215,10 @@ def _engine_lambdas(model, engine):
 def _record_numpy(shape, model, period, rtol, atol, max_cycles):
     X = _int.initial_state(shape)
     states, twists, x_ends = [], [], [0.0]
-    rec = lambda n, Xn, xi: (states.append(Xn[0].copy()), twists.append(xi[0].copy()))
+    def rec(n, Xn, xi):  # the integrator's callback at every step: keep the first run's state and twist
+        states.append(Xn[0].copy())
+        twists.append(xi[0].copy())
+
     converged, cycles = False, 0
     for k in range(1, max_cycles + 1):
         X = _int.rk4_cycle(X, shape, model, record=rec)
@@ -345,7 +348,9 @@ def snapshot(result: SwimResult, times) -> dict:
     c, cd, tg, _ = chain_kinematics(result.params, phi, phi_dot)
     pose, vel = result.pose[i], result.velocity[i]
     cs, sn = np.cos(pose[:, 2])[:, None], np.sin(pose[:, 2])[:, None]
-    rot = lambda v: np.stack([cs * v[..., 0] - sn * v[..., 1], sn * v[..., 0] + cs * v[..., 1]], axis=-1)
+    def rot(v):  # body frame -> world frame: planar rotation by the body's heading
+        return np.stack([cs * v[..., 0] - sn * v[..., 1], sn * v[..., 0] + cs * v[..., 1]], axis=-1)
+
     rc = rot(c)
     world_c = pose[:, None, :2] + rc
     w = vel[:, None, :2] + vel[:, 2, None, None] * np.stack([-rc[..., 1], rc[..., 0]], axis=-1) + rot(cd)

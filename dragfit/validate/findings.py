@@ -1,4 +1,4 @@
-"""The paper's findings (MODEL.md section 7) checked against dragfit's own results.
+"""The paper's findings (docs/model.md section 7) checked against dragfit's own results.
 
 Each check returns ``{"id", "figure", "paper", "measured", "criterion", "reproduced", "kind",
 "why"}``: what the paper reports, the number dragfit got, the stated criterion that decides
@@ -13,6 +13,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+from dragfit.validate.metrics import describe_maximum, grid_maximum
 
 
 #: Why a structural check cannot depend on the table.
@@ -107,10 +109,13 @@ def swimming_findings(run9, fig10, fig11, sculling_fig11: float, tethered, fig10
     out.append(_finding("fig10-amplitude", "Fig. 10a", "A has a very limited effect on V",
                         f"median over (psi, omega) of (max - min)/mean over A = {median:.2f}",
                         "below 0.5", median < 0.5))
-    best = np.degrees(V.mean(["amplitude", "omega"]).idxmax("offset").item())
+    mean_V = V.mean(["amplitude", "omega"])
+    offsets = np.degrees(mean_V["offset"].values)
+    best, edge = grid_maximum(offsets, mean_V.values)
     out.append(_finding("fig10-offset", "Fig. 10", "V is largest near psi = 30 deg",
-                        f"V/L averaged over A and omega peaks at psi = {best:.0f} deg",
-                        "peak within one grid step (5 deg) of 30 deg", abs(best - 30.0) <= 5.0 + 1e-9))
+                        f"V/L averaged over A and omega: {describe_maximum(offsets, mean_V.values, 'deg', 'psi')}",
+                        "a peak inside the grid, within one grid step (5 deg) of 30 deg",
+                        edge is None and abs(best - 30.0) <= 5.0 + 1e-9))
     full = (fig10 if fig10_full is None else fig10_full)["V_over_L"]
     per_omega = (full / full["omega"]).transpose("amplitude", "offset", "omega").values
     spread = float(np.max(np.abs(per_omega / per_omega[..., :1] - 1.0)))
@@ -125,15 +130,26 @@ def swimming_findings(run9, fig10, fig11, sculling_fig11: float, tethered, fig10
     out.append(_finding("fig11-gain", "Fig. 11", "undulation adds speed over sculling alone (A 5, psi 20 deg)",
                         f"best V/L {float(U.max()):.4f} 1/s at {where} vs sculling {sculling_fig11:.4f} 1/s "
                         f"(x{gain:.2f})", "best undulation V/L > sculling V/L", float(U.max()) > sculling_fig11))
+    return out + tethered_findings(tethered)
+
+
+def tethered_findings(tethered) -> list[dict]:
+    """Return the Fig. 14 check of the simulator: where the tethered mean axial force peaks over psi.
+
+    tethered : a sweep over amplitude and offset with ``mean_axial_force`` [N]. A maximum at the
+    grid's edge is said to be one (the curve may rise beyond it), never reported as a peak.
+    """
+    out = []
     F = tethered["mean_axial_force"]
     for a in F["amplitude"].values:
         row = F.sel(amplitude=a).squeeze(drop=True)
-        peak_offset = float(np.degrees(row.idxmax("offset").item()))
+        offsets = np.degrees(row["offset"].values)
+        peak_offset, edge = grid_maximum(offsets, row.values)
         out.append(_finding(f"fig14-A{np.degrees(a):.0f}", "Fig. 14",
                             f"tethered mean axial force peaks at 30 deg offset (A = {np.degrees(a):.0f} deg)",
-                            f"peak {float(row.max()) * 1e3:.3f} mN at offset {peak_offset:.0f} deg "
-                            f"(offsets {', '.join(f'{np.degrees(o):.0f}' for o in row['offset'].values)} deg)",
-                            "peak at 30 deg", abs(peak_offset - 30) < 1e-6, TETHER))
+                            f"{float(row.max()) * 1e3:.3f} mN, {describe_maximum(offsets, row.values, 'deg', 'offset')} "
+                            f"(offsets {', '.join(f'{o:.0f}' for o in offsets)} deg)",
+                            "a peak inside the grid, at 30 deg", edge is None and abs(peak_offset - 30) < 1e-6, TETHER))
     return out
 
 
@@ -147,13 +163,17 @@ def sculling_findings(sculling) -> list[dict]:
     """
     out = []
     for case in sculling:
-        peak = case["thrust_peak_offset_deg"]
+        offsets, thrust = case["thrust_offsets_deg"], case["thrust_N"]
         A = case["motion"]["amplitude_deg"]
+        peak, edge = grid_maximum(offsets, thrust["cfd"])
         out.append(_finding(f"fig14-cfd-A{A:g}", "Fig. 14",
                             f"tethered mean axial force peaks near 30 deg offset (A = {A:g} deg)",
-                            f"CFD ({case['case']}): peak at psi = {peak['cfd']:g} deg of 0-60"
+                            f"CFD ({case['case']}): {describe_maximum(offsets, thrust['cfd'], 'deg', 'psi')}"
                             + (f" (maximum over all psi at {case['thrust_max_offset_deg']['cfd']:.1f} deg)"
                                if "thrust_max_offset_deg" in case else "")
-                            + f"; law (1) {peak['law1']:g} deg, law (1) + added mass {peak['law1_added_mass']:g} deg",
-                            "CFD peak within 5 deg of 30 deg", abs(peak["cfd"] - 30.0) <= 5.0 + 1e-9))
+                            + "; " + ", ".join(f"{name} {describe_maximum(offsets, thrust[key], 'deg', 'psi')}"
+                                               for key, name in (("law1", "law (1)"),
+                                                                 ("law1_added_mass", "law (1) + added mass"))),
+                            "a CFD peak inside the grid, within 5 deg of 30 deg",
+                            edge is None and abs(peak - 30.0) <= 5.0 + 1e-9))
     return out

@@ -15,6 +15,7 @@ import re
 from pathlib import Path
 
 from dragfit.atomic import atomic_write
+from dragfit.markdown import split_row
 
 _IMAGE = re.compile(r"^!\[(?P<alt>[^\]]*)\]\((?P<src>[^)]+)\)$")
 _INLINE = re.compile(r"`(?P<code>[^`]+)`|\*\*(?P<bold>[^*]+)\*\*|\*(?P<em>[^*]+)\*|"
@@ -58,12 +59,8 @@ def data_uri(path: Path) -> str:
     return f"data:{mime};base64,{base64.b64encode(path.read_bytes()).decode('ascii')}"
 
 
-def _cells(line: str) -> list[str]:
-    return [cell.strip() for cell in line.strip().strip("|").split("|")]
-
-
 def _table(rows: list[str], base: Path) -> str:
-    head, body = _cells(rows[0]), [_cells(r) for r in rows[2:]]
+    head, body = split_row(rows[0]), [split_row(r) for r in rows[2:]]
     out = ["<table>", "<tr>" + "".join(f"<th>{inline(c, base)}</th>" for c in head) + "</tr>"]
     out += ["<tr>" + "".join(f"<td>{inline(c, base)}</td>" for c in row) + "</tr>" for row in body]
     return "\n".join(out + ["</table>"])

@@ -80,3 +80,35 @@ def skill(predicted, baseline, observed):
     b, _ = _pair(baseline, observed)
     mse_b = np.mean(np.square(b - o))
     return 1.0 - np.mean(np.square(p - o)) / mse_b if mse_b > 0 else float("nan")
+
+
+def grid_maximum(grid, values) -> tuple[float, str | None]:
+    """Return ``(grid point of the largest value, edge)``: ``edge`` is ``"lower"`` or ``"upper"``
+    when that point is the first or last of the grid (the curve may still rise beyond it: no
+    peak is located), else None.
+
+    grid : (n,) float, increasing; values : (n,) float.
+    """
+    grid, values = np.asarray(grid, dtype=float), np.asarray(values, dtype=float)
+    k = int(np.argmax(values))
+    edge = "lower" if k == 0 else "upper" if k == grid.size - 1 else None
+    return float(grid[k]), (edge if grid.size > 1 else None)
+
+
+def describe_maximum(grid, values, unit: str, name: str) -> str:
+    """Return where ``values`` is largest over ``grid``, in words: ``"peak at 30 deg"``, or, at an
+    edge, ``"largest at the grid's upper edge, 35 deg (grid 20-35 deg): no peak inside the grid"``.
+
+    unit : the grid's unit (``deg``); name : the grid's quantity, for the message (``offset``).
+    """
+    where, edge = grid_maximum(grid, values)
+    if edge is None:
+        return f"peak at {name} {where:g} {unit}"
+    return (f"largest at the grid's {edge} edge, {name} {where:g} {unit} (grid {min(grid):g}-{max(grid):g} {unit}): "
+            "no peak inside the grid")
+
+
+def peak_cell(where: float, grid) -> str:
+    """Return a table cell for the grid point ``where`` of a curve's maximum: ``30``, or ``60 (grid edge:
+    no peak)`` when ``where`` is the first or last point of ``grid``."""
+    return f"{where:g}" + (" (grid edge: no peak)" if where in (min(grid), max(grid)) else "")

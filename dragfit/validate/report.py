@@ -10,7 +10,9 @@ import numpy as np
 
 from dragfit.atomic import atomic_write
 from dragfit.figstyle import save
+from dragfit.markdown import pipe_table
 from dragfit.validate.compare import case_series
+from dragfit.validate.metrics import grid_maximum, peak_cell
 
 
 def _slug(text: str) -> str:
@@ -83,6 +85,12 @@ MODEL_NAMES = {"law1": "law (1)", "law1_added_mass": "law (1) + added mass", "la
 FITTED_STYLE = {"law_n": ("tab:green", "-.", MODEL_NAMES["law_n"])}
 
 
+def _peak_label(offsets, thrust) -> str:
+    """Return a legend's note on where a thrust curve is largest: a peak, or the grid's edge (no peak)."""
+    where, edge = grid_maximum(offsets, thrust)
+    return f"peak {where:g}°" if edge is None else f"largest at the grid's {edge} edge, {where:g}°: no peak"
+
+
 def plot_sculling(result: dict, ds, table, path) -> Path:
     """Write a sculling case's figure: thrust over the offset psi (as Fig. 14) and F_N(t) of three segments
     over the second cycle (at the drag's scale) and around the start of its power stroke (full scale)."""
@@ -102,7 +110,7 @@ def plot_sculling(result: dict, ds, table, path) -> Path:
             continue
         thrust = np.asarray(result["thrust_N"][key]) * 1e3
         ax.plot(result["thrust_offsets_deg"], thrust, color=colour, ls=ls, lw=1.5,
-                label=f"{label} (peak {result['thrust_peak_offset_deg'][key]:g}°)")
+                label=f"{label} ({_peak_label(result['thrust_offsets_deg'], thrust)})")
     ax.set_xlabel("offset ψ [deg]")
     ax.set_ylabel("cycle-mean axial thrust of one arm [mN]")
     ax.set_title("tethered thrust over the offset (cf. Fig. 14)")
@@ -151,24 +159,20 @@ def sculling_markdown(result: dict, figure: str) -> list[str]:
     peak, at = result["thrust_peak_offset_deg"], result["thrust_at_cfd_peak_N"]
     lines = [f"## Sculling: {result['case']} (A = {result['motion']['amplitude_deg']:g}°, "
              f"ω = {result['motion']['omega_rad_s']:g} rad/s, {result['motion']['cycles']} cycles)", "",
-             f"Compared over cycles {result['cycles_compared']}; added mass: {result['added_mass_source']}.", "",
-             "| | CFD | " + " | ".join(MODEL_NAMES[k] for k in models) + " |", "|---|" + "---|" * (len(models) + 1),
-             "| cycle-mean force F_x, F_y [mN] | " + " | ".join(
-                 f"{v[0] * 1e3:.4g}, {v[1] * 1e3:.4g}" for v in (mean, *models.values())) + " |",
-             "| thrust peak offset in 0-60° [deg] | " + " | ".join(f"{peak[k]:g}" for k in ("cfd", *models)) + " |",
-             "| thrust maximum over all ψ [deg] | " + " | ".join(f"{result['thrust_max_offset_deg'][k]:.1f}"
-                                                                  for k in ("cfd", *models)) + " |",
-             f"| thrust at ψ = {peak['cfd']:g}° [mN] | " + " | ".join(f"{at[k] * 1e3:.4g}" for k in ("cfd", *models))
-             + " |"]
-    for stroke, values in result["impulse_per_stroke_N_s"].items():
-        lines.append(f"| {stroke} stroke impulse J_x, J_y [mN s] | " + " | ".join(
-            f"{values[k][0] * 1e3:.4g}, {values[k][1] * 1e3:.4g}" for k in ("cfd", *models)) + " |")
-    lines += ["", f"Axial thrust: {result['thrust_mapping']}.", "",
-              "| segment | " + " | ".join(f"NRMSE {c} {MODEL_NAMES[k]}" for c in ("F_N", "F_T") for k in models) + " |",
-              "|---|" + "---|" * (2 * len(models))]
-    for s in result["segments"]:
-        lines.append(f"| {s['segment']} | " + " | ".join(_fmt(s[c][f"nrmse_{k}"]) for c in ("F_N", "F_T")
-                                                         for k in models) + " |")
+             f"Compared over cycles {result['cycles_compared']}; added mass: {result['added_mass_source']}.", ""]
+    keys = ("cfd", *models)
+    rows = [["cycle-mean force F_x, F_y [mN]", *(f"{v[0] * 1e3:.4g}, {v[1] * 1e3:.4g}" for v in (mean, *models.values()))],
+            ["thrust peak offset in 0-60° [deg]", *(peak_cell(peak[k], result["thrust_offsets_deg"]) for k in keys)],
+            ["thrust maximum over all ψ [deg]", *(f"{result['thrust_max_offset_deg'][k]:.1f}" for k in keys)],
+            [f"thrust at ψ = {peak['cfd']:g}° [mN]", *(f"{at[k] * 1e3:.4g}" for k in keys)]]
+    rows += [[f"{stroke} stroke impulse J_x, J_y [mN s]", *(f"{values[k][0] * 1e3:.4g}, {values[k][1] * 1e3:.4g}"
+                                                            for k in keys)]
+             for stroke, values in result["impulse_per_stroke_N_s"].items()]
+    lines += pipe_table(["", "CFD", *(MODEL_NAMES[k] for k in models)], rows)
+    lines += ["", f"Axial thrust: {result['thrust_mapping']}.", ""]
+    lines += pipe_table(["segment", *(f"NRMSE {c} {MODEL_NAMES[k]}" for c in ("F_N", "F_T") for k in models)],
+                   [[s["segment"], *(_fmt(s[c][f"nrmse_{k}"]) for c in ("F_N", "F_T") for k in models)]
+                    for s in result["segments"]])
     return lines + ["", f"![{result['case']}]({figure})", ""]
 
 
@@ -188,13 +192,13 @@ def markdown(result: dict, figures: dict[str, str]) -> str:
         lines += ["## Out of sample: leave one case out (the headline)", "",
                   "Each case predicted by the table identified from the other cases; skill = 1 − MSE_table / "
                   "MSE_strip against the strip-theory table, which uses no CFD (1: exact, 0: no better, < 0: worse).",
-                  "", "| held out | trained on | NRMSE in sample | NRMSE held out | R² held out | ratio | "
-                  "skill F_N | skill F_T | skill pooled |", "|---|---|---|---|---|---|---|---|---|"]
-        for e in result["leave_one_out"]:
-            sk = e.get("skill_vs_strip") or {}
-            lines.append(f"| {e['case']} | {', '.join(e['trained_on'])} | {e['nrmse_in_sample']:.3f} | "
-                         f"{_fmt(e['nrmse_held_out'])} | {_fmt(e.get('r2_held_out'))} | {_fmt(e['ratio'])} | "
-                         f"{_fmt(sk.get('F_N'))} | {_fmt(sk.get('F_T'))} | {_fmt(sk.get('pooled'))} |")
+                  ""]
+        lines += pipe_table(["held out", "trained on", "NRMSE in sample", "NRMSE held out", "R² held out", "ratio",
+                        "skill F_N", "skill F_T", "skill pooled"],
+                       [[e["case"], ", ".join(e["trained_on"]), f"{e['nrmse_in_sample']:.3f}", _fmt(e["nrmse_held_out"]),
+                         _fmt(e.get("r2_held_out")), _fmt(e["ratio"]), *(_fmt((e.get("skill_vs_strip") or {}).get(k))
+                                                                        for k in ("F_N", "F_T", "pooled"))]
+                        for e in result["leave_one_out"]])
         for e in result["leave_one_out"]:
             if e.get("error"):
                 lines.append(f"\n{e['case']}: not identified ({e['error']})")
@@ -213,16 +217,13 @@ def markdown(result: dict, figures: dict[str, str]) -> str:
                   f"pooled {_fmt(sk.get('pooled'))}.", "",
                   f"Pooled R² {case['r2_pooled']:.4f}, NRMSE {case['nrmse_pooled']:.3f}; whole-arm moment "
                   f"about the axis: CFD {arm['moment_cfd_mean_N_m'] * 1e3:.4g} mN m, model "
-                  f"{arm['moment_model_mean_N_m'] * 1e3:.4g} mN m ({arm['moment_relative_error'] * 100:+.1f} %).", "",
-                  "| segment | F_N CFD [mN] | F_N model [mN] | R²u F_N | NRMSE F_N | bias F_N | "
-                  "F_T CFD [mN] | F_T model [mN] | NRMSE F_T | coupling |",
-                  "|---|---|---|---|---|---|---|---|---|---|"]
-        for s in case["segments"]:
-            fn, ft = s["F_N"], s["F_T"]
-            lines.append(f"| {s['segment']} | {fn['cfd_mean_N'] * 1e3:.4g} | {fn['model_N'] * 1e3:.4g} | "
-                         f"{_fmt(fn['r2_uncentred'])} | {_fmt(fn['nrmse'])} | {_fmt(fn['bias'])} | "
-                         f"{ft['cfd_mean_N'] * 1e3:.4g} | {ft['model_N'] * 1e3:.4g} | {_fmt(ft['nrmse'])} | "
-                         f"{s['coupling_ratio']:.3f} |")
+                  f"{arm['moment_model_mean_N_m'] * 1e3:.4g} mN m ({arm['moment_relative_error'] * 100:+.1f} %).", ""]
+        lines += pipe_table(["segment", "F_N CFD [mN]", "F_N model [mN]", "R²u F_N", "NRMSE F_N", "bias F_N", "F_T CFD [mN]",
+                        "F_T model [mN]", "NRMSE F_T", "coupling"],
+                       [[s["segment"], f"{s['F_N']['cfd_mean_N'] * 1e3:.4g}", f"{s['F_N']['model_N'] * 1e3:.4g}",
+                         _fmt(s["F_N"]["r2_uncentred"]), _fmt(s["F_N"]["nrmse"]), _fmt(s["F_N"]["bias"]),
+                         f"{s['F_T']['cfd_mean_N'] * 1e3:.4g}", f"{s['F_T']['model_N'] * 1e3:.4g}", _fmt(s["F_T"]["nrmse"]),
+                         f"{s['coupling_ratio']:.3f}"] for s in case["segments"]])
         lines += ["", f"![{case['case']}]({figures[case['case']]})", ""]
     if result["cases"]:
         lines += ["## Errors per segment", "", f"![errors]({figures['errors']})", ""]
@@ -278,7 +279,7 @@ CAPTIONS = (
     (r"fig6_lambda_N_(?P<case>.+)", "Fig. 6", "normal coefficient per angle, {case}",
      "λ_N = −sgn(v_N) F_N / v_N² [kg/m] of each segment at each rotation angle after the transient window "
      "(points; colour and the left-to-right order within a segment's slot give the angle) and its mean over "
-     "the angles (dashed), case {case}. A flat run of points: λ_N hardly depends on the angle."),
+     "the angles (dashed), case {case}. A flat run of points: λ_N does not depend on the angle. {spread}"),
     (r"fig7_lambda_N_norm", "Fig. 7", "normalised normal coefficients",
      "λ̃_N = λ_N / c_i [kg/m] per segment for every case (markers), their average (dashed: the published "
      "table) and the joint least-squares estimate with its 95 % bootstrap interval (grey bars, drawn beside "
@@ -316,10 +317,14 @@ CAPTIONS = (
 )
 
 
-def caption(stem: str) -> tuple[int, str, str, str] | None:
-    """Return ``(order, figure, title, caption)`` of a demo figure file name (no suffix), or None."""
+def caption(stem: str, facts: dict | None = None) -> tuple[int, str, str, str] | None:
+    """Return ``(order, figure, title, caption)`` of a demo figure file name (no suffix), or None.
+
+    facts : what the data say, for the captions that quote them (``spread`` of Fig. 6: how far
+        lambda_N moves over the angles, :func:`dragfit.identify.figures.angle_spread_words`).
+    """
     for order, (pattern, figure, title, text) in enumerate(CAPTIONS):
         if m := re.fullmatch(pattern, stem):
-            fields = m.groupdict()
-            return order, figure, title.format(**fields), text.format(**fields)
+            fields = {"spread": "", **(facts or {}), **m.groupdict()}
+            return order, figure, title.format(**fields), " ".join(text.format(**fields).split())
     return None

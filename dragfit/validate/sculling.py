@@ -20,7 +20,7 @@ The arm's force (summed over its segments, the base cap excluded) in the CFD fra
 F = sum_i R(theta) (F_N,i n_i + F_T,i t_i), gives the impulse of every power and recovery stroke
 and the cycle-mean force ``cycle_mean_force_cfd_N`` = [F_x, F_y], time-weighted over those cycles.
 
-From the CFD frame to the swimmer (MODEL.md sections 5-6): the case starts a power stroke at
+From the CFD frame to the swimmer (docs/model.md sections 5-6): the case starts a power stroke at
 theta = 0 and turns by +2A, the swimmer's arm starts it at phi_1 = psi + A and closes by 2A, so
 phi_1 = psi + A - theta. The left arm (anchor +y, direction (-cos phi, sin phi)) is the CFD arm
 turned by pi - (psi + A); the right arm is its mirror image (direction (-cos phi, -sin phi)).
@@ -46,7 +46,8 @@ import xarray as xr
 from dragfit.cfd.motion import Sculling
 from dragfit.errors import InputError
 from dragfit.identify import case_kinematics, dataset_motion, rotation_about_z
-from dragfit.identify.added_mass import DEFAULT_RHO, potential_added_mass
+from dragfit.identify.added_mass import potential_added_mass
+from dragfit.water import DENSITY
 from dragfit.identify.synthetic import added_mass_forces, drag_law_forces
 from dragfit.validate import metrics
 
@@ -116,7 +117,7 @@ def added_mass_of(table, kin: xr.Dataset) -> tuple[np.ndarray, str]:
     mass = getattr(table, "added_mass_N", None)
     if mass is not None and np.all(np.isfinite(mass)):
         return np.asarray(mass, dtype=float), "table (identified)"
-    rho = float(kin.attrs.get("density_kg_m3", DEFAULT_RHO))
+    rho = float(kin.attrs.get("density_kg_m3", DENSITY))
     return potential_added_mass(kin["d"].values, kin["l"].values, rho), "strip theory (C_a = 1)"
 
 

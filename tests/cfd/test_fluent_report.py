@@ -1,4 +1,4 @@
-"""Fluent report files: every quirk of FORMATS.md, read from hand-written fixtures.
+"""Fluent report files: every quirk of docs/formats.md, read from hand-written fixtures.
 
 Reference values: the fixture rule of conftest.py (exact decimal inputs). Values are compared
 to 1e-12 relative: the files hold at most 7 significant digits, so the only error is the

@@ -169,7 +169,7 @@ def test_records_round_trip_and_legacy_manifests_read_as_impulsive():
     ({"motion": {"kind": "sculling", "amplitude_deg": 20, "omega_rad_s": 1, "cycles": 2}}, "'ramp_s'"),
     ({"motion": {"kind": "oscillation", "amplitude_deg": 20, "frequency_hz": 0.5, "cycles": 2, "x": 1}},
      "unknown entries ['x']"),
-    ({"motion": {"kind": "oscillation", "amplitude_deg": 20, "frequency_hz": -1, "cycles": 2}}, "--frequency"),
+    ({"motion": {"kind": "oscillation", "amplitude_deg": 20, "frequency_hz": -1, "cycles": 2}}, "frequency_hz"),
 ])
 def test_bad_records_name_the_field(record, message):
     with pytest.raises(InputError, match=message.replace("[", r"\[").replace("]", r"\]").replace("(", r"\(")):

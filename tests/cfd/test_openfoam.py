@@ -79,8 +79,9 @@ def test_case_manifest_supplies_metadata_and_map(fixtures, rule):
         warnings.simplefilter("error", UnmappedZoneWarning)
         ds = ingest([fixtures / "openfoam_case_manifest"])
     assert "capForces" in ds["unmapped_force"].coords["zone"].values  # kept, not dropped
+    # the case is named by its folder (as the user sees it), not by the manifest's set-up name 'fixture-mrf'
     assert (ds.attrs["case"], ds.attrs["configuration"], ds.attrs["omega_rad_s"], ds.attrs["frame"]) == \
-        ("fixture-mrf", "concave", 2.0, "rotating")
+        ("openfoam_case_manifest", "concave", 2.0, "rotating")
     assert ds.attrs["solver"] == "OpenFOAM v1912" and ds.attrs["density_kg_m3"] == 998.0
     assert json.loads(ds.attrs["arm_geometry"])["parameters"]["n_segments"] == 2
     np.testing.assert_allclose(ds["force"].values, rule([1, 2, 3]), rtol=1e-12)
@@ -96,15 +97,15 @@ def test_command_line_options_override_the_manifest_where_they_agree(fixtures):
                     mapping=["proximal=2", "distal=1"])
     assert (ds.attrs["case"], ds.attrs["omega_rad_s"], ds.attrs["frame"]) == ("renamed", 2.0, "rotating")
     assert ds["force"].sel(segment=1, component="x").values[0] == 2.1  # distal now segment 1
-    with pytest.raises(InputError, match=r"--omega 0.5 contradicts the case manifest .*: omega_rad_s is 2.0"):
+    with pytest.raises(InputError, match=r"omega 0.5 contradicts the case manifest .*: omega_rad_s is 2.0"):
         ingest([fixtures / "openfoam_case_manifest"], omega=0.5)
-    with pytest.raises(InputError, match=r"--frame 'inertial' contradicts .*: frame is 'rotating'"):
+    with pytest.raises(InputError, match=r"frame 'inertial' contradicts .*: frame is 'rotating'"):
         ingest([fixtures / "openfoam_case_manifest"], frame="inertial")
 
 
 def test_kinematic_forces_are_multiplied_once(fixtures, geometry, rule):
     ds = _ingest(fixtures / "openfoam_v1912", geometry, kinematic=True)
-    np.testing.assert_allclose(ds["force"].values, 1000.0 * rule([1, 2, 3]), rtol=1e-12)  # MODEL.md rho
+    np.testing.assert_allclose(ds["force"].values, 1000.0 * rule([1, 2, 3]), rtol=1e-12)  # docs/model.md rho
     assert ds.attrs["density_kg_m3"] == 1000.0
     ds = _ingest(fixtures / "openfoam_v1912", geometry, kinematic=True, rho=998.2)
     np.testing.assert_allclose(ds["force"].values, 998.2 * rule([1, 2, 3]), rtol=1e-12)
@@ -120,9 +121,9 @@ def test_bad_openfoam_inputs(fixtures, geometry):
         _ingest(fixtures / "bad_openfoam_no_time_header" / "force.dat", geometry, fmt="openfoam")
     with pytest.raises(FormatError, match="folder without OpenFOAM force files"):
         _ingest(fixtures / "bad_empty_folder", geometry)
-    with pytest.raises(InputError, match="--omega: missing"):
+    with pytest.raises(InputError, match="omega: missing"):
         ingest([fixtures / "openfoam_v1912"], geometry=geometry)
-    with pytest.raises(InputError, match="--config: missing"):
+    with pytest.raises(InputError, match="config: missing"):
         ingest([fixtures / "openfoam_v1912"], omega=1.0)
 
 

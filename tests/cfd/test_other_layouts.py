@@ -29,17 +29,22 @@ def test_xy_curves_sorted_and_aligned(fixtures, geometry, rule):
     np.testing.assert_array_equal(ds["unmapped_force"].sel(zone="wall-upper", component="x").values[:2], [7, 7])
 
 
-def test_xy_mapped_curve_with_missing_times_is_an_error(tmp_path, geometry):
-    text = (fixtures_text := '(title "F")\n')
-    for name, pts in {"fx-seg01": 3, "fy-seg01": 3, "fz-seg01": 2}.items():
+def _xy_curves(points: dict) -> str:
+    text = '(title "F")\n'
+    for name, pts in points.items():
         text += f'\n((xy/key/label "{name}")\n' + "".join(f"{0.01 * k}\t{k}\n" for k in range(1, pts + 1)) + ")\n"
-    path = tmp_path / "short.xy"
-    path.write_text(text)
+    return text
+
+
+def test_xy_mapped_curve_with_missing_times_is_an_error(tmp_path, geometry):
     one = tmp_path / "one.json"
     one.write_text('{"schema": "dragfit.geometry/1", "configuration": "straight", "parameters": {"n_segments": 1}}')
+    path = tmp_path / "short.xy"
+    path.write_text(_xy_curves({"fx-seg01": 3, "fy-seg01": 3, "fz-seg01": 2}))
     with pytest.raises(InputError, match="column 'fz-seg01' lacks 1 of the 3 times"):
         _ingest([path], one)
-    assert fixtures_text
+    path.write_text(_xy_curves({"fx-seg01": 3, "fy-seg01": 3, "fz-seg01": 3}))  # the same curves, complete: read
+    assert _ingest([path], one).sizes["time"] == 3
 
 
 def test_xy_unclosed_block(tmp_path):
@@ -93,5 +98,5 @@ def test_registry_sniffs_the_header(fixtures, name, layout):
 def test_unknown_layout_lists_the_known_ones(fixtures, geometry):
     with pytest.raises(FormatError, match="unknown force-file layout.*known layouts: fluent-report.*openfoam.*csv"):
         _ingest([fixtures / "bad_unknown_layout.txt"], geometry)
-    with pytest.raises(InputError, match="--format 'ansys'"):
+    with pytest.raises(InputError, match="fmt 'ansys'"):
         _ingest([fixtures / "csv_segment_columns.csv"], geometry, fmt="ansys")

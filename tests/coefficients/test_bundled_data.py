@@ -50,7 +50,7 @@ def ingested(tmp_path_factory):
 
 
 def test_bundled_table_is_what_identify_makes_of_cfd_data(ingested, tmp_path):
-    # End to end (CLI.md): ingest every case, identify them together; the bundled table must agree
+    # End to end (docs/cli.md): ingest every case, identify them together; the bundled table must agree
     # to rounding (1e-12), so it cannot drift from the data or the method without this failing.
     out = tmp_path / "coefficients.json"
     stdout = io.StringIO()
@@ -87,7 +87,7 @@ def test_straight_arm_matches_the_papers_section_IV_A(ingested):
     # Fig. 5: the normal force peaks about one third from the tip (segment 7 of 10); on this coarse
     # mesh it may sit one or two segments either side
     assert 6 <= peak + 1 <= 9
-    # Section IV-A: F_N about 9 F_T at the maximum; OPENFOAM.md measured 7.7 on a plain arm. A factor
+    # Section IV-A: F_N about 9 F_T at the maximum; this project measured 7.7 on a plain arm. A factor
     # of 5-15 keeps the finding (tangential forces an order of magnitude lower) without the mesh noise
     assert 5 < F_N[peak] / F_T[peak] < 15
     # Fig. 6: lambda_N varies little with the angle: spread over angles below 20 % of the mean on

@@ -1,6 +1,6 @@
 """The coefficient table: the strip-theory estimate, round trips, and every malformed table.
 
-References: COEFFICIENTS.md (format and the list of tables a reader must reject), MODEL.md
+References: docs/coefficients.md (format and the list of tables a reader must reject), docs/model.md
 section 1 (c_i), and the strip-theory formula lambda_N = 1/2 rho C_N d l evaluated by hand.
 """
 
@@ -40,7 +40,7 @@ def test_strip_theory_first_segment_by_hand():
     assert table.lambda_N[0] == pytest.approx(0.5 * 1000 * 1.1 * 0.0191 * 0.02, rel=1e-12)
     # lambda_T = lambda_N / 3.2 (the paper's ratio, Section IV-B), exact by construction
     np.testing.assert_allclose(table.lambda_T, table.lambda_N / 3.2, rtol=1e-12)
-    # COEFFICIENTS.md's example row (segment 1 of a D = 20 mm arm: lambda_N 0.21, c 0.1047):
+    # docs/coefficients.md's example row (segment 1 of a D = 20 mm arm: lambda_N 0.21, c 0.1047):
     # the estimate is of the same size; 1 % is the rounding of the example's printed digits
     assert table.lambda_N[0] == pytest.approx(0.21, rel=0.01)
     assert table.c[0] == pytest.approx(0.1047, rel=1e-3)
@@ -54,7 +54,7 @@ def test_strip_theory_is_labelled_an_estimate_and_scales_with_the_arm():
     # lambda ~ d l ~ D^2 at fixed proportions: doubling D multiplies every lambda by 4 (exact)
     small, large = strip_theory_table(ArmParameters(D=0.01)), strip_theory_table(ArmParameters(D=0.02))
     np.testing.assert_allclose(large.lambda_N, 4 * small.lambda_N, rtol=1e-12)
-    # c_i = (l D)/(d L) is independent of D at fixed proportions (MODEL.md section 1)
+    # c_i = (l D)/(d L) is independent of D at fixed proportions (docs/model.md section 1)
     np.testing.assert_allclose(large.c, small.c, rtol=1e-12)
 
 
@@ -115,7 +115,7 @@ def _set(doc, value, *path):
     return doc
 
 
-# Every malformed table of COEFFICIENTS.md, and the field the message must name.
+# Every malformed table of docs/coefficients.md, and the field the message must name.
 MALFORMED = {
     "wrong schema": (lambda d: _set(d, "dragfit.coefficients/2", "schema"), "'schema'"),
     "missing schema": (lambda d: _drop(d, "schema"), "'schema'"),
@@ -134,6 +134,15 @@ MALFORMED = {
     "string lambda": (lambda d: _set(d, "0.2", "segments", 0, "lambda_N"), "segments[0].lambda_N"),
     "bad source": (lambda d: _set(d, "guess", "segments", 0, "lambda_T_source"), "segments[0].lambda_T_source"),
     "missing arm": (lambda d: _drop(d, "arm"), "'arm'"),
+    # contradictions (issue 22.2): a derived field that disagrees with what it derives from
+    "c of 1000": (lambda d: _set(d, 1000.0, "segments", 4, "c"), "segments[4].c"),
+    "lambda_N_norm not lambda_N / c": (lambda d: _set(d, 2 * d["segments"][2]["lambda_N_norm"], "segments", 2,
+                                                      "lambda_N_norm"), "segments[2].lambda_N_norm"),
+    "inverted interval": (lambda d: _set(d, [1.5 * d["segments"][1]["lambda_N"], 0.5 * d["segments"][1]["lambda_N"]],
+                                          "segments", 1, "lambda_N_ci"),
+                          "segments[1].lambda_N_ci"),
+    "interval beside the value": (lambda d: _set(d, [9.0, 10.0], "segments", 1, "lambda_T_ci"),
+                                  "segments[1].lambda_T_ci"),
 }
 
 

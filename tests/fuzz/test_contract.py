@@ -1,6 +1,6 @@
 """Issue 13's hostile inputs and faults, one case each, through every subcommand, in process.
 
-Each case must be refused with the contract of CLI.md: exit 2, exactly one line
+Each case must be refused with the contract of docs/cli.md: exit 2, exactly one line
 ``dragfit: error: ...`` naming what was wrong, nothing on stdout, and the workspace (all
 inputs, hidden files included) unchanged: no input replaced, no output or temporary file left.
 The expected fragment of each message is the field or the remedy a user needs.
@@ -14,7 +14,7 @@ import pytest
 
 from tests.fuzz.harness import assert_refused, run_inprocess, snapshot
 
-SIM = ["--amplitude", "20", "--offset", "30", "--omega", "40"]
+SIM = ["--amplitude", "20", "--offset", "30", "--omega", "40deg/s"]
 REPORT = ["{ws}/report.out", "--config", "straight", "--omega", "1", "--geometry", "{ws}/geometry.json"]
 
 #: (name, argv with {ws} for the workspace, a fragment the error line must hold)
@@ -48,11 +48,11 @@ CASES = [
     ("run-symlink-loop", ["cfd", "run", "{ws}/loop-a.out"], "a symbolic link loop"),
     ("setup-out-symlink-loop", ["cfd", "setup", "straight", "--omega", "1", "--out", "{ws}/loop-a.out"], "loop"),
     ("identify-symlink-loop", ["identify", "{ws}/loop-a.out", "--out", "{ws}/c.json"], "loop-a.out"),
-    ("simulate-amplitude-250", ["simulate", "--amplitude", "250", "--offset", "30", "--omega", "40"], "into the body"),
-    ("simulate-amplitude-360", ["simulate", "--amplitude", "360", "--offset", "180", "--omega", "40"], "into the body"),
-    ("simulate-forward-past-180", ["simulate", "--amplitude", "100", "--offset", "85", "--omega", "40"], "185 deg"),
-    ("simulate-amplitude-1e9", ["simulate", "--amplitude", "1e9", "--offset", "30", "--omega", "40"], "--amplitude"),
-    ("simulate-offset-200", ["simulate", "--amplitude", "20", "--offset", "200", "--omega", "40"], "+-180 deg"),
+    ("simulate-amplitude-250", ["simulate", "--amplitude", "250", "--offset", "30", "--omega", "40deg/s"], "into the body"),
+    ("simulate-amplitude-360", ["simulate", "--amplitude", "360", "--offset", "180", "--omega", "40deg/s"], "into the body"),
+    ("simulate-forward-past-180", ["simulate", "--amplitude", "100", "--offset", "85", "--omega", "40deg/s"], "185 deg"),
+    ("simulate-amplitude-1e9", ["simulate", "--amplitude", "1e9", "--offset", "30", "--omega", "40deg/s"], "--amplitude"),
+    ("simulate-offset-200", ["simulate", "--amplitude", "20", "--offset", "200", "--omega", "40deg/s"], "+-180 deg"),
     ("simulate-undulation-wound", ["simulate", *SIM, "--gait", "undulation", "--B", "60", "--k", "0"], "--B 60"),
     ("simulate-huge-lambda", ["simulate", *SIM, "--coefficients", "{ws}/huge-lambda.json"], "lambda_N"),
     ("validate-huge-lambda", ["validate", "{ws}/straight.nc", "--coefficients", "{ws}/huge-lambda.json",
@@ -60,11 +60,11 @@ CASES = [
     ("simulate-deep-json", ["simulate", *SIM, "--coefficients", "{ws}/deep.json"], "DRAGFIT_MAX_JSON_DEPTH"),
     ("validate-nine-segments", ["validate", "{ws}/straight.nc", "--coefficients", "{ws}/nine-segments.json"],
      "10 segments, but the table"),
-    ("sweep-step-underflow", ["sweep", "--amplitude", "1:2:1e-320", "--offset", "30", "--omega", "40",
+    ("sweep-step-underflow", ["sweep", "--amplitude", "1:2:1e-320", "--offset", "30", "--omega", "40deg/s",
                               "--out", "{ws}/s.nc"], "--amplitude"),
-    ("sweep-grid-product", ["sweep", "--amplitude", "1:100:1", "--offset", "1:100:1", "--omega", "1:1000:1",
+    ("sweep-grid-product", ["sweep", "--amplitude", "1:100:1", "--offset", "1:100:1", "--omega", "1:1000:1deg/s",
                             "--out", "{ws}/s.nc"], "--max-runs"),
-    ("sweep-into-body", ["sweep", "--amplitude", "10,100", "--offset", "0", "--omega", "40", "--out", "{ws}/s.nc"],
+    ("sweep-into-body", ["sweep", "--amplitude", "10,100", "--offset", "0", "--omega", "40deg/s", "--out", "{ws}/s.nc"],
      "into the body"),
     ("simulate-cycles", ["simulate", *SIM, "--max-cycles", "1000000000", "--rtol", "0"], "--max-cycles"),
     ("simulate-steps", ["simulate", *SIM, "--steps", "7000000"], "DRAGFIT_MAX_STEPS"),
@@ -94,6 +94,34 @@ CASES = [
     ("demo-data-not-cases", ["demo", "--cfd-data", "{ws}/folder", "--out", "{ws}/demo"], "folder"),
     ("demo-out-dot", ["demo", "--out", "."], "current folder"),
     ("demo-out-is-file", ["demo", "--out", "{ws}/notes.txt"], "not a folder"),
+    # issue 22: every path written or removed under one rule
+    ("collect-out-parent-of-case", ["cfd", "collect", "{ws}/straight", "--out", "{ws}"], "holds the input"),
+    ("collect-out-user-folder", ["cfd", "collect", "{ws}/straight", "--out", "{ws}/folder"], "dragfit-written.json"),
+    ("collect-out-dot", ["cfd", "collect", "{ws}/straight", "--out", "."], "holds the input"),  # . holds the case
+    ("demo-out-user-folder", ["demo", "--out", "{ws}/folder"], "dragfit-written.json"),
+    ("demo-out-holds-its-data", ["demo", "--out", "{ws}", "--cfd-data", "{ws}/folder"], "holds the input"),
+    ("identify-exponent-is-input", ["identify", "{ws}/straight.nc", "--out", "{ws}/c.json", "--exponent",
+                                    "{ws}/straight.nc"], "is the input"),
+    ("identify-exponent-device", ["identify", "{ws}/straight.nc", "--out", "{ws}/c.json", "--exponent", "/dev/null"],
+     "not a regular file"),
+    ("convergence-out-in-input", ["cfd", "convergence", "{ws}/straight", "--out", "{ws}/straight/dragfit-case.json"],
+     "inside the input folder"),
+    ("convergence-out-symlink", ["cfd", "convergence", "{ws}/straight", "--out", "{ws}/link-to-case"],
+     "is the input"),  # the link's target is the input case
+    ("run-user-time-folder", ["cfd", "run", "{ws}/folder"], "dragfit-case.json"),
+    # issue 22: silent wrong answers, unbounded inputs, what a new user trips on
+    ("simulate-omega-denormal", ["simulate", "--amplitude", "20", "--offset", "30", "--omega", "1e-320"],
+     "finite time"),
+    ("simulate-mistyped-option", ["simulate", "--amplitude", "20", "--ofset", "30", "--omega", "1"],
+     "did you mean --offset?"),
+    ("ingest-not-a-force-file", ["ingest", "{ws}/notes.txt", "--out", "{ws}/x.nc"], "not a force file"),
+    ("setup-cycles-1e9", ["cfd", "setup", "straight", "--motion", "sculling", "--amplitude", "20", "--omega", "1",
+                          "--cycles", "1000000000", "--out", "{ws}/c"], "DRAGFIT_MAX_MOTION_ROWS"),
+    ("setup-ramp-1e-12", ["cfd", "setup", "straight", "--motion", "sculling", "--amplitude", "20", "--omega", "1",
+                          "--ramp", "1e-12", "--out", "{ws}/c"], "DRAGFIT_MAX_MOTION_ROWS"),
+    ("ingest-surfaces-negative-rho", ["ingest", "{ws}/straight", "--surfaces", "--rho", "-1000", "--out", "{ws}/x.nc"],
+     "--rho"),
+    ("setup-np-zero", ["cfd", "setup", "straight", "--omega", "1", "--np", "0", "--out", "{ws}/c"], "--np"),
 ]
 
 

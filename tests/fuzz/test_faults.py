@@ -72,7 +72,7 @@ def test_non_finite_sweep_writes_nothing(workspace, monkeypatch):
     real = sweep.runs_list
     monkeypatch.setattr(sweep, "runs_list", lambda ds: [{**row, "V": float("nan")} for row in real(ds)])
     before = snapshot(workspace)
-    outcome = run_inprocess(["sweep", "--amplitude", "20", "--offset", "30", "--omega", "40", "--out",
+    outcome = run_inprocess(["sweep", "--amplitude", "20", "--offset", "30", "--omega", "40deg/s", "--out",
                              workspace / "s.nc", "--json"], cwd=workspace)
     assert_refused(outcome, before, snapshot(workspace), expect="not finite", progress=True)
 
@@ -93,7 +93,7 @@ def test_library_warnings_never_surround_the_error_line(monkeypatch):
     import dragfit.coefficients as coefficients
 
     monkeypatch.setattr(coefficients, "load_table", _warn_then(InputError("table.json: field 'x': bad")))
-    argv = ["simulate", "--amplitude", "20", "--offset", "30", "--omega", "40"]
+    argv = ["simulate", "--amplitude", "20", "--offset", "30", "--omega", "40deg/s"]
     outcome = run_inprocess(argv)
     assert outcome.code == 2 and outcome.lines == ["dragfit: error: table.json: field 'x': bad"]
     debug = run_inprocess(["--debug", *argv])
@@ -106,7 +106,7 @@ def test_dragfit_warnings_are_shown_after_success(monkeypatch):
 
     table = coefficients.load_table("bundled")
     monkeypatch.setattr(coefficients, "load_table", _warn_then(table))
-    outcome = run_inprocess(["simulate", "--amplitude", "20", "--offset", "30", "--omega", "40"])
+    outcome = run_inprocess(["simulate", "--amplitude", "20", "--offset", "30", "--omega", "40deg/s"])
     assert outcome.code == 0, outcome.err
     assert "dragfit: warning: a note for the user" in outcome.lines
     assert "overflow" not in outcome.err

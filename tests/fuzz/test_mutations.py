@@ -135,7 +135,7 @@ def test_mutated_coefficient_table_is_read_or_refused(workspace, tmp_path, seed)
     shutil.copy(workspace / "table.json", table)
     _apply(table, 200 + seed, 0)
     before = snapshot(tmp_path)
-    outcome = run_inprocess(["simulate", "--amplitude", "20", "--offset", "30", "--omega", "40", "--tethered",
+    outcome = run_inprocess(["simulate", "--amplitude", "20", "--offset", "30", "--omega", "40deg/s", "--tethered",
                              "--coefficients", table, "--json"])
     assert outcome.code in (0, 2), outcome.err
     if outcome.code == 0:

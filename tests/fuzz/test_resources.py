@@ -15,7 +15,7 @@ import pytest
 
 from tests.fuzz.harness import assert_refused, run_limited, snapshot
 
-SIM = ["--amplitude", "20", "--offset", "30", "--omega", "40"]
+SIM = ["--amplitude", "20", "--offset", "30", "--omega", "40deg/s"]
 HEADER = b'"transient"\n"Time Step" "fx-seg01 etc.."\n("Time Step" "fx-seg01" "fy-seg01" "fz-seg01")\n'
 INGEST = ["--config", "straight", "--omega", "1", "--geometry", "{ws}/geometry.json", "--out", "{ws}/out.nc"]
 
@@ -41,7 +41,7 @@ CASES = [
     ("cycles", ["simulate", *SIM, "--max-cycles", "1000000000", "--rtol", "0"], {}, "--max-cycles"),
     ("samples", ["simulate", *SIM, "--steps", "7000", "--max-cycles", "100000", "--rtol", "0"], {},
      "--steps x --max-cycles"),
-    ("grid", ["sweep", "--amplitude", "1:100:1", "--offset", "1:100:1", "--omega", "1:1000:1", "--out", "{ws}/s.nc"],
+    ("grid", ["sweep", "--amplitude", "1:100:1", "--offset", "1:100:1", "--omega", "1:1000:1deg/s", "--out", "{ws}/s.nc"],
      {}, "--max-runs"),
     ("segments", ["mesh", "straight", "--set", "n_segments=10000", "--out", "{ws}/mesh"], {}, "n_segments"),
     ("faces", ["mesh", "straight", "--set", "n_circumferential=100000", "--out", "{ws}/mesh"], {}, "DRAGFIT_MAX_MESH_FACES"),

@@ -1,4 +1,4 @@
-"""``dragfit mesh`` on the command line, and the committed meshes/ folder (issue 2, CLI.md)."""
+"""``dragfit mesh`` on the command line, and the committed meshes/ folder (issue 2, docs/cli.md)."""
 
 import json
 from pathlib import Path

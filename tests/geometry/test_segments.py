@@ -1,4 +1,4 @@
-"""Segment labels, the per-segment table and the bent centrelines (issue 2, MODEL.md 1)."""
+"""Segment labels, the per-segment table and the bent centrelines (issue 2, docs/model.md 1)."""
 
 import math
 
@@ -71,7 +71,7 @@ def test_segment_table_formulas(arm):
     assert t["l_m"].sum() == pytest.approx(p.L, rel=1e-12)
     np.testing.assert_allclose(t["d_m"], d, rtol=1e-12)
     np.testing.assert_allclose(t["c"], (p.L / p.n_segments) * p.D / (d * p.L), rtol=1e-12)
-    # the worked numbers of COEFFICIENTS.md's example row (segment 1, 4 significant digits)
+    # the worked numbers of docs/coefficients.md's example row (segment 1, 4 significant digits)
     assert t["d_m"].iloc[0] == pytest.approx(0.0191, abs=5e-5)
     assert t["c"].iloc[0] == pytest.approx(0.1047, abs=5e-5)
     # wetted areas partition the mesh surface
@@ -80,7 +80,7 @@ def test_segment_table_formulas(arm):
 
 def test_frames_unit_orthogonal_and_in_plane(arm):
     # Unit tangent and normal, orthogonal, both in the rotation plane (z = 0), and n = e_z x t so
-    # that n points along the motion of a rotation about +z (MODEL.md 1, 2); round-off tolerance.
+    # that n points along the motion of a rotation about +z (docs/model.md 1, 2); round-off tolerance.
     t = arm.segments[["tangent_x", "tangent_y", "tangent_z"]].to_numpy()
     n = arm.segments[["normal_x", "normal_y", "normal_z"]].to_numpy()
     np.testing.assert_allclose(np.linalg.norm(t, axis=1), 1, atol=1e-12)
@@ -136,7 +136,7 @@ def test_total_bend_measured_on_the_mesh(configuration, expected_deg):
 
 
 def test_concave_cups_toward_motion_and_convex_tip_away():
-    # MODEL.md 1: the concave arm bends toward +y (the direction of motion), the convex tip away.
+    # docs/model.md 1: the concave arm bends toward +y (the direction of motion), the convex tip away.
     assert build_arm("concave").segments["centre_y_m"].iloc[-1] > 0.05
     assert build_arm("convex").segments["centre_y_m"].iloc[-1] < 0
     assert np.allclose(build_arm("convex").segments["centre_y_m"].iloc[:7], 0, atol=1e-15)

@@ -1,6 +1,6 @@
-"""``dragfit identify`` end to end (CLI.md): files in, the coefficient table and Figs. 5-8 out.
+"""``dragfit identify`` end to end (docs/cli.md): files in, the coefficient table and Figs. 5-8 out.
 
-Reference: the known table behind the synthetic cases (conftest.py), and CLI.md's error contract
+Reference: the known table behind the synthetic cases (conftest.py), and docs/cli.md's error contract
 (exit 2, one line, no output file).
 """
 
@@ -41,7 +41,7 @@ def test_identify_writes_table_and_exports(cli_run, forces_files, truth):
     code, stdout, stderr, folder = cli_run
     assert code == 0, stderr
     out = folder / "coefficients.json"
-    summary = json.loads(stdout)  # exactly one JSON object on stdout (CLI.md)
+    summary = json.loads(stdout)  # exactly one JSON object on stdout (docs/cli.md)
     assert summary["coefficients"] == str(out) and len(summary["segments"]) == 10
     table = read_table(out)
     # the known table back to 1e-6 (rounding only, as in test_identify)

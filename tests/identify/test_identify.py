@@ -2,7 +2,7 @@
 in OpenFOAM / Fluent / CSV files -> the cfd readers -> NetCDF -> identify.
 
 The independent reference is the table the synthetic forces were made from (conftest.py): law (1)
-plus the straight-arm coupling, so the paper's method (MODEL.md 3, Section IV) must give it back.
+plus the straight-arm coupling, so the paper's method (docs/model.md 3, Section IV) must give it back.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
-"""Rotation kinematics (MODEL.md section 3): velocities, frames and the forces in them.
+"""Rotation kinematics (docs/model.md section 3): velocities, frames and the forces in them.
 
-References: the analytic straight-arm values v_N = omega x_c, v_T = 0 (MODEL.md 3; the paper's
+References: the analytic straight-arm values v_N = omega x_c, v_T = 0 (docs/model.md 3; the paper's
 v_N = omega z_c, Section IV-A), rigid-body rotation (|v| = |omega| |r|, v perpendicular to r), the
 circular-arc chord angle, and a second way of projecting the forces (rotated frames instead of
 rotated forces).
@@ -21,7 +21,7 @@ from dragfit.identify.kinematics import rotation_velocity
 
 
 def test_straight_arm_velocities_are_omega_times_distance():
-    # MODEL.md 3: v_N,i = omega z_c,i and v_T,i = 0 for the straight arm; exact up to rounding
+    # docs/model.md 3: v_N,i = omega z_c,i and v_T,i = 0 for the straight arm; exact up to rounding
     params = ArmParameters()
     centres, tangents, normals = segment_frames(params, DEFAULT_BENDS["straight"])
     v_N, v_T = segment_velocities(1.7, centres, tangents, normals)

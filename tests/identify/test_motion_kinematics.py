@@ -80,5 +80,5 @@ def test_quasi_steady_tools_refuse_a_prescribed_motion(tmp_path):
 
 def test_ingest_refuses_omega_for_a_prescribed_motion(tmp_path):
     case = write_motion_case(tmp_path / "osc", MOTIONS["oscillation"], n_time=51)
-    with pytest.raises(InputError, match="--omega: the case manifest .* prescribes a oscillation motion"):
+    with pytest.raises(InputError, match="omega: the case manifest .* prescribes a oscillation motion"):
         ingest([case], omega=1.0)

@@ -96,7 +96,7 @@ def test_straight_arm_forces_match_the_papers_figure_5(case):
     # Fig. 5 of the paper (straight arm, 1 rad/s): the normal force peaks about one third from the
     # tip (segments 6-8) and is about 9 times the tangential force there; lambda_N falls from base
     # to tip (Fig. 6). Tolerances: 6..14 for the ratio, since the paper reads "about 9" from a
-    # plot and our suckers are dragfit's choice of size (MODEL.md section 1).
+    # plot and our suckers are dragfit's choice of size (docs/model.md section 1).
     ds = ingest([case])
     late = ds["time"].values >= 0.2  # after the impulsive-start transient (identify's default)
     arm = to_arm_frame(ds).values[late].mean(axis=0)  # (n_segment, 3) [N]

@@ -134,7 +134,7 @@ def test_resolution_ladder_has_a_constant_ratio():
 
 
 def test_domain_holds_the_swept_quarter_disc():
-    # the paper: 46 D x 31 D x 20 D, base 15 D from the upstream and lateral edges (MODEL.md section 2)
+    # the paper: 46 D x 31 D x 20 D, base 15 D from the upstream and lateral edges (docs/model.md section 2)
     d = oc.Domain()
     assert (d.x_max - d.x_min, d.y_max - d.y_min, d.z_max - d.z_min) == (46, 31, 20)
     assert -d.x_min == 15 and -d.y_min == 15

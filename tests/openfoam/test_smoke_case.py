@@ -15,9 +15,10 @@ import pytest
 
 from dragfit.cli import main
 from dragfit.geometry import ArmParameters, build_arm
+from dragfit.water import DENSITY
 
 OMEGA = 1.0  # [rad/s]
-RHO = 1000.0  # [kg/m^3]
+RHO = DENSITY  # [kg/m^3] water
 PATCHES = [f"seg{i:02d}" for i in range(1, 11)] + ["base"]
 
 
@@ -42,7 +43,7 @@ def layered_mesh(tmp_path_factory):
 
 
 def read_force_dat(path) -> np.ndarray:
-    """Return (n_rows, 10) float: time, total, pressure, viscous (v1912 layout of FORMATS.md)."""
+    """Return (n_rows, 10) float: time, total, pressure, viscous (v1912 layout of docs/formats.md)."""
     rows = []
     for line in path.read_text().splitlines():
         if line.startswith("#") or not line.strip():
@@ -138,7 +139,7 @@ def test_smoke_case_ingests_from_its_manifest(smoke_case, tmp_path):
 @pytest.mark.openfoam
 def test_mrf_variant_agrees_with_the_moving_mesh(smoke_case, tmp_path):
     # second method: the MRF case (static mesh, rotating frame) on the same mesh settings gives the
-    # same drag as the moving mesh within 20 % (OPENFOAM.md measured 1-12 % on the 114k mesh; the
+    # same drag as the moving mesh within 20 % (this project measured 1-12 % on the 114k mesh; the
     # smoke mesh and the 8 deg start-up, where the frames' far fields differ most, widen that)
     case = tmp_path / "straight-smoke-mrf"
     assert main(["cfd", "setup", "straight", "--omega", str(OMEGA), "--out", str(case), "--resolution", "smoke",

@@ -55,22 +55,22 @@ def test_sweep_takes_the_table_option(params, strip):
 
 
 def test_table_without_added_mass_is_refused(params, strip):
-    with pytest.raises(InputError, match="--added-mass table: table 'strip-theory.*' has no added_mass_N"):
+    with pytest.raises(InputError, match="added_mass table: table 'strip-theory.*' has no added_mass_N"):
         swim(FIG9, params, strip, added_mass="table")
-    with pytest.raises(InputError, match="--added-mass: expected one of none, strip, table"):
+    with pytest.raises(InputError, match="added_mass: expected one of none, strip, table"):
         swim(FIG9, params, strip, added_mass="potential")
 
 
 def test_cli_added_mass_choices(params, strip, tmp_path, capsys):
     path = write_table(with_added_mass(strip, params), tmp_path / "t.json")
-    base = ["simulate", "--coefficients", str(path), "--amplitude", "20", "--offset", "30", "--omega", "40", "--json"]
+    base = ["simulate", "--coefficients", str(path), "--amplitude", "20", "--offset", "30", "--omega", "40deg/s", "--json"]
     assert main([*base, "--added-mass", "table"]) == 0
     table_run = json.loads(capsys.readouterr().out)
     assert main([*base, "--added-mass"]) == 0  # alone: strip, as before
     strip_run = json.loads(capsys.readouterr().out)
     assert (table_run["added_mass"], strip_run["added_mass"]) == ("table", "strip")
     assert table_run["V_over_L"] == pytest.approx(strip_run["V_over_L"], rel=1e-12)
-    assert main(["simulate", "--amplitude", "20", "--offset", "30", "--omega", "40", "--coefficients", "strip",
+    assert main(["simulate", "--amplitude", "20", "--offset", "30", "--omega", "40deg/s", "--coefficients", "strip",
                  "--added-mass", "table"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "has no added_mass_N" in err[0]

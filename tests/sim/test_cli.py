@@ -1,4 +1,4 @@
-"""``dragfit simulate`` and ``dragfit sweep`` (CLI.md): options, --json, outputs, errors."""
+"""``dragfit simulate`` and ``dragfit sweep`` (docs/cli.md): options, --json, outputs, errors."""
 
 import json
 
@@ -10,7 +10,7 @@ from dragfit.cli import main
 from dragfit.sim import swim, tether
 from dragfit.sim.gaits import FIG9, FIG12
 
-BASE = ["--coefficients", "strip", "--amplitude", "20", "--offset", "30", "--omega", "40"]
+BASE = ["--coefficients", "strip", "--amplitude", "20", "--offset", "30", "--omega", "40deg/s"]
 
 
 def _json(capsys, argv):
@@ -38,7 +38,7 @@ def test_simulate_json_matches_the_api(capsys, strip, tmp_path):
 
 def test_simulate_undulation_and_tethered(capsys, strip):
     und = _json(capsys, ["simulate", "--coefficients", "strip", "--gait", "undulation", "--amplitude", "5",
-                         "--offset", "20", "--omega", "40", "--B", "10", "--k", "0.8", "--chi", "20", "--json"])
+                         "--offset", "20", "--omega", "40deg/s", "--B", "10", "--k", "0.8", "--chi", "20", "--json"])
     assert und["V_over_L"] == pytest.approx(swim(FIG12, coefficients=strip).V_over_L, rel=1e-14)
     assert und["direction"] == "tip"
     teth = _json(capsys, ["simulate", *BASE, "--tethered", "--json"])
@@ -66,7 +66,7 @@ def test_bad_input_is_one_line_exit_2_and_no_output(capsys, tmp_path, argv, mess
 
 def test_sweep_json_lists_runs_and_writes_netcdf(capsys, strip, tmp_path):
     got = _json(capsys, ["sweep", "--coefficients", "strip", "--amplitude", "10,20", "--offset", "20:30:10",
-                         "--omega", "40", "--out", str(tmp_path / "s.nc"), "--json", "--plots", str(tmp_path / "p")])
+                         "--omega", "40deg/s", "--out", str(tmp_path / "s.nc"), "--json", "--plots", str(tmp_path / "p")])
     assert got["n_runs"] == 4 and len(got["runs"]) == 4
     run = next(r for r in got["runs"] if r["amplitude_deg"] == pytest.approx(20) and r["offset_deg"] == pytest.approx(30))
     assert run["V_over_L"] == swim(FIG9, coefficients=strip).V_over_L
@@ -88,7 +88,7 @@ def test_sweep_on_a_dask_scheduler(capsys, strip, tmp_path):
     # --scheduler ADDRESS: the same grid on a one-worker in-process cluster gives the same numbers.
     from dask.distributed import LocalCluster
 
-    argv = ["sweep", "--coefficients", "strip", "--amplitude", "10,20", "--offset", "30", "--omega", "40", "--json"]
+    argv = ["sweep", "--coefficients", "strip", "--amplitude", "10,20", "--offset", "30", "--omega", "40deg/s", "--json"]
     local = _json(capsys, [*argv, "--out", str(tmp_path / "a.nc")])
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
         remote = _json(capsys, [*argv, "--out", str(tmp_path / "b.nc"), "--scheduler", cluster.scheduler_address])

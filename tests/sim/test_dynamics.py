@@ -1,5 +1,5 @@
 """The momentum-formulation dynamics: conservation, dissipation, symmetry, convergence, and a
-second integrator (MODEL.md sections 5-6)."""
+second integrator (docs/model.md sections 5-6)."""
 
 import math
 from dataclasses import dataclass

@@ -1,4 +1,4 @@
-"""The paper's qualitative findings (MODEL.md section 7) as regression tests on the default model.
+"""The paper's qualitative findings (docs/model.md section 7) as regression tests on the default model.
 
 Parametrised over the coefficient tables: the CFD-identified table shipped with the package
 ("bundled", from cfd_data/) and the strip-theory estimate ("strip"). The bundled table's numbers
@@ -92,5 +92,7 @@ def test_the_simulator_reads_the_table(tmp_path, table):
     assert same == steady_state_batch([FIG9], coefficients=table)["V"][0]
     seg = table.segments.copy()
     seg["lambda_N"] = seg["lambda_N"] * 2
+    for column in ("lambda_N_norm", "lambda_N_ci_low", "lambda_N_ci_high"):  # the derived columns with it
+        seg[column] = seg[column] * 2
     heavier = dataclasses.replace(table, segments=seg)
     assert steady_state_batch([FIG9], coefficients=heavier)["V"][0] != pytest.approx(same, rel=1e-3)

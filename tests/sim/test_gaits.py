@@ -1,4 +1,4 @@
-"""Gaits of MODEL.md section 6: sculling (eq. 3) and sculling with undulation (eq. 4)."""
+"""Gaits of docs/model.md section 6: sculling (eq. 3) and sculling with undulation (eq. 4)."""
 
 import math
 
@@ -13,7 +13,7 @@ deg = math.radians
 
 
 def test_sculling_stroke_end_points_period_and_rates():
-    # Exact values of eq. 3 read with the text (MODEL.md 6): psi + A -> psi - A in T/7 (power,
+    # Exact values of eq. 3 read with the text (docs/model.md 6): psi + A -> psi - A in T/7 (power,
     # inward, 6 omega), back in 6T/7 (recovery, omega), T = 7A / (3 omega).
     g = Sculling(deg(20), deg(30), deg(40))
     T = g.period
@@ -40,7 +40,7 @@ def test_phi_dot_is_the_derivative_of_phi(gait):
 
 
 def test_undulation_wave_travels_toward_the_tips_by_default():
-    # The travelling wave's phase at joint i is 2 pi t / T - (i - 2) k 2 pi / n + chi (MODEL.md 6):
+    # The travelling wave's phase at joint i is 2 pi t / T - (i - 2) k 2 pi / n + chi (docs/model.md 6):
     # joint i+1 reaches a given phase later by k T / n for "tip", earlier for "base".
     k, n = 0.8, 10
     for direction, sign in (("tip", 1), ("base", -1)):

@@ -1,4 +1,4 @@
-"""Swimmer masses, chain kinematics and the momentum map (MODEL.md section 5)."""
+"""Swimmer masses, chain kinematics and the momentum map (docs/model.md section 5)."""
 
 import math
 
@@ -11,7 +11,7 @@ from dragfit.sim.model import arm_angles, segment_diameters
 
 
 def test_masses_match_the_documented_defaults(params):
-    # Analytic values of MODEL.md section 5: block 0.05 x 0.10 x 0.02 m at 1000 kg/m^3 is 0.1 kg with
+    # Analytic values of docs/model.md section 5: block 0.05 x 0.10 x 0.02 m at 1000 kg/m^3 is 0.1 kg with
     # m (a^2 + b^2) / 12; the arm is a stack of cylinders of diameter D (1 - 0.9 (i - 1/2) / n).
     mass, inertia = body_masses(params)
     assert mass[0] == pytest.approx(0.1, rel=1e-12)

@@ -45,7 +45,7 @@ def test_mjcf_carries_the_swimmer_and_the_table(exported):
 
 def _mujoco_V_over_L(folder, amplitude, offset, omega):
     run = subprocess.run([sys.executable, str(folder / "simulate.py"), "--amplitude", str(amplitude),
-                          "--offset", str(offset), "--omega", str(omega), "--json"],
+                          "--offset", str(offset), "--omega", f"{omega}deg/s", "--json"],
                          capture_output=True, text=True, check=True)
     return json.loads(run.stdout)
 

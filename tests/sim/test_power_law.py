@@ -53,9 +53,9 @@ def test_exponents_below_two_break_the_omega_scaling(params, strip):
 def test_simulate_takes_an_exponent_file(strip, tmp_path, capsys):
     path = tmp_path / "exponent.json"
     path.write_text(json.dumps(exponent_doc(1.8, 1.5, strip)))
-    args = ["simulate", "--coefficients", "strip", "--amplitude", "20", "--offset", "30", "--omega", "40", "--json"]
+    args = ["simulate", "--coefficients", "strip", "--amplitude", "20", "--offset", "30", "--omega", "40deg/s", "--json"]
     assert main([*args, "--exponent", str(path)]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["coefficients"].endswith("+ fitted exponents")
     assert main([*args, "--exponent", str(tmp_path / "missing.json")]) == 2
-    assert "--exponent" in capsys.readouterr().err
+    assert "missing.json: no such file; expected a speed-exponent fit" in capsys.readouterr().err

@@ -8,7 +8,8 @@ import xarray as xr
 
 from dragfit.errors import InputError
 from dragfit.sim import Sculling, steady_state_batch
-from dragfit.sim.sweep import parse_values, run_sweep, runs_list, write_sweep
+from dragfit.cli.sweep import parse_values
+from dragfit.sim.sweep import run_sweep, runs_list, write_sweep
 
 deg = math.radians
 GRID = {"amplitude": np.radians([10.0, 20.0]), "offset": np.radians([20.0, 30.0]), "omega": np.radians([40.0])}

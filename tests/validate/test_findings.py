@@ -52,8 +52,10 @@ def test_the_cfd_thrust_peak_is_a_data_check_within_5_deg_of_30(peak, reproduced
     # law (1)'s peak is quoted, not tested (it rises with psi for any table)
     from dragfit.validate.findings import sculling_findings
 
-    case = {"case": "sculling-A20", "motion": {"amplitude_deg": 20.0},
-            "thrust_peak_offset_deg": {"cfd": peak, "law1": 60.0, "law1_added_mass": 60.0}}
+    psi = np.arange(0.0, 60.5, 0.5)
+    case = {"case": "sculling-A20", "motion": {"amplitude_deg": 20.0}, "thrust_offsets_deg": psi.tolist(),
+            "thrust_N": {"cfd": (-(psi - peak) ** 2).tolist(), "law1": psi.tolist(), "law1_added_mass": psi.tolist()}}
     (f,) = sculling_findings([case])
     assert f["id"] == "fig14-cfd-A20" and f["kind"] == "data" and f["reproduced"] is reproduced
-    assert "law (1) 60 deg" in f["measured"]
+    assert "law (1) largest at the grid's upper edge, psi 60 deg" in f["measured"]  # rising: no peak, said so
+    assert ("peak at psi" in f["measured"].split(";")[0]) == (peak < 60.0)

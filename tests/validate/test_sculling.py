@@ -93,7 +93,7 @@ def test_added_mass_leaves_the_cycle_mean_force_unchanged(morison_case):
 
 
 def test_thrust_over_the_offset_is_the_simulators_tethered_thrust(tmp_path):
-    # second method: the simulator's tethered two-arm swimmer (MODEL.md 5-6, rigid straight arms,
+    # second method: the simulator's tethered two-arm swimmer (docs/model.md 5-6, rigid straight arms,
     # body held fixed) with the same table gives twice one arm's cycle-mean axial force at each
     # offset psi; the validation gets it from one CFD-frame case by rotating the mean force. They
     # agree to 0.2 % (the CFD-frame ramp of 1e-4 s and the two time discretisations; measured 0.07 %)
@@ -161,7 +161,7 @@ def test_fitted_exponent_law_is_compared_when_given(tmp_path):
     out = tmp_path / "report"
     assert main(["validate", str(nc), "--coefficients", str(write_table(table, tmp_path / "t.json")),
                  "--exponent", str(tmp_path / "n.json"), "--out", str(out)]) == 0
-    assert "fitted |v|^n law" in (out / "validation.md").read_text()
+    assert r"fitted \|v\|^n law" in (out / "validation.md").read_text()  # a table's cell, its pipes escaped
 
 
 def test_validation_refuses_what_it_cannot_compare(tmp_path):
