@@ -55,3 +55,24 @@ def test_fig14_finding_on_a_grid_that_still_rises_is_not_a_peak():
                             dims=("amplitude", "offset"))
         [finding] = tethered_findings(xr.Dataset({"mean_axial_force": data}))
         assert expect in finding["measured"] and finding["reproduced"] == expect.startswith("peak")
+
+
+def test_the_fig6_caption_states_the_spread_the_data_show():
+    """The caption once said lambda_N 'hardly depends on the angle' while the concave arm's segments 2-3
+    swing from 0.15 to 0.28 kg/m: now it quotes the spread, per segment, from the case itself."""
+    from types import SimpleNamespace
+
+    import xarray as xr
+
+    from dragfit.identify.figures import angle_spread_words
+    from dragfit.validate.report import caption
+
+    lam = np.array([[0.50, 0.15, 0.10], [0.52, 0.28, 0.10], [0.51, 0.20, 0.11]])  # (time, segment) [kg/m]
+    result = SimpleNamespace(lambda_N=xr.DataArray(lam, dims=("time", "segment")), lambda_N_mean=lam.mean(axis=0),
+                             case="concave-1rad")
+    words = angle_spread_words(result)
+    # segment 2: (0.28 - 0.15) / 0.21 = 62 %; segment 1: 0.02 / 0.51 = 4 %; median over the three 10 %
+    assert words == ("Here λ_N moves over the angles by 4 % of its mean (segment 1) to 62 % (segment 2: 0.15 to "
+                     "0.28 kg/m); the median over the segments is 10 %.")
+    text = caption("fig6_lambda_N_concave-1rad", {"spread": words})[3]
+    assert "hardly" not in text and text.endswith(words)

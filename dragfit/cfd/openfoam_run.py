@@ -36,7 +36,7 @@ from dragfit.cfd.foam_dict import foam_file
 from dragfit.cfd.openfoam_case import decompose_dict, read_manifest
 from dragfit.errors import DragfitError, InputError, ParameterError, SolverNotFoundError
 from dragfit.inputs import read_text
-from dragfit.outputs import is_time_name
+from dragfit.outputs import guard_replace, is_time_name
 
 INSTALL = "sudo apt-get install -y --no-install-recommends openfoam"
 DEBIAN_PROJECT_DIR = "/usr/share/openfoam"
@@ -191,6 +191,7 @@ def run_tool(case: Path, argv: list[str], log: str, env: dict, on_line=None) -> 
     Raises :class:`SolverRunError` naming the log and its fatal message when the tool fails.
     """
     start = time.monotonic()
+    guard_replace(case / log)  # streamed as the tool runs, so not atomic; but never through a link or onto a pipe
     with open(case / log, "w", encoding="utf-8") as handle:
         # a process group of its own: Ctrl-C reaches dragfit alone, which then stops the whole
         # group (mpirun and its ranks) and knows that the tool did not fail but was stopped

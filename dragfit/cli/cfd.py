@@ -117,7 +117,8 @@ def register(sub) -> None:
                                        "checkMesh, steps, wall times, OpenFOAM build, STL sha256) of a finished "
                                        "CASE into DEST, the layout of cfd_data/; not the mesh or the fields.")
     c.add_argument("case", metavar="CASE", help="a folder after `dragfit cfd run`")
-    c.add_argument("--out", required=True, metavar="DEST", help="folder to write (replaced if it exists)")
+    c.add_argument("--out", required=True, metavar="DEST", help="folder to write: new, empty, or an earlier collect's "
+                                                                 "copy (replaced); any other folder is refused")
     c.add_argument("--json", action="store_true", help="print the run summary as one JSON object")
     c.set_defaults(func=run_collect, parameters={"dest": "--out"})
 

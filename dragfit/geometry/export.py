@@ -27,7 +27,7 @@ import numpy as np
 
 from dragfit import __version__
 from dragfit.atomic import all_or_nothing, atomic_path, atomic_write
-from dragfit.errors import InputError, ParameterError
+from dragfit.errors import ParameterError
 from dragfit.geometry.arm import SegmentedArm
 
 #: Extra formats of ``dragfit mesh --format``; STL, JSON and CSV are always written.
