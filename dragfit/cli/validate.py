@@ -47,6 +47,7 @@ def _run(args) -> int:
     from dragfit.cli.simulate import coefficient_inputs, load_run_table
     from dragfit.coefficients import load_table
     from dragfit.validate import validate
+    from dragfit.validate.metrics import peak_cell
     from dragfit.validate.report import REPORT_FILES, write_report
 
     if args.out:
@@ -75,10 +76,10 @@ def _run(args) -> int:
                  f"NRMSE {entry['nrmse_held_out']:.3f}, skill vs strip {_skill(entry['skill_vs_strip'])}"
                  + (" (fallback: no coupling kappa)" if entry.get("fallback") else ""))
     for case in result["sculling"]:
-        peak = case["thrust_peak_offset_deg"]
-        progress(f"dragfit validate: {case['case']} (sculling): thrust peaks at psi = {peak['cfd']:g} deg (CFD), "
-                 f"{peak['law1']:g} deg (law 1), {peak['law1_added_mass']:g} deg (law 1 + added mass)"
-                 + (f", {peak['law_n']:g} deg (fitted |v|^n law)" if "law_n" in peak else ""))
+        names = {"cfd": "CFD", "law1": "law 1", "law1_added_mass": "law 1 + added mass", "law_n": "fitted |v|^n law"}
+        where = ", ".join(f"{peak_cell(case['thrust_peak_offset_deg'][k], case['thrust_offsets_deg'], 'deg')} ({name})"
+                          for k, name in names.items() if k in case["thrust_peak_offset_deg"])
+        progress(f"dragfit validate: {case['case']} (sculling): thrust largest at psi = {where}")
     if args.out:
         written = write_report(result, datasets, table, args.out)
         progress(f"dragfit validate: report -> {written['markdown']}")

@@ -108,7 +108,7 @@ def describe_maximum(grid, values, unit: str, name: str) -> str:
             "no peak inside the grid")
 
 
-def peak_cell(where: float, grid) -> str:
-    """Return a table cell for the grid point ``where`` of a curve's maximum: ``30``, or ``60 (grid edge:
-    no peak)`` when ``where`` is the first or last point of ``grid``."""
-    return f"{where:g}" + (" (grid edge: no peak)" if where in (min(grid), max(grid)) else "")
+def peak_cell(where: float, grid, unit: str = "") -> str:
+    """Return the grid point ``where`` of a curve's maximum for a table cell: ``30``, or ``60 (grid edge:
+    no peak)`` when ``where`` is the first or last point of ``grid``; ``unit`` follows the number."""
+    return f"{where:g}{' ' + unit if unit else ''}" + (" (grid edge: no peak)" if where in (min(grid), max(grid)) else "")
