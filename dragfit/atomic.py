@@ -26,6 +26,18 @@ _GROUP: contextvars.ContextVar[list | None] = contextvars.ContextVar("dragfit_at
 
 
 @contextlib.contextmanager
+def _named_write_errors(path: Path) -> Iterator[None]:
+    """Within the block, a write that fails for a reason a user can act on is one OutputError naming ``path``."""
+    try:
+        yield
+    except OSError as exc:
+        error = write_error(exc, path)
+        if error is None:
+            raise
+        raise error from exc
+
+
+@contextlib.contextmanager
 def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; rename it onto ``path`` if the block succeeds.
 
@@ -40,24 +52,20 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     tmp = None
     group = _GROUP.get()
     try:
-        guard_replace(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, name = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=f".tmp{path.suffix}", dir=path.parent)
-        os.close(fd)
-        tmp = Path(name)
-        yield tmp
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the file the usual mode
-        if group is None:
+        with _named_write_errors(path):
             guard_replace(path)
-            os.replace(tmp, path)
-        else:
-            group.append((tmp, path))
-            tmp = None  # the block's to rename or remove
-    except OSError as exc:
-        error = write_error(exc, path)
-        if error is None:
-            raise
-        raise error from exc
+            path.parent.mkdir(parents=True, exist_ok=True)
+            fd, name = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=f".tmp{path.suffix}", dir=path.parent)
+            os.close(fd)
+            tmp = Path(name)
+            yield tmp
+            os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the file the usual mode
+            if group is None:
+                guard_replace(path)
+                os.replace(tmp, path)
+            else:
+                group.append((tmp, path))
+                tmp = None  # the block's to rename or remove
     finally:
         if tmp is not None and tmp.exists():
             tmp.unlink()
@@ -88,13 +96,8 @@ def all_or_nothing() -> Iterator[None]:
         for path in final:
             guard_replace(path)
         for path, tmp in final.items():
-            try:
+            with _named_write_errors(path):
                 os.replace(tmp, path)
-            except OSError as exc:
-                error = write_error(exc, path)
-                if error is None:
-                    raise
-                raise error from exc
     finally:
         _GROUP.reset(token)
         for tmp, _ in pending:
@@ -129,31 +132,33 @@ def atomic_folder(path: str | os.PathLike, option: str, command: str, inputs: It
     tmp = temporary_dir(path)
     token = _GROUP.set(None)  # the folder is the unit: its files go straight into the temporary folder
     try:
-        yield tmp
-        record = marker_record(tmp, command)
-        (tmp / MARKER).write_text(json.dumps(record, indent=1) + "\n", encoding="utf-8")
-        aside = None
-        if os.path.lexists(path):
-            check_replace_folder(option, path, inputs)
-            aside = Path(tempfile.mkdtemp(prefix=f".{path.name}.old.", dir=path.parent))
-            os.replace(path, aside / "old")
-        try:
-            os.replace(tmp, path)
-        except BaseException:
-            if aside is not None:
-                os.replace(aside / "old", path)
-            raise
-        if aside is not None:
-            shutil.rmtree(aside)
-    except OSError as exc:
-        error = write_error(exc, path)
-        if error is None:
-            raise
-        raise error from exc
+        with _named_write_errors(path):
+            yield tmp
+            record = marker_record(tmp, command)
+            (tmp / MARKER).write_text(json.dumps(record, indent=1) + "\n", encoding="utf-8")
+            _replace_folder(tmp, path, option, inputs)
     finally:
         _GROUP.reset(token)
         if tmp.exists():
             shutil.rmtree(tmp)
+
+
+def _replace_folder(new: Path, path: Path, option: str, inputs) -> None:
+    """Rename the complete folder ``new`` onto ``path``: an existing ``path`` (checked again) is moved aside
+    first, put back if the rename fails, and removed once ``new`` stands."""
+    aside = None
+    if os.path.lexists(path):
+        check_replace_folder(option, path, inputs)
+        aside = Path(tempfile.mkdtemp(prefix=f".{path.name}.old.", dir=path.parent))
+        os.replace(path, aside / "old")
+    try:
+        os.replace(new, path)
+    except BaseException:
+        if aside is not None:
+            os.replace(aside / "old", path)
+        raise
+    if aside is not None:
+        shutil.rmtree(aside)
 
 
 #: The hidden folder inside a folder that holds its earlier entries while they are set aside.

@@ -119,14 +119,9 @@ def parse_values(text: str, field: str) -> list[float]:
     return values
 
 
-def _number(part, field, text):
-    try:
-        value = float(part)
-    except ValueError:
-        raise InputError(f"{field}: expected numbers in {text!r}, got {part.strip()!r}") from None
-    if not math.isfinite(value):
-        raise InputError(f"{field}: expected finite numbers in {text!r}, got {part.strip()!r}")
-    return value
+def _number(part: str, field: str, text: str) -> float:
+    """Return one number of the list ``text`` of ``field`` (the message names both)."""
+    return parse_float(part.strip(), f"{field} {text!r}")
 
 
 def _report_runs(done: int, total: int) -> None:
