@@ -136,19 +136,19 @@ def atomic_folder(path: str | os.PathLike, option: str, command: str, inputs: It
             yield tmp
             record = marker_record(tmp, command)
             (tmp / MARKER).write_text(json.dumps(record, indent=1) + "\n", encoding="utf-8")
-            _replace_folder(tmp, path, option, inputs)
+            _replace_folder(tmp, path, option, inputs, command)
     finally:
         _GROUP.reset(token)
         if tmp.exists():
             shutil.rmtree(tmp)
 
 
-def _replace_folder(new: Path, path: Path, option: str, inputs) -> None:
+def _replace_folder(new: Path, path: Path, option: str, inputs, command: str) -> None:
     """Rename the complete folder ``new`` onto ``path``: an existing ``path`` (checked again) is moved aside
     first, put back if the rename fails, and removed once ``new`` stands."""
     aside = None
     if os.path.lexists(path):
-        check_replace_folder(option, path, inputs)
+        check_replace_folder(option, path, inputs, command)
         aside = Path(tempfile.mkdtemp(prefix=f".{path.name}.old.", dir=path.parent))
         os.replace(path, aside / "old")
     try:

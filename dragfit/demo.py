@@ -31,6 +31,8 @@ from dragfit.validate.report import MODEL_NAMES, caption
 from dragfit.validate.sculling import OFFSETS_DEG
 from dragfit.validate.speed import speed_interval
 
+#: The command named in a report folder's marker: only an earlier report is replaced.
+DEMO = "dragfit demo"
 #: The bundled cases, produced by `dragfit cfd run` (see cfd_data/README.md).
 CFD_DATA = Path(__file__).resolve().parents[1] / "cfd_data"
 #: Impulsive cases at further rates, beside the bundled ones: used by the speed-exponent fit only.
@@ -62,7 +64,7 @@ def run_demo(out_dir, cfd_dir=None, progress=print) -> dict:
     extra = {name: find_cases(root / name) if (root / name).is_dir() else [] for name in (RATES, HIGH_KC)}
     # the report is built in a sibling folder and moved into place at the end: a failed run
     # leaves no half-written report behind, and an earlier report stands until the new one does
-    with atomic_folder(final, "out_dir", "dragfit demo", [root]) as out:
+    with atomic_folder(final, "out_dir", DEMO, [root]) as out:
         summary = _run(out, case_dirs, start, progress, extra)
     progress(f"dragfit demo [{time.perf_counter() - start:5.1f} s] done -> {final / 'report.md'}")
     return summary
@@ -72,7 +74,7 @@ def check_demo_target(out_dir: Path, cfd_dir: Path) -> None:
     """Raise InputError unless the report folder ``out_dir`` may be (re)written: new, empty, or an
     earlier report dragfit wrote and no one changed, not holding the CFD data ``cfd_dir``."""
     check_folder_target("out_dir", out_dir)
-    check_replace_folder("out_dir", out_dir, [cfd_dir])
+    check_replace_folder("out_dir", out_dir, [cfd_dir], DEMO)
 
 
 def _run(out: Path, case_dirs, start: float, progress, extra=None) -> dict:

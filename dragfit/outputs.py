@@ -279,8 +279,8 @@ def marker_record(folder, command: str) -> dict:
     return {"schema": MARKER_SCHEMA, "command": command, "files": folder_files(folder)}
 
 
-def _marker_files(option: str, path: Path) -> dict[str, str]:
-    """Return the files the marker of the folder ``path`` records; refuse a missing or unreadable one."""
+def _marker(option: str, path: Path) -> tuple[str, dict[str, str]]:
+    """Return ``(command, files)`` the marker of the folder ``path`` records; refuse a missing or unreadable one."""
     marker = path / MARKER
     if not marker.is_file() or marker.is_symlink():
         raise _error(option, f"{path}: has no {MARKER}, so dragfit did not write it (or cannot show it did); "
@@ -294,17 +294,18 @@ def _marker_files(option: str, path: Path) -> dict[str, str]:
     if not isinstance(files, dict):
         raise _error(option, f"{path}: its {MARKER} is not dragfit's record of the folder; dragfit replaces only "
                              "a folder it wrote (remove it yourself or choose a new name)")
-    return files
+    return str(doc.get("command")), files
 
 
-def check_replace_folder(option: str, path, inputs: Iterable = ()) -> None:
+def check_replace_folder(option: str, path, inputs: Iterable = (), command: str | None = None) -> None:
     """Raise InputError unless the existing folder ``path`` may be replaced as a whole.
 
     Only a folder dragfit wrote and no one changed: it holds :data:`MARKER`, and every file below
-    it is one the marker records, unchanged (SHA-256). Never the current folder or one above
-    it, a symbolic link, a folder holding one of ``inputs``, a case that has been run (its
-    results, :data:`RUN_ENTRIES`), or a folder with anything else in it. An empty folder may
-    always be replaced.
+    it is one the marker records, unchanged (SHA-256); with ``command``, one that this command
+    wrote (``cfd setup --force`` never replaces a collected case and its results). Never the
+    current folder or one above it, a symbolic link, a folder holding one of ``inputs``, a case
+    that has been run (its results, :data:`RUN_ENTRIES`), or a folder with anything else in it.
+    An empty folder may always be replaced.
     """
     path = Path(path)
     if path.is_symlink():
@@ -322,16 +323,19 @@ def check_replace_folder(option: str, path, inputs: Iterable = ()) -> None:
     if not any(path.iterdir()):
         return
     try:
-        recorded = _marker_files(option, path)
+        written_by, recorded = _marker(option, path)
     except InputError:
-        recorded = None
+        written_by, recorded = None, None
     for entry in sorted(os.listdir(path)):
         if is_run_result(entry) and entry not in (recorded or {}) \
                 and not any(rel.startswith(f"{entry}/") for rel in recorded or {}):
             raise _error(option, f"{path}: holds {entry!r}, results of a run; dragfit never replaces those "
                                  "(delete the folder yourself or choose a new name)")
     if recorded is None:
-        _marker_files(option, path)  # raises the reason
+        _marker(option, path)  # raises the reason
+    if command is not None and written_by != command:
+        raise _error(option, f"{path}: written by {written_by!r}, not by {command!r}; dragfit replaces a folder only "
+                             "with what the same command writes (choose a new name)")
     for rel, digest in folder_files(path).items():
         if rel in recorded and recorded[rel] == digest:
             continue
@@ -340,7 +344,7 @@ def check_replace_folder(option: str, path, inputs: Iterable = ()) -> None:
                              "unchanged (move it out or choose a new name)")
 
 
-def check_case_target(option: str, path, force: bool, inputs: Iterable = ()) -> None:
+def check_case_target(option: str, path, force: bool, inputs: Iterable = (), command: str | None = None) -> None:
     """Raise InputError unless ``path`` may become a case folder: new, empty, or (``force``) one dragfit wrote."""
     path = Path(path)
     if path.is_symlink():
@@ -351,7 +355,7 @@ def check_case_target(option: str, path, force: bool, inputs: Iterable = ()) -> 
     if path.is_dir() and any(path.iterdir()):
         if not force:
             raise _error(option, f"{path}: folder exists and is not empty; use force to replace it", ("force",))
-        check_replace_folder(option, path, inputs)
+        check_replace_folder(option, path, inputs, command)
     _check_parent(option, path)
 
 

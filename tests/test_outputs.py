@@ -78,6 +78,9 @@ def test_collect_replaces_its_own_earlier_copy_and_nothing_else(ws):
     assert run_inprocess(["cfd", "collect", case, "--out", dest]).code == 0
     assert (dest / outputs.MARKER).is_file() and (dest / "run-summary.json").is_file()
     assert run_inprocess(["cfd", "collect", case, "--out", dest]).code == 0  # its own copy: replaced
+    # a folder dragfit wrote is replaced only with what the same command writes: never a collected run's
+    # results by a fresh set-up
+    _refused(["cfd", "setup", *SMOKE, "--out", dest, "--force"], ws, "written by 'dragfit cfd collect'")
     (dest / "my-plot.png").write_bytes(b"png")  # now the folder holds a file collect did not write
     _refused(["cfd", "collect", case, "--out", dest], ws, "holds 'my-plot.png', which dragfit did not write")
 

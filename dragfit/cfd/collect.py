@@ -24,6 +24,8 @@ from dragfit.geometry.export import stl_digest
 from dragfit.inputs import read_bytes
 from dragfit.outputs import is_inside, check_folder_target, check_replace_folder
 
+#: The command named in the marker of a collected copy: only its own earlier copy is replaced.
+COLLECT = "dragfit cfd collect"
 CONSTANT = ("dynamicMeshDict", "transportProperties", "turbulenceProperties", "MRFProperties")
 
 
@@ -92,7 +94,7 @@ def collect(case, dest) -> Path:
     if "steps" not in summary:
         raise InputError(f"{case / RUN_SUMMARY}: the run did not finish (no 'steps'); expected a case after "
                          "`dragfit cfd run` to its end time (not one that stopped after meshing)")
-    with atomic_folder(dest, "dest", "dragfit cfd collect", [case]) as tmp:
+    with atomic_folder(dest, "dest", COLLECT, [case]) as tmp:
         try:
             _copy_kept(case, tmp, summary)
         except FileNotFoundError as exc:
@@ -104,5 +106,5 @@ def check_collect_target(case: Path, dest: Path) -> None:
     """Raise InputError unless ``dest`` may receive the collected copy of ``case`` (before any work)."""
     if is_inside(dest, case):
         raise ParameterError("dest", f" {dest}: inside the case {case}; expected a folder elsewhere (e.g. cfd_data/NAME)")
-    check_replace_folder("dest", dest, [case])
+    check_replace_folder("dest", dest, [case], COLLECT)
     check_folder_target("dest", dest)

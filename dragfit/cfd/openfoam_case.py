@@ -61,6 +61,9 @@ from dragfit.geometry.manifest import IMPORTED
 from dragfit.geometry.export import write_stl
 from dragfit.water import DENSITY, KINEMATIC_VISCOSITY
 
+#: The command whose folders ``write_case`` may replace (``force``): its own, named in their marker.
+SETUP = "dragfit cfd setup"
+
 MOTIONS = tuple(LEGACY)  # the impulsive motions by their manifest names: mesh rotation, MRF
 MOTION_TABLE = "constant/motion.dat"  # tabulated6DoFMotion's table of a prescribed motion
 FARFIELD = "farfield"
@@ -690,9 +693,9 @@ def write_case(spec: CaseSpec, out, force: bool = False) -> Path:
     """
     out = Path(out)
     inputs = [spec.arm_dir] if spec.arm_dir else []
-    check_case_target("out", out, force, inputs)
+    check_case_target("out", out, force, inputs, SETUP)
     arm = build_arm(spec.configuration, spec.params, spec.bend) if spec.arm_dir is None else read_arm_folder(spec.arm_dir)
-    with atomic_folder(out, "out", "dragfit cfd setup", inputs) as tmp:
+    with atomic_folder(out, "out", SETUP, inputs) as tmp:
         for rel, text in case_files(spec, arm).items():
             path = tmp / rel
             path.parent.mkdir(parents=True, exist_ok=True)
