@@ -33,8 +33,15 @@ from dragfit.outputs import first_non_finite
 
 
 def _open(path: Path, what: str, error) -> tuple[int, os.stat_result]:
-    """Return ``(descriptor, stat)`` of the regular file ``path``, opened for reading without blocking."""
+    """Return ``(descriptor, stat)`` of the regular file ``path``, opened for reading without blocking.
+
+    Checked twice: by name before opening (a device is never opened, some act on it) and on the
+    open descriptor (what was opened is what is read, whatever was renamed in between).
+    """
     try:
+        if not S_ISREG(os.stat(path).st_mode):
+            raise error(f"{path}: " + ("is a folder" if os.path.isdir(path) else
+                                       "not a regular file (a device, pipe or socket)") + f"; expected {what}")
         fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
     except FileNotFoundError:
         raise error(f"{path}: no such file; expected {what}") from None
