@@ -170,7 +170,7 @@ def as_options(exc: InputError, flags: dict[str, str]) -> str:
         text = flags[parameter] + text[len(parameter):]
     for name in getattr(exc, "options", ()):
         if name in flags:
-            text = re.sub(rf"(?<![\w./-]){re.escape(name)}(?![\w/-])", flags[name], text)
+            text = re.sub(rf"(?<![\w./-]){re.escape(name)}(?![\w/-]|\.\w)", flags[name], text)  # no file name
     return text
 
 

@@ -78,10 +78,6 @@ def _si(text: str, field: str) -> list[float]:
     return [to_si(v, unit, field, units, default) for v in parse_values(numbers, field)]
 
 
-#: The most values one axis of a sweep may have (its grid is checked against --max-runs as a whole).
-MAX_AXIS = 100_000
-
-
 def count_values(text: str, field: str) -> int:
     """Return how many values ``text`` (as :func:`parse_values`) gives, without making them (a grid check)."""
     text = str(text).strip()
@@ -94,8 +90,8 @@ def count_values(text: str, field: str) -> int:
     if step <= 0 or stop < start:
         raise InputError(f"{field}: expected STEP > 0 and STOP >= START in {text!r}")
     count = (stop - start) / step
-    if not math.isfinite(count) or count > 1e15:
-        raise InputError(f"{field}: {text!r} gives more than 10^15 values; expected at most {MAX_AXIS}")
+    if not math.isfinite(count) or count > 1e15:  # beyond any --max-runs, and beyond counting exactly in a float
+        raise InputError(f"{field}: {text!r} gives more than 10^15 values; expected a grid within --max-runs")
     return int(math.floor(count + 1e-9)) + 1
 
 
@@ -103,6 +99,7 @@ def parse_values(text: str, field: str) -> list[float]:
     """Return the numbers of ``text``: comma-separated values or START:STOP:STEP (inclusive).
 
     Units are the option's (:func:`_si` converts them); an InputError names ``field`` on anything else.
+    The grid's size is checked before, against --max-runs (:func:`grid_values`).
     """
     text = str(text).strip()
     if not text:
@@ -110,8 +107,6 @@ def parse_values(text: str, field: str) -> list[float]:
     if ":" in text:
         count = count_values(text, field)  # checks the three parts
         start, _, step = (_number(p, field, text) for p in text.split(":"))
-        if count > MAX_AXIS:
-            raise InputError(f"{field}: {text!r} gives {count} values; expected at most {MAX_AXIS}")
         return [start + step * k for k in range(count)]
     values = [_number(p, field, text) for p in text.split(",")]
     if len(set(values)) != len(values):
