@@ -283,6 +283,10 @@ def _simulate(table, figures: Path):
     fig10_full = run_sweep(FIG10_GRID, "sculling", coefficients=table, scale_omega=False, atol=0.0)
     speed = speed_interval(table, FIG9)
     strip_speed = speed_interval(strip_theory_table(), FIG9)["V_over_L"]
+    # Fig. 10's psi grid ends at 30 deg, where the paper puts V's maximum: a wider one (at one omega, since
+    # V is proportional to omega for this law, the Fig. 10b check) shows whether it is a peak
+    fig10_offsets = run_sweep({**FIG10_GRID, "offset": np.radians(np.arange(10, 61, 5.0)),
+                               "omega": FIG10_GRID["omega"][:1]}, "sculling", coefficients=table)
     fig11 = run_sweep(FIG11_GRID, "undulation", coefficients=table)
     g = FIG11_GRID
     sculling = float(steady_state_batch([Sculling(g["amplitude"][0], g["offset"][0], g["omega"][0])],
@@ -297,7 +301,7 @@ def _simulate(table, figures: Path):
                                             number="Fig. 12"),
              "fig14": simfig.plot_tethered_offset(tethered, figures / "fig14_tethered_force.png")}
     return {"run9": run9, "fig10": fig10, "fig11": fig11, "sculling_fig11": sculling, "tethered": tethered,
-            "fig10_full": fig10_full, "speed": speed, "strip_speed": strip_speed}, paths
+            "fig10_full": fig10_full, "fig10_offsets": fig10_offsets, "speed": speed, "strip_speed": strip_speed}, paths
 
 
 def _summary(datasets, ident, validation, swimming, findings, seconds) -> dict:

@@ -71,8 +71,10 @@ def test_the_fig6_caption_states_the_spread_the_data_show():
     result = SimpleNamespace(lambda_N=xr.DataArray(lam, dims=("time", "segment")), lambda_N_mean=lam.mean(axis=0),
                              case="concave-1rad")
     words = angle_spread_words(result)
-    # segment 2: (0.28 - 0.15) / 0.21 = 62 %; segment 1: 0.02 / 0.51 = 4 %; median over the three 10 %
-    assert words == ("Here λ_N moves over the angles by 4 % of its mean (segment 1) to 62 % (segment 2: 0.15 to "
-                     "0.28 kg/m); the median over the segments is 10 %.")
+    # ranges: segment 2 (0.28 - 0.15) / 0.21 = 62 %, segment 1 0.02 / 0.51 = 4 %, segment 3 0.01 / 0.1033 = 10 %;
+    # standard deviations over the mean: 1.6 %, 25.4 %, 4.6 %, median 5 %
+    assert words == ("Here λ_N ranges over the angles by 4 % of its mean (segment 1) to 62 % (segment 2: 0.15 to "
+                     "0.28 kg/m), 10 % in the median segment; its standard deviation over the angles is 5 % of the "
+                     "mean in the median segment.")
     text = caption("fig6_lambda_N_concave-1rad", {"spread": words})[3]
     assert "hardly" not in text and text.endswith(words)

@@ -185,9 +185,11 @@ def angle_spread_words(result) -> str:
     low, high, mean = angle_spread(result)
     rel = (high - low) / mean
     k_max, k_min = int(np.argmax(rel)), int(np.argmin(rel))
-    return (f"Here λ_N moves over the angles by {100 * rel[k_min]:.0f} % of its mean (segment {k_min + 1}) to "
-            f"{100 * rel[k_max]:.0f} % (segment {k_max + 1}: {low[k_max]:.3g} to {high[k_max]:.3g} kg/m); the median "
-            f"over the segments is {100 * float(np.median(rel)):.0f} %.")
+    std = result.lambda_N.transpose("time", "segment").values.std(axis=0) / mean
+    return (f"Here λ_N ranges over the angles by {100 * rel[k_min]:.0f} % of its mean (segment {k_min + 1}) to "
+            f"{100 * rel[k_max]:.0f} % (segment {k_max + 1}: {low[k_max]:.3g} to {high[k_max]:.3g} kg/m), "
+            f"{100 * float(np.median(rel)):.0f} % in the median segment; its standard deviation over the angles is "
+            f"{100 * float(np.median(std)):.0f} % of the mean in the median segment.")
 
 
 def figure_facts(ident) -> dict[str, dict]:

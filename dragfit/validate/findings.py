@@ -79,7 +79,8 @@ def identification_findings(ident) -> list[dict]:
     return out
 
 
-def swimming_findings(run9, fig10, fig11, sculling_fig11: float, tethered, fig10_full=None) -> list[dict]:
+def swimming_findings(run9, fig10, fig11, sculling_fig11: float, tethered, fig10_full=None,
+                      fig10_offsets=None) -> list[dict]:
     """Return the checks of Figs. 9-11 and 14 on the simulator's results.
 
     run9 : SwimResult of the Fig. 9 gait (free swimming).
@@ -88,6 +89,10 @@ def swimming_findings(run9, fig10, fig11, sculling_fig11: float, tethered, fig10
         The same grid run point by point with a scale-free steady-state test (atol = 0,
         ``scale_omega=False``), for the exact V / omega check; default ``fig10`` (which, when it was
         itself rescaled over omega, makes that check hold by construction).
+    fig10_offsets : Dataset, optional
+        A sculling sweep over a wider range of psi than Fig. 10's 10-30 deg (dims amplitude, offset,
+        omega), where the psi of the largest V is looked for: on Fig. 10's own grid it sits at the
+        grid's edge, which locates no peak. Default ``fig10``.
     fig11 : Dataset of the Fig. 11 sweep (undulation; dims include B, k).
     sculling_fig11 : V/L of sculling alone at Fig. 11's A, psi, omega. [1/s]
     tethered : Dataset of the tethered sweep (dims amplitude, offset; ``mean_axial_force`` [N]).
@@ -109,11 +114,12 @@ def swimming_findings(run9, fig10, fig11, sculling_fig11: float, tethered, fig10
     out.append(_finding("fig10-amplitude", "Fig. 10a", "A has a very limited effect on V",
                         f"median over (psi, omega) of (max - min)/mean over A = {median:.2f}",
                         "below 0.5", median < 0.5))
-    mean_V = V.mean(["amplitude", "omega"])
+    mean_V = (V if fig10_offsets is None else fig10_offsets["V_over_L"]).mean(["amplitude", "omega"])
     offsets = np.degrees(mean_V["offset"].values)
     best, edge = grid_maximum(offsets, mean_V.values)
     out.append(_finding("fig10-offset", "Fig. 10", "V is largest near psi = 30 deg",
-                        f"V/L averaged over A and omega: {describe_maximum(offsets, mean_V.values, 'deg', 'psi')}",
+                        f"V/L averaged over A and omega on psi = {offsets.min():g}-{offsets.max():g} deg: "
+                        f"{describe_maximum(offsets, mean_V.values, 'deg', 'psi')}",
                         "a peak inside the grid, within one grid step (5 deg) of 30 deg",
                         edge is None and abs(best - 30.0) <= 5.0 + 1e-9))
     full = (fig10 if fig10_full is None else fig10_full)["V_over_L"]

@@ -88,7 +88,7 @@ FITTED_STYLE = {"law_n": ("tab:green", "-.", MODEL_NAMES["law_n"])}
 def _peak_label(offsets, thrust) -> str:
     """Return a legend's note on where a thrust curve is largest: a peak, or the grid's edge (no peak)."""
     where, edge = grid_maximum(offsets, thrust)
-    return f"peak {where:g}°" if edge is None else f"largest at the grid's {edge} edge, {where:g}°: no peak"
+    return f"peak {where:g}°" if edge is None else f"largest at the grid's edge, {where:g}°"
 
 
 def plot_sculling(result: dict, ds, table, path) -> Path:
@@ -115,7 +115,7 @@ def plot_sculling(result: dict, ds, table, path) -> Path:
     ax.set_ylabel("cycle-mean axial thrust of one arm [mN]")
     ax.set_title("tethered thrust over the offset (cf. Fig. 14)")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="upper left")  # the curves rise to the right: the upper left is free
     kin = case_kinematics(ds)
     t = kin["time"].values
     mass = np.asarray(result["added_mass_N_kg"])

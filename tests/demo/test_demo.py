@@ -87,8 +87,7 @@ def test_demo_on_the_bundled_data(bundled_demo):
         assert (out / name).stat().st_size > 0, name
     summary = json.loads((out / "summary.json").read_text())
     cases = find_cases(CFD_DATA)
-    assert sorted(c["case"] for c in summary["cases"]) == sorted(
-        json.loads((c / "dragfit-case.json").read_text())["case"] for c in cases)
+    assert sorted(c["case"] for c in summary["cases"]) == sorted(c.name for c in cases)  # named by their folders
     datasets = []
     for case in cases:
         with warnings.catch_warnings():  # the manifests map the base cap to no segment: no note about it

@@ -129,7 +129,7 @@ def test_resolution_ladder_has_a_constant_ratio():
     assert oc.resolution_mesh("smoke").background_D == pytest.approx(2.0, rel=1e-12)
     assert oc.resolution_mesh("-1").k == -1
     assert oc.resolution_mesh(oc.resolution_name(oc.Mesh(-2))).k == -2  # the manifest's "k-2" reads back
-    with pytest.raises(InputError, match="--resolution"):
+    with pytest.raises(InputError, match="resolution"):
         oc.resolution_mesh("ultra")
 
 
@@ -179,7 +179,7 @@ def test_non_empty_case_folder_is_refused_without_force(tmp_path, capsys):
     assert [p.name for p in out.iterdir()] == ["notes.txt"]  # untouched
     # issue 13: --force replaces only a folder dragfit wrote; notes.txt is the user's
     assert main(argv + ["--force"]) == 2
-    assert "has no dragfit-case.json, so dragfit did not write it" in capsys.readouterr().err
+    assert "has no dragfit-written.json, so dragfit did not write it" in capsys.readouterr().err
     assert [p.name for p in out.iterdir()] == ["notes.txt"]
     (out / "notes.txt").unlink()
     assert main(argv) == 0
