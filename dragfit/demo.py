@@ -11,8 +11,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import shutil
 import time
 import warnings
 from pathlib import Path
@@ -20,17 +18,24 @@ from pathlib import Path
 import numpy as np
 
 from dragfit import cfd_data
-from dragfit.atomic import atomic_write, temporary_dir
+from dragfit.atomic import atomic_folder, atomic_write
 from dragfit.cfd import UnmappedZoneWarning, ingest, write_forces
 from dragfit.cfd.case_manifest import MANIFEST
 from dragfit.coefficients import strip_theory_table
-from dragfit.errors import InputError
+from dragfit.errors import ParameterError
+from dragfit.markdown import pipe_table
+from dragfit.outputs import check_folder_target, check_replace_folder
 from dragfit.identify.bundle import CONVERGENCE, motion_kind, table_cases
+from dragfit.identify.figures import figure_facts
 from dragfit.identify.uncertainty import discretisation_errors
 from dragfit.validate.findings import score
+from dragfit.validate.metrics import peak_cell
 from dragfit.validate.report import MODEL_NAMES, caption, pair_markdown
+from dragfit.validate.sculling import OFFSETS_DEG
 from dragfit.validate.speed import speed_interval
 
+#: The command named in a report folder's marker: only an earlier report is replaced.
+DEMO = "dragfit demo"
 #: Impulsive cases at further rates, beside the bundled ones: used by the speed-exponent fit only.
 RATES = "rates"
 #: Oscillations at large Keulegan-Carpenter numbers: their Morison fit is reported, not in the table.
@@ -47,8 +52,9 @@ def find_cases(cfd_dir) -> list[Path]:
     cfd_dir = Path(cfd_dir)
     cases = sorted(p.parent for p in cfd_dir.glob(f"*/{MANIFEST}"))
     if not cases:
-        raise InputError(f"{cfd_dir}: no CFD case folders (with {MANIFEST}) found; expected a folder of case "
-                         "folders as 'dragfit cfd collect' writes them (a source checkout's cfd_data/)")
+        raise ParameterError("cfd_dir", f" {cfd_dir}: no CFD case folders (with {MANIFEST}) found; expected a "
+                             "folder of case folders as 'dragfit cfd collect' writes them (a source checkout's "
+                             "cfd_data/)")
     return cases
 
 
@@ -90,22 +96,16 @@ def run_demo(out_dir, cfd_dir=None, progress=print) -> dict:
     """
     start = time.perf_counter()
     final = Path(out_dir)
-    _check_out(final)
+    inputs = [] if cfd_dir is None else [Path(cfd_dir)]
+    check_demo_target(final, inputs)
     step = _stepper(progress, start)
     groups, discretisation = load_cases(cfd_dir, step)
     counts = ", ".join(f"{len(groups[g])} in {g or 'the top level'}" for g in GROUPS)
     step(f"CFD cases: {counts} ({'bundled' if cfd_dir is None else f'ingested from {cfd_dir}'})")
-    # build the report in a sibling folder and move it into place at the end: a failed run
-    # leaves no half-written report behind
-    out = temporary_dir(final)
-    try:
+    # the report is built in a sibling folder and moved into place at the end: a failed run
+    # leaves no half-written report behind, and an earlier report stands until the new one does
+    with atomic_folder(final, "out_dir", DEMO, inputs) as out:
         summary = _run(out, groups, discretisation, start, step)
-        if final.exists():
-            shutil.rmtree(final)
-        os.replace(out, final)
-    finally:
-        if out.exists():
-            shutil.rmtree(out)
     step(f"done -> {final / 'report.md'}")
     return summary
 
@@ -117,10 +117,11 @@ def _stepper(progress, start: float):
     return step
 
 
-def _check_out(final: Path) -> None:
-    if final.exists() and (not final.is_dir() or (any(final.iterdir()) and not (final / "summary.json").exists())):
-        raise InputError(f"--out {final}: exists and is not a dragfit demo report; expected a new folder or an "
-                         "earlier demo report to replace")
+def check_demo_target(out_dir: Path, inputs) -> None:
+    """Raise InputError unless the report folder ``out_dir`` may be (re)written: new, empty, or an
+    earlier report dragfit wrote and no one changed, not holding any of the folders ``inputs``."""
+    check_folder_target("out_dir", out_dir)
+    check_replace_folder("out_dir", out_dir, inputs, DEMO)
 
 
 def _run(out: Path, groups: dict, discretisation, start: float, step) -> dict:
@@ -147,7 +148,10 @@ def _run(out: Path, groups: dict, discretisation, start: float, step) -> dict:
 
     # impulsive cases give law (1), an oscillation the added mass; sculling cases only validate
     identified = table_cases(datasets)
-    step(f"identify ({len(identified)} cases)")
+    kinds = [motion_kind(ds) for ds in identified]
+    step(f"identify ({len(identified)} of the {len(datasets)} cases: {kinds.count('impulsive')} impulsive for law (1)"
+         + (f", {kinds.count('oscillation')} oscillation for the added mass" if "oscillation" in kinds else "")
+         + "; the sculling cases validate)")
     ident = identify(identified, inputs=[{"path": str(p), "sha256": s, "case": c} for p, s, c in _inputs(identified)],
                      discretisation=discretisation)
     table = ident.table
@@ -317,6 +321,10 @@ def _simulate(table, figures: Path):
     fig10_full = run_sweep(FIG10_GRID, "sculling", coefficients=table, scale_omega=False, atol=0.0)
     speed = speed_interval(table, FIG9)
     strip_speed = speed_interval(strip_theory_table(), FIG9)["V_over_L"]
+    # Fig. 10's psi grid ends at 30 deg, where the paper puts V's maximum: a wider one (at one omega, since
+    # V is proportional to omega for this law, the Fig. 10b check) shows whether it is a peak
+    fig10_offsets = run_sweep({**FIG10_GRID, "offset": np.radians(np.arange(10, 61, 5.0)),
+                               "omega": FIG10_GRID["omega"][:1]}, "sculling", coefficients=table)
     fig11 = run_sweep(FIG11_GRID, "undulation", coefficients=table)
     g = FIG11_GRID
     sculling = float(steady_state_batch([Sculling(g["amplitude"][0], g["offset"][0], g["omega"][0])],
@@ -331,7 +339,7 @@ def _simulate(table, figures: Path):
                                             number="Fig. 12"),
              "fig14": simfig.plot_tethered_offset(tethered, figures / "fig14_tethered_force.png")}
     return {"run9": run9, "fig10": fig10, "fig11": fig11, "sculling_fig11": sculling, "tethered": tethered,
-            "fig10_full": fig10_full, "speed": speed, "strip_speed": strip_speed}, paths
+            "fig10_full": fig10_full, "fig10_offsets": fig10_offsets, "speed": speed, "strip_speed": strip_speed}, paths
 
 
 def _summary(datasets, ident, validation, swimming, findings, seconds) -> dict:
@@ -340,8 +348,9 @@ def _summary(datasets, ident, validation, swimming, findings, seconds) -> dict:
     fig9 = {**swimming["run9"].summary(), "V_over_L_ci": swimming["speed"]["ci"],
             "V_over_L_ci_method": swimming["speed"]["method"], "strip_V_over_L": swimming["strip_speed"]}
     return {
-        "cases": [{"case": ds.attrs["case"], "configuration": ds.attrs["configuration"],
-                   "omega_rad_s": float(ds.attrs["omega_rad_s"]), "samples": int(ds.sizes["time"])} for ds in datasets],
+        "cases": [{"case": ds.attrs["case"], "configuration": ds.attrs["configuration"], "motion": motion_kind(ds),
+                   "motion_parameters": motion_words(ds), "omega_rad_s": float(ds.attrs["omega_rad_s"]),
+                   "samples": int(ds.sizes["time"])} for ds in datasets],
         "coefficients": {"lambda_N": table.lambda_N.tolist(), "lambda_T": table.lambda_T.tolist(),
                          "lambda_N_norm": table.segments["lambda_N_norm"].tolist(),
                          "lambda_T_norm": table.segments["lambda_T_norm"].tolist(),
@@ -368,9 +377,28 @@ def _summary(datasets, ident, validation, swimming, findings, seconds) -> dict:
     }
 
 
+def motion_words(ds) -> str:
+    """Return a forces dataset's motion in words: ``omega 1 rad/s``, ``A 20 deg, omega 1 rad/s, 3 cycles``,
+    ``amplitude 2 deg, f 0.5 Hz, 2 cycles`` (the parameters of its kind; an oscillation has no single omega)."""
+    from dragfit.identify import dataset_motion
+
+    motion = dataset_motion(ds.attrs, str(ds.attrs.get("case")))
+    if motion.kind == "sculling":
+        return f"A {motion.amplitude_deg:g} deg, omega {motion.omega_rad_s:g} rad/s, {motion.cycles} cycles"
+    if motion.kind == "oscillation":
+        return f"amplitude {motion.amplitude_deg:g} deg, f {motion.frequency_hz:g} Hz, {motion.cycles} cycles"
+    return f"omega {motion.omega_rad_s:g} rad/s"
+
+
+def count_words(cases) -> str:
+    """Return the cases by motion in words: ``7 CFD cases (4 impulsive, 2 sculling, 1 oscillation)``."""
+    kinds = [c["motion"] for c in cases]
+    return f"{len(cases)} CFD cases (" + ", ".join(f"{kinds.count(k)} {k}" for k in dict.fromkeys(kinds)) + ")"
+
+
 def summary_lines(summary: dict) -> list[str]:
     """Return the one-screen text summary of a demo run."""
-    lines = [f"dragfit demo: {len(summary['cases'])} CFD cases -> coefficients -> swimming "
+    lines = [f"dragfit demo: {count_words(summary['cases'])} -> coefficients -> swimming "
              f"({summary['wall_time_s']:.0f} s)", ""]
     c = summary["coefficients"]
     lines.append("segment  lambda_N [kg/m]  95 % interval        lambda_T [kg/m]  95 % interval        lambda_T from")
@@ -410,22 +438,23 @@ def _report(summary: dict, ident, out: Path, figures) -> str:
              "## Findings of the paper (docs/model.md section 7)", "",
              f"Findings that depend on the CFD reproduced: {summary['data_findings_reproduced']}. Structural checks, "
              f"which hold or fail for any positive table by the model's symmetry or scaling: "
-             f"{summary['structural_checks_passed']}.", "",
-             "| figure | the paper | dragfit | criterion | kind | reproduced |", "|---|---|---|---|---|---|"]
-    for f in summary["findings"]:
-        lines.append(f"| {f['figure']} | {f['paper']} | {f['measured']} | {f['criterion']} | {f['kind']} | "
-                     f"{'yes' if f['reproduced'] else 'no'} |")
-    lines += ["", "## Cases", "", "| case | configuration | ω [rad/s] | samples |", "|---|---|---|---|"]
-    lines += [f"| {c['case']} | {c['configuration']} | {c['omega_rad_s']:g} | {c['samples']} |" for c in summary["cases"]]
+             f"{summary['structural_checks_passed']}.", ""]
+    lines += pipe_table(["figure", "the paper", "dragfit", "criterion", "kind", "reproduced"],
+                        [[f["figure"], f["paper"], f["measured"], f["criterion"], f["kind"],
+                          "yes" if f["reproduced"] else "no"] for f in summary["findings"]])
+    lines += ["", "## Cases", "", f"{count_words(summary['cases'])}, named by their folders in cfd_data/.", ""]
+    lines += pipe_table(["case", "configuration", "motion", "parameters", "samples"],
+                        [[c["case"], c["configuration"], c["motion"], c["motion_parameters"], c["samples"]]
+                         for c in summary["cases"]])
     lines += ["", "## Coefficients", "",
-              "Files: `coefficients/coefficients.json` (dragfit.coefficients/1), `.csv`, `.nc`.", "",
-              "| segment | l [m] | d [m] | c | λ_N [kg/m] | λ_N 95 % | λ_T [kg/m] | λ_T 95 % | λ̃_N [kg/m] | "
-              "λ̃_T [kg/m] | λ_T from |", "|---|---|---|---|---|---|---|---|---|---|---|"]
-    for row in ident.table.segments.itertuples(index=False):
-        lines.append(f"| {row.index} | {row.l:.4g} | {row.d:.4g} | {row.c:.4g} | {row.lambda_N:.4g} | "
-                     f"[{row.lambda_N_ci_low:.4g}, {row.lambda_N_ci_high:.4g}] | {row.lambda_T:.4g} | "
-                     f"[{row.lambda_T_ci_low:.4g}, {row.lambda_T_ci_high:.4g}] | {row.lambda_N_norm:.4g} | "
-                     f"{row.lambda_T_norm:.4g} | {row.lambda_T_source} |")
+              "Files: `coefficients/coefficients.json` (dragfit.coefficients/1), `.csv`, `.nc`.", ""]
+    lines += pipe_table(["segment", "l [m]", "d [m]", "c", "λ_N [kg/m]", "λ_N 95 %", "λ_T [kg/m]", "λ_T 95 %",
+                         "λ̃_N [kg/m]", "λ̃_T [kg/m]", "λ_T from"],
+                        [[row.index, f"{row.l:.4g}", f"{row.d:.4g}", f"{row.c:.4g}", f"{row.lambda_N:.4g}",
+                          f"[{row.lambda_N_ci_low:.4g}, {row.lambda_N_ci_high:.4g}]", f"{row.lambda_T:.4g}",
+                          f"[{row.lambda_T_ci_low:.4g}, {row.lambda_T_ci_high:.4g}]", f"{row.lambda_N_norm:.4g}",
+                          f"{row.lambda_T_norm:.4g}", row.lambda_T_source]
+                         for row in ident.table.segments.itertuples(index=False)])
     c = summary["coefficients"]
     both = ", ".join(f"{k.replace('_', ' ')} {v:.3g}" for k, v in c["tangential_ratio_estimates"].items())
     lines += ["", f"Tangential ratio r = {ident.ratio:.3g} ({ident.ratio_source}; both estimators: {both}).",
@@ -433,15 +462,13 @@ def _report(summary: dict, ident, out: Path, figures) -> str:
               "`coefficients/coefficients.json`, `method.uncertainty`.", "",
               "## Validation", "", "See [validation/validation.md](validation/validation.md) for every metric. "
               "Held out: each case predicted by the table identified from the other three (the headline); "
-              "skill = 1 − MSE_table / MSE_strip against the strip-theory table, which uses no CFD.", "",
-              "| case | R² held out | NRMSE held out | skill held out | R² in sample | skill in sample |",
-              "|---|---|---|---|---|---|"]
+              "skill = 1 − MSE_table / MSE_strip against the strip-theory table, which uses no CFD.", ""]
     held = {e["case"]: e for e in summary["leave_one_out"]}
-    for v in summary["validation"]:
-        e = held.get(v["case"], {})
-        lines.append(f"| {v['case']} | {_num(e.get('r2_held_out'))} | {_num(e.get('nrmse_held_out'))} | "
-                     f"{_num((e.get('skill_vs_strip') or {}).get('pooled'))} | {v['r2_pooled']:.4f} | "
-                     f"{_num(v['skill_vs_strip']['pooled'])} |")
+    lines += pipe_table(["case", "R² held out", "NRMSE held out", "skill held out", "R² in sample", "skill in sample"],
+                        [[v["case"], _num(held.get(v["case"], {}).get("r2_held_out")),
+                          _num(held.get(v["case"], {}).get("nrmse_held_out")),
+                          _num((held.get(v["case"], {}).get("skill_vs_strip") or {}).get("pooled")),
+                          f"{v['r2_pooled']:.4f}", _num(v["skill_vs_strip"]["pooled"])] for v in summary["validation"]])
     f9 = summary["fig9"]
     lines += ["", f"Fig. 9 gait: V/L = {f9['V_over_L']:.4f} 1/s, 95 % interval "
               + (f"[{f9['V_over_L_ci'][0]:.4f}, {f9['V_over_L_ci'][1]:.4f}]" if f9["V_over_L_ci"] else "n/a")
@@ -450,7 +477,9 @@ def _report(summary: dict, ident, out: Path, figures) -> str:
     if "two_arm" in summary:
         lines += ["", *pair_markdown(summary["two_arm"], None)]
     lines += ["", "## Figures", "", "Numbered as the paper's figures they regenerate.", ""]
-    for (_, figure, title, text), rel in sorted((caption(Path(p).stem), Path(p).relative_to(out)) for p in figures):
+    facts = figure_facts(ident)
+    for (_, figure, title, text), rel in sorted((caption(Path(p).stem, facts.get(Path(p).stem)), Path(p).relative_to(out))
+                                                for p in figures):
         lines += [f"### {figure}: {title}", "", f"![{figure}: {title}]({rel.as_posix()})", "",
                   f"*{figure}.* {text}", ""]
     return "\n".join(lines)
@@ -466,22 +495,22 @@ def _beyond_lines(beyond: dict) -> list[str]:
                                                                   for h in beyond.get("added_mass_high_kc", [])]:
         lines += ["", f"Added mass from {', '.join(fit['cases'])} ({role}; Morison fit F_N = −λ_N v_N|v_N| − "
                   "m_a,N v̇_N per segment). Anchors: potential flow C_a = 1; Stokes–Wang's small-KC value "
-                  f"1 + 4 (πβ)^(-1/2) + (πβ)^(-3/2), β = d² f / ν, at f = {fit['frequency_hz']:g} Hz:", "",
-                  "| segment | KC | m_a,N [kg] | 95 % | C_a,N | 95 % | Stokes–Wang C_a |", "|---|---|---|---|---|---|---|"]
-        lines += [f"| {r['segment']} | {r['KC']:.3g} | {r['added_mass_N']:.4g} | [{r['added_mass_N_ci'][0]:.4g}, "
-                  f"{r['added_mass_N_ci'][1]:.4g}] | {r['C_a_N']:.3f} | [{r['C_a_N_ci'][0]:.3f}, {r['C_a_N_ci'][1]:.3f}] | "
-                  f"{r['C_a_stokes_wang']:.3f} |" for r in fit["segments"]]
+                  f"1 + 4 (πβ)^(-1/2) + (πβ)^(-3/2), β = d² f / ν, at f = {fit['frequency_hz']:g} Hz:", ""]
+        lines += pipe_table(["segment", "KC", "m_a,N [kg]", "95 %", "C_a,N", "95 %", "Stokes–Wang C_a"],
+                            [[r["segment"], f"{r['KC']:.3g}", f"{r['added_mass_N']:.4g}",
+                              f"[{r['added_mass_N_ci'][0]:.4g}, {r['added_mass_N_ci'][1]:.4g}]", f"{r['C_a_N']:.3f}",
+                              f"[{r['C_a_N_ci'][0]:.3f}, {r['C_a_N_ci'][1]:.3f}]", f"{r['C_a_stokes_wang']:.3f}"]
+                             for r in fit["segments"]])
     names = {"cfd": "CFD", **MODEL_NAMES}
     for case in beyond.get("sculling", []):
         keys = list(case["thrust_at_30deg_N"])
         lines += ["", f"Sculling CFD {case['case']} (A = {case['amplitude_deg']:g}°, ω = 1 rad/s, {case['cycles']} "
-                  "cycles; the cycles after the first), an isolated arm, not used by the table:", "",
-                  "| | " + " | ".join(names[k] for k in keys) + " |", "|---|" + "---|" * len(keys),
-                  "| thrust peak offset ψ in 0–60° [deg] | " + " | ".join(f"{case['thrust_peak_offset_deg'][k]:g}" for k in keys) + " |",
-                  "| thrust maximum over all ψ [deg] | " + " | ".join(f"{case['thrust_max_offset_deg'][k]:.1f}" for k in keys) + " |",
-                  "| thrust at ψ = 30° [mN] | " + " | ".join(f"{case['thrust_at_30deg_N'][k] * 1e3:.4g}" for k in keys) + " |",
-                  "| median NRMSE of F_N over segments | – | " + " | ".join(
-                      f"{case['median_nrmse_F_N'][k]:.3f}" for k in keys[1:]) + " |"]
+                  "cycles; the cycles after the first), an isolated arm, not used by the table:", ""]
+        lines += pipe_table(["", *(names[k] for k in keys)], [
+            ["thrust peak offset ψ in 0–60° [deg]", *(peak_cell(case["thrust_peak_offset_deg"][k], OFFSETS_DEG) for k in keys)],
+            ["thrust maximum over all ψ [deg]", *(f"{case['thrust_max_offset_deg'][k]:.1f}" for k in keys)],
+            ["thrust at ψ = 30° [mN]", *(f"{case['thrust_at_30deg_N'][k] * 1e3:.4g}" for k in keys)],
+            ["median NRMSE of F_N over segments", "–", *(f"{case['median_nrmse_F_N'][k]:.3f}" for k in keys[1:])]])
     fits = (beyond.get("exponents") or {}).get("fits", {})
     for configuration, doc in fits.items():
         for c in ("N", "T"):

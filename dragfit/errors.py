@@ -11,7 +11,29 @@ class DragfitError(Exception):
 
 
 class InputError(DragfitError, ValueError):
-    """Bad user input: the message names the file, line or field, what was found and what was expected."""
+    """Bad user input: the message names the file, line or field, what was found and what was expected.
+
+    options : the library parameters the message names (a remedy: ``mapping``, ``allow_incomplete``),
+        spelled as Python spells them; the command line shows each as its option.
+    """
+
+    def __init__(self, *args, options: tuple[str, ...] = ()):
+        super().__init__(*args)
+        self.options = tuple(options)
+
+
+class ParameterError(InputError):
+    """A bad value of a named parameter of a library function.
+
+    The message begins with the parameter's name as Python spells it (``omega: expected a
+    positive rate [rad/s], got 0``); ``also`` names the other parameters the message mentions
+    (a remedy: ``allow_incomplete``). The command line shows each as its option instead
+    (``--omega``, ``--allow-incomplete``): a library never names a command-line flag.
+    """
+
+    def __init__(self, parameter: str, detail: str, also: tuple[str, ...] = ()):
+        super().__init__(f"{parameter}{'' if detail[:1] in (' ', ':') else ': '}{detail}", options=tuple(also))
+        self.parameter = parameter
 
 
 class FormatError(InputError):

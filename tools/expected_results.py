@@ -20,6 +20,8 @@ from pathlib import Path
 
 from dragfit.atomic import atomic_write
 from dragfit.demo import run_demo
+from dragfit.markdown import pipe_table
+from dragfit.validate.sculling import OFFSETS_DEG
 
 REPO = Path(__file__).resolve().parents[1]
 #: The command that rewrites the expected results and the README section.
@@ -106,13 +108,13 @@ def _bound(x) -> str:
 def readme_section(expected: dict) -> str:
     """Return the README's "What the bundled data give" body, every number from ``expected``."""
     e = expected
-    rows = ["| segment | λ_N [kg/m] | 95 % interval | λ_T [kg/m] | 95 % interval | λ̃_N [kg/m] | λ̃_T [kg/m] | "
-            "λ_T from | λ_N mesh error |", "|---|---|---|---|---|---|---|---|---|"]
-    for s in e["segments"]:
-        mesh = "not assessed" if s["lambda_N_mesh_error"] is None else _bound(s["lambda_N_mesh_error"])
-        rows.append(f"| {s['index']} | {s['lambda_N']:.4f} | {s['lambda_N_ci'][0]:.4f} – {s['lambda_N_ci'][1]:.4f} | "
-                    f"{s['lambda_T']:.4f} | {s['lambda_T_ci'][0]:.4f} – {s['lambda_T_ci'][1]:.4f} | "
-                    f"{s['lambda_N_norm']:.3f} | {s['lambda_T_norm']:.3f} | {s['lambda_T_source']} | {mesh} |")
+    rows = pipe_table(["segment", "λ_N [kg/m]", "95 % interval", "λ_T [kg/m]", "95 % interval", "λ̃_N [kg/m]",
+                       "λ̃_T [kg/m]", "λ_T from", "λ_N mesh error"],
+                      [[s["index"], f"{s['lambda_N']:.4f}", f"{s['lambda_N_ci'][0]:.4f} – {s['lambda_N_ci'][1]:.4f}",
+                        f"{s['lambda_T']:.4f}", f"{s['lambda_T_ci'][0]:.4f} – {s['lambda_T_ci'][1]:.4f}",
+                        f"{s['lambda_N_norm']:.3f}", f"{s['lambda_T_norm']:.3f}", s["lambda_T_source"],
+                        "not assessed" if s["lambda_N_mesh_error"] is None else _bound(s["lambda_N_mesh_error"])]
+                       for s in e["segments"]])
     r = e["tangential_ratio"]
     lists = "; ".join(f"{case} {', '.join(map(str, segs)) or 'none'}" for case, segs in e["tangential_segments"].items())
     held = "; ".join(f"{h['case']} R² {h['r2']:.3f}, skill {h['skill_vs_strip']['pooled']:+.2f} "
@@ -125,7 +127,11 @@ def readme_section(expected: dict) -> str:
     ins = "; ".join(f"{v['case']} {v['r2_pooled']:.3f}" for v in e["in_sample"])
     f9 = e["fig9"]
     f = e["findings"]
-    text = ["`dragfit demo` on the committed `cfd_data/` (four OpenFOAM v1912 runs of the suckered arm; "
+    beyond = e.get("beyond_quasi_steady") or {}
+    runs = (f"{len(e['cases'])} OpenFOAM v1912 runs of the suckered arm: {len(e['held_out'])} impulsive rotations, "
+            f"which the table is identified from, {len(beyond.get('added_mass_cases', []))} oscillation, which gives "
+            f"its added mass, and {len(beyond.get('sculling', []))} sculling strokes, which validate it")
+    text = [f"`dragfit demo` on the committed `cfd_data/` ({runs}; "
             "`cfd_data/README.md`) gives the table below. Intervals are 95 %, from the uncertainty budget of "
             "each coefficient (sampling within the runs, spread between the cases, the mesh error of the shipped "
             "level, and for the extrapolated λ_T the uncertainty of r), whose coverage is checked on synthetic "
@@ -188,13 +194,13 @@ def _beyond_section(b: dict, v9: float) -> list[str]:
                  + ": where KC is large it carries the wake's force and is no added mass."]
     for case in b.get("sculling", []):
         peak, at = case["thrust_peak_offset_deg"], case["thrust_at_30deg_N"]
-        models = ", ".join(f"{name} {at[k] * 1e3:.3g} mN ({at[k] / at['cfd']:.0%}), peak at {peak[k]:g}°"
+        models = ", ".join(f"{name} {at[k] * 1e3:.3g} mN ({at[k] / at['cfd']:.0%}), {_peak_words(peak[k])}"
                            for k, name in (("law1", "law (1)"), ("law1_added_mass", "with added mass"),
                                            ("law_n", "the fitted |v|^n law")) if k in at)
         text += ["", f"Sculling CFD {case['case']} (A = {case['amplitude_deg']:g}°, ω = 1 rad/s; validation only, "
                  f"not in the table): one arm's tethered thrust at ψ = 30° is {at['cfd'] * 1e3:.3g} mN in the CFD, "
-                 f"whose thrust curve over ψ = 0–60° peaks at {peak['cfd']:g}° (its maximum over all ψ is at "
-                 f"{case['thrust_max_offset_deg']['cfd']:.1f}°, law (1)'s at {case['thrust_max_offset_deg']['law1']:.1f}°); "
+                 f"whose thrust curve over ψ = 0–60° {_peak_words(peak['cfd'], 'peaks')}; its maximum over all ψ is at "
+                 f"{case['thrust_max_offset_deg']['cfd']:.1f}° (law (1)'s at {case['thrust_max_offset_deg']['law1']:.1f}°); "
                  f"{models}."]
     for name, fit in b.get("exponents", {}).items():
         inside = sum(fit["quadratic"])
@@ -205,6 +211,14 @@ def _beyond_section(b: dict, v9: float) -> list[str]:
         text += ["", f"With the exponents of the straight arm's impulsive cases the Fig. 9 gait swims at "
                  f"V/L = {b['fig9_V_over_L_fitted']:.3f} 1/s (quadratic law: {v9:.3f} 1/s)."]
     return text
+
+
+def _peak_words(where: float, verb: str = "peak") -> str:
+    """Return ``peak at 30°`` for a maximum inside the offset grid, or that it is the grid's edge (no peak)."""
+    if where in (min(OFFSETS_DEG), max(OFFSETS_DEG)):
+        return (f"still rises at the grid's edge, {where:g}°: no peak inside the grid" if verb == "peaks" else
+                f"largest at the grid's edge, {where:g}°")
+    return f"{verb} at {where:g}°"
 
 
 def replace_section(readme_text: str, body: str) -> str:

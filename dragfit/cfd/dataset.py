@@ -21,16 +21,33 @@ from dragfit import __version__
 from dragfit.atomic import write_netcdf
 from dragfit.cfd.mapping import Target
 from dragfit.cfd.motion import Impulsive, Motion, to_record
-from dragfit.cfd.raw import COMPONENTS, QUANTITIES
+from dragfit.cfd.raw import COMPONENTS, QUANTITIES, check_time_axis
 from dragfit.errors import FormatError, InputError
-from dragfit.limits import check, loads_json
+from dragfit.cfd.case_manifest import CONFIGURATION_NAMES
+from dragfit.inputs import Field, check_fields, loads_json
+from dragfit.limits import check
 from dragfit.netcdf import load_netcdf
 
 SCHEMA = "dragfit.forces/1"
 FRAMES = ("inertial", "rotating")
 UNITS = {"force": "N", "moment": "N m"}
-_REQUIRED_ATTRS = ("schema", "case", "configuration", "omega_rad_s", "arm_geometry", "frame", "solver",
-                   "format", "inputs")
+#: The attributes of a forces dataset, with their types, ranges and units (docs/data-model.md section 3).
+ATTRIBUTES = {
+    "schema": Field("string", choices=(SCHEMA,), required=True),
+    "case": Field("string", required=True),
+    "configuration": Field("string", choices=CONFIGURATION_NAMES, required=True),
+    "omega_rad_s": Field("number", "rad/s", low=0.0, open_low=True, required=True),
+    "arm_geometry": Field("string", required=True),  # JSON text, read by dragfit.geometry.manifest
+    "frame": Field("string", choices=FRAMES, required=True),
+    "solver": Field("string", required=True),
+    "format": Field("string", required=True),
+    "inputs": Field("string", required=True),  # JSON text: [{"path", "sha256"}, ...]
+    "motion": Field("string"),  # JSON text, read by dragfit.cfd.motion
+    "density_kg_m3": Field("number", "kg/m^3", low=0.0, open_low=True),
+    "complete": Field("integer", low=0, high=1),
+    "case_manifest": Field("string"),
+    "force_units": Field("string"),
+}
 
 
 def _assign(table: pd.DataFrame, targets: dict[tuple, Target], n_segments: int, source: str):
@@ -48,8 +65,8 @@ def _assign(table: pd.DataFrame, targets: dict[tuple, Target], n_segments: int, 
             continue
         if target.component is None:
             raise InputError(f"{source}: column {key[0]!r} maps to segment {target.segment} but its name gives no "
-                             f"force component; expected a name such as fx-seg01, or --map {key[0]}="
-                             f"{target.segment}:x")
+                             f"force component; expected a name such as fx-seg01, or mapping {key[0]}="
+                             f"{target.segment}:x", options=("mapping",))
         if target.segment > n_segments:
             raise InputError(f"{source}: column {key[0]!r} maps to segment {target.segment}; the arm has segments "
                              f"1..{n_segments}")
@@ -57,7 +74,7 @@ def _assign(table: pd.DataFrame, targets: dict[tuple, Target], n_segments: int, 
         if cell in cells:
             raise InputError(f"{source}: segment {target.segment} {target.quantity} {target.component} appears twice: "
                              f"columns {_name(cells[cell])!r} and {_name(key)!r}; expected one column per segment "
-                             "and component (use --map)")
+                             "and component (say which with mapping)", options=("mapping",))
         cells[cell] = key
     return cells, unmapped, scalars
 
@@ -105,7 +122,7 @@ def build_dataset(table: pd.DataFrame, targets: dict[tuple, Target], *, n_segmen
     if not cells:
         zones = sorted({k[0] for k in table.columns})
         raise InputError(f"{source}: no column maps to a segment; zones found: {', '.join(zones)}; expected names "
-                         "such as seg01, segment_1, arm-seg-1, fx-seg01, or --map ZONE=SEGMENT")
+                         "such as seg01, segment_1, arm-seg-1, fx-seg01, or mapping ZONE=SEGMENT", options=("mapping",))
     values = table.to_numpy(dtype=float)
     pos = {key: i for i, key in enumerate(table.columns)}
     used = [pos[cells[k]] for k in cells]
@@ -194,20 +211,16 @@ def validate(ds: xr.Dataset, source: str = "dataset") -> xr.Dataset:
     """Return ``ds`` if it is a forces dataset of schema ``dragfit.forces/1``; raise FormatError naming the field."""
     if ds.attrs.get("schema") != SCHEMA:
         raise FormatError(f"{source}: attribute 'schema' is {ds.attrs.get('schema')!r}; expected {SCHEMA!r}")
-    missing = [a for a in _REQUIRED_ATTRS if a not in ds.attrs]
+    missing = [a for a, spec in ATTRIBUTES.items() if spec.required and a not in ds.attrs]
     if missing:
-        raise FormatError(f"{source}: attributes {missing} missing; expected {list(_REQUIRED_ATTRS)}")
+        raise FormatError(f"{source}: attributes {missing} missing; expected {[a for a, f in ATTRIBUTES.items() if f.required]}")
     if ds.attrs["frame"] not in FRAMES:
         raise FormatError(f"{source}: attribute 'frame' is {ds.attrs['frame']!r}; expected one of {FRAMES}")
+    check_fields(ds.attrs, ATTRIBUTES, source, what="attribute")
     if "force" not in ds or ds["force"].dims != ("time", "segment", "component"):
         raise FormatError(f"{source}: variable 'force' missing or not (time, segment, component)")
-    omega = ds.attrs["omega_rad_s"]
-    if not (isinstance(omega, (int, float, np.number)) and np.isfinite(omega) and omega > 0):
-        raise FormatError(f"{source}: attribute 'omega_rad_s' is {omega!r}; expected a positive rotation rate [rad/s]")
     check("segments", ds.sizes["segment"], f"{source}: dimension 'segment'")
-    time = ds["time"].values
-    if time.size == 0 or not np.all(np.isfinite(time)) or np.any(np.diff(time) <= 0):
-        raise FormatError(f"{source}: coordinate 'time' empty, not finite or not strictly increasing")
+    check_time_axis(ds["time"].values, f"{source}: coordinate 'time'")
     n = ds.sizes["segment"]
     if not np.array_equal(ds["segment"].values, np.arange(1, n + 1)):
         raise FormatError(f"{source}: coordinate 'segment' is {ds['segment'].values.tolist()}; expected 1..{n}")
@@ -218,8 +231,6 @@ def validate(ds: xr.Dataset, source: str = "dataset") -> xr.Dataset:
             raise FormatError(f"{source}: variable {name!r} holds NaN or inf; expected finite values")
     if "moment" in ds and np.isinf(ds["moment"].values).any():
         raise FormatError(f"{source}: variable 'moment' holds inf; expected finite values (NaN: not given)")
-    if not isinstance(ds.attrs["inputs"], str):
-        raise FormatError(f"{source}: attribute 'inputs' is not JSON; expected a list of {{path, sha256}}")
     inputs = loads_json(ds.attrs["inputs"], f"{source}: attribute 'inputs'")
     if not isinstance(inputs, list) or not all(isinstance(i, dict) and {"path", "sha256"} <= set(i) for i in inputs):
         raise FormatError(f"{source}: attribute 'inputs': expected a list of {{path, sha256}}")
@@ -230,7 +241,7 @@ def check_complete(ds: xr.Dataset, source, allow: bool = False) -> None:
     """Raise InputError if ingest recorded the run as incomplete (``complete = 0``), unless ``allow``."""
     if ds.attrs.get("complete", 1) == 0 and not allow:
         raise InputError(f"{source}: the run ended before its case's end time (attribute complete = 0); "
-                         "expected a complete run, or pass --allow-incomplete to use it anyway")
+                         "expected a complete run, or pass allow_incomplete to use it anyway", options=("allow_incomplete",))
 
 
 def check_distinct_runs(inputs: list[dict]) -> None:
@@ -263,9 +274,7 @@ def write_forces(ds: xr.Dataset, path) -> Path:
 def read_forces(path) -> xr.Dataset:
     """Return a forces dataset read from NetCDF, loaded into memory and validated."""
     path = Path(path)
-    if not path.is_file():
-        raise InputError(f"{path}: no such file; expected a forces dataset (NetCDF) written by dragfit ingest")
-    ds = load_netcdf(path, "a NetCDF forces dataset")
+    ds = load_netcdf(path, "a NetCDF forces dataset (written by dragfit ingest)")
     for name in ("component", "zone", "report"):
         if name in ds.coords:  # NetCDF gives back fixed or variable strings; make them plain str objects
             ds.coords[name] = ds[name].astype(object)
@@ -275,7 +284,7 @@ def read_forces(path) -> xr.Dataset:
 def to_arm_frame(ds: xr.Dataset, variable: str = "force") -> xr.DataArray:
     """Return ``force_arm(time, segment, component)``: the force in the arm (rotating) frame [N].
 
-    For ``frame = inertial`` the components are rotated by -theta(t) about +z (MODEL.md
+    For ``frame = inertial`` the components are rotated by -theta(t) about +z (docs/model.md
     section 2); for ``rotating`` (MRF) they already are in the arm frame.
     """
     force = ds[variable]

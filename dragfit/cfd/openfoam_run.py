@@ -32,12 +32,14 @@ from pathlib import Path
 
 import numpy as np
 
-from dragfit.atomic import atomic_write
-from dragfit.cfd.case_manifest import MANIFEST, RUN_SUMMARY
+from dragfit.atomic import atomic_write, set_aside
+from dragfit.cfd.case_manifest import MANIFEST, RUN_SUMMARY, load_run_summary
 from dragfit.cfd.foam_dict import foam_file
 from dragfit.cfd.openfoam_case import decompose_dict, read_manifest
 from dragfit.cfd.tethered_rig import settle_times
-from dragfit.errors import DragfitError, InputError, SolverNotFoundError
+from dragfit.errors import DragfitError, InputError, ParameterError, SolverNotFoundError
+from dragfit.inputs import read_text
+from dragfit.outputs import guard_replace, is_time_name
 
 INSTALL = "sudo apt-get install -y --no-install-recommends openfoam"
 DEBIAN_PROJECT_DIR = "/usr/share/openfoam"
@@ -192,6 +194,7 @@ def run_tool(case: Path, argv: list[str], log: str, env: dict, on_line=None) -> 
     Raises :class:`SolverRunError` naming the log and its fatal message when the tool fails.
     """
     start = time.monotonic()
+    guard_replace(case / log)  # streamed as the tool runs, so not atomic; but never through a link or onto a pipe
     with open(case / log, "w", encoding="utf-8") as handle:
         # a process group of its own: Ctrl-C reaches dragfit alone, which then stops the whole
         # group (mpirun and its ranks) and knows that the tool did not fail but was stopped
@@ -258,20 +261,59 @@ def fatal_message(log: Path) -> str:
     return lines[-1] if lines else "no output"
 
 
-def clean_results(case: Path) -> None:
-    """Remove earlier solver output (time folders, processor folders, postProcessing, 0)."""
-    for child in case.iterdir():
-        if not child.is_dir():
-            continue
+#: What a run adds to its case besides its logs: the solver's output at the top level, and the mesh.
+RESULT_NAMES = ("postProcessing", "dynamicCode", "0")
+MESH_FOLDERS = ("constant/polyMesh", "constant/extendedFeatureEdgeMesh")
+
+
+def _made_by_a_run(path: Path, case: Path, manifest: dict) -> bool:
+    """Return True if the result entry ``path`` has the form a solver run of this case gives it.
+
+    For a case run before runs recorded what they wrote: a time folder holds the solver's
+    ``uniform/time``; ``0`` holds the fields of ``0.orig``; ``processorN`` a decomposed mesh; and
+    ``postProcessing`` only the case's own function objects.
+    """
+    name = path.name
+    if name == "0":
+        orig = {p.name for p in (case / "0.orig").iterdir()} if (case / "0.orig").is_dir() else set()
+        return all(p.name in orig or p.name in ("uniform", "polyMesh") for p in path.iterdir())
+    if name.startswith("processor"):
+        return (path / "constant").is_dir()
+    if name == "postProcessing":
+        objects = set(manifest.get("function_objects") or {})
+        objects |= {(manifest.get("surface_output") or {}).get("function_object")}
+        return all(p.name in objects for p in path.iterdir())
+    if is_time_name(name):
+        return (path / "uniform" / "time").is_file()
+    return False
+
+
+def earlier_results(case: Path, manifest: dict) -> list[str]:
+    """Return the entries of ``case`` (relative paths) that an earlier run wrote: to set aside.
+
+    An entry OpenFOAM would take for a run's result (a time folder, ``processor*``,
+    ``postProcessing``, ``0``, ``dynamicCode``) that no run of dragfit can be shown to have
+    written (the run summary's ``written``, else :func:`_made_by_a_run`) is refused: a user's
+    ``2024/`` is neither deleted nor read as results.
+    """
+    summary = case / RUN_SUMMARY
+    written = set(load_run_summary(summary).get("written") or ()) if summary.exists() else set()
+    found = [RUN_SUMMARY] if summary.exists() else []
+    for child in sorted(case.iterdir()):
         name = child.name
-        if name.startswith("processor") or name in ("postProcessing", "0", "dynamicCode"):
-            shutil.rmtree(child)
-        else:
-            try:
-                float(name)
-            except ValueError:
-                continue
-            shutil.rmtree(child)
+        if not (name in RESULT_NAMES or name.startswith("processor") or is_time_name(name)):
+            continue
+        if not child.is_dir() or child.is_symlink() or not (name in written or _made_by_a_run(child, case, manifest)):
+            raise InputError(f"{child}: no run of dragfit wrote it, but OpenFOAM would read it as part of this "
+                             "case's results; move it out of the case folder")
+        found.append(name)
+    return found + [rel for rel in MESH_FOLDERS if (case / rel).exists()]
+
+
+def run_products(case: Path) -> list[str]:
+    """Return the top-level entries of ``case`` that a run writes (logs, results, the run summary)."""
+    return sorted(p.name for p in case.iterdir() if p.name in (*RESULT_NAMES, RUN_SUMMARY)
+                  or p.name.startswith(("processor", "log.")) or is_time_name(p.name))
 
 
 def record_mesh_report(case: Path, manifest: dict, layers: dict) -> None:
@@ -281,13 +323,27 @@ def record_mesh_report(case: Path, manifest: dict, layers: dict) -> None:
         handle.write("\n")
 
 
-def run_case(case, n_ranks: int = 1, report=None, mesh_only: bool = False) -> dict:
+def _quiet(message: str) -> None:
+    """The progress callback of a run that reports nothing."""
+
+
+def set_up_ranks(case: Path) -> int:
+    """Return the MPI ranks a case was set up for: ``numberOfSubdomains`` of its decomposeParDict (1 without one)."""
+    path = case / "system" / "decomposeParDict"
+    if not path.exists():
+        return 1
+    found = re.search(r"^\s*numberOfSubdomains\s+(\d+)\s*;", read_text(path, "a decomposeParDict", error=InputError), re.M)
+    return int(found.group(1)) if found else 1
+
+
+def run_case(case, n_ranks: int | None = None, report=None, mesh_only: bool = False) -> dict:
     """Mesh and run a case; return (and write as ``CASE/dragfit-run.json``) the run summary.
 
     case : path
         A folder written by ``dragfit cfd setup`` (it holds ``dragfit-case.json``).
-    n_ranks : int
-        MPI ranks for pimpleFoam; above 1 the case is decomposed (hierarchical) and run with
+    n_ranks : int, optional
+        MPI ranks for pimpleFoam (default: the ranks the case was set up for, :func:`set_up_ranks`);
+        above 1 the case is decomposed (hierarchical) and run with
         ``mpirun --allow-run-as-root --oversubscribe -np N``.
     report : callable(str), optional
         Receives progress lines (the CLI prints them on stderr).
@@ -296,16 +352,17 @@ def run_case(case, n_ranks: int = 1, report=None, mesh_only: bool = False) -> di
     if not case.is_dir():
         raise InputError(f"CASE {case}: no such folder")
     manifest = read_manifest(case)
+    n_ranks = set_up_ranks(case) if n_ranks is None else n_ranks
     if int(n_ranks) != n_ranks or n_ranks < 1:
-        raise InputError(f"--np: expected a whole number >= 1, got {n_ranks!r}")
-    say = report or (lambda message: None)
+        raise ParameterError("n_ranks", f"expected a whole number >= 1, got {n_ranks!r}")
+    say = report or _quiet
     env = openfoam_env()
     tools = list(MESH_TOOLS) + (["topoSet"] if manifest["motion"] == "mrf" else []) + ["pimpleFoam"]
     if "rig" in manifest:
         tools.append("moveDynamicMesh")
         if n_ranks > 1:  # its start mesh is 0/polyMesh/points: decomposing it is not verified
-            raise InputError(f"--np: the two-arm rig's morphing mesh runs on one rank (its start mesh in "
-                             f"0/polyMesh is not decomposed); expected 1, got {n_ranks}")
+            raise ParameterError("n_ranks", f"the two-arm rig's morphing mesh runs on one rank (its start mesh in "
+                                 f"0/polyMesh is not decomposed); expected 1, got {n_ranks}")
     if n_ranks > 1:
         tools += ["decomposePar", "mpirun"]
     require_tools(tools, env)
@@ -314,9 +371,17 @@ def run_case(case, n_ranks: int = 1, report=None, mesh_only: bool = False) -> di
 
 
 def _run(case: Path, manifest: dict, n_ranks: int, say, env: dict, mesh_only: bool) -> dict:
+    earlier = earlier_results(case, manifest)
+    if earlier:
+        say(f"dragfit cfd run: the earlier run's results ({', '.join(earlier)}) are set aside until the new mesh "
+            "passes checkMesh, and restored if it does not")
+    with set_aside(case, earlier) as discard:
+        return _mesh_and_solve(case, manifest, n_ranks, say, env, mesh_only, discard)
+
+
+def _mesh_and_solve(case: Path, manifest: dict, n_ranks: int, say, env: dict, mesh_only: bool, discard) -> dict:
     wall = {}
     started = time.monotonic()
-    clean_results(case)
     for argv in (["blockMesh"], ["surfaceFeatureExtract"], ["snappyHexMesh", "-overwrite"]):
         say(f"{argv[0]}: running (log.{argv[0]})")
         wall[argv[0]] = run_tool(case, argv, f"log.{argv[0]}", env)
@@ -326,9 +391,11 @@ def _run(case: Path, manifest: dict, n_ranks: int, say, env: dict, mesh_only: bo
     check = parse_check_mesh((case / "log.checkMesh").read_text(encoding="utf-8", errors="replace"))
     if not check["ok"]:
         raise SolverRunError(f"checkMesh: the mesh failed {check['failed_checks'] or 'some'} mesh checks "
-                             f"({check['cells']} cells); see {case / 'log.checkMesh'}; try another --resolution")
+                             f"({check['cells']} cells); see {case / 'log.checkMesh'}; try another mesh resolution "
+                             "(docs/cfd.md)")
     say(f"checkMesh: {check['cells']} cells, mesh OK (non-orthogonality {check['max_non_orthogonality']:.3g}, "
         f"skewness {check['max_skewness']:.3g}) in {sum(wall.values()):.0f} s")
+    discard()  # the new mesh stands: the earlier results, of another mesh, go
     summary = {"schema": "dragfit.run/1", "case": manifest.get("case"), "resolution": manifest.get("resolution"),
                "motion": manifest.get("motion"), "n_ranks": int(n_ranks), "cells": check["cells"],
                "check_mesh": check}
@@ -463,8 +530,9 @@ def ascii_points(path: Path) -> np.ndarray:
 
 
 def _solver_fields(progress: SolverProgress) -> dict:
+    courant = progress.courant_max
     return {"steps": progress.steps, "end_time_s": progress.time, "target_end_time_s": progress.end_time,
-            "courant_max_last": progress.courant_max}
+            "courant_max_last": courant if courant == courant else None}  # NaN (no step yet) is no JSON
 
 
 def _write_summary(case: Path, summary: dict, wall: dict, started: float) -> dict:
@@ -474,8 +542,9 @@ def _write_summary(case: Path, summary: dict, wall: dict, started: float) -> dic
                     "wall_total_s": round(time.monotonic() - started, 2),
                     "cpu_s": round(children.ru_utime + children.ru_stime, 2),
                     "peak_rss_mb": round(children.ru_maxrss / 1024.0, 1),
-                    "logs": sorted(p.name for p in case.glob("log.*"))})
+                    "logs": sorted(p.name for p in case.glob("log.*")),
+                    "written": sorted({*run_products(case), RUN_SUMMARY})})  # what a later run may set aside
     with atomic_write(case / RUN_SUMMARY) as handle:
-        json.dump(summary, handle, indent=1)
+        json.dump(summary, handle, indent=1, allow_nan=False)
         handle.write("\n")
     return summary

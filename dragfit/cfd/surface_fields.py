@@ -37,7 +37,7 @@ import scipy.sparse as sp
 
 from dragfit.cfd import surface_fluent, surface_vtk
 from dragfit.cfd.raw import RawForces, SurfaceFrame, make_table
-from dragfit.errors import FormatError, InputError
+from dragfit.errors import FormatError, InputError, ParameterError
 from dragfit.geometry.arm import patch_name
 from dragfit.geometry.centreline import centreline
 from dragfit.geometry.imported import arclength, base_cap, import_arm, project, read_segmented_stl
@@ -89,13 +89,13 @@ def resegment(record: dict, n_segments: int, surface_stl=None) -> dict:
     multi-solid STL in ``constant/triSurface``), already in the CFD frame.
     """
     if int(n_segments) != n_segments or n_segments < 1:
-        raise InputError(f"--segments: expected a whole number >= 1, got {n_segments!r}")
+        raise ParameterError("n_segments", f"expected a whole number >= 1, got {n_segments!r}")
     if record.get("configuration") != IMPORTED:
         configuration, params, bend = parse_geometry_record(record)
         return geometry_record(configuration, params.replace(n_segments=int(n_segments)), bend)
     if surface_stl is None or not Path(surface_stl).is_file():
-        raise InputError(f"--segments: the imported arm's surface {surface_stl or ''} is missing; expected the "
-                         "case's constant/triSurface/arm.stl or the STL beside the --geometry manifest")
+        raise ParameterError("n_segments", f"the imported arm's surface {surface_stl or ''} is missing; expected "
+                             "the case's constant/triSurface/arm.stl or the STL beside the geometry manifest")
     n_old = int(record["parameters"]["n_segments"])
     names = {patch_name(i, n_old): i for i in range(1, n_old + 1)} | {"base": 0}
     mesh, _ = read_segmented_stl(surface_stl, names)
@@ -161,14 +161,12 @@ def surface_forces(layout: str, source, line, n_segments: int, omega: float, fra
         raise InputError(f"surfaces layout {layout!r}: expected {OPENFOAM} or {FLUENT}")
     time, f_p, f_v = integrate_frames(frames, line, n_segments, omega, frame, rho_pressure=scale,
                                       rho_shear=scale, shear_sign=SHEAR_SIGN[layout])
-    if np.any(np.diff(time) <= 0):
-        raise FormatError(f"{files[0].parent}: times repeat; expected one surface file per time")
     keys, columns = [], []
     for i in range(n_segments):
         for quantity, arr in (("force_pressure", f_p), ("force_viscous", f_v)):
             for k, c in enumerate("xyz"):
                 keys.append((patch_name(i + 1, n_segments), quantity, c))
                 columns.append(arr[:, i, k])
-    table = make_table(time, np.column_stack(columns), keys)
+    table = make_table(time, np.column_stack(columns), keys, source=f"{files[0].parent} (surface files)")
     solver = "OpenFOAM surfaces" if layout == OPENFOAM else "Fluent ASCII surface export"
     return RawForces(table, files, layout, solver)

@@ -6,7 +6,11 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from dragfit.cli._common import emit_json, progress
+from dragfit.cli.simulate import coefficient_inputs
+from dragfit.outputs import check_folder_target, check_outputs
 
 
 def register(sub) -> None:
@@ -20,7 +24,7 @@ def register(sub) -> None:
                                        "and inertias, planar joints, drag coefficients as body user data) and "
                                        "DIR/simulate.py, which drives the prescribed sculling gait exactly and "
                                        "prints one JSON object with V_over_L: python3 DIR/simulate.py "
-                                       "--amplitude DEG --offset DEG --omega DEG_S --json. Needs 'pip install "
+                                       "--amplitude DEG --offset DEG --omega RAD_S --json (or --omega 40deg/s). Needs 'pip install "
                                        "dragfit[mujoco]' (or mujoco) to run, not to export.")
     m.add_argument("--coefficients", required=True, metavar="TABLE",
                    help="a coefficient table file, or 'bundled' / 'strip'")
@@ -45,13 +49,15 @@ def register(sub) -> None:
 
 def run_mujoco(args) -> int:
     from dragfit.coefficients import load_table
-    from dragfit.sim.mujoco_export import export_mujoco
+    from dragfit.sim.mujoco_export import MODEL, SCRIPT, export_mujoco
 
+    check_folder_target("--out", args.out)
+    check_outputs(coefficient_inputs(args), [("--out", Path(args.out) / name) for name in (MODEL, SCRIPT)])
     table = load_table(args.coefficients)
     written = export_mujoco(table, args.out)
     progress(f"dragfit export mujoco: {table.name}, {len(table.lambda_N)} segments per arm -> "
              f"{', '.join(str(p) for p in written.values())}; run: python3 {written['script']} "
-             "--amplitude 20 --offset 30 --omega 40 --json")
+             "--amplitude 20 --offset 30 --omega 40deg/s --json")
     if args.json:
         emit_json({"coefficients": table.name, "files": {k: str(v) for k, v in written.items()}})
     return 0

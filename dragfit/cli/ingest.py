@@ -1,4 +1,4 @@
-"""``dragfit ingest``: per-zone CFD force exports -> the forces dataset (NetCDF), CLI.md."""
+"""``dragfit ingest``: per-zone CFD force exports -> the forces dataset (NetCDF), docs/cli.md."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import warnings
 from pathlib import Path
 
 from dragfit.cli._common import emit_json, parse_count, parse_float, progress
-from dragfit.cli.units import RATE, quantity
+from dragfit.cli.units import RATE, RATE_UNIT, quantity
 from dragfit.errors import InputError
 from dragfit.outputs import check_outputs
 from dragfit.geometry import CONFIGURATIONS
@@ -28,7 +28,8 @@ def register(sub) -> None:
                         "cfd_data/ (e.g. sculling-A20, convergence/straight-k-2); no checkout needed")
     p.add_argument("--list-bundled", action="store_true", help="list the bundled CFD cases (NAME, case, motion, "
                                                                 "steps) and exit")
-    p.add_argument("--case", metavar="NAME", help="case name (default: the manifest's, else the first path's name)")
+    p.add_argument("--case", metavar="NAME", help="case name (default: the case folder's name, else the first path's "
+                                                  "name)")
     p.add_argument("--config", choices=(*CONFIGURATIONS, "imported"), help="arm configuration (required without a case manifest)")
     p.add_argument("--omega", metavar="RAD_PER_S",
                    help="rotation rate [rad/s], or with a unit: 1rad/s, 57.3deg/s (required without a case manifest)")
@@ -55,7 +56,8 @@ def register(sub) -> None:
                                                    "geometry's), no new run needed")
     p.add_argument("--out", metavar="FORCES.nc", help="output NetCDF file (required, except with --list-bundled)")
     p.add_argument("--json", action="store_true", help="print one JSON object summarising the dataset")
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, parameters={"fmt": "--format", "mapping": "--map", "patterns": "--map-pattern",
+                                         "n_segments": "--segments"})
 
 
 #: The reading options, which a bundled case (ingested already, from its manifest) does not take.
@@ -73,7 +75,7 @@ def run(args) -> int:
         raise InputError("PATH: missing; expected force files or an OpenFOAM case folder, or --bundled NAME")
     if args.out is None:
         raise InputError("--out: missing; expected the output NetCDF file")
-    omega = None if args.omega is None else quantity(args.omega, "--omega", RATE, "rad/s")
+    omega = None if args.omega is None else quantity(args.omega, "--omega", RATE, RATE_UNIT)
     check_outputs(args.paths, [("--out", args.out)])
     rho = None if args.rho is None else parse_float(args.rho, "--rho")
     with warnings.catch_warnings(record=True) as caught:

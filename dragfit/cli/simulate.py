@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import math
+import os
 import warnings
 from pathlib import Path
 
 from dragfit import limits
+from dragfit.atomic import all_or_nothing
 from dragfit.cli._common import emit_json, parse_float, progress, require_finite
-from dragfit.cli.units import ANGLE, RATE, in_unit, quantity
+from dragfit.cli.units import ANGLE, RATE, RATE_UNIT, in_unit, quantity, rate_warning
 from dragfit.errors import DragfitWarning, InputError
 from dragfit.outputs import check_folder_target, check_outputs
 
@@ -48,36 +50,29 @@ def add_run_options(p) -> None:
 
 def load_run_table(args):
     """Return the coefficient table of ``--coefficients``, with ``--exponent``'s exponents if given."""
-    import json
-
     from dragfit.coefficients import load_table
+    from dragfit.identify.exponent import read_exponents
     from dragfit.sim.forces import FittedLawTable
 
     table = load_table(args.coefficients)
     if args.exponent is None:
         return table
-    path = Path(args.exponent)
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"--exponent {path}: no such file") from None
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise InputError(f"--exponent {path}: not JSON ({exc})") from None
-    return FittedLawTable.from_exponents(table, doc, str(path))
+    return FittedLawTable.from_exponents(table, read_exponents(args.exponent), str(args.exponent))
 
 
 def register(sub) -> None:
     p = sub.add_parser("simulate",
                        description="Run the planar two-arm swimmer (docs/model.md sections 5-6) from rest to steady "
-                                   "state, or tethered. Angles in deg, angular speeds in deg/s (the recovery "
-                                   "stroke's; the power stroke is 6x faster). Reports V (m/s), V/L (1/s), the "
-                                   "number of periods, and for --tethered the mean axial force (N).")
+                                   "state, or tethered. Angles in deg, the angular speed in rad/s (the recovery "
+                                   "stroke's; the power stroke is 6x faster), or with a unit: the paper's Fig. 9 "
+                                   "gait is --amplitude 20 --offset 30 --omega 40deg/s. Reports V (m/s), V/L (1/s), "
+                                   "the number of periods, and for --tethered the mean axial force (N).")
     p.add_argument("--amplitude", required=True, metavar="DEG",
                    help="sculling amplitude A [deg], or with a unit: 20deg, 0.35rad")
     p.add_argument("--offset", required=True, metavar="DEG",
                    help="sculling offset psi [deg], or with a unit: 20deg, 0.35rad")
-    p.add_argument("--omega", required=True, metavar="DEG_PER_S",
-                   help="recovery-stroke angular speed [deg/s], or with a unit: 40deg/s, 0.7rad/s")
+    p.add_argument("--omega", required=True, metavar="RAD_PER_S",
+                   help="recovery-stroke angular speed [rad/s], or with a unit: 0.7rad/s, 40deg/s")
     p.add_argument("--B", metavar="DEG",
                    help="undulation amplitude [deg], or with a unit: 20deg, 0.35rad (--gait undulation)")
     p.add_argument("--k", metavar="WAVES", help="wavelengths along the arm [-] (--gait undulation)")
@@ -103,9 +98,9 @@ def check_run_options(args) -> None:
 
 
 def coefficient_inputs(args) -> list[Path]:
-    """Return the coefficient table file among the inputs (none for a bundled name)."""
-    path = Path(args.coefficients)
-    return [path] if path.exists() else []
+    """Return the files among the inputs: the coefficient table (none for a bundled name), the exponents."""
+    names = (args.coefficients, getattr(args, "exponent", None))
+    return [Path(name) for name in names if name is not None and os.path.lexists(name)]
 
 
 def positive(value: float, field: str, unit: str) -> float:
@@ -134,9 +129,12 @@ def gait_values(args) -> dict:
     check_run_options(args)
     values = {"amplitude": quantity(args.amplitude, "--amplitude", ANGLE, "deg"),
               "offset": quantity(args.offset, "--offset", ANGLE, "deg"),
-              "omega": quantity(args.omega, "--omega", RATE, "deg/s")}
+              "omega": quantity(args.omega, "--omega", RATE, RATE_UNIT)}
+    note = rate_warning(args.omega, "--omega")
+    if note:
+        warnings.warn(note, DragfitWarning)  # printed after the run succeeds
     positive(math.degrees(values["amplitude"]), "--amplitude", "deg")
-    positive(math.degrees(values["omega"]), "--omega", "deg/s")
+    positive(values["omega"], "--omega", RATE_UNIT)
     if not undulation_options(args):
         return values
     values["B"] = quantity(args.B, "--B", ANGLE, "deg")
@@ -146,6 +144,11 @@ def gait_values(args) -> dict:
 
 
 def run(args) -> int:
+    with all_or_nothing():  # every file of the command appears at its end, or none
+        return _run(args)
+
+
+def _run(args) -> int:
     from dragfit.sim.ranges import check_gait
     from dragfit.sim.sweep import make_gait
     from dragfit.sim.swim import tether

@@ -1,12 +1,13 @@
-"""``dragfit validate``: the drag model with a coefficient table against the CFD forces (CLI.md)."""
+"""``dragfit validate``: the drag model with a coefficient table against the CFD forces (docs/cli.md)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
+from dragfit.atomic import all_or_nothing
 from dragfit.cli._common import emit_json, parse_float, progress
 from dragfit.errors import InputError
-from dragfit.outputs import check_folder_target
+from dragfit.outputs import check_folder_target, check_outputs
 
 
 def register(sub) -> None:
@@ -44,14 +45,22 @@ def _skill(skill) -> str:
 
 
 def run(args) -> int:
+    with all_or_nothing():  # every file of the command appears at its end, or none
+        return _run(args)
+
+
+def _run(args) -> int:
     from dragfit.cfd import read_forces
-    from dragfit.cli.simulate import load_run_table
+    from dragfit.cli.simulate import coefficient_inputs, load_run_table
     from dragfit.coefficients import load_table
     from dragfit.validate import validate
-    from dragfit.validate.report import write_report
+    from dragfit.validate.metrics import peak_cell
+    from dragfit.validate.report import REPORT_FILES, write_report
 
     if args.out:
         check_folder_target("--out", args.out)
+    check_outputs([*args.forces, *coefficient_inputs(args)],
+                  [("--out", Path(args.out) / name) for name in REPORT_FILES] if args.out else [])
     table = load_table(args.coefficients)
     fitted = load_run_table(args) if args.exponent else None
     window = None if args.transient_window is None else parse_float(args.transient_window, "--transient-window")
@@ -74,16 +83,16 @@ def run(args) -> int:
                  f"NRMSE {entry['nrmse_held_out']:.3f}, skill vs strip {_skill(entry['skill_vs_strip'])}"
                  + (" (fallback: no coupling kappa)" if entry.get("fallback") else ""))
     for case in result["sculling"]:
-        peak = case["thrust_peak_offset_deg"]
-        progress(f"dragfit validate: {case['case']} (sculling): thrust peaks at psi = {peak['cfd']:g} deg (CFD), "
-                 f"{peak['law1']:g} deg (law 1), {peak['law1_added_mass']:g} deg (law 1 + added mass)"
-                 + (f", {peak['law_n']:g} deg (fitted |v|^n law)" if "law_n" in peak else ""))
+        names = {"cfd": "CFD", "law1": "law 1", "law1_added_mass": "law 1 + added mass", "law_n": "fitted |v|^n law"}
+        where = ", ".join(f"{peak_cell(case['thrust_peak_offset_deg'][k], case['thrust_offsets_deg'], 'deg')} ({name})"
+                          for k, name in names.items() if k in case["thrust_peak_offset_deg"])
+        progress(f"dragfit validate: {case['case']} (sculling): thrust largest at psi = {where}")
     for curve in result.get("two_arm", {}).get("series", []):
         progress(f"dragfit validate: two-arm rig, A = {curve['amplitude_deg']:g} deg, psi = "
                  f"{', '.join(f'{v:g}' for v in curve['offsets_deg'])} deg: the pair's mean axial force "
                  f"{_mN(curve['pair_cfd_N'])} mN (2 x isolated arm {_mN(curve['twice_isolated_cfd_N'])}; "
-                 f"2 x law (1) {_mN(curve['twice_law1_N'])}); largest at psi = {curve['peak_offset_deg']:g} deg"
-                 + (" (the grid's edge)" if curve["peak_at_edge"] else ""))
+                 f"2 x law (1) {_mN(curve['twice_law1_N'])}); largest at psi = "
+                 + peak_cell(curve['peak_offset_deg'], curve['offsets_deg'], 'deg'))
     if args.out:
         written = write_report(result, datasets, table, args.out)
         progress(f"dragfit validate: report -> {written['markdown']}")

@@ -20,10 +20,10 @@ import pandas as pd
 from dragfit import atomic
 from dragfit.atomic import atomic_write
 from dragfit.netcdf import load_netcdf
-from dragfit.coefficients.table import (ADDED_MASS, COLUMNS, NUMERIC, OPTIONAL, SCHEMA, CoefficientTable,
+from dragfit.coefficients.table import (ADDED_MASS, BODY_LAMBDA, COLUMNS, NUMERIC, OPTIONAL, SCHEMA, CoefficientTable,
                                         table_from_dict)
 from dragfit.errors import FormatError, InputError
-from dragfit.limits import loads_json, read_json
+from dragfit.inputs import loads_json, read_json, read_text
 
 _UNITS = {"index": "1", "l": "m", "d": "m", "c": "1", "lambda_T_source": "", "added_mass_N": "kg", "C_a_N": "1"}
 
@@ -32,27 +32,16 @@ def _unit(column: str) -> str:
     return "kg/m" if column.startswith("lambda_") and column != "lambda_T_source" else _UNITS[column]
 
 
-def _read_text(path: Path) -> str:
-    try:
-        return path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such file") from None
-    except IsADirectoryError:
-        raise InputError(f"{path}: is a folder; expected a coefficient table file") from None
-    except UnicodeDecodeError as exc:
-        raise FormatError(f"{path}: not a UTF-8 text file ({exc.reason})") from None
-
-
 # --- JSON -------------------------------------------------------------------------------------
 
 def read_table(path) -> CoefficientTable:
     """Return the table of a ``dragfit.coefficients/1`` JSON file, validated against the schema.
 
     Raises :class:`~dragfit.errors.FormatError` naming the file and field for every malformed
-    table of COEFFICIENTS.md; :class:`~dragfit.errors.InputError` for a missing file.
+    table of docs/coefficients.md; :class:`~dragfit.errors.InputError` for a missing file.
     """
     path = Path(path)
-    doc = read_json(path, "a coefficient table file")  # NaN / Infinity parse; validation rejects them by name
+    doc = read_json(path, "a coefficient table file")
     return table_from_dict(doc, str(path))
 
 
@@ -73,7 +62,7 @@ def _meta(table: CoefficientTable) -> dict:
 
 
 def write_csv(table: CoefficientTable, path) -> Path:
-    """Write one row per segment with the COEFFICIENTS.md field names (atomic); return the path.
+    """Write one row per segment with the docs/coefficients.md field names (atomic); return the path.
 
     The first line is ``# dragfit.coefficients/1 {JSON of name, units, arm, body, method,
     provenance}`` so that :func:`read_csv` restores the whole table; ``lambda_*_std`` is empty
@@ -92,7 +81,7 @@ def write_csv(table: CoefficientTable, path) -> Path:
 def read_csv(path) -> CoefficientTable:
     """Return the table of a CSV written by :func:`write_csv`, validated like a JSON table."""
     path = Path(path)
-    text = _read_text(path)
+    text = read_text(path, "a coefficient table file (CSV)", "json_bytes", InputError)
     first, _, body = text.partition("\n")
     prefix = f"# {SCHEMA} "
     if not first.startswith(prefix):
@@ -183,8 +172,8 @@ def read_netcdf(path) -> CoefficientTable:
     doc = {"schema": SCHEMA, "name": str(attrs["name"]),
            "arm": {"D": float(attrs["D_m"]), "L": float(attrs["L_m"]), "n_segments": int(attrs["n_segments"])},
            "segments": _rows(frame),
-           "body": {"lambda_N": float(attrs.get("body_lambda_N_kg_m", 0.19)),
-                    "lambda_T": float(attrs.get("body_lambda_T_kg_m", 0.19))},
+           "body": {"lambda_N": float(attrs.get("body_lambda_N_kg_m", BODY_LAMBDA)),
+                    "lambda_T": float(attrs.get("body_lambda_T_kg_m", BODY_LAMBDA))},
            **meta}
     return table_from_dict(doc, str(path))
 

@@ -1,4 +1,4 @@
-"""Writers of a segmented arm for CFD mesh tools, and its manifest (CLI.md ``dragfit mesh``).
+"""Writers of a segmented arm for CFD mesh tools, and its manifest (docs/cli.md ``dragfit mesh``).
 
 - ASCII multi-solid STL, one solid per region (``seg01``..``segNN``, ``base``): the form that
   snappyHexMesh and Fluent Meshing read as separate regions.
@@ -26,8 +26,8 @@ import meshio
 import numpy as np
 
 from dragfit import __version__
-from dragfit.atomic import atomic_path, atomic_write
-from dragfit.errors import InputError
+from dragfit.atomic import all_or_nothing, atomic_path, atomic_write
+from dragfit.errors import ParameterError
 from dragfit.geometry.arm import SegmentedArm
 
 #: Extra formats of ``dragfit mesh --format``; STL, JSON and CSV are always written.
@@ -102,7 +102,7 @@ def write_meshio(arm: SegmentedArm, path, file_format: str) -> Path:
                            field_data=field_data)
         kwargs = {"file_format": "gmsh22", "binary": False}
     else:
-        raise InputError(f"--format: expected one of {', '.join(FORMATS)}, got {file_format!r}")
+        raise ParameterError("file_format", f"expected one of {', '.join(FORMATS)}, got {file_format!r}")
     with atomic_path(path) as tmp:
         meshio.write(tmp, mesh, **kwargs)
     return Path(path)
@@ -151,21 +151,27 @@ def write_manifest(arm: SegmentedArm, path, files: dict | None = None) -> Path:
 def export_arm(arm: SegmentedArm, out_dir, formats=("stl",)) -> dict[str, Path]:
     """Write the arm's files into ``out_dir``; return ``{kind: path}``.
 
-    Always the STL, the segments CSV and the manifest JSON (CLI.md); ``formats`` adds any of
+    Always the STL, the segments CSV and the manifest JSON (docs/cli.md); ``formats`` adds any of
     ``vtu``, ``msh``, ``obj``.
     """
+    paths = arm_files(arm.name, out_dir, formats)
+    with all_or_nothing():  # a failure in the last file leaves the folder as it was
+        written = {"stl": write_stl(arm, paths["stl"])}
+        for fmt in formats:
+            if fmt in ("vtu", "msh"):
+                written[fmt] = write_meshio(arm, paths[fmt], fmt)
+            elif fmt == "obj":
+                written[fmt] = write_obj(arm, paths["obj"])
+        written["csv"] = write_segments_csv(arm, paths["csv"])
+        written["json"] = write_manifest(arm, paths["json"], {kind: p.name for kind, p in written.items()})
+    return written
+
+
+def arm_files(name: str, out_dir, formats=("stl",)) -> dict[str, Path]:
+    """Return ``{kind: path}`` of the files :func:`export_arm` writes for the arm ``name`` into ``out_dir``."""
     unknown = [f for f in formats if f not in FORMATS]
     if unknown:
-        raise InputError(f"--format: unknown {', '.join(unknown)}; expected any of {', '.join(FORMATS)}")
-    out_dir = Path(out_dir)
-    stem = out_dir / arm.name
-    written = {"stl": write_stl(arm, stem.with_suffix(".stl"))}
-    for fmt in formats:
-        if fmt in ("vtu", "msh"):
-            written[fmt] = write_meshio(arm, stem.with_suffix(f".{fmt}"), fmt)
-        elif fmt == "obj":
-            written[fmt] = write_obj(arm, stem.with_suffix(".obj"))
-    written["csv"] = write_segments_csv(arm, out_dir / f"{arm.name}.segments.csv")
-    written["json"] = write_manifest(arm, stem.with_suffix(".json"),
-                                     {kind: p.name for kind, p in written.items()})
-    return written
+        raise ParameterError("formats", f"unknown {', '.join(unknown)}; expected any of {', '.join(FORMATS)}")
+    stem = Path(out_dir) / name
+    return {"stl": stem.with_suffix(".stl"), **{fmt: stem.with_suffix(f".{fmt}") for fmt in formats if fmt != "stl"},
+            "csv": stem.parent / f"{name}.segments.csv", "json": stem.with_suffix(".json")}

@@ -1,12 +1,12 @@
 """A user's arm from CAD: a closed surface and its centreline, cut into dragfit's segments.
 
-``dragfit mesh import SURFACE --centreline LINE.csv --segments N`` (CLI.md). The surface is any
+``dragfit mesh import SURFACE --centreline LINE.csv --segments N`` (docs/cli.md). The surface is any
 closed triangle mesh that trimesh (STL, OBJ, PLY, OFF, GLB) or meshio (VTU, VTK, Gmsh, ...) reads;
 the centreline is a CSV with columns ``x_m,y_m,z_m`` from base to tip, or, with ``--axis straight``,
 the surface's principal axis from its wider end to the other.
 
 Checked on entry: the surface is watertight and one body, its size is plausible in metres, and
-the centreline lies inside it. The arm is then moved into the CFD frame of MODEL.md section 2
+the centreline lies inside it. The arm is then moved into the CFD frame of docs/model.md section 2
 (base centre at the origin, base tangent along +x, the bend, or the ``normal`` hint, toward +y,
 rotation about +z) and cut into N segments of equal centreline arclength; every face goes to the
 segment of its centroid's closest point on the centreline (the base cap, facing -x at the base,
@@ -22,6 +22,7 @@ like a :class:`~dragfit.geometry.arm.SegmentedArm`, so ``mesh import`` writes wh
 from __future__ import annotations
 
 import dataclasses
+import io
 import json
 import math
 import re
@@ -34,7 +35,9 @@ import pandas as pd
 import trimesh
 
 from dragfit.atomic import sha256_file
-from dragfit.errors import InputError
+from dragfit.errors import FormatError, InputError, ParameterError
+from dragfit.inputs import read_bytes, read_json, regular_size
+from dragfit.limits import check
 from dragfit.geometry.arm import BASE, SegmentedArm, patch_name
 from dragfit.geometry.centreline import in_plane_normals
 from dragfit.geometry.manifest import IMPORTED as CONFIGURATION, ROTATION_AXIS, SCHEMA
@@ -100,8 +103,7 @@ def imported_record(name: str, params: ArmParameters, segments: pd.DataFrame, ce
 def read_surface(path, scale: float = 1.0) -> trimesh.Trimesh:
     """Return the triangle surface in ``path``, coordinates multiplied by ``scale``. [m]"""
     path = Path(path)
-    if not path.is_file():
-        raise InputError(f"{path}: no such file; expected a closed surface (STL, OBJ, PLY, VTU, ...)")
+    check("file_bytes", regular_size(path, "a closed surface (STL, OBJ, PLY, VTU, ...)", InputError), str(path))
     try:
         if path.suffix.lower() in TRIMESH_SUFFIXES:
             mesh = trimesh.load(path, force="mesh", process=True)
@@ -148,8 +150,9 @@ def check_surface(mesh: trimesh.Trimesh, source: str) -> trimesh.Trimesh:
     size = float(np.ptp(mesh.vertices, axis=0).max())
     lo, hi = SIZE_RANGE_M
     if not lo <= size <= hi:
-        hint = " (in mm? use --scale 0.001)" if size > hi else " (use --scale to convert to m)"
-        raise InputError(f"{source}: the surface is {size:.6g} long; expected an arm of {lo:g} to {hi:g} m{hint}")
+        hint = " (in mm? use scale 0.001)" if size > hi else " (use scale to convert to m)"
+        raise InputError(f"{source}: the surface is {size:.6g} long; expected an arm of {lo:g} to {hi:g} m{hint}",
+                         options=("scale",))
     if mesh.volume < 0:
         mesh.invert()
     return mesh
@@ -158,10 +161,9 @@ def check_surface(mesh: trimesh.Trimesh, source: str) -> trimesh.Trimesh:
 def read_centreline(path) -> np.ndarray:
     """Return the centreline points (m, 3) [m] of a CSV with columns ``x_m,y_m,z_m``, base to tip."""
     path = Path(path)
+    data = read_bytes(path, "a CSV with columns x_m,y_m,z_m", error=InputError)
     try:
-        table = pd.read_csv(path)
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such file; expected a CSV with columns x_m,y_m,z_m") from None
+        table = pd.read_csv(io.BytesIO(data))
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
         raise InputError(f"{path}: not a CSV ({exc}); expected columns x_m,y_m,z_m") from None
     missing = [c for c in CENTRELINE_COLUMNS if c not in table.columns]
@@ -295,7 +297,8 @@ def cfd_transform(line, normal=None) -> tuple[np.ndarray, np.ndarray]:
         hint = off[far] if np.linalg.norm(off[far]) > 1e-6 * cum[-1] else np.eye(3)[np.argmin(np.abs(ex))]
     ey = hint - (hint @ ex) * ex
     if np.linalg.norm(ey) < 1e-9:
-        raise InputError(f"--normal {hint.tolist()}: parallel to the base tangent; expected a direction across the arm")
+        raise ParameterError("normal", f" {hint.tolist()}: parallel to the base tangent; expected a direction across "
+                             "the arm")
     ey /= np.linalg.norm(ey)
     return line[0].copy(), np.array([ex, ey, np.cross(ex, ey)])
 
@@ -373,7 +376,7 @@ def import_arm(mesh: trimesh.Trimesh, line, n_segments: int, *, name: str = CONF
                normal=None, source: dict | None = None) -> ImportedArm:
     """Return the segmented :class:`ImportedArm` of a checked surface and centreline (input frame). [m]"""
     if int(n_segments) != n_segments or not 1 <= n_segments <= 999:
-        raise InputError(f"--segments: expected a whole number of segments in 1..999, got {n_segments!r}")
+        raise ParameterError("n_segments", f"expected a whole number of segments in 1..999, got {n_segments!r}")
     n_segments = int(n_segments)
     check_inside(mesh, line, name)
     origin, R = cfd_transform(line, normal)
@@ -403,24 +406,30 @@ def import_files(surface, centreline=None, n_segments: int = 10, *, axis: str = 
                  normal=None, scale: float = 1.0, name: str | None = None) -> ImportedArm:
     """Return the :class:`ImportedArm` of a surface file and a centreline CSV (or ``axis="straight"``)."""
     if axis not in ("centreline", "straight"):
-        raise InputError(f"--axis: expected centreline or straight, got {axis!r}")
+        raise ParameterError("axis", f"expected centreline or straight, got {axis!r}")
     if not (math.isfinite(scale) and scale > 0):
-        raise InputError(f"--scale: expected a positive factor to metres, got {scale!r}")
+        raise ParameterError("scale", f"expected a positive factor to metres, got {scale!r}")
     surface = Path(surface)
     mesh = check_surface(read_surface(surface, scale), str(surface))
     source = {"surface": {"path": surface.name, "sha256": sha256_file(surface)}, "axis": axis, "scale": scale}
     if axis == "straight":
         if centreline is not None:
-            raise InputError("--centreline: not with --axis straight (the axis is the surface's principal axis)")
+            raise ParameterError("centreline", "not with axis straight (the axis is the surface's principal axis)",
+                                 ("axis",))
         line = principal_axis_line(mesh, base_at)
     else:
         if centreline is None:
-            raise InputError("--centreline: missing; expected a CSV with x_m,y_m,z_m from base to tip, "
-                             "or --axis straight")
+            raise ParameterError("centreline", "missing; expected a CSV with x_m,y_m,z_m from base to tip, "
+                                 "or axis straight", ("axis",))
         line = read_centreline(centreline) * scale
         source["centreline"] = {"path": Path(centreline).name, "sha256": sha256_file(centreline)}
-    stem = name or re.sub(r"[^A-Za-z0-9_-]", "_", surface.stem)  # no dots: the writers add suffixes
-    return import_arm(mesh, line, n_segments, name=stem, normal=normal, source=source)
+    return import_arm(mesh, line, n_segments, name=name or arm_name(surface), normal=normal, source=source)
+
+
+def arm_name(surface) -> str:
+    """Return the name of the arm imported from the file ``surface``: its stem, without dots (the
+    writers add suffixes), which names the files ``mesh import`` writes."""
+    return re.sub(r"[^A-Za-z0-9_-]", "_", Path(surface).stem)
 
 
 # --- reading back what ``mesh import`` wrote ------------------------------------------------
@@ -435,7 +444,7 @@ def read_segmented_stl(path, labels: dict[str, int]) -> tuple[trimesh.Trimesh, n
     labels : ``{solid name: face label}``; a solid not in it is an error naming the file.
     """
     path = Path(path)
-    text = path.read_text(encoding="ascii", errors="replace")
+    text = read_bytes(path, "the arm's multi-solid ASCII STL", error=InputError).decode("ascii", "replace")
     triangles, face_label = [], []
     for match in _SOLID.finditer(text):
         name = match.group(1)
@@ -458,8 +467,8 @@ def read_arm_folder(folder) -> ImportedArm:
     found = []
     for path in sorted(folder.glob("*.json")):
         try:
-            record = json.loads(path.read_text(encoding="utf-8"))
-        except (UnicodeDecodeError, json.JSONDecodeError):
+            record = read_json(path, "a manifest of 'dragfit mesh import'")
+        except FormatError:  # another JSON file beside the arm's
             continue
         if isinstance(record, dict) and record.get("configuration") == CONFIGURATION:
             found.append((path, record))

@@ -14,14 +14,14 @@ from pathlib import Path
 import pandas as pd
 
 from dragfit.errors import InputError
-from dragfit.limits import loads_json, read_json
+from dragfit.inputs import loads_json, read_json
 from dragfit.geometry.parameters import CONFIGURATIONS, DEFAULT_BENDS, ArmParameters, Bend
 
 SCHEMA = "dragfit.geometry/1"
 #: The configuration of an arm from ``dragfit mesh import`` (:mod:`dragfit.geometry.imported`).
 IMPORTED = "imported"
 
-#: The CFD frame of MODEL.md section 2: base centre at the origin, rotation about +z.
+#: The CFD frame of docs/model.md section 2: base centre at the origin, rotation about +z.
 ROTATION_AXIS = {"origin_m": [0.0, 0.0, 0.0], "direction": [0.0, 0.0, 1.0]}
 
 

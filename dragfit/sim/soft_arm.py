@@ -49,8 +49,9 @@ from dragfit.errors import InputError, NonFiniteError
 from dragfit.sim.rod_forcing import (PrescribedBaseRotation, TableForcing, elastica, lump_added_mass,
                                      require_elastica)
 from dragfit.validate.sculling import axial_thrust
+from dragfit.water import DENSITY as WATER_DENSITY
 
-DENSITY = 1000.0  # [kg/m^3] the arm's, neutrally buoyant (docs/model.md section 5)
+DENSITY = WATER_DENSITY  # [kg/m^3] the arm's: neutrally buoyant (docs/model.md section 5)
 #: PyElastica's shear correction alpha_c for a circular section (its factory function's value). [-]
 ALPHA_C = 27.0 / 28.0
 _CallBack = elastica.CallBackBaseClass if elastica is not None else object

@@ -1,6 +1,6 @@
-"""``dragfit identify`` end to end (CLI.md): files in, the coefficient table and Figs. 5-8 out.
+"""``dragfit identify`` end to end (docs/cli.md): files in, the coefficient table and Figs. 5-8 out.
 
-Reference: the known table behind the synthetic cases (conftest.py), and CLI.md's error contract
+Reference: the known table behind the synthetic cases (conftest.py), and docs/cli.md's error contract
 (exit 2, one line, no output file).
 """
 
@@ -41,7 +41,7 @@ def test_identify_writes_table_and_exports(cli_run, forces_files, truth):
     code, stdout, stderr, folder = cli_run
     assert code == 0, stderr
     out = folder / "coefficients.json"
-    summary = json.loads(stdout)  # exactly one JSON object on stdout (CLI.md)
+    summary = json.loads(stdout)  # exactly one JSON object on stdout (docs/cli.md)
     assert summary["coefficients"] == str(out) and len(summary["segments"]) == 10
     table = read_table(out)
     # the known table back to 1e-6 (rounding only, as in test_identify)
@@ -105,7 +105,7 @@ def test_segment_lists_threshold_estimator_and_convergence_options(forces_files,
                                             (["--transient-window", "9"], "no samples after the transient window"),
                                             (["--tangential-segments", "concave"], "expected CASE=LIST"),
                                             (["--tangential-segments", "concave=6-x"], "got '6-x'"),
-                                            (["--convergence", "absent.json"], "cannot read the convergence series")])
+                                            (["--convergence", "absent.json"], "absent.json: no such file; expected a mesh-convergence series")])
 def test_bad_input_exits_2_with_one_line_and_no_output(forces_files, tmp_path, capsys, extra, message):
     out = tmp_path / "c.json"
     assert main(["identify", *forces_files, "--out", str(out), *extra]) == 2

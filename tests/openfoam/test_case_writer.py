@@ -129,12 +129,12 @@ def test_resolution_ladder_has_a_constant_ratio():
     assert oc.resolution_mesh("smoke").background_D == pytest.approx(2.0, rel=1e-12)
     assert oc.resolution_mesh("-1").k == -1
     assert oc.resolution_mesh(oc.resolution_name(oc.Mesh(-2))).k == -2  # the manifest's "k-2" reads back
-    with pytest.raises(InputError, match="--resolution"):
+    with pytest.raises(InputError, match="resolution"):
         oc.resolution_mesh("ultra")
 
 
 def test_domain_holds_the_swept_quarter_disc():
-    # the paper: 46 D x 31 D x 20 D, base 15 D from the upstream and lateral edges (MODEL.md section 2)
+    # the paper: 46 D x 31 D x 20 D, base 15 D from the upstream and lateral edges (docs/model.md section 2)
     d = oc.Domain()
     assert (d.x_max - d.x_min, d.y_max - d.y_min, d.z_max - d.z_min) == (46, 31, 20)
     assert -d.x_min == 15 and -d.y_min == 15
@@ -179,14 +179,14 @@ def test_non_empty_case_folder_is_refused_without_force(tmp_path, capsys):
     assert [p.name for p in out.iterdir()] == ["notes.txt"]  # untouched
     # issue 13: --force replaces only a folder dragfit wrote; notes.txt is the user's
     assert main(argv + ["--force"]) == 2
-    assert "has no dragfit-case.json, so dragfit did not write it" in capsys.readouterr().err
+    assert "has no dragfit-written.json, so dragfit did not write it" in capsys.readouterr().err
     assert [p.name for p in out.iterdir()] == ["notes.txt"]
     (out / "notes.txt").unlink()
     assert main(argv) == 0
     assert main(argv + ["--force"]) == 0  # a case dragfit wrote is replaced
     (out / "notes.txt").write_text("keep me")
     assert main(argv + ["--force"]) == 2
-    assert "holds 'notes.txt', which dragfit does not write" in capsys.readouterr().err
+    assert "holds 'notes.txt', which dragfit did not write" in capsys.readouterr().err
     assert (out / oc.MANIFEST).is_file() and (out / "notes.txt").read_text() == "keep me"
 
 
