@@ -1,0 +1,60 @@
+"""The sculling CFD's own error band, carried beside every model-to-CFD comparison (issue 24).
+
+A sculling series (``dragfit cfd convergence`` on cases that differ only in level; its JSON,
+``dragfit.convergence/1`` with ``"series": "sculling"``, such as the bundled
+``cfd_data/convergence/sculling.json``) gives for the shipped level of each quantity the error
+bound against the Richardson value (or the finest level) and the GCI of the finest level. The
+band carried here is the larger of the two: the interval the CFD value at the shipped level is
+trusted to, as a fraction of it (an angle in degrees). A comparison "law (1) = X of the CFD" then
+reads X with the interval X / (1 + b) .. X / (1 - b) that the CFD's band alone allows.
+
+The band is measured on one stroke (the series' amplitude and rate) and carried to the other
+sculling runs of the same level and arm as an assumption, which the report states.
+"""
+
+from __future__ import annotations
+
+import math
+
+from dragfit.errors import InputError
+
+#: The quantities whose band is carried: relative ones, then angles (degrees).
+RELATIVE = ("thrust_30deg_N", "force_magnitude_N", "power_impulse_N_s", "recovery_impulse_N_s")
+ANGLES = ("force_direction_deg",)
+
+
+def sculling_band(analysis: dict, source: str) -> dict:
+    """Return ``{"level", "source", "amplitude_deg", <quantity>: band}`` from a sculling series' JSON.
+
+    analysis : the document ``dragfit cfd convergence`` writes for a sculling series;
+    source : where it was read from (a path, for the report).
+    Each band is max(shipped error bound, GCI of the finest level): relative [-] for
+    :data:`RELATIVE`, degrees for :data:`ANGLES`.
+    """
+    if analysis.get("series") != "sculling":
+        raise InputError(f"{source}: series {analysis.get('series')!r}; expected the analysis of a sculling series "
+                         "(dragfit cfd convergence on sculling cases)")
+    try:
+        shipped, totals = analysis["shipped"], analysis["totals"]
+        band = {"level": shipped["level"], "source": source}
+        for key in RELATIVE:
+            band[key] = max(float(shipped[key]["error_bound"]), float(totals[key]["gci_fine"]))
+        for key in ANGLES:
+            gci_deg = float(totals[key]["gci_fine"]) * abs(float(totals[key]["reference"]))
+            band[key] = max(float(shipped[key]["error_bound"]), gci_deg)
+    except (KeyError, TypeError, ValueError) as exc:
+        raise InputError(f"{source}: {exc} missing or not a number; expected the shipped and totals blocks of "
+                         "a dragfit.convergence/1 sculling analysis") from None
+    if not all(math.isfinite(band[key]) and band[key] >= 0 for key in (*RELATIVE, *ANGLES)):
+        raise InputError(f"{source}: a band is negative or not finite; expected bounds >= 0")
+    return band
+
+
+def ratio_interval(ratio: float, band: float) -> list[float] | None:
+    """Return [ratio / (1 + band), ratio / (1 - band)]: a model-over-CFD ratio under the CFD's relative band.
+
+    None where the band reaches 100 % (the CFD value could be 0: no bound on the ratio).
+    """
+    if band >= 1.0:
+        return None
+    return [ratio / (1.0 + band), ratio / (1.0 - band)]
