@@ -186,9 +186,27 @@ def periodicity(quantities: dict) -> dict:
     cycles = quantities["per_cycle"]
     if len(cycles) < 3:
         raise InputError(f"periodicity: {len(cycles)} cycles; comparing cycle 2 with cycle 3 needs 3")
-    last, before = cycles[-1], cycles[-2]
-    return {key: (abs(last[key] - before[key]) if key in ANGLES else abs(last[key] - before[key]) / abs(last[key]))
+    return {key: abs(value) for key, value in difference(cycles[-2], cycles[-1]).items()}
+
+
+def difference(reference: dict, other: dict) -> dict:
+    """Return ``other`` less ``reference`` per total of :data:`TOTALS`: relative to the reference [-], angles in deg."""
+    return {key: (other[key] - reference[key]) if key in ANGLES else (other[key] - reference[key]) / abs(reference[key])
             for key in TOTALS}
+
+
+def setting_effect(reference: dict, variant: dict, cycle: int = 2) -> dict:
+    """Return what a change of a run's settings (time step, ramp) moves, on one cycle of both runs.
+
+    reference, variant : :func:`sculling_quantities` of two runs of the same arm, motion and level
+        that differ in one setting; cycle : the (1-based) cycle compared, which both runs have
+        (the second: the first starts from still water, two cycles suffice).
+    Returns :func:`difference` of the variant's cycle against the reference's: relative [-], angles [deg].
+    """
+    for name, q in (("reference", reference), ("variant", variant)):
+        if not 1 <= cycle <= len(q["per_cycle"]):
+            raise InputError(f"cycle: {cycle}; the {name} run has {len(q['per_cycle'])} cycles")
+    return difference(reference["per_cycle"][cycle - 1], variant["per_cycle"][cycle - 1])
 
 
 def is_sculling_case(path) -> bool:

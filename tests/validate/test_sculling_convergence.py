@@ -135,6 +135,27 @@ def test_per_cycle_values_see_a_start_up_transient_that_the_totals_leave_out(bas
     assert max(sc.periodicity(q).values()) < 1e-9  # law (1) is periodic from the first cycle
 
 
+def test_a_settings_effect_on_one_cycle(base, tmp_path):
+    # a run whose forces are 2 % larger and turned by 0.5 deg from the second cycle on (a stand-in for a
+    # smaller time step): on cycle 2 every force total moves by +2 % and the direction by 0.5 deg; a
+    # change that touches only the first cycle moves nothing on cycle 2
+    time, forces, _ = base
+    later = time >= MOTION.period
+    changed = forces.copy()
+    changed[later] = rotate(1.02 * forces[later], math.radians(0.5))
+    kicked = forces.copy()
+    kicked[~later, 0, 0] += 0.2
+    reference = sc.sculling_quantities(ingest([write_level(tmp_path / "reference", forces, time, -1)]))
+    effect = sc.setting_effect(reference, sc.sculling_quantities(ingest([write_level(tmp_path / "v", changed, time, -1)])))
+    for key in ("force_magnitude_N", "power_impulse_N_s", "recovery_impulse_N_s"):
+        assert effect[key] == pytest.approx(0.02, rel=1e-9), key
+    assert effect["force_direction_deg"] == pytest.approx(0.5, rel=1e-9)
+    start_only = sc.setting_effect(reference, sc.sculling_quantities(ingest([write_level(tmp_path / "k", kicked, time, -1)])))
+    assert max(abs(v) for v in start_only.values()) < 1e-9
+    with pytest.raises(InputError, match="cycle: 4; the reference run has 3 cycles"):
+        sc.setting_effect(reference, reference, cycle=4)
+
+
 def test_the_command_reports_a_sculling_series_and_refuses_a_mixed_one(scaled_series, tmp_path, capsys):
     out = tmp_path / "sculling-convergence.json"
     assert main(["cfd", "convergence", *map(str, scaled_series), "--shipped", "k-1", "--out", str(out)]) == 0
