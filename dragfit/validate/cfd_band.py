@@ -58,3 +58,13 @@ def ratio_interval(ratio: float, band: float) -> list[float] | None:
     if band >= 1.0:
         return None
     return [ratio / (1.0 + band), ratio / (1.0 - band)]
+
+
+def describe(band: dict | None) -> str:
+    """Return a band in words for a report: ``thrust ±3.6 %, ... (level k-1, from <source>)``; None: not measured."""
+    if band is None:
+        return "not measured"
+    parts = [f"{name} ±{100 * band[key]:.1f} %" for key, name in
+             (("thrust_30deg_N", "thrust at 30°"), ("power_impulse_N_s", "power impulse"),
+              ("recovery_impulse_N_s", "recovery impulse"), ("force_magnitude_N", "|mean force|"))]
+    return ", ".join(parts) + f", direction ±{band['force_direction_deg']:.1f}° (level {band['level']}, {band['source']})"

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from dragfit.errors import InputError
-from dragfit.validate.cfd_band import ratio_interval, sculling_band
+from dragfit.validate.cfd_band import describe, ratio_interval, sculling_band
 
 SERIES = Path(__file__).resolve().parents[2] / "cfd_data" / "convergence" / "sculling.json"
 
@@ -25,6 +25,8 @@ def test_the_band_is_the_larger_of_the_shipped_bound_and_the_gci():
     assert band["force_direction_deg"] == pytest.approx(
         totals["force_direction_deg"]["gci_fine"] * abs(totals["force_direction_deg"]["reference"]), rel=1e-12)
     assert band["level"] == "k-1" and band["source"].endswith("sculling.json")
+    assert describe(band).startswith("thrust at 30° ±3.6 %, power impulse ±4.7 %, recovery impulse ±8.4 %")
+    assert describe(None) == "not measured"
 
 
 def test_a_ratio_under_the_band():
