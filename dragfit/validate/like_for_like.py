@@ -125,3 +125,21 @@ def markdown(comparisons: list[dict], moved: list[dict]) -> list[str]:
                                     f"{m['cfd_change']['force_magnitude_N']:.3f}",
                                     f"{m['law1_change']['thrust_30deg_N']:.3f}"] for m in moved])]
     return lines
+
+
+def study(cases) -> dict:
+    """Return every variant's comparison and what the suckers and the layers move (JSON-ready).
+
+    cases : iterable of ``(dataset, manifest)``: forces datasets with their case manifests, any mix
+        of variants (:func:`variant`). A variant is compared where it has both an impulsive run of
+        the straight arm (its own lambda_N) and a sculling run; other cases are left out.
+    Returns ``{"comparisons": [...], "shares": [...]}`` (:func:`compare`, :func:`shares`).
+    """
+    grouped: dict[str, dict[str, list]] = {}
+    for ds, manifest in cases:
+        kind = motion_kind(ds)
+        if kind == "sculling" or (kind == "impulsive" and ds.attrs.get("configuration") == "straight"):
+            grouped.setdefault(variant(manifest)["label"], {"impulsive": [], "sculling": []})[kind].append(ds)
+    comparisons = [compare(label, g["impulsive"], g["sculling"]) for label, g in sorted(grouped.items())
+                   if g["impulsive"] and g["sculling"]]
+    return {"comparisons": comparisons, "shares": shares(comparisons)}

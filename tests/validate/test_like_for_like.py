@@ -18,7 +18,7 @@ from dragfit.cfd.motion import Impulsive, Sculling
 from dragfit.coefficients import load_table
 from dragfit.errors import InputError
 from dragfit.identify.synthetic import motion_forces
-from dragfit.validate.like_for_like import QUANTITIES, compare, markdown, shares, variant
+from dragfit.validate.like_for_like import QUANTITIES, compare, markdown, shares, study, variant
 from tests.motion_cases import write_motion_case
 
 SCULLING = Sculling(20.0, 1.0, cycles=2)
@@ -90,3 +90,18 @@ def test_variant_of_a_manifest():
     assert variant({"geometry": {"parameters": {"n_sucker_pairs": 12}}})["label"] == "suckered arm, no layers"
     with pytest.raises(InputError, match="n_sucker_pairs missing"):
         variant({"case": "x", "geometry": {}})
+
+
+def test_a_study_groups_the_cases_by_variant(tmp_path):
+    layered = {"geometry": {"parameters": {"n_sucker_pairs": 0}}, "layers": {"n": 3}}
+    bare = {"geometry": {"parameters": {"n_sucker_pairs": 0}}}
+    a_imp, a_scull = arm(tmp_path / "a", 1.0, 0.5)
+    b_imp, b_scull = arm(tmp_path / "b", 1.0, 0.25)
+    result = study([(a_scull, layered), (b_imp, bare), (a_imp, layered), (b_scull, bare)])
+    assert [c["variant"] for c in result["comparisons"]] == ["plain arm, layered", "plain arm, no layers"]
+    assert [c["sculling"][0]["cfd_over_law1"]["thrust_30deg_N"] for c in result["comparisons"]] == \
+        pytest.approx([0.5, 0.25], rel=TOLERANCE)
+    (layers,) = result["shares"]
+    assert layers["share"] == "layers" and layers["ratio_change"]["thrust_30deg_N"] == pytest.approx(0.5, rel=TOLERANCE)
+    # a variant with no impulsive run of its own is left out, not compared against another's lambda_N
+    assert [c["variant"] for c in study([(a_scull, layered), (b_imp, bare)])["comparisons"]] == []
