@@ -18,6 +18,7 @@ nav:
   - The model: model.md
   - CFD with OpenFOAM: cfd.md
   - Prescribed motions: prescribed-motions.md
+  - Out of sample: held-out.md
   - Force files: formats.md
   - Coefficient table: coefficients.md
   - Use the table elsewhere: elsewhere.md
