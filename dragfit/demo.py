@@ -165,7 +165,7 @@ def _run(out: Path, groups: dict, discretisation, start: float, step) -> dict:
 
     step("validate")
     checked = [ds for ds in datasets if motion_kind(ds) != "oscillation"] + groups[TWO_ARM]
-    validation = validate(checked, table, table_name=str(coefficients["json"].relative_to(out)), fitted=fitted)
+    validation = validate(checked, table, table_name=str(coefficients["json"].relative_to(out)), exponents=fitted)
     pairs = validation.get("two_arm", {}).get("series", [])
     # the two-arm CFD beside the isolated arm and law (1), in the layout of Fig. 14
     pair_figures = [plot_pair(pairs, figures / "fig14_two_arm_cfd.png")] if pairs else []
@@ -177,7 +177,7 @@ def _run(out: Path, groups: dict, discretisation, start: float, step) -> dict:
         from dragfit.sim.gaits import FIG9
         from dragfit.sim.swim import swim
 
-        exponents["fig9_V_over_L"] = swim(FIG9, coefficients=fitted).V_over_L
+        exponents["fig9_V_over_L"] = swim(FIG9, coefficients=table, exponents=fitted).V_over_L
 
     findings = (identification_findings(ident)
                 + swimming_findings(**{k: v for k, v in swimming.items() if k not in ("speed", "strip_speed")})
@@ -210,14 +210,12 @@ def _exponents(datasets, table):
     Groups: the impulsive cases of one configuration at two or more rates (the quasi-steady
     speed law), and the sculling cases of one configuration (the plateaus of the power and
     recovery strokes, about 6 omega and omega, in the arm's own wake). Returns ``(summary,
-    fitted)``: per group the ``dragfit.exponent/1`` document, and the table with the straight
-    arm's impulsive exponents (the swimmer's arms; None without them) for the Fig. 9 gait and
-    the sculling validation.
+    fitted)``: per group the ``dragfit.exponent/1`` document, and the straight arm's impulsive
+    exponents anchored to the table (the swimmer's arms; None without them) for the Fig. 9 gait
+    and the sculling validation.
     """
-    from dragfit.errors import FitError
     from dragfit.identify import case_kinematics
-    from dragfit.identify.exponent import fit_exponent
-    from dragfit.sim.forces import FittedLawTable
+    from dragfit.laws.power import exponent_document, fit_exponents
 
     groups = {}
     for ds in datasets:
@@ -228,16 +226,13 @@ def _exponents(datasets, table):
     for name, cases in sorted(groups.items()):
         if name.endswith("impulsive") and len({float(ds.attrs["omega_rad_s"]) for ds in cases}) < 2:
             continue  # one rate: no exponent
-        kins = [case_kinematics(ds) for ds in cases]
-        doc = {"schema": "dragfit.exponent/1", "cases": [ds.attrs["case"] for ds in cases]}
-        for c in ("N", "T"):
-            try:
-                doc[f"F_{c}"] = fit_exponent(kins, c, window=float(table.method["transient_window_s"])).summary()
-            except FitError as exc:  # e.g. no tangential velocity on a straight arm: said, not fitted
-                doc[f"F_{c}"] = {"error": str(exc)}
+        window = float(table.method["transient_window_s"])
+        # a component no case informs (F_T of a straight arm) is said in the document, not fitted
+        doc = exponent_document(fit_exponents([case_kinematics(ds) for ds in cases], window=window), window,
+                                cases=[ds.attrs["case"] for ds in cases])
         fits[name] = doc
         if name == "straight impulsive":
-            fitted = FittedLawTable.from_exponents(table, anchored(doc, table), "straight-arm exponent fit")
+            fitted = anchored(doc, table)
     return {"fits": fits, "fitted_law": ANCHORED}, fitted
 
 
@@ -270,10 +265,10 @@ def _oscillation_added_mass(fit, oscillations) -> dict:
     """Return a Morison fit's summary with, per segment, the oscillation's KC and Stokes-Wang's C_a.
 
     KC = U_max / (f d) with U_max the segment's largest |v_N|; Stokes-Wang's small-KC C_a at the
-    oscillation's frequency (:func:`~dragfit.identify.added_mass.stokes_wang_added_mass`).
+    oscillation's frequency (:func:`~dragfit.laws.added_mass.stokes_wang_added_mass`).
     """
     from dragfit.identify import case_kinematics, dataset_motion
-    from dragfit.identify.added_mass import stokes_wang_added_mass
+    from dragfit.laws.added_mass import stokes_wang_added_mass
 
     out = fit.summary()
     ds = oscillations[0]

@@ -42,12 +42,12 @@ import numpy as np
 
 from dragfit import limits
 from dragfit.errors import InputError, ParameterError
+from dragfit.stroke import PAPER_POWER_RATIO, sculling_period, stroke_durations
 
 KINDS = ("impulsive", "sculling", "oscillation")
 MESHES = ("rotation", "mrf")
 LEGACY = {"mesh-rotation": "rotation", "mrf": "mrf"}  # the manifests' motion before prescribed motions
 DEFAULT_RAMP_FRACTION = 0.05  # [-] default ramp_s as a fraction of the power stroke T/7
-PAPER_POWER_RATIO = 6.0  # [-] eq. (3): the power stroke at 6 omega; the manifest omits power_ratio at this value
 TABLE_TOLERANCE = 1e-5  # [rad] largest interpolation error of the written table (0.00057 deg)
 TABLE_PAD = 8  # samples the table extends beyond the end time (the last step may overshoot it)
 
@@ -145,15 +145,18 @@ class Sculling:
 
     @property
     def period(self) -> float:
-        """T = 2 A (r + 1) / (r omega), 7 A / (3 omega) at the paper's r = 6. [s]"""
-        r = self.power_ratio
-        return 2.0 * self.amplitude * (r + 1.0) / (r * self.omega_rad_s)
+        """T = 2 A (r + 1) / (r omega), 7 A / (3 omega) at the paper's r = 6 (:mod:`dragfit.stroke`). [s]"""
+        return sculling_period(self.amplitude, self.omega_rad_s, self.power_ratio)
 
     @property
     def strokes(self) -> tuple[float, float]:
         """Durations of the power and recovery strokes, T/(r + 1) and r T/(r + 1) (T/7, 6T/7). [s]"""
-        r = self.power_ratio
-        return self.period / (r + 1.0), r * self.period / (r + 1.0)
+        return stroke_durations(self.period, self.power_ratio)
+
+    @property
+    def stroke_rad(self) -> float:
+        """The angle the arm turns between reversals, 2A. [rad]"""
+        return 2.0 * self.amplitude
 
     @property
     def plateau_rates(self) -> tuple[float, float]:
@@ -243,6 +246,11 @@ class Oscillation:
     def period(self) -> float:
         """1 / f. [s]"""
         return 1.0 / self.frequency_hz
+
+    @property
+    def stroke_rad(self) -> float:
+        """The angle the arm turns between reversals, 2 Theta. [rad]"""
+        return 2.0 * self.amplitude
 
     @property
     def peak_rate(self) -> float:

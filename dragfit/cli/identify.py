@@ -141,17 +141,15 @@ def _run(args) -> int:
 
 def _run_added_mass(args, datasets, inputs, window) -> int:
     """Prescribed-motion cases alone: write the Morison fit (lambda_N, m_a,N, C_a,N per segment) as JSON."""
-    from dragfit.errors import InputError
     from dragfit.identify.pipeline import identify_added_mass
+    from dragfit.laws.added_mass import added_mass_document
 
     for option in ("csv", "netcdf", "plots"):
         if getattr(args, option):
             raise InputError(f"--{option}: the inputs all have a prescribed motion, which give lambda_N and the added "
                              "mass (JSON), not a coefficient table; add impulsive cases for the table")
     fit = identify_added_mass(datasets, transient_window=window)
-    doc = {"schema": "dragfit.added-mass/1", **fit.summary(), "transient_window_s": window,
-           "provenance": {"inputs": inputs}}
-    _write_json(args.out, doc)
+    _write_json(args.out, added_mass_document(fit, window, provenance={"inputs": inputs}))
     c_a = ", ".join(f"{v:.3g}" for v in fit.C_a_N)
     progress(f"dragfit identify: {len(datasets)} prescribed-motion cases: lambda_N and the added mass per segment, "
              f"C_a,N = {c_a} (potential flow: 1) -> {args.out}")
@@ -162,21 +160,14 @@ def _run_added_mass(args, datasets, inputs, window) -> int:
 
 def _write_exponent(path, datasets, window, inputs) -> None:
     """Fit and write the speed exponents of F_N and F_T (``dragfit.exponent/1`` JSON)."""
-    from dragfit.errors import FitError
     from dragfit.identify import case_kinematics
-    from dragfit.identify.exponent import fit_exponent
+    from dragfit.laws.power import exponent_document, fit_exponents
 
-    kins = [case_kinematics(ds) for ds in datasets]
-    fits, doc = {}, {"schema": "dragfit.exponent/1", "transient_window_s": window}
-    for c in ("N", "T"):
-        try:
-            fits[c] = fit_exponent(kins, c, window=window)
-            doc[f"F_{c}"] = fits[c].summary()
-        except FitError as exc:  # e.g. no tangential velocity in any case: say so, keep the other component
-            doc[f"F_{c}"] = {"error": str(exc)}
-    doc["provenance"] = {"inputs": inputs}
-    _write_json(path, doc)
+    fits = fit_exponents([case_kinematics(ds) for ds in datasets], window=window)
+    _write_json(path, exponent_document(fits, window, provenance={"inputs": inputs}))
     for c, fit in fits.items():
+        if isinstance(fit, Exception):
+            continue
         rows = fit.summary()["segments"]
         progress(f"dragfit identify: exponent of F_{c}: n = " + ", ".join(f"{r['n']:.3g}" for r in rows)
                  + f" (segments {rows[0]['segment']}-{rows[-1]['segment']}; quadratic within the interval: "

@@ -48,16 +48,18 @@ def add_run_options(p) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object with the results on stdout")
 
 
-def load_run_table(args):
-    """Return the coefficient table of ``--coefficients``, with ``--exponent``'s exponents if given."""
-    from dragfit.coefficients import load_table
-    from dragfit.identify.exponent import read_exponents
-    from dragfit.sim.forces import FittedLawTable
+def load_exponents(args) -> dict | None:
+    """Return the ``dragfit.exponent/1`` document of ``--exponent``, checked (None without the option)."""
+    from dragfit.laws.power import read_exponents
 
-    table = load_table(args.coefficients)
-    if args.exponent is None:
-        return table
-    return FittedLawTable.from_exponents(table, read_exponents(args.exponent), str(args.exponent))
+    return None if args.exponent is None else read_exponents(args.exponent)
+
+
+def load_run_table(args):
+    """Return ``(table, exponents)``: the table of ``--coefficients`` and ``--exponent``'s document (or None)."""
+    from dragfit.coefficients import load_table
+
+    return load_table(args.coefficients), load_exponents(args)
 
 
 def register(sub) -> None:
@@ -160,14 +162,15 @@ def _run(args) -> int:
     check_outputs(coefficient_inputs(args), [("--out", args.out)])
     if args.plots:
         check_folder_target("--plots", args.plots)
-    table = load_run_table(args)
+    table, exponents = load_run_table(args)
     rtol = parse_float(args.rtol, "--rtol")
     if warning:
         warnings.warn(warning, DragfitWarning)  # printed after the run succeeds
     if args.tethered:
-        result = tether(gait, coefficients=table, added_mass=args.added_mass, steps_per_cycle=args.steps)
+        result = tether(gait, coefficients=table, added_mass=args.added_mass, exponents=exponents,
+                        steps_per_cycle=args.steps)
     else:
-        result = swim_once(gait, table, args, rtol)
+        result = swim_once(gait, table, args, rtol, exponents)
     summary = result.summary()
     require_finite(summary, "dragfit simulate")
     if args.tethered:
@@ -197,11 +200,12 @@ def _run(args) -> int:
 QUICK_STEPS = 16 * 140
 
 
-def swim_once(gait, table, args, rtol: float):
+def swim_once(gait, table, args, rtol: float, exponents=None):
     """Return one free run for ``dragfit simulate``: on numpy while it is short, else compiled."""
     from dragfit.sim.swim import swim
 
-    options = dict(coefficients=table, added_mass=args.added_mass, steps_per_cycle=args.steps, rtol=rtol)
+    options = dict(coefficients=table, added_mass=args.added_mass, exponents=exponents, steps_per_cycle=args.steps,
+                   rtol=rtol)
     quick = max(2, QUICK_STEPS // args.steps)
     if args.max_cycles <= quick:
         return swim(gait, max_cycles=args.max_cycles, engine="numpy", **options)

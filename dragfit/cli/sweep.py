@@ -140,7 +140,7 @@ def _run(args) -> int:
     check_outputs(coefficient_inputs(args), [("--out", args.out)])
     if args.plots:
         check_folder_target("--plots", args.plots)
-    table = load_run_table(args)
+    table, exponents = load_run_table(args)
     rtol = parse_float(args.rtol, "--rtol")
     total = math.prod(len(v) for v in grid.values())
     tty = sys.stderr.isatty()
@@ -149,7 +149,7 @@ def _run(args) -> int:
     report = _report_runs if tty else None
     ds = run_sweep(grid, args.gait, None, table, tethered=args.tethered, direction=args.direction,
                    steps_per_cycle=args.steps, rtol=rtol, max_cycles=args.max_cycles, workers=args.workers,
-                   scheduler=args.scheduler, progress=report, added_mass=args.added_mass)
+                   scheduler=args.scheduler, progress=report, added_mass=args.added_mass, exponents=exponents)
     runs = runs_list(ds)
     require_finite(runs, "dragfit sweep")  # before anything is written
     write_sweep(ds, args.out)

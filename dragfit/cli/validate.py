@@ -51,7 +51,7 @@ def run(args) -> int:
 
 def _run(args) -> int:
     from dragfit.cfd import read_forces
-    from dragfit.cli.simulate import coefficient_inputs, load_run_table
+    from dragfit.cli.simulate import coefficient_inputs, load_exponents
     from dragfit.coefficients import load_table
     from dragfit.validate import validate
     from dragfit.validate.metrics import peak_cell
@@ -62,7 +62,7 @@ def _run(args) -> int:
     check_outputs([*args.forces, *coefficient_inputs(args)],
                   [("--out", Path(args.out) / name) for name in REPORT_FILES] if args.out else [])
     table = load_table(args.coefficients)
-    fitted = load_run_table(args) if args.exponent else None
+    exponents = load_exponents(args)
     window = None if args.transient_window is None else parse_float(args.transient_window, "--transient-window")
     datasets = [read_forces(Path(p)) for p in args.forces]
     for path, ds in zip(args.forces, datasets):
@@ -70,7 +70,7 @@ def _run(args) -> int:
             raise InputError(f"{path}: {ds.sizes['segment']} segments, but the table {args.coefficients} has "
                              f"{table.n_segments}; expected a table of the same arm")
     result = validate(datasets, table, transient_window=window, leave_out=not args.no_leave_one_out,
-                      table_name=str(args.coefficients), fitted=fitted)
+                      table_name=str(args.coefficients), exponents=exponents)
     for case in result["cases"]:
         progress(f"dragfit validate: {case['case']} (in sample): pooled R^2 {case['r2_pooled']:.4f}, "
                  f"NRMSE {case['nrmse_pooled']:.3f}, skill vs strip {_skill(case['skill_vs_strip'])}, "

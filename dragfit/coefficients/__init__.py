@@ -17,6 +17,7 @@ from pathlib import Path
 
 from dragfit.coefficients.formats import (READERS, read_any, read_csv, read_netcdf, read_table, to_dataset,
                                           write_csv, write_netcdf, write_table)
+from dragfit.coefficients.laws import DEFAULT_MODEL, best_model, table_models
 from dragfit.coefficients.strip import DEFAULT_C_N, PAPER_RATIO, strip_lambda_N, strip_theory_table
 from dragfit.coefficients.table import (COLUMNS, SCHEMA, CoefficientTable, json_schema, make_table, table_from_dict,
                                         validate_document)
@@ -61,5 +62,5 @@ __all__ = [
     "COLUMNS", "SCHEMA", "NAMES", "CoefficientTable", "json_schema", "make_table", "table_from_dict",
     "validate_document", "read_table", "write_table", "read_csv", "write_csv", "read_netcdf", "write_netcdf",
     "to_dataset", "read_any", "READERS", "strip_theory_table", "strip_lambda_N", "DEFAULT_C_N", "PAPER_RATIO",
-    "load_table", "bundled_path",
+    "load_table", "bundled_path", "DEFAULT_MODEL", "best_model", "table_models",
 ]

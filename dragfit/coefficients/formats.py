@@ -141,6 +141,8 @@ def to_dataset(table: CoefficientTable):
              "body_lambda_N_kg_m": float(table.body_lambda_N), "body_lambda_T_kg_m": float(table.body_lambda_T),
              "method": json.dumps(doc["method"], allow_nan=False),
              "provenance": json.dumps(doc["provenance"], allow_nan=False)}
+    if "laws" in doc:
+        attrs["laws"] = json.dumps(doc["laws"], allow_nan=False)
     coords = {"segment": ("segment", seg["index"].to_numpy(dtype=np.int64), {"long_name": "segment index, base to tip"})}
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
@@ -167,7 +169,7 @@ def read_netcdf(path) -> CoefficientTable:
         if column in ds:
             frame[column] = ds[column].to_numpy()
     meta = {}
-    for key in ("method", "provenance"):
+    for key in ("method", "provenance", "laws"):
         meta[key] = loads_json(attrs.get(key, "{}"), f"{path}: attribute {key!r}")
     doc = {"schema": SCHEMA, "name": str(attrs["name"]),
            "arm": {"D": float(attrs["D_m"]), "L": float(attrs["L_m"]), "n_segments": int(attrs["n_segments"])},

@@ -76,6 +76,9 @@ class CoefficientTable:
         Main-body drag coefficients. [kg/m] Default 0.19 (Section V).
     method, provenance : dict
         Informative: how the table was made; inputs with sha256, version, creation time.
+    laws : dict
+        Optional: the force-law models fitted with the table, ``{"models": [...], "best": name}``
+        (:mod:`dragfit.coefficients.laws`); empty for a v1 table, and ignored by v1 readers.
 
     The table is checked on construction exactly like a file being read; a bad one raises
     :class:`~dragfit.errors.FormatError` naming the field.
@@ -89,11 +92,13 @@ class CoefficientTable:
     body_lambda_T: float = BODY_LAMBDA
     method: dict = field(default_factory=dict)
     provenance: dict = field(default_factory=dict)
+    laws: dict = field(default_factory=dict)
 
     def __post_init__(self):
         object.__setattr__(self, "segments", _normalise_segments(self.segments))
         object.__setattr__(self, "method", dict(self.method or {}))
         object.__setattr__(self, "provenance", dict(self.provenance or {}))
+        object.__setattr__(self, "laws", dict(self.laws or {}))
         validate_document(self.to_dict(), "CoefficientTable")
 
     @property
@@ -167,6 +172,7 @@ class CoefficientTable:
             "body": {"lambda_N": float(self.body_lambda_N), "lambda_T": float(self.body_lambda_T)},
             "method": _plain(self.method),
             "provenance": _plain(self.provenance),
+            **({"laws": _plain(self.laws)} if self.laws else {}),
         }
 
     def to_pandas(self) -> pd.DataFrame:
@@ -381,7 +387,7 @@ def table_from_dict(doc, source: str = "table") -> CoefficientTable:
         segments=pd.DataFrame(doc["segments"]),
         body_lambda_N=float(body.get("lambda_N", BODY_LAMBDA)),
         body_lambda_T=float(body.get("lambda_T", BODY_LAMBDA)),
-        method=doc.get("method") or {}, provenance=doc.get("provenance") or {})
+        method=doc.get("method") or {}, provenance=doc.get("provenance") or {}, laws=doc.get("laws") or {})
 
 
 def make_table(name: str, params, lambda_N, lambda_T, *, lambda_N_std=None, lambda_T_std=None,

@@ -16,7 +16,8 @@ bundled table from ``cfd_data/`` (``python3 -m dragfit.identify.bundle``).
 from dragfit.identify.kinematics import (case_kinematics, dataset_motion, motion_kind, require_constant_rate,
                                          rotated_frames, rotation_about_z, rotation_velocity, segment_accelerations,
                                          segment_velocities)
-from dragfit.identify.lsq import LeastSquaresResult, block_bootstrap_weights, joint_least_squares
+from dragfit.identify.lsq import LeastSquaresResult, joint_least_squares
+from dragfit.stats import block_bootstrap_weights
 from dragfit.identify.normal import after_window, lambda_N_per_angle
 from dragfit.identify.pipeline import DEFAULT_WINDOW, CaseResult, Identification, identify
 from dragfit.identify.synthetic import drag_law_forces, synthetic_case

@@ -199,7 +199,10 @@ def case_kinematics(ds: xr.Dataset, source: str | None = None) -> xr.Dataset:
     the Morison form), and the centre's acceleration ``accel_N, accel_T : (time, segment)`` [m/s^2]
     (for an impulsive case velocity_N = v_N at every time, dvdt is 0 and the accelerations are
     the centripetal -omega^2 r . n, r . t), and attributes ``case``,
-    ``configuration``, ``omega_rad_s``, ``motion_kind``, ``D_m``, ``L_m``.
+    ``configuration``, ``omega_rad_s``, ``motion_kind``, ``stroke_rad`` (the angle turned between
+    reversals: 2A of a sculling or oscillation, the whole rotation of an impulsive case; the
+    stroke of the wake model, :mod:`dragfit.laws.wake`), ``period_s`` (a periodic motion's period),
+    ``D_m``, ``L_m``.
     """
     from dragfit.geometry import aspect_factor, geometry_from_attrs
 
@@ -253,7 +256,10 @@ def case_kinematics(ds: xr.Dataset, source: str | None = None) -> xr.Dataset:
             for k, axis in enumerate("xy")}},
         coords={"time": ("time", time, {"units": "s"}), "segment": ("segment", seg)},
         attrs={"case": case, "configuration": configuration, "omega_rad_s": omega, "motion_kind": motion.kind,
+               "stroke_rad": float(getattr(motion, "stroke_rad", abs(expected[-1] - expected[0]))),
                "D_m": params.D, "L_m": params.L, "bend_angle_rad": bend.angle, "source": source})
+    if hasattr(motion, "period"):
+        out.attrs["period_s"] = float(motion.period)
     out.attrs["params"] = json.dumps(params.to_dict())
     if "density_kg_m3" in ds.attrs:
         out.attrs["density_kg_m3"] = float(ds.attrs["density_kg_m3"])

@@ -26,10 +26,9 @@ import numpy as np
 import xarray as xr
 
 from dragfit.errors import FitError
+from dragfit.stats import ILL_CONDITIONED, block_bootstrap_weights
 from dragfit.identify.tangential import is_straight, tangential_ratio
 
-#: 1 - rho^2 of the two tangential regressors below this is an ill-conditioned fit. [-]
-ILL_CONDITIONED = 1e-10
 
 
 @dataclasses.dataclass(frozen=True)
@@ -64,32 +63,6 @@ class LeastSquaresResult:
     confidence: float
     n_boot: int
     replicas: dict
-
-
-def block_bootstrap_weights(sizes, n_boot: int, rng, block=None) -> np.ndarray:
-    """Return W : (n_boot, sum(sizes)) float, the count of each sample in each replica. [-]
-
-    sizes : (k,) int
-        Samples per case; each case is resampled on its own, in circular blocks of ``block``
-        consecutive samples, so every replica keeps every case's sample count.
-    block : int or (k,) int, optional
-        Block length, one for all cases or one per case; default ceil(size^(1/3)), the usual rate
-        for variance estimation (the identification passes the automatic lengths of
-        :func:`dragfit.identify.uncertainty.politis_white_block_length` instead).
-    """
-    parts = []
-    blocks = np.broadcast_to(np.asarray(block if block is not None else 0, dtype=int), (len(sizes),))
-    for m, chosen in zip(sizes, blocks):
-        b = min(m, int(chosen) or int(np.ceil(m ** (1.0 / 3.0))))
-        n_blocks = int(np.ceil(m / b))
-        # circular blocks: every sample is equally likely to be drawn (plain moving blocks
-        # under-sample both ends and so underestimate the variance)
-        starts = rng.integers(0, m, size=(n_boot, n_blocks))
-        idx = ((starts[:, :, None] + np.arange(b)[None, None, :]) % m).reshape(n_boot, -1)[:, :m]
-        counts = np.zeros((n_boot, m))
-        np.add.at(counts, (np.repeat(np.arange(n_boot), m), idx.reshape(-1)), 1.0)
-        parts.append(counts)
-    return np.concatenate(parts, axis=1)
 
 
 def _stack(cases: list[xr.Dataset], tangential: list[np.ndarray]):

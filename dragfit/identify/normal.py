@@ -12,18 +12,10 @@ import numpy as np
 import xarray as xr
 
 from dragfit.errors import FitError
+from dragfit.laws.base import after_window  # noqa: F401  (the identification's window, defined with the laws)
 
 #: |v| below this fraction of |omega| L counts as zero velocity. [-]
 ZERO_VELOCITY = 1e-9
-
-
-def after_window(kin: xr.Dataset, window: float) -> xr.Dataset:
-    """Return the samples of a case at t >= ``window`` [s]; FitError naming the case if none are left."""
-    keep = kin["time"].values >= window
-    if not keep.any():
-        raise FitError(f"case {kin.attrs['case']}: no samples after the transient window {window:g} s "
-                       f"(the last time is {kin['time'].values[-1]:g} s); expected a shorter window")
-    return kin.isel(time=keep)
 
 
 def _check_velocity(kin: xr.Dataset, name: str, segments) -> None:

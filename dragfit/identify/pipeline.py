@@ -8,7 +8,7 @@ Every coefficient carries an uncertainty budget (:mod:`dragfit.identify.uncertai
 interval. The joint least-squares fit (:mod:`dragfit.identify.lsq`) is run beside it as a
 cross-check, and a coefficient where the two disagree beyond the combined interval is reported. Cases with a prescribed motion (sculling,
 oscillation) do not enter law (1)'s per-angle estimates; they give the added mass
-(:mod:`dragfit.identify.added_mass`), which the table then carries as ``added_mass_N``, ``C_a_N``.
+(:mod:`dragfit.laws.added_mass`), which the table then carries as ``added_mass_N``, ``C_a_N``.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from dragfit.coefficients import CoefficientTable, make_table
 from dragfit.coefficients.strip import PAPER_RATIO
 from dragfit.errors import FitError, InputError
 from dragfit.geometry import geometry_from_attrs
-from dragfit.identify.added_mass import MorisonFit, morison_fit
+from dragfit.laws.added_mass import MorisonFit, morison_fit
 from dragfit.identify.budget import combine, plain_block, replica_cases, uncertainty_budget
 from dragfit.identify.kinematics import case_kinematics
 from dragfit.identify.lsq import LeastSquaresResult, joint_least_squares

@@ -1,7 +1,8 @@
 """Forces datasets of rotation cases that follow a known coefficient table (for tests and demos).
 
 The forward model is the drag law (1) of docs/model.md section 4 at each segment centre, plus the
-straight arm's normal-to-tangential coupling that Section IV-A reports:
+straight arm's normal-to-tangential coupling that Section IV-A reports (the laws' own formulas,
+:mod:`dragfit.laws`; a prescribed motion takes any :class:`~dragfit.laws.FluidModel`):
 
     F_N,i = -lambda_N,i sgn(v_N,i) v_N,i^2
     F_T,i = -lambda_T,i sgn(v_T,i) v_T,i^2 + kappa_i v_N,i^2
@@ -22,6 +23,7 @@ from scipy.signal import lfilter
 
 from dragfit.identify.kinematics import rotation_about_z, segment_velocities
 from dragfit.water import DENSITY
+from dragfit.laws import AddedMass, FluidModel, PowerLawDrag, QuadraticDrag, formulas
 
 
 def drag_law_forces(lambda_N, lambda_T, v_N, v_T, kappa=None):
@@ -35,10 +37,9 @@ def drag_law_forces(lambda_N, lambda_T, v_N, v_T, kappa=None):
         Tangential force per normal velocity squared (Section IV-A). [kg/m] Default 0.
     """
     v_N, v_T = np.asanyarray(v_N, dtype=float), np.asanyarray(v_T, dtype=float)
-    F_N = -np.asanyarray(lambda_N) * np.sign(v_N) * v_N ** 2
-    F_T = -np.asanyarray(lambda_T) * np.sign(v_T) * v_T ** 2
-    if kappa is not None:
-        F_T = F_T + np.asanyarray(kappa) * v_N ** 2
+    F_T, F_N = formulas.drag_force(v_T, v_N, 0.0, np.asanyarray(lambda_N, dtype=float),
+                                   np.asanyarray(lambda_T, dtype=float), 2.0, 2.0,
+                                   0.0 if kappa is None else np.asanyarray(kappa, dtype=float))
     return F_N, F_T
 
 
@@ -127,45 +128,62 @@ def synthetic_case(lambda_N, lambda_T, configuration: str, omega: float, *, para
     return ds
 
 
-def added_mass_forces(added_mass_N, v_N, dvdt_N, omega):
-    """Return ``(F_N, F_T)`` : (time, n) float, the force of a normal added mass in a rotation about +z. [N]
+def motion_kinematics(motion, time, *, configuration: str = "straight", params=None, bend=None) -> xr.Dataset:
+    """Return the kinematics a force law needs of a prescribed rotation (as :func:`~dragfit.identify.case_kinematics`).
 
-    -d/dt (m_a v_N n) with dn/dt = -omega t: F_N = -m_a dv_N/dt (the Morison term), F_T = +m_a omega v_N.
-    added_mass_N : (n,) [kg];  v_N, dvdt_N : (time, n) [m/s, m/s^2];  omega : (time,) [rad/s].
+    ``velocity_N``, ``velocity_T``, ``dvdt_N`` (time, segment) [m/s, m/s^2], ``omega``, ``omega_dot``,
+    ``theta`` (time) [rad/s, rad/s^2, rad], ``centre_x/y``, ``tangent_x/y``, ``normal_x/y`` (segment) and the
+    attributes ``stroke_rad``, ``period_s`` of ``motion`` (:mod:`dragfit.cfd.motion`) at ``time`` [s].
     """
-    mass = np.asarray(added_mass_N, dtype=float)
-    return -mass * np.asarray(dvdt_N), mass * np.asarray(omega)[:, None] * np.asarray(v_N)
+    from dragfit.geometry import DEFAULT_BENDS, ArmParameters, segment_frames
+
+    params = params or ArmParameters()
+    bend = DEFAULT_BENDS[configuration] if bend is None else bend
+    time = np.asarray(time, dtype=float)
+    theta, rate, accel = motion.state(time)
+    centres, tangents, normals = segment_frames(params, bend)
+    g_N, g_T = segment_velocities(1.0, centres, tangents, normals)  # [m/rad]
+    seg = ("time", "segment")
+    data = {"velocity_N": (seg, rate[:, None] * g_N), "velocity_T": (seg, rate[:, None] * g_T),
+            "dvdt_N": (seg, accel[:, None] * g_N), "omega": ("time", rate), "omega_dot": ("time", accel),
+            "theta": ("time", theta),
+            **{f"{name}_{axis}": ("segment", values[:, k]) for name, values in
+               (("centre", centres), ("tangent", tangents), ("normal", normals)) for k, axis in enumerate("xy")}}
+    attrs = {"stroke_rad": float(getattr(motion, "stroke_rad", abs(theta[-1] - theta[0])))}
+    if hasattr(motion, "period"):
+        attrs["period_s"] = float(motion.period)
+    return xr.Dataset(data, coords={"time": time, "segment": np.arange(1, params.n_segments + 1)}, attrs=attrs)
+
+
+def model_motion_forces(motion, time, model: FluidModel, **geometry) -> np.ndarray:
+    """Return force : (n_time, n, 3) float [N], the fluid model ``model`` under a prescribed motion, CFD frame.
+
+    :meth:`~dragfit.laws.FluidModel.forces` on :func:`motion_kinematics` (``geometry``: its
+    configuration, params, bend), rotated from the segment frames to the CFD frame by theta(t).
+    """
+    kin = motion_kinematics(motion, time, **geometry)
+    F_N, F_T = model.forces(kin)
+    normals = np.column_stack([kin["normal_x"].values, kin["normal_y"].values, np.zeros(kin.sizes["segment"])])
+    tangents = np.column_stack([kin["tangent_x"].values, kin["tangent_y"].values, np.zeros(kin.sizes["segment"])])
+    arm = F_N[:, :, None] * normals[None] + F_T[:, :, None] * tangents[None]  # (n_time, n, 3), arm frame
+    return np.einsum("kab,kib->kia", rotation_about_z(kin["theta"].values), arm)
 
 
 def motion_forces(motion, time, lambda_N, lambda_T, added_mass_N=None, *, configuration: str = "straight",
                   params=None, bend=None, exponents=None) -> np.ndarray:
-    """Return force : (n_time, n, 3) float, the Morison law under a prescribed motion, inertial frame. [N]
+    """Return force : (n_time, n, 3) float, the Morison law under a prescribed motion, CFD frame. [N]
 
     F_N,i = -lambda_N,i v_N,i |v_N,i| - m_a,N,i dv_N,i/dt and F_T,i = -lambda_T,i v_T,i |v_T,i|
-    + m_a,N,i omega v_N,i (:func:`added_mass_forces`) at each segment centre, v = omega(t) e_z x r,
-    dv/dt = omega_dot(t) e_z x r in the segment frame (:mod:`dragfit.identify.added_mass`), rotated
-    to the CFD frame by theta(t).
+    + m_a,N,i omega v_N,i at each segment centre (:func:`model_motion_forces` of law (1) plus the
+    added mass, :mod:`dragfit.laws`).
 
     motion : a motion of :mod:`dragfit.cfd.motion`;  time : (n_time,) float [s]
     lambda_N, lambda_T : (n,) float [kg/m];  added_mass_N : (n,) float [kg], default 0
     exponents : ``(n_N, n_T)``, (n,) float each, optional: the drag is then -lambda sgn(v) |v|^n
         (the fitted variant of law (1); lambda in N (s/m)^n).
     """
-    from dragfit.geometry import DEFAULT_BENDS, ArmParameters, segment_frames
-
-    params = params or ArmParameters()
-    bend = DEFAULT_BENDS[configuration] if bend is None else bend
-    theta, rate, accel = motion.state(np.asarray(time, dtype=float))
-    centres, tangents, normals = segment_frames(params, bend)
-    g_N, g_T = segment_velocities(1.0, centres, tangents, normals)  # [m/rad]
-    v_N, v_T = rate[:, None] * g_N, rate[:, None] * g_T
-    mass = np.zeros(params.n_segments) if added_mass_N is None else np.asarray(added_mass_N, dtype=float)
-    if exponents is None:
-        F_N, F_T = drag_law_forces(lambda_N, lambda_T, v_N, v_T)
-    else:
-        F_N, F_T = (-np.asarray(lam) * np.sign(v) * np.abs(v) ** np.asarray(n, dtype=float)
-                    for lam, v, n in zip((lambda_N, lambda_T), (v_N, v_T), exponents))
-    a_N, a_T = added_mass_forces(mass, v_N, accel[:, None] * g_N, rate)
-    F_N, F_T = F_N + a_N, F_T + a_T
-    arm = F_N[:, :, None] * normals[None] + F_T[:, :, None] * tangents[None]  # (n_time, n, 3), arm frame
-    return np.einsum("kab,kib->kia", rotation_about_z(theta), arm)
+    lam_N, lam_T = np.asarray(lambda_N, dtype=float), np.asarray(lambda_T, dtype=float)
+    drag = QuadraticDrag(lam_N, lam_T) if exponents is None else PowerLawDrag(lam_N, lam_T, *exponents)
+    mass = AddedMass(np.zeros(lam_N.size) if added_mass_N is None else added_mass_N)
+    return model_motion_forces(motion, time, FluidModel("synthetic", (drag, mass)), configuration=configuration,
+                               params=params, bend=bend)

@@ -32,7 +32,7 @@ import numpy as np
 
 from dragfit.errors import InputError
 from dragfit.inputs import Field, check_fields, read_json_object
-from dragfit.identify.lsq import block_bootstrap_weights
+from dragfit.stats import block_bootstrap_weights
 
 #: Description of the sampling bootstrap, recorded in the table's method.
 BOOTSTRAP = ("circular block bootstrap of each case's per-angle series, one block length per case: the largest "

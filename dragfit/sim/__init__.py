@@ -7,13 +7,11 @@ momentum-formulation integrator, free and tethered runs, sweeps and figures.
 >>> round(run.V_over_L, 3)  # doctest: +SKIP
 """
 
-from dragfit.sim.forces import AddedMass, Combined, QuadraticDrag, cylinder_added_mass, drag_from_coefficients, \
-    drag_from_table, quadratic_drag
+from dragfit.sim.forces import cylinder_added_mass, drag_from_coefficients, drag_from_table
 from dragfit.sim.gaits import Sculling, Undulation
 from dragfit.sim.model import TWO_ARMS, ArmMount, SwimmerParameters, body_masses, chain_kinematics, momentum_map
 from dragfit.sim.swim import SwimResult, resolve_fluid, steady_state_batch, swim, tether
 
-__all__ = ["AddedMass", "Combined", "QuadraticDrag", "cylinder_added_mass", "drag_from_coefficients",
-           "drag_from_table", "quadratic_drag", "Sculling", "Undulation", "TWO_ARMS", "ArmMount",
+__all__ = ["cylinder_added_mass", "drag_from_coefficients", "drag_from_table", "Sculling", "Undulation", "TWO_ARMS", "ArmMount",
            "SwimmerParameters", "body_masses", "chain_kinematics", "momentum_map", "SwimResult", "resolve_fluid",
            "steady_state_batch", "swim", "tether"]

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from dragfit.figstyle import save as _save, styled
+from dragfit.stroke import PAPER_POWER_RATIO, stroke_durations
 
 
 def _pyplot():
@@ -64,11 +65,12 @@ def plot_velocity(result, path, number: str | None = None) -> Path:
 
 def snapshot_times(result, per_stroke: int = 3) -> np.ndarray:
     """Return the snapshot times [s] of the last full period: ``per_stroke`` in the power stroke
-    (first T/7) and as many in the recovery, evenly inside each stroke."""
+    (the first T / (r + 1), :mod:`dragfit.stroke`) and as many in the recovery, evenly inside each stroke."""
     T = result.gait.period
+    power_s, recovery_s = stroke_durations(T, getattr(result.gait, "power_ratio", PAPER_POWER_RATIO))
     t0 = result.time[-1] + (result.time[1] - result.time[0]) - T
     frac = (np.arange(per_stroke) + 0.5) / per_stroke
-    return np.concatenate([t0 + frac * T / 7, t0 + T / 7 + frac * 6 * T / 7])
+    return np.concatenate([t0 + frac * power_s, t0 + power_s + frac * recovery_s])
 
 
 @styled

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dragfit.errors import InputError
+from dragfit.stroke import PAPER_POWER_RATIO, sculling_period, stroke_durations
 
 
 def _check(name, value, positive=False):
@@ -35,42 +36,55 @@ class Sculling:
 
     amplitude : float   A [rad]
     offset : float      psi [rad]
-    omega : float       recovery-stroke angular speed [rad/s]; the power stroke is 6 omega.
+    omega : float       recovery-stroke angular speed [rad/s]; the power stroke is r omega.
     n_joints : int      n [-] Default 10.
+    power_ratio : float r, the power stroke's rate over the recovery's [-] Default 6 (eq. 3).
 
-    phi_1 goes from psi + A down to psi - A in T/7, then back up in 6T/7, T = 7A / (3 omega)
-    (the paper's text; eq. 3 read literally has the opposite sign, docs/model.md section 6).
+    phi_1 goes from psi + A down to psi - A in T/(r + 1), then back up in r T/(r + 1),
+    T = 2A (r + 1) / (r omega) = 7A / (3 omega) at r = 6 (:mod:`dragfit.stroke`; the paper's text;
+    eq. 3 read literally has the opposite sign, docs/model.md section 6).
     """
 
     amplitude: float
     offset: float
     omega: float
     n_joints: int = 10
+    power_ratio: float = PAPER_POWER_RATIO
 
     def __post_init__(self):
         _check("amplitude", self.amplitude, positive=True)
         _check("offset", self.offset)
         _check("omega", self.omega, positive=True)
+        _check("power_ratio", self.power_ratio, positive=True)
         if int(self.n_joints) != self.n_joints or self.n_joints < 1:
             raise InputError(f"n_joints: expected a whole number >= 1, got {self.n_joints!r}")
+        if self.power_ratio < 1:
+            raise InputError(f"power_ratio: expected the power stroke's rate over the recovery's, >= 1, "
+                             f"got {self.power_ratio!r}")
 
     @property
     def period(self) -> float:
-        """T_s = 7 A / (3 omega). [s]"""
-        return 7.0 * self.amplitude / (3.0 * self.omega)
+        """T_s = 2A (r + 1) / (r omega), 7 A / (3 omega) at r = 6. [s]"""
+        return sculling_period(self.amplitude, self.omega, self.power_ratio)
+
+    @property
+    def stroke_angle(self) -> float:
+        """The angle phi_1 sweeps in each stroke, 2A. [rad]"""
+        return 2.0 * self.amplitude
 
     @property
     def breakpoints(self) -> tuple[float, ...]:
-        """Stroke reversals: start of the power stroke (0) and of the recovery (T/7). [s]"""
-        return (0.0, self.period / 7.0)
+        """Stroke reversals: start of the power stroke (0) and of the recovery (T / (r + 1)). [s]"""
+        return (0.0, stroke_durations(self.period, self.power_ratio)[0])
 
     def _phi1(self, t):
         T, A = self.period, self.amplitude
+        power_s, recovery_s = stroke_durations(T, self.power_ratio)
         tau = np.mod(np.asarray(t, dtype=float), T)
-        power = tau < T / 7.0
-        phi = np.where(power, self.offset + A - 2.0 * A * tau / (T / 7.0),
-                       self.offset - A + 2.0 * A * (tau - T / 7.0) / (6.0 * T / 7.0))
-        rate = np.where(power, -6.0 * self.omega, self.omega)
+        power = tau < power_s
+        phi = np.where(power, self.offset + A - 2.0 * A * tau / power_s,
+                       self.offset - A + 2.0 * A * (tau - power_s) / recovery_s)
+        rate = np.where(power, -self.power_ratio * self.omega, self.omega)
         return phi, rate
 
     def phi(self, t) -> np.ndarray:
@@ -86,9 +100,10 @@ class Sculling:
         return out
 
     def describe(self) -> dict:
-        """Return the gait parameters (SI) for result metadata."""
-        return {"gait": "sculling", "amplitude_rad": self.amplitude, "offset_rad": self.offset,
-                "omega_rad_s": self.omega, "period_s": self.period}
+        """Return the gait parameters (SI) for result metadata (``power_ratio`` where it is not the paper's 6)."""
+        out = {"gait": "sculling", "amplitude_rad": self.amplitude, "offset_rad": self.offset,
+               "omega_rad_s": self.omega, "period_s": self.period}
+        return out if self.power_ratio == PAPER_POWER_RATIO else {**out, "power_ratio": self.power_ratio}
 
 
 @dataclass(frozen=True)
@@ -128,6 +143,11 @@ class Undulation:
     @property
     def period(self) -> float:
         return self._sculling.period
+
+    @property
+    def stroke_angle(self) -> float:
+        """The sculling part's sweep 2A (the undulation's strokes ride on it). [rad]"""
+        return self._sculling.stroke_angle
 
     @property
     def breakpoints(self) -> tuple[float, ...]:

@@ -1,13 +1,15 @@
 """Momentum-formulation integrator of the swimmer, vectorised over a batch of runs.
 
 State per run: the body pose (x, y, theta) in the world frame and the total linear momentum
-P and angular momentum H_O of swimmer (plus added fluid impulse) about the world origin O.
+P and angular momentum H_O of swimmer (plus added fluid impulse) about the world origin O, and,
+for a fluid model with memory, the wake state u of every body (:mod:`dragfit.laws.wake`).
 Their rates are the external fluid forces, dP/dt = sum F_k and dH_O/dt = sum (r_k x F_k + tau_k);
 the body twist is recovered at every stage from the momentum and the prescribed shape through
 the locked inertia (a 3x3 solve). Nothing needs phi_ddot, so the velocity jumps of the sculling
 law are exact: the momentum is continuous across them, the twist jumps.
 
-Integrator: classic RK4 with a fixed step h = T / steps_per_cycle, the gait's breakpoints
+Integrator: classic RK4 (:func:`dragfit.laws.formulas.rk4`, the one every path uses) with a
+fixed step h = T / steps_per_cycle, the gait's breakpoints
 (stroke reversals) on step boundaries, so that no step straddles a velocity jump. Inside a step
 the right-hand side is smooth except where a velocity component crosses zero (v|v| has a jump in
 its second derivative there), which is why the measured order is about 3 rather than 4.
@@ -22,6 +24,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from dragfit.errors import InputError
+from dragfit.laws import formulas
+from dragfit.laws.formulas import ROW
+from dragfit.sim.forces import gait_strokes
 from dragfit.sim.model import arm_angles, body_masses, chain_kinematics, momentum_map
 
 #: RK4 sample points inside a step (c = 0, 1/2, 1).
@@ -41,6 +46,9 @@ class CycleShape:
     inv_inertia : (N, 3, R, 3, 3) float  inverse locked inertia [1/kg, ...]
     shape_momentum : (N, 3, R, 3) float  momentum of the shape change, body frame [kg m/s, kg m^2/s]
     period, step : (R,) float  [s]
+    rows : (R, n_body, len(ROW)) float  the fluid model's drag rows per run (the wake's relaxation
+        length depends on each gait's stroke) [units of :data:`~dragfit.laws.formulas.ROW`]
+    memory : bool  the state carries a wake state u per body after the six rigid-body entries
     """
 
     centre: np.ndarray
@@ -52,16 +60,24 @@ class CycleShape:
     shape_momentum: np.ndarray
     period: np.ndarray
     step: np.ndarray
+    rows: np.ndarray
+    memory: bool = False
 
     @property
     def steps_per_cycle(self) -> int:
         return self.centre.shape[0]
 
+    @property
+    def n_state(self) -> int:
+        """Entries of a run's state: 6, plus one wake state per body with memory."""
+        return 6 + (self.rows.shape[1] if self.memory else 0)
+
     def subset(self, index) -> "CycleShape":
         """Return the shape of the runs ``index`` only."""
         return CycleShape(*(getattr(self, f)[:, :, index] for f in
                             ("centre", "centre_dot", "tangent", "rot_centre", "angle_dot",
-                             "inv_inertia", "shape_momentum")), self.period[index], self.step[index])
+                             "inv_inertia", "shape_momentum")), self.period[index], self.step[index],
+                          self.rows[index], self.memory)
 
 
 def check_steps(gait, steps_per_cycle: int) -> None:
@@ -87,8 +103,11 @@ def cycle_shape(params, gaits, fluid, steps_per_cycle: int) -> CycleShape:
     N = int(steps_per_cycle)
     for gait in gaits:
         check_steps(gait, N)
+    if fluid.n != params.n_bodies:
+        raise InputError(f"fluid model {fluid.name!r}: {fluid.n} bodies; the swimmer has {params.n_bodies}")
     mass, inertia = body_masses(params)
-    aT, aN, aJ = fluid.added_inertia(params.n_bodies)
+    added = fluid.added_mass
+    aT, aN, aJ = (None, None, None) if added is None else (added.m_T, added.m_N, added.J)
     period = np.array([g.period for g in gaits], dtype=float)
     step = period / N
     t = (np.arange(N)[:, None, None] + _C[:, None]) * step                # (N, 3, R)
@@ -100,8 +119,29 @@ def cycle_shape(params, gaits, fluid, steps_per_cycle: int) -> CycleShape:
     phi_dot = np.stack([per_run(g.phi_dot, t_rate[:, :, r]) for r, g in enumerate(gaits)], axis=2)
     c, cd, tg, ad = chain_kinematics(params, phi, phi_dot)
     matrix, g = momentum_map(c, tg, cd, ad, mass, inertia, aT, aN, aJ)
-    return CycleShape(c, cd, tg, np.stack([-c[..., 1], c[..., 0]], axis=-1), ad, np.linalg.inv(matrix), g,
-                      period, step)
+    rows = np.stack([fluid.rows(gait_strokes(params, gait)) for gait in gaits])
+    shape = CycleShape(c, cd, tg, np.stack([-c[..., 1], c[..., 0]], axis=-1), ad, np.linalg.inv(matrix), g,
+                       period, step, rows, fluid.memory)
+    check_relaxation(shape)
+    return shape
+
+
+#: The largest relaxation rate times step the wake state may have: RK4's stability limit on the
+#: real axis is 2.79; below 1.5 its per-step error on exp(-z) is under 1.5 %. [-]
+MAX_RELAXATION_STEP = 1.5
+
+
+def check_relaxation(shape: CycleShape) -> None:
+    """Raise InputError when a wake relaxes faster than the RK4 step can follow (at the shape's own speeds)."""
+    if not shape.memory:
+        return
+    inv_length = shape.rows[..., ROW.index("inv_length")]                          # (R, n_body)
+    speed = np.linalg.norm(shape.centre_dot, axis=-1).max(axis=(0, 1))              # (R, n_body)
+    worst = float(np.max(inv_length * speed * shape.step[:, None]))
+    if worst > MAX_RELAXATION_STEP:
+        need = int(np.ceil(worst / MAX_RELAXATION_STEP * shape.steps_per_cycle))
+        raise InputError(f"steps_per_cycle: {shape.steps_per_cycle} steps let the wake state relax by {worst:.3g} "
+                         f"times its rate in one step (at most {MAX_RELAXATION_STEP:g}); expected at least {need}")
 
 
 def body_twist(X, inv_inertia, shape_momentum):
@@ -133,48 +173,114 @@ def external_load(f, tau, centre):
     return F, M
 
 
-def rates(X, shape: CycleShape, n: int, s: int, fluid):
-    """Return dX/dt (R, 6) and the body twist (R, 3) at step ``n``, sample ``s``."""
+def fluid_loads(w, tangent, rows, u):
+    """Return each body's fluid force f (R, n_body, 2) [N], moment (R, n_body) [N m] and wake rate [m/s^2].
+
+    w, tangent : (R, n_body, 2) body velocities [m/s] and unit axes [-];  rows : (R, n_body, len(ROW));
+    u : (R, n_body) wake state [m/s] (zeros without memory).
+    """
+    tx, ty = tangent[..., 0], tangent[..., 1]
+    v_T = w[..., 0] * tx + w[..., 1] * ty
+    v_N = w[..., 1] * tx - w[..., 0] * ty          # along n = (-ty, tx)
+    p = np.moveaxis(rows, -1, 0)
+    F_T, F_N = formulas.drag_force(v_T, v_N, u, *p[:ROW.index("alpha")])
+    du = formulas.wake_rate(v_N, u, p[ROW.index("alpha")], p[ROW.index("inv_length")])
+    return np.stack([F_T * tx - F_N * ty, F_T * ty + F_N * tx], axis=-1), np.zeros(v_N.shape), du
+
+
+def _wake(X, shape):
+    return X[:, 6:] if shape.memory else np.zeros(shape.rows.shape[:2])
+
+
+def rates(X, c, args):
+    """Return dX/dt (R, n_state) at the fraction ``c`` (0, 1/2, 1) of step ``n``; args = (shape, n)."""
+    shape, n = args
+    s = int(2.0 * c)
     xi = body_twist(X, shape.inv_inertia[n, s], shape.shape_momentum[n, s])
     w, Om = body_velocities(xi, shape.rot_centre[n, s], shape.centre_dot[n, s], shape.angle_dot[n, s])
-    f, tau = fluid.forces(w, shape.tangent[n, s], Om)
+    f, tau, du = fluid_loads(w, shape.tangent[n, s], shape.rows, _wake(X, shape))
     Fb, Mb = external_load(f, tau, shape.centre[n, s])
-    c, si = np.cos(X[:, 2]), np.sin(X[:, 2])
-    Fx, Fy = c * Fb[:, 0] - si * Fb[:, 1], si * Fb[:, 0] + c * Fb[:, 1]
+    cs, si = np.cos(X[:, 2]), np.sin(X[:, 2])
+    Fx, Fy = cs * Fb[:, 0] - si * Fb[:, 1], si * Fb[:, 0] + cs * Fb[:, 1]
     dX = np.empty_like(X)
-    dX[:, 0] = c * xi[:, 0] - si * xi[:, 1]
-    dX[:, 1] = si * xi[:, 0] + c * xi[:, 1]
+    dX[:, 0] = cs * xi[:, 0] - si * xi[:, 1]
+    dX[:, 1] = si * xi[:, 0] + cs * xi[:, 1]
     dX[:, 2] = xi[:, 2]
     dX[:, 3], dX[:, 4] = Fx, Fy
     dX[:, 5] = X[:, 0] * Fy - X[:, 1] * Fx + Mb
-    return dX, xi
+    if shape.memory:
+        dX[:, 6:] = du
+    return dX
 
 
-def rk4_cycle(X, shape: CycleShape, fluid, record=None):
-    """Advance the state X (R, 6) by one period; return the new state.
+_step = formulas.rk4(rates)
+
+
+def rk4_cycle(X, shape: CycleShape, record=None):
+    """Advance the state X (R, n_state) by one period; return the new state.
 
     record : callable(n, X, xi) or None, called at the start of every step with the state and
     the body twist there (right limit at a velocity jump).
     """
     h = shape.step[:, None]
     for n in range(shape.steps_per_cycle):
-        k1, xi = rates(X, shape, n, 0, fluid)
         if record is not None:
-            record(n, X, xi)
-        k2, _ = rates(X + 0.5 * h * k1, shape, n, 1, fluid)
-        k3, _ = rates(X + 0.5 * h * k2, shape, n, 1, fluid)
-        k4, _ = rates(X + h * k3, shape, n, 2, fluid)
-        X = X + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            record(n, X, body_twist(X, shape.inv_inertia[n, 0], shape.shape_momentum[n, 0]))
+        X = _step(X, h, (shape, n))
     return X
 
 
 def initial_state(shape: CycleShape) -> np.ndarray:
-    """Return the state at rest: body at the origin, theta = 0, zero momentum. (R, 6) float"""
-    return np.zeros((shape.period.shape[0], 6))
+    """Return the state at rest: body at the origin, theta = 0, zero momentum, still water. (R, n_state) float"""
+    return np.zeros((shape.period.shape[0], shape.n_state))
 
 
-def tethered_loads(shape: CycleShape, fluid):
-    """Return the fluid load on the held swimmer at the sample times of one period.
+#: Periods a tethered run with memory is integrated at most, and the change of the wake state
+#: over a period [m/s] below which it counts as periodic.
+TETHER_MAX_CYCLES = 200
+TETHER_ATOL = 1e-12
+
+
+def _tether_rates(U, c, args):
+    """d(wake state)/dt (R, n_body) of the held swimmer at the fraction c of step n; args = (shape, n)."""
+    shape, n = args
+    s = int(2.0 * c)
+    zero = np.zeros((U.shape[0], 3))
+    w, _ = body_velocities(zero, shape.rot_centre[n, s], shape.centre_dot[n, s], shape.angle_dot[n, s])
+    return fluid_loads(w, shape.tangent[n, s], shape.rows, U)[2]
+
+
+_tether_step = formulas.rk4(_tether_rates)
+
+
+def tethered_wake(shape: CycleShape) -> np.ndarray:
+    """Return the wake states (N, 3, R, n_body) [m/s] of the held swimmer's periodic state at the samples.
+
+    From still water, periods are integrated with RK4 until the state at the period's start
+    changes by at most :data:`TETHER_ATOL` (or :data:`TETHER_MAX_CYCLES` periods); at the step's
+    middle the state is the cubic Hermite value from both ends and their rates (error O(h^4), the
+    order of the step). Without memory: zeros.
+    """
+    N, R, nb = shape.steps_per_cycle, shape.period.shape[0], shape.rows.shape[1]
+    U = np.zeros((R, nb))
+    out = np.zeros((N, 3, R, nb))
+    if not shape.memory:
+        return out
+    h = shape.step[:, None]
+    for _ in range(TETHER_MAX_CYCLES):
+        start = U.copy()
+        for n in range(N):
+            U1 = _tether_step(U, h, (shape, n))
+            slope = _tether_rates(U, 0.0, (shape, n)) - _tether_rates(U1, 1.0, (shape, n))
+            out[n, 0], out[n, 1], out[n, 2] = U, 0.5 * (U + U1) + h / 8.0 * slope, U1
+            U = U1
+        if np.max(np.abs(U - start)) <= TETHER_ATOL:
+            break
+    return out
+
+
+def tethered_loads(shape: CycleShape):
+    """Return the fluid load on the held swimmer at the sample times of one period (its periodic state).
 
     Returns (F, M): (N, 3, R, 2) float [N] body frame (= world frame, theta = 0) and
     (N, 3, R) float [N m] about the body centre.
@@ -184,10 +290,11 @@ def tethered_loads(shape: CycleShape, fluid):
     F = np.empty((N, 3, R, 2))
     M = np.empty((N, 3, R))
     zero = np.zeros((R, 3))
+    wake = tethered_wake(shape)
     for n in range(N):
         for s in range(3):
             w, Om = body_velocities(zero, shape.rot_centre[n, s], shape.centre_dot[n, s], shape.angle_dot[n, s])
-            f, tau = fluid.forces(w, shape.tangent[n, s], Om)
+            f, tau, _ = fluid_loads(w, shape.tangent[n, s], shape.rows, wake[n, s])
             F[n, s], M[n, s] = external_load(f, tau, shape.centre[n, s])
     return F, M
 

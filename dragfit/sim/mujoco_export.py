@@ -1,4 +1,4 @@
-"""The two-arm swimmer as a MuJoCo model (MJCF) with the coefficient table's drag, ``dragfit export mujoco``.
+"""The two-arm swimmer as a MuJoCo model (MJCF) with a force-law model, ``dragfit export mujoco``.
 
 ``swimmer.xml`` holds the swimmer of docs/model.md section 5 (:mod:`dragfit.sim.model`): the main body
 (a box with its mass and planar inertia m (a^2 + b^2) / 12) on three planar joints (slides x, y
@@ -7,30 +7,61 @@ hinges about z with one body per segment: a capsule of the segment's length and 
 for display, and an explicit inertial, mass rho pi d^2 l / 4, planar inertia m (3 (d/2)^2 + l^2) / 12
 (a solid cylinder's, as dragfit's). The hinge axes are -z for the left arm and +z for the right,
 so every joint angle is dragfit's outward-positive phi. Gravity, contacts and MuJoCo's fluid model
-are off; every body's ``user`` data is (lambda_T, lambda_N) [kg/m] of the table (0.19 on the main
-body, Section V), which ``simulate.py`` (:mod:`dragfit.sim.mujoco_simulate`, copied beside it)
-applies through ``mjcb_passive``.
+are off; every body's ``user`` data is its row of the model's laws (``USER`` of
+:mod:`dragfit.sim.mujoco_simulate`: the drag row of :data:`dragfit.laws.formulas.ROW`, the wake's
+relaxation fraction kappa and the centre's distance from its arm's base, the added mass), which
+``simulate.py`` (copied beside it, with the formulas as ``dragfit_formulas.py`` and the stroke as
+``dragfit_stroke.py``) applies through ``mjcb_passive`` and its mass matrix. Every model dragfit
+simulates can be exported (each is such a row per body).
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from dragfit.atomic import atomic_write
-from dragfit.coefficients.table import BODY_LAMBDA
+from dragfit.errors import InputError
 from dragfit.geometry import ArmParameters
+from dragfit.laws import formulas
+from dragfit.laws.formulas import ROW
+from dragfit.sim.forces import arm_radii
 from dragfit.sim.model import SwimmerParameters, body_masses, segment_diameters
 
 MODEL = "swimmer.xml"
 SCRIPT = "simulate.py"
+#: The modules copied beside the script, by the name it imports them under.
+MODULES = {"dragfit_formulas.py": formulas.__file__, "dragfit_stroke.py": Path(__file__).parents[1] / "stroke.py"}
+#: A body's user data, as the script reads it (its ``USER``).
+USER = (*ROW[:6], "kappa", "radius_m", "m_T", "m_N", "J")
+
+
+def body_user(model, params: SwimmerParameters):
+    """Return the user data (n_body, len(USER)) of the swimmer's model (a FluidModel on its bodies)."""
+    rows = model.rows(np.zeros(model.n))
+    wake = model.law("wake")
+    kappa = np.zeros(model.n) if wake is None else np.where(np.isfinite(wake.kappa), wake.kappa, 0.0)
+    radius = arm_radii(params)
+    mass = model.added_mass
+    added = np.zeros((model.n, 3)) if mass is None else np.column_stack([mass.m_T, mass.m_N, mass.J])
+    user = np.column_stack([rows[:, :6], kappa, radius, added])
+    if not np.all(np.isfinite(user)):
+        raise InputError(f"model {model.name!r}: a law parameter is not finite; MuJoCo's user data must be")
+    return user
 
 
 def _f(x: float) -> str:
     return f"{float(x):.12g}"
 
 
-def arm_xml(params: SwimmerParameters, arm: int, lambda_T, lambda_N, indent: str) -> str:
-    """Return the nested ``<body>`` chain of one arm (segments base to tip)."""
+def _user(values) -> str:
+    # 17 significant digits: the MJCF parser reads back the very doubles (the laws' parameters exactly)
+    return " ".join(f"{float(v):.17g}" for v in values)
+
+
+def arm_xml(params: SwimmerParameters, arm: int, user, indent: str) -> str:
+    """Return the nested ``<body>`` chain of one arm (segments base to tip); user : (n, len(USER)) its rows."""
     mount = params.mounts[arm]
     l = params.arm.segment_length
     d = segment_diameters(params.arm)
@@ -45,7 +76,7 @@ def arm_xml(params: SwimmerParameters, arm: int, lambda_T, lambda_N, indent: str
         I_perp = mass[i] * (3.0 * (d[i] / 2.0) ** 2 + l**2) / 12.0
         name = f"arm{arm}_seg{i + 1:02d}"
         opening.append(
-            f'{pad}<body name="{name}" pos="{pos}"{euler} user="{_f(lambda_T[i])} {_f(lambda_N[i])}">\n'
+            f'{pad}<body name="{name}" pos="{pos}"{euler} user="{_user(user[i])}">\n'
             f'{pad}  <joint name="arm{arm}_phi{i + 1:02d}" type="hinge" axis="{axis}"/>\n'
             f'{pad}  <geom type="capsule" fromto="0 0 0 {_f(l)} 0 0" size="{_f(d[i] / 2)}" rgba="0.85 0.45 0.35 1"/>\n'
             f'{pad}  <inertial pos="{_f(l / 2)} 0 0" mass="{_f(mass[i])}" '
@@ -54,27 +85,39 @@ def arm_xml(params: SwimmerParameters, arm: int, lambda_T, lambda_N, indent: str
     return "".join(opening) + "".join(reversed(closing))
 
 
-def swimmer_mjcf(table, params: SwimmerParameters | None = None) -> str:
-    """Return the MJCF text of the swimmer with the drag coefficients of ``table`` (a CoefficientTable)."""
+def swimmer_mjcf(table, params: SwimmerParameters | None = None, *, law: str | None = None,
+                 added_mass: str = "none", exponents=None, fluid=None) -> str:
+    """Return the MJCF text of the swimmer with the model ``law`` of ``table`` (a CoefficientTable).
+
+    law, added_mass, exponents, fluid : the model, as :func:`dragfit.sim.swim.resolve_fluid` (default
+    the table's best; ``fluid`` a FluidModel on the swimmer's bodies, used as given). Every body's
+    user data is its row of the model (:func:`body_user`).
+    """
+    from dragfit.sim.swim import resolve_fluid
+
     # the swimmer of `dragfit simulate` (docs/model.md section 5), with the table's number of segments
     params = params or SwimmerParameters(arm=ArmParameters(n_segments=len(table.lambda_N)))
+    model, _ = resolve_fluid(params, table, fluid, added_mass=added_mass, law=law, exponents=exponents)
+    user = body_user(model, params)
+    n = params.n_segments
     mass, inertia = body_masses(params)
     a, b, c = params.body_length, params.body_width, params.body_height
     # the box's own inertia about z is the planar one of dragfit.sim.model; x and y complete the box
     I_body = (mass[0] * (b**2 + c**2) / 12.0, mass[0] * (a**2 + c**2) / 12.0, inertia[0])
-    arms = "".join(arm_xml(params, k, table.lambda_T, table.lambda_N, "      ") for k in range(params.n_arms))
-    return f"""<!-- dragfit two-arm swimmer (docs/model.md section 5); drag table: {getattr(table, "name", "table")} -->
+    arms = "".join(arm_xml(params, k, user[1 + k * n:1 + (k + 1) * n], "      ") for k in range(params.n_arms))
+    return f"""<!-- dragfit two-arm swimmer (docs/model.md section 5); table: {getattr(table, "name", "table")}, model: {model.name} -->
 <mujoco model="dragfit-swimmer">
   <compiler angle="radian" inertiafromgeom="false"/>
   <option timestep="0.001" gravity="0 0 0" density="0" viscosity="0">
     <flag contact="disable"/>
   </option>
-  <size nuser_body="2"/>
+  <size nuser_body="{len(USER)}"/>
   <custom>
     <numeric name="arm_length_m" data="{_f(params.L)}"/>
+    <text name="law" data="{model.name}"/>
   </custom>
   <worldbody>
-    <body name="body" user="{_f(getattr(table, "body_lambda_T", BODY_LAMBDA))} {_f(getattr(table, "body_lambda_N", BODY_LAMBDA))}">
+    <body name="body" user="{_user(user[0])}">
       <joint name="x" type="slide" axis="1 0 0"/>
       <joint name="y" type="slide" axis="0 1 0"/>
       <joint name="yaw" type="hinge" axis="0 0 1"/>
@@ -86,14 +129,20 @@ def swimmer_mjcf(table, params: SwimmerParameters | None = None) -> str:
 """
 
 
-def export_mujoco(table, out_dir, params: SwimmerParameters | None = None) -> dict[str, Path]:
-    """Write ``swimmer.xml`` and ``simulate.py`` into ``out_dir``; return ``{kind: path}``."""
+def export_mujoco(table, out_dir, params: SwimmerParameters | None = None, **model) -> dict[str, Path]:
+    """Write ``swimmer.xml``, ``simulate.py`` and its two modules into ``out_dir``; return ``{kind: path}``.
+
+    model : ``law``, ``added_mass``, ``exponents``, ``fluid`` of :func:`swimmer_mjcf`.
+    """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    text = swimmer_mjcf(table, params, **model)
     with atomic_write(out_dir / MODEL) as handle:
-        handle.write(swimmer_mjcf(table, params))
-    with atomic_write(out_dir / SCRIPT) as handle:
-        # the script's source, not an import of it: exporting needs no mujoco
-        handle.write(Path(__file__).with_name("mujoco_simulate.py").read_text(encoding="utf-8"))
+        handle.write(text)
+    # the sources, not imports of them: exporting needs no mujoco, running needs no dragfit
+    for name, source in {SCRIPT: Path(__file__).with_name("mujoco_simulate.py"), **MODULES}.items():
+        with atomic_write(out_dir / name) as handle:
+            handle.write(Path(source).read_text(encoding="utf-8"))
     (out_dir / SCRIPT).chmod(0o755)
-    return {"mjcf": out_dir / MODEL, "script": out_dir / SCRIPT}
+    return {"mjcf": out_dir / MODEL, "script": out_dir / SCRIPT,
+            **{Path(name).stem: out_dir / name for name in MODULES}}

@@ -1,32 +1,33 @@
 #!/usr/bin/env python3
-"""Free swimming of the dragfit two-arm swimmer in MuJoCo, with the coefficient table's drag law.
+"""Free swimming of the dragfit two-arm swimmer in MuJoCo, with the model's force laws.
 
-``python3 simulate.py --amplitude DEG --offset DEG --omega RAD_S [--json]`` next to ``swimmer.xml``
-(written by ``dragfit export mujoco``) prints one JSON object with ``V_over_L`` [1/s]. Needs only
-numpy and mujoco; ``dragfit export mujoco`` copies this file into the export folder unchanged.
+``python3 simulate.py --amplitude DEG --offset DEG --omega RAD_S [--power-ratio R] [--json]`` next to
+``swimmer.xml`` (written by ``dragfit export mujoco``) prints one JSON object with ``V_over_L``
+[1/s]. Needs only numpy and mujoco; ``dragfit export mujoco`` copies this file into the export
+folder unchanged, with dragfit's force-law formulas (``dragfit_formulas.py``, the file every
+dragfit path evaluates its laws with) and its sculling stroke (``dragfit_stroke.py``).
 
-The gait is prescribed exactly. The arm joints follow sculling (docs/model.md section 6: phi_1 from
-psi + A down to psi - A in T/7, back in 6T/7, T = 7A / (3 omega); phi_i = 0 for i >= 2), set in
-``qpos``/``qvel`` at every evaluation; only the body's planar coordinates q_b = (x, y, yaw) are
-integrated. With the joint accelerations a_j prescribed, MuJoCo's equations of motion give
+The gait is prescribed exactly. The arm joints follow sculling (docs/model.md section 6: phi_1
+from psi + A down to psi - A in T/(r + 1), back in r T/(r + 1), T = 2A (r + 1) / (r omega);
+phi_i = 0 for i >= 2), set in ``qpos``/``qvel`` at every evaluation; only the body's planar
+coordinates q_b = (x, y, yaw) are integrated, in the momentum formulation of ``dragfit simulate``:
+the kinetic energy does not depend on q_b (the system's translations and rotations), so the
+generalized momentum p_b = M_bb v_b + M_bj v_j obeys dp_b/dt = Q_b, the generalized fluid force
+(``qfrc_passive`` of the bodies' forces, ``mj_applyFT``). M is MuJoCo's mass matrix
+(``mj_fullM``) plus the model's added mass, m_N J_n^T J_n + m_T J_t^T J_t + J_a J_z^T J_z per body
+(``mj_jacBodyCom``: the centre's Jacobian along the body's normal and tangent, its rotation's).
+p_b is continuous through the joint rates' jumps at the stroke reversals, where v_b jumps.
 
-    M_bb a_b = qfrc_passive_b - qfrc_bias_b - M_bj a_j
+The fluid (``mjcb_passive``): on every body with ``user`` data (the model's drag row, see
+``USER``), at its centre of mass, with v the centre's velocity and t the body's x axis (a
+segment's base-to-tip axis, the main body's forward axis), n = e_z x t, the force
+F_T t + F_N n of ``dragfit_formulas.drag_force`` with the body's wake state u, whose rate is
+``dragfit_formulas.wake_rate`` (a wake model's relaxation length kappa times the body's stroke
+2A r, r the centre's distance from its arm's base). RK4 (``dragfit_formulas.rk4``) with 140
+steps per period, the reversals on step boundaries, as dragfit's default. ``--builtin-fluid
+inertia|ellipsoid`` instead switches on MuJoCo's own fluid model for comparison (:func:`load_model`).
 
-(``mj_fwdPosition``, ``mj_fwdVelocity``, ``mj_fullM``); the sculling joints move at constant rates
-between the stroke reversals, so a_j = 0 there, and at a reversal the joint rates jump, which
-the body's momentum p_b = M_bb v_b + M_bj v_j carries through unchanged (the drag is finite, its
-impulse over the jump zero): v_b jumps by -M_bb^-1 M_bj (jump of v_j). So the joints never lag
-(no soft equality constraint, no servo), and the body moves as the momentum formulation of
-``dragfit simulate`` says. RK4 steps fall on the reversals (140 per period, as dragfit's default).
-
-The drag law (eq. 1) acts through MuJoCo's passive-force callback (``mjcb_passive``): on every
-body with ``user`` data (lambda_T, lambda_N) [kg/m], at its centre of mass, with v the centre's
-velocity and t the body's x axis (the segment's base-to-tip axis, the main body's forward axis),
-F = -lambda_T v_T |v_T| t - lambda_N v_N |v_N| n, n = e_z x t, added to ``qfrc_passive`` by
-``mj_applyFT``. ``--builtin-fluid inertia|ellipsoid`` instead switches on MuJoCo's own fluid
-model for comparison (:func:`load_model`).
-
-Steady state: V_k = (x(kT) - x((k-1)T)) / T, from rest (zero momentum) until
+Steady state: V_k = (x(kT) - x((k-1)T)) / T, from rest (zero momentum, still water) until
 |V_k - V_k-1| <= rtol |V_k| + 1e-9 m/s, as ``dragfit simulate``.
 """
 
@@ -42,34 +43,66 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-STEPS_PER_CYCLE = 140  # a multiple of 7: the reversals fall on step boundaries
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # the formulas beside this script
+import dragfit_formulas as formulas  # noqa: E402
+import dragfit_stroke as stroke  # noqa: E402
+
+STEPS_PER_CYCLE = 140  # the reversals fall on step boundaries for the paper's r = 6
 MAX_CYCLES = 200
 ATOL = 1e-9  # [m/s]
+#: A body's user data: its drag row (dragfit_formulas.ROW without inv_length), the wake's kappa
+#: (0: no memory) and the centre's distance from its arm's base [m], then the added mass.
+USER = (*formulas.ROW[:6], "kappa", "radius_m", "m_T", "m_N", "J")
 
 
 class Sculling:
     """phi_1(t) of docs/model.md section 6, piecewise linear; angles [rad], rates [rad/s], times [s]."""
 
-    def __init__(self, amplitude: float, offset: float, omega: float):
+    def __init__(self, amplitude: float, offset: float, omega: float, power_ratio: float = stroke.PAPER_POWER_RATIO):
         self.A, self.psi, self.omega = amplitude, offset, omega
-        self.period = 7.0 * amplitude / (3.0 * omega)
+        self.period = stroke.sculling_period(amplitude, omega, power_ratio)
+        power_s, recovery_s = stroke.stroke_durations(self.period, power_ratio)
         # (duration, start angle, rate) of the power and the recovery stroke
-        self.pieces = ((self.period / 7.0, offset + amplitude, -6.0 * omega),
-                       (6.0 * self.period / 7.0, offset - amplitude, omega))
+        self.pieces = ((power_s, offset + amplitude, -power_ratio * omega), (recovery_s, offset - amplitude, omega))
+
+
+class Fluid:
+    """The model's per-body laws: drag rows, wake states and their rates, added mass."""
+
+    def __init__(self, model, gait: Sculling, active: bool = True):
+        self.model = model
+        user = model.body_user[:, :len(USER)] * (1.0 if active else 0.0)
+        self.bodies = np.flatnonzero(np.any(user[:, :2] > 0, axis=1))
+        col = {name: user[self.bodies, k] for k, name in enumerate(USER)}
+        stroke_m = 2.0 * gait.A * col["radius_m"]
+        memory = (col["kappa"] > 0) & (stroke_m > 0)
+        inv_length = np.where(memory, 1.0 / np.where(memory, col["kappa"] * stroke_m, 1.0), 0.0)
+        self.rows = np.column_stack([user[self.bodies, :6], inv_length])
+        self.added = np.column_stack([col["m_T"], col["m_N"], col["J"]])
+        if not active:  # MuJoCo's own fluid instead: none of the model's bodies, no added mass
+            self.bodies, self.rows, self.added = self.bodies[:0], self.rows[:0], self.added[:0]
+        self.u = np.zeros(self.bodies.size)      # wake states [m/s], set by the integrator
+        self.du = np.zeros(self.bodies.size)     # their rates [m/s^2], set by the callback
+
+
+FLUID = None
 
 
 def drag_callback(model, data):
-    """Add eq. 1 drag of every body with user data (lambda_T, lambda_N) to ``qfrc_passive``. [N]"""
+    """Add the model's drag of every body with user data to ``qfrc_passive``; store the wake rates. [N]"""
+    if FLUID is None or FLUID.model is not model:  # a model run() has not set up (e.g. mj_forward by hand)
+        return
     vel = np.zeros(6)
-    for body in np.flatnonzero(model.body_user[:, 1] > 0):
-        lam_T, lam_N = model.body_user[body, :2]
+    for k, body in enumerate(FLUID.bodies):
         mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, body, vel, 0)
         v = vel[3:]  # linear velocity of the centre of mass, world axes [m/s]
         t = data.xmat[body].reshape(3, 3)[:, 0]
         n = np.array([-t[1], t[0], 0.0])
+        p = FLUID.rows[k]
         v_t, v_n = v @ t, v @ n
-        force = -lam_T * v_t * abs(v_t) * t - lam_N * v_n * abs(v_n) * n
-        mujoco.mj_applyFT(model, data, force, np.zeros(3), data.xipos[body], body, data.qfrc_passive)
+        f_t, f_n = formulas.drag_force(v_t, v_n, FLUID.u[k], *p[:5])
+        FLUID.du[k] = formulas.wake_rate(v_n, FLUID.u[k], p[5], p[6])
+        mujoco.mj_applyFT(model, data, f_t * t + f_n * n, np.zeros(3), data.xipos[body], body, data.qfrc_passive)
 
 
 class Swimmer:
@@ -82,6 +115,7 @@ class Swimmer:
         self.first = np.array([model.jnt_dofadr[model.joint(f"arm{a}_phi01").id]
                                for a in range(self.n_arms)])
         self.M = np.zeros((self.nv, self.nv))
+        self.jacp, self.jacr = np.zeros((3, self.nv)), np.zeros((3, self.nv))
 
     @property
     def n_arms(self) -> int:
@@ -93,70 +127,58 @@ class Swimmer:
         q[self.first - 3], v[self.first - 3] = phi1, rate1
         return q, v
 
-    def load(self, qb, vb, qj, vj):
-        self.d.qpos[:3], self.d.qvel[:3] = qb, vb
-        self.d.qpos[3:], self.d.qvel[3:] = qj, vj
+    def mass_matrix(self, qb, qj):
+        """Return M (nv, nv) at the configuration: MuJoCo's, plus the bodies' added mass. [kg, kg m, kg m^2]"""
+        self.d.qpos[:3], self.d.qpos[3:] = qb, qj
         mujoco.mj_fwdPosition(self.m, self.d)
-        mujoco.mj_fwdVelocity(self.m, self.d)
         if hasattr(self.d, "qM"):  # MuJoCo 3.x: mj_fullM(m, dst, qM); 4.x: mj_fullM(m, d, dst)
             mujoco.mj_fullM(self.m, self.M, self.d.qM)
         else:
             mujoco.mj_fullM(self.m, self.d, self.M)
+        M = self.M.copy()
+        for body, (m_T, m_N, J) in zip(FLUID.bodies, FLUID.added):
+            if m_T == m_N == J == 0:
+                continue
+            mujoco.mj_jacBodyCom(self.m, self.d, self.jacp, self.jacr, body)
+            t = self.d.xmat[body].reshape(3, 3)[:, 0]
+            J_t, J_n = t @ self.jacp, np.array([-t[1], t[0], 0.0]) @ self.jacp
+            M += m_T * np.outer(J_t, J_t) + m_N * np.outer(J_n, J_n) + J * np.outer(self.jacr[2], self.jacr[2])
+        return M
 
-    def body_accel(self, qb, vb, qj, vj):
-        """Return a_b (3,) with the joints at constant rate (a_j = 0). [m/s^2, rad/s^2]"""
-        self.load(qb, vb, qj, vj)
-        rhs = self.d.qfrc_passive[:3] - self.d.qfrc_bias[:3]
-        return np.linalg.solve(self.M[:3, :3], rhs)
-
-    def body_velocity(self, qb, pb, qj, vj):
-        """Return v_b (3,) with momentum p_b = M_bb v_b + M_bj v_j at the configuration (qb, qj)."""
-        self.load(qb, np.zeros(3), qj, vj)
-        return np.linalg.solve(self.M[:3, :3], pb - self.M[:3, 3:] @ vj)
-
-    def momentum(self, qb, vb, qj, vj):
-        self.load(qb, vb, qj, vj)
-        return self.M[:3, :3] @ vb + self.M[:3, 3:] @ vj
+    def rates(self, x, c, args):
+        """Return d(q_b, p_b, u)/dt at the fraction c of a step; args = (stroke piece, its time at the step, h)."""
+        (start, rate), tau, h = args
+        qj, vj = self.joints(start + rate * (tau + c * h), rate)
+        qb, pb, FLUID.u[:] = x[:3], x[3:6], x[6:]
+        M = self.mass_matrix(qb, qj)
+        vb = np.linalg.solve(M[:3, :3], pb - M[:3, 3:] @ vj)
+        self.d.qvel[:3], self.d.qvel[3:] = vb, vj
+        mujoco.mj_fwdVelocity(self.m, self.d)
+        return np.concatenate([vb, self.d.qfrc_passive[:3], FLUID.du])
 
 
-def run(model, gait: Sculling, rtol: float = 1e-6, steps: int = STEPS_PER_CYCLE):
-    """Return ``(V [m/s], cycles, converged)`` of the free swimmer from rest."""
+def run(model, gait: Sculling, rtol: float = 1e-6, steps: int = STEPS_PER_CYCLE, builtin: bool = False):
+    """Return ``(V [m/s], cycles, converged)`` of the free swimmer from rest (zero momentum, still water).
+
+    builtin : MuJoCo's own fluid model is on (:func:`load_model`), the model's laws off.
+    """
+    global FLUID
+    FLUID = Fluid(model, gait, active=not builtin)
     sw = Swimmer(model)
-    qb = np.zeros(3)
-    qj, vj = sw.joints(gait.pieces[0][1], gait.pieces[0][2])
-    vb = sw.body_velocity(qb, np.zeros(3), qj, vj)  # from rest: zero momentum
+    step = formulas.rk4(sw.rates)
+    x = np.zeros(6 + FLUID.bodies.size)
     x_ends, V = [0.0], []
     for _ in range(MAX_CYCLES):
-        for i, (duration, start, rate) in enumerate(gait.pieces):
+        for duration, start, rate in gait.pieces:
             n = round(steps * duration / gait.period)
             h = duration / n
             for k in range(n):
-                qb, vb = _rk4(sw, qb, vb, (start, rate), k * h, h)
-            # reversal: the body's momentum carries through the jump of the joint rates
-            p = sw.momentum(qb, vb, *sw.joints(start + rate * duration, rate))
-            nxt = gait.pieces[(i + 1) % len(gait.pieces)]
-            vb = sw.body_velocity(qb, p, *sw.joints(nxt[1], nxt[2]))
-        x_ends.append(qb[0])
+                x = step(x, h, ((start, rate), k * h, h))
+        x_ends.append(x[0])
         V.append((x_ends[-1] - x_ends[-2]) / gait.period)
         if len(V) >= 2 and abs(V[-1] - V[-2]) <= rtol * abs(V[-1]) + ATOL:
             return V[-1], len(V), True
     return V[-1], len(V), False
-
-
-def _rk4(sw, qb, vb, piece, tau, h):
-    """Return (q_b, v_b) one RK4 step of ``h`` [s] on, the joints on the stroke ``piece`` = (start
-    angle [rad], rate [rad/s]) at ``tau`` [s] into it."""
-    start, rate = piece
-
-    def f(q, v, t):
-        return v, sw.body_accel(q, v, *sw.joints(start + rate * t, rate))
-
-    k1 = f(qb, vb, tau)
-    k2 = f(qb + 0.5 * h * k1[0], vb + 0.5 * h * k1[1], tau + 0.5 * h)
-    k3 = f(qb + 0.5 * h * k2[0], vb + 0.5 * h * k2[1], tau + 0.5 * h)
-    k4 = f(qb + h * k3[0], vb + h * k3[1], tau + h)
-    return (qb + h / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0]),
-            vb + h / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1]))
 
 
 WATER = (1000.0, 1.0e-3)  # density [kg/m^3], dynamic viscosity [Pa s]
@@ -169,6 +191,7 @@ def load_model(path, builtin_fluid: str | None = None):
         water) or ``"ellipsoid"`` (its ellipsoid model, blunt and slender drag coefficients of every
         geom fitted to the table's lambda_N and lambda_T, no lift, angular drag or viscosity).
     """
+    mujoco.set_mjcb_passive(None)  # compiling runs the forward dynamics: no callback of an earlier model then
     if builtin_fluid == "ellipsoid":
         model = mujoco.MjModel.from_xml_string(ellipsoid_mjcf(path))
     else:
@@ -204,7 +227,8 @@ def ellipsoid_mjcf(path) -> str:
     option.set("density", str(WATER[0]))
     option.set("viscosity", "0")
     for body in root.iter("body"):
-        lam_T, lam_N = map(float, body.get("user").split())
+        user = dict(zip(USER, map(float, body.get("user").split())))
+        lam_T, lam_N = user["lambda_T"], user["lambda_N"]
         geom = body.find("geom")
         size = [float(v) for v in geom.get("size").split()]
         if geom.get("type") == "capsule":  # along x from its fromto: semi-axes (l/2 + r, r, r)
@@ -224,6 +248,10 @@ def _rate(text: str) -> float:
         if text.strip().endswith(unit):
             return float(text.strip()[:-len(unit)]) * factor
     return float(text)
+def model_law(path) -> str | None:
+    """Return the name of the force-law model the MJCF carries (its ``<custom><text name="law">``)."""
+    text = ET.parse(path).getroot().find("custom/text[@name='law']")
+    return None if text is None else text.get("data")
 
 
 def main(argv=None) -> int:
@@ -232,6 +260,8 @@ def main(argv=None) -> int:
     p.add_argument("--offset", type=float, required=True, metavar="DEG", help="sculling offset psi [deg]")
     p.add_argument("--omega", type=_rate, required=True, metavar="RAD_S",
                    help="recovery-stroke speed [rad/s], as dragfit reads it, or with a unit: 40deg/s, 0.7rad/s")
+    p.add_argument("--power-ratio", type=float, default=stroke.PAPER_POWER_RATIO, metavar="R",
+                   help="the power stroke's rate over the recovery's [-] (default 6, eq. 3)")
     p.add_argument("--model", default=str(Path(__file__).with_name("swimmer.xml")), help="the MJCF file")
     p.add_argument("--rtol", type=float, default=1e-6, help="steady-state tolerance on V_k (default 1e-6)")
     p.add_argument("--builtin-fluid", choices=("inertia", "ellipsoid"),
@@ -239,16 +269,19 @@ def main(argv=None) -> int:
                         "inertia, water) or ellipsoid (fitted to the table's lambdas)")
     p.add_argument("--json", action="store_true", help="print one JSON object (the default output too)")
     args = p.parse_args(argv)
-    if not (args.amplitude > 0 and args.omega > 0 and math.isfinite(args.offset) and math.isfinite(args.omega)):
-        print("simulate.py: error: --amplitude and --omega: expected a positive angle [deg] and rate [rad/s]",
-              file=sys.stderr)
+    if not (args.amplitude > 0 and args.omega > 0 and math.isfinite(args.offset) and math.isfinite(args.omega)
+            and args.power_ratio >= 1):
+        print("simulate.py: error: --amplitude and --omega: expected a positive angle [deg] and rate [rad/s]; "
+              "--power-ratio: expected at least 1", file=sys.stderr)
         return 2
     model = load_model(args.model, args.builtin_fluid)
-    gait = Sculling(math.radians(args.amplitude), math.radians(args.offset), args.omega)
-    V, cycles, converged = run(model, gait, args.rtol)
+    gait = Sculling(math.radians(args.amplitude), math.radians(args.offset), args.omega, args.power_ratio)
+    V, cycles, converged = run(model, gait, args.rtol, builtin=bool(args.builtin_fluid))
     L = float(model.numeric("arm_length_m").data[0])
     print(json.dumps({"V_over_L": V / L, "V": V, "cycles": cycles, "converged": converged, "period_s": gait.period,
-                      "steps_per_cycle": STEPS_PER_CYCLE, "fluid": f"mujoco-{args.builtin_fluid}" if args.builtin_fluid else "table",
+                      "steps_per_cycle": STEPS_PER_CYCLE,
+                      "fluid": f"mujoco-{args.builtin_fluid}" if args.builtin_fluid else "table",
+                      "law": None if args.builtin_fluid else model_law(args.model),
                       "amplitude_deg": args.amplitude, "offset_deg": args.offset, "omega_rad_s": args.omega}))
     return 0
 

@@ -55,6 +55,8 @@ class SweepJob:
     max_cycles: int
     threads: int = 0              # numba threads in a worker (0: leave as is)
     added_mass: bool | str = False
+    law: str | None = None        # the model (None: the table's best)
+    exponents: dict | None = None  # the dragfit.exponent/1 document of law_n
 
 
 def run_job(job: SweepJob) -> dict:
@@ -66,8 +68,8 @@ def run_job(job: SweepJob) -> dict:
     # one thread per worker above: the pool is the parallelism
     try:
         return steady_state_batch(gaits, job.params, job.coefficients, tethered=job.tethered, added_mass=job.added_mass,
-                                  steps_per_cycle=job.steps_per_cycle, rtol=job.rtol, atol=job.atol,
-                                  max_cycles=job.max_cycles)
+                                  law=job.law, exponents=job.exponents, steps_per_cycle=job.steps_per_cycle,
+                                  rtol=job.rtol, atol=job.atol, max_cycles=job.max_cycles)
     finally:
         if before is not None:
             _kernel.set_threads(before)
@@ -77,7 +79,7 @@ def run_sweep(grid: dict, gait: str = "sculling", params=None, coefficients="bun
               direction: str = "tip", steps_per_cycle: int = DEFAULT_STEPS, rtol: float = DEFAULT_RTOL,
               atol: float = DEFAULT_ATOL, max_cycles: int = DEFAULT_MAX_CYCLES, workers: int = 1,
               scheduler: str | None = None, chunk: int = 50, progress=None, added_mass: bool | str = False,
-              scale_omega: bool | None = None):
+              law: str | None = None, exponents=None, scale_omega: bool | None = None):
     """Return the sweep over every combination of ``grid`` as an xarray Dataset.
 
     grid : dict name -> (k,) float
@@ -89,13 +91,13 @@ def run_sweep(grid: dict, gait: str = "sculling", params=None, coefficients="bun
         Address of a Dask distributed scheduler; the chunks run there (needs dask[distributed]).
     progress : callable(done, total) or None
         Called as chunks complete (the CLI prints to stderr).
-    added_mass : bool or str
-        ``none`` (False, the reference model), ``strip`` (True) or ``table`` (the table's identified
-        added_mass_N); see :func:`dragfit.sim.swim.resolve_fluid`.
+    added_mass, law, exponents : the model, as :func:`dragfit.sim.swim.resolve_fluid` (``law`` None:
+        the table's best; ``added_mass`` ``none``, ``strip`` or ``table``).
     scale_omega : bool or None
         Use the omega-axis invariance (:func:`omega_scaled`): one run per point of the other axes, at
         the grid's largest omega, rescaled to every omega. None (default): whenever the fluid model
-        says it is exactly quadratic (``model.quadratic``); False: run every point.
+        is homogeneous in the rates (``model.homogeneous``: law (1), the wake model; not a fitted
+        exponent other than 2); False: run every point.
     """
     from dragfit.sim.model import SwimmerParameters
     from dragfit.sim.swim import resolve_fluid
@@ -116,14 +118,15 @@ def run_sweep(grid: dict, gait: str = "sculling", params=None, coefficients="bun
     if int(workers) != workers or workers < 1:
         raise InputError(f"workers: expected a whole number >= 1, got {workers!r}")
     table = _table(params, coefficients)
-    model, _ = resolve_fluid(params, table, added_mass=added_mass)   # fails early on a mismatched table
+    model, _ = resolve_fluid(params, table, added_mass=added_mass, law=law, exponents=exponents)  # fails early
     scaled = omega_scalable(model, grid) if scale_omega is None else bool(scale_omega) and omega_scalable(model, grid)
     run_grid = {**grid, "omega": grid["omega"].max(keepdims=True)} if scaled else grid
     points = [dict(zip(names, combo)) for combo in itertools.product(*(run_grid[n] for n in names))]
     for p in points[:1] + points[-1:]:
         make_gait(gait, p, direction)                    # validate (e.g. A > 0) before any work
     jobs = [SweepJob(gait, tuple(points[i:i + chunk]), direction, params, table, tethered, steps_per_cycle,
-                     rtol, atol, max_cycles, threads=1 if (workers > 1 or scheduler) else 0, added_mass=added_mass)
+                     rtol, atol, max_cycles, threads=1 if (workers > 1 or scheduler) else 0, added_mass=added_mass,
+                     law=law, exponents=exponents)
             for i in range(0, len(points), chunk)]
     results = _execute(jobs, workers, scheduler, progress, len(points))
     merged = {k: np.concatenate([r[k] for r in results]) for k in results[0]}
@@ -131,20 +134,23 @@ def run_sweep(grid: dict, gait: str = "sculling", params=None, coefficients="bun
         merged = omega_scaled(merged, run_grid, grid, names)
     ds = _dataset(grid, names, merged, gait, direction, tethered, params, table, steps_per_cycle, rtol, atol)
     ds.attrs["added_mass"] = added_mass_kind(added_mass)
-    ds.attrs["omega_axis"] = (f"scaled from one run per point at omega = {run_grid['omega'][0]:g} rad/s (quadratic "
-                              "fluid model: V ~ omega, forces ~ omega^2)" if scaled else "one run per point")
+    ds.attrs["law"] = model.name
+    ds.attrs["omega_axis"] = (f"scaled from one run per point at omega = {run_grid['omega'][0]:g} rad/s (a fluid model "
+                              "homogeneous in the rates: V ~ omega, forces ~ omega^2)" if scaled else "one run per point")
     return ds
 
 
 def omega_scalable(model, grid) -> bool:
-    """Return True when the sweep's omega axis follows from one omega: an exactly quadratic model, omega > 0.
+    """Return True when the sweep's omega axis follows from one omega: a model homogeneous in the rates, omega > 0.
 
     Quadratic drag plus inertia is invariant under a rescaling of time: the gait at omega s is the
     gait at omega with time divided by s, so V scales with s and every mean force with s^2 (the
     integrator's steps per cycle scale with the period, so even the discretisation is the same).
+    The wake model keeps it (its relaxation is over a length, its time scale length / speed); a
+    fitted exponent other than 2 breaks it, and the sweep then runs every omega.
     """
     omega = np.asarray(grid["omega"], dtype=float)
-    return bool(getattr(model, "quadratic", False)) and omega.size > 1 and bool(np.all(omega > 0))
+    return bool(model.homogeneous) and omega.size > 1 and bool(np.all(omega > 0))
 
 
 def omega_scaled(merged: dict, run_grid: dict, grid: dict, names) -> dict:

@@ -21,7 +21,7 @@ import numpy as np
 
 from dragfit.errors import InputError
 from dragfit.sim import _kernel, integrate as _int
-from dragfit.sim.forces import Combined, added_mass_kind, cylinder_added_mass, drag_from_table, table_added_mass
+from dragfit.sim.forces import added_mass_kind, on_swimmer, segment_model
 from dragfit.sim.model import SwimmerParameters, arm_angles, chain_kinematics
 
 #: Default RK4 steps per period: a multiple of 7 (stroke reversals on step boundaries) at which
@@ -33,31 +33,32 @@ DEFAULT_ATOL = 1e-9        # [m/s]
 DEFAULT_MAX_CYCLES = 200
 
 
-def resolve_fluid(params: SwimmerParameters, coefficients="bundled", fluid=None, added_mass: bool | str = False):
-    """Return ``(fluid_model, coefficients_name)`` from a fluid model, a table or a table name.
+def resolve_fluid(params: SwimmerParameters, coefficients="bundled", fluid=None, added_mass: bool | str = False,
+                  law: str | None = None, exponents=None):
+    """Return ``(fluid_model, coefficients_name)``: a :class:`~dragfit.laws.FluidModel` on the swimmer's bodies.
 
     coefficients : CoefficientTable, str or path
-        A table (duck-typed: .lambda_N, .lambda_T [kg/m], .body_lambda_N/T) or a name for
-        ``dragfit.coefficients.load_table`` ("bundled", "strip", or a file).
-    fluid : fluid model or None
-        Used as given when not None (see :mod:`dragfit.sim.forces`); coefficients is ignored.
+        A table or a name for ``dragfit.coefficients.load_table`` ("bundled", "strip", or a file).
+    fluid : FluidModel or None
+        Used as given when not None (over the swimmer's n_body bodies); coefficients is ignored.
     added_mass : bool or str
-        ``none`` (False, the reference model), ``strip`` (True: strip theory, C_a = 1) or
-        ``table`` (the table's identified ``added_mass_N``), exact in the locked inertia.
+        ``none`` (False: the model as it is), ``strip`` (True: strip theory, C_a = 1) or ``table``
+        (the table's identified ``added_mass_N``), exact in the locked inertia.
+    law : str or None
+        The model (:func:`dragfit.sim.forces.segment_model`): ``law1``, ``law_n`` or one the table
+        carries; None: the table's best (``law1`` for a table that carries no laws).
+    exponents : dict or None
+        The ``dragfit.exponent/1`` document of ``law_n``.
     """
-    kind = added_mass_kind(added_mass)
     if fluid is not None:
         return fluid, getattr(fluid, "name", type(fluid).__name__)
-    if isinstance(coefficients, str) or hasattr(coefficients, "__fspath__"):
-        from dragfit.coefficients import load_table
+    from dragfit.coefficients import best_model, load_table
 
-        table = load_table(coefficients)
-    else:
-        table = coefficients
-    model = drag_from_table(params, table)
-    if kind != "none":
-        model = Combined(model, cylinder_added_mass(params) if kind == "strip" else table_added_mass(params, table))
-    return model, str(getattr(table, "name", "table"))
+    table = load_table(coefficients) if isinstance(coefficients, str) or hasattr(coefficients, "__fspath__") \
+        else coefficients
+    name = law or ("law_n" if exponents is not None else best_model(table))
+    model = segment_model(table, name, added_mass, exponents, params)
+    return on_swimmer(params, model, table), str(getattr(table, "name", "table"))
 
 
 @dataclass
@@ -91,6 +92,7 @@ class SwimResult:
     force: np.ndarray | None = None
     mean_force: tuple[float, float, float] | None = None
     added_mass: str = "none"
+    law: str = "law1"
 
     @property
     def V(self) -> float:
@@ -118,7 +120,8 @@ class SwimResult:
                                            "converged": bool(self.converged)}
         out = {**swims, "tethered": self.tethered, "period_s": self.gait.period,
                "steps_per_cycle": self.steps_per_cycle,
-               "coefficients": self.coefficients, "added_mass": self.added_mass, **_describe(self.gait)}
+               "coefficients": self.coefficients, "law": self.law, "added_mass": self.added_mass,
+               **_describe(self.gait)}
         if self.tethered:
             out.update(mean_axial_force=self.mean_force[0], mean_lateral_force=self.mean_force[1],
                        mean_yaw_moment=self.mean_force[2])
@@ -177,42 +180,42 @@ def converged_at(x_ends, period, rtol, atol):
 
 
 def swim(gait, params: SwimmerParameters | None = None, coefficients="bundled", fluid=None, *,
-         added_mass: bool | str = False, steps_per_cycle: int = DEFAULT_STEPS, rtol: float = DEFAULT_RTOL,
-         atol: float = DEFAULT_ATOL, max_cycles: int = DEFAULT_MAX_CYCLES, engine: str = "auto") -> SwimResult:
+         added_mass: bool | str = False, law: str | None = None, exponents=None,
+         steps_per_cycle: int = DEFAULT_STEPS, rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL,
+         max_cycles: int = DEFAULT_MAX_CYCLES, engine: str = "auto") -> SwimResult:
     """Return the free-swimming run of ``gait`` from rest to steady state (or ``max_cycles``).
 
-    engine : "auto", "numba" or "numpy", as :func:`steady_state_batch` (same numbers).
+    law, exponents : the model, as :func:`resolve_fluid`;  engine : "auto", "numba" or "numpy",
+    as :func:`steady_state_batch` (same numbers).
     """
     params = params or SwimmerParameters()
-    model, name = resolve_fluid(params, coefficients, fluid, added_mass)
+    model, name = resolve_fluid(params, coefficients, fluid, added_mass, law, exponents)
     _check_run(rtol, atol, max_cycles)
     shape = _int.cycle_shape(params, [gait], model, steps_per_cycle)
-    lam = _engine_lambdas(model, engine)
-    if lam is not None:
-        S, W, cycles, converged = _kernel.record_run(shape, lam, rtol, atol, max_cycles)
+    if _compiled(engine):
+        S, W, cycles, converged = _kernel.record_run(shape, rtol, atol, max_cycles)
         x_ends = S[::shape.steps_per_cycle, 0]
     else:
-        S, W, x_ends, cycles, converged = _record_numpy(shape, model, gait.period, rtol, atol, max_cycles)
+        S, W, x_ends, cycles, converged = _record_numpy(shape, gait.period, rtol, atol, max_cycles)
     N = shape.steps_per_cycle
-    power = _drag_power(S, W, shape, model)
+    power = _drag_power(S, W, shape)
     c, s = np.cos(S[:-1, 2]), np.sin(S[:-1, 2])
     vel = np.stack([c * W[:, 0] - s * W[:, 1], s * W[:, 0] + c * W[:, 1], W[:, 2]], axis=-1)
     cyc = np.diff(np.asarray(x_ends)) / gait.period
     return SwimResult(gait, params, False, N, name, np.arange(len(W)) * shape.step[0], S[:-1, :3], vel, power,
-                      cyc[:cycles], converged, rtol, atol, added_mass=added_mass_kind(added_mass))
+                      cyc[:cycles], converged, rtol, atol, added_mass=added_mass_kind(added_mass), law=model.name)
 
 
-def _engine_lambdas(model, engine):
-    """Return the kernel's drag coefficients, or None for the numpy path (see steady_state_batch)."""
+def _compiled(engine) -> bool:
+    """Return True for the compiled kernel: "numba", or "auto" where numba imports (see steady_state_batch)."""
     if engine not in ("auto", "numba", "numpy"):
         raise InputError(f"engine: expected 'auto', 'numba' or 'numpy', got {engine!r}")
-    lam = _kernel.drag_lambdas(model) if engine != "numpy" and _kernel.available() else None
-    if engine == "numba" and lam is None:
-        raise InputError("engine 'numba': needs numba and a QuadraticDrag fluid model (optionally with AddedMass)")
-    return lam
+    if engine == "numba" and not _kernel.available():
+        raise InputError("engine 'numba': numba is not installed; expected engine 'numpy' or 'auto'")
+    return engine != "numpy" and _kernel.available()
 
 
-def _record_numpy(shape, model, period, rtol, atol, max_cycles):
+def _record_numpy(shape, period, rtol, atol, max_cycles):
     X = _int.initial_state(shape)
     states, twists, x_ends = [], [], [0.0]
     def rec(n, Xn, xi):  # the integrator's callback at every step: keep the first run's state and twist
@@ -221,7 +224,7 @@ def _record_numpy(shape, model, period, rtol, atol, max_cycles):
 
     converged, cycles = False, 0
     for k in range(1, max_cycles + 1):
-        X = _int.rk4_cycle(X, shape, model, record=rec)
+        X = _int.rk4_cycle(X, shape, record=rec)
         x_ends.append(X[0, 0])
         V, cycles, converged = converged_at(np.array(x_ends), period, rtol, atol)
         if converged:
@@ -230,7 +233,7 @@ def _record_numpy(shape, model, period, rtol, atol, max_cycles):
     return np.array(states), np.array(twists), x_ends, cycles, converged
 
 
-def _drag_power(S, W, shape, model):
+def _drag_power(S, W, shape):
     """Return the drag power [W] (n_t, 2): right limit at each step start (state S[i]) and left
     limit there (from the end of step i-1, state S[i]); n_t = len(W), S has n_t + 1 states."""
     n = np.arange(len(W)) % shape.steps_per_cycle
@@ -239,48 +242,52 @@ def _drag_power(S, W, shape, model):
         xi = _int.body_twist(X, shape.inv_inertia[n, s, 0], shape.shape_momentum[n, s, 0])
         w, Om = _int.body_velocities(xi, shape.rot_centre[n, s, 0], shape.centre_dot[n, s, 0],
                                      shape.angle_dot[n, s, 0])
-        f, tau = model.forces(w, shape.tangent[n, s, 0], Om)
+        u = X[:, 6:] if shape.memory else np.zeros(w.shape[:2])
+        f, tau, _ = _int.fluid_loads(w, shape.tangent[n, s, 0], shape.rows[0], u)
         ends[:, j] = (f * w).sum(axis=(-1, -2)) + (tau * Om).sum(axis=-1)
     return np.stack([ends[:, 0], np.concatenate([ends[:1, 0], ends[:-1, 1]])], axis=-1)
 
 
 def tether(gait, params: SwimmerParameters | None = None, coefficients="bundled", fluid=None, *,
-           added_mass: bool | str = False, steps_per_cycle: int = DEFAULT_STEPS) -> SwimResult:
-    """Return the tethered run of ``gait`` (body held at rest): one period of fluid loads."""
+           added_mass: bool | str = False, law: str | None = None, exponents=None,
+           steps_per_cycle: int = DEFAULT_STEPS) -> SwimResult:
+    """Return the tethered run of ``gait`` (body held at rest): one period of fluid loads (its periodic state)."""
     params = params or SwimmerParameters()
-    model, name = resolve_fluid(params, coefficients, fluid, added_mass)
+    model, name = resolve_fluid(params, coefficients, fluid, added_mass, law, exponents)
     shape = _int.cycle_shape(params, [gait], model, steps_per_cycle)
-    F, M = _int.tethered_loads(shape, model)
+    F, M = _int.tethered_loads(shape)
     mean = _int.simpson_mean(np.concatenate([F, M[..., None]], axis=-1), shape.step, shape.period)[0]
     N = shape.steps_per_cycle
     loads = np.concatenate([F[:, 0, 0], M[:, 0, 0, None]], axis=-1)
     zeros = np.zeros((N, 3))
     return SwimResult(gait, params, True, N, name, np.arange(N) * shape.step[0], zeros, zeros, np.zeros((N, 2)),
                       np.zeros(0), True, force=loads, mean_force=tuple(float(m) for m in mean),
-                      added_mass=added_mass_kind(added_mass))
+                      added_mass=added_mass_kind(added_mass), law=model.name)
 
 
 def steady_state_batch(gaits, params: SwimmerParameters | None = None, coefficients="bundled", fluid=None, *,
-                       tethered: bool = False, added_mass: bool | str = False, steps_per_cycle: int = DEFAULT_STEPS,
-                       rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL,
-                       max_cycles: int = DEFAULT_MAX_CYCLES, chunk: int = 50, engine: str = "auto") -> dict:
+                       tethered: bool = False, added_mass: bool | str = False, law: str | None = None,
+                       exponents=None, steps_per_cycle: int = DEFAULT_STEPS, rtol: float = DEFAULT_RTOL,
+                       atol: float = DEFAULT_ATOL, max_cycles: int = DEFAULT_MAX_CYCLES, chunk: int = 50,
+                       engine: str = "auto") -> dict:
     """Return the steady state of many runs, integrated together (vectorised over runs).
 
     Returns a dict of (n_run,) arrays: ``V`` [m/s], ``V_over_L`` [1/s], ``cycles``,
     ``converged``, and ``mean_axial_force``, ``mean_lateral_force`` [N], ``mean_yaw_moment``
     [N m] (tethered: the free-run fields are 0 / 1 / True).
 
+    law, exponents : the model, as :func:`resolve_fluid`.
     engine : "auto", "numba" or "numpy"
-        Free runs with the quadratic drag (and optional added mass) use the compiled kernel of
-        :mod:`dragfit.sim._kernel` under "auto"; any other fluid model, or "numpy", uses the
-        reference numpy integrator. Both give the same numbers to rounding.
+        Free runs use the compiled kernel of :mod:`dragfit.sim._kernel` under "auto" (every model:
+        it evaluates the same laws), "numpy" the reference numpy integrator. Both give the same
+        numbers to rounding.
     """
     params = params or SwimmerParameters()
-    model, _ = resolve_fluid(params, coefficients, fluid, added_mass)
+    model, _ = resolve_fluid(params, coefficients, fluid, added_mass, law, exponents)
     _check_run(rtol, atol, max_cycles)
     gaits = list(gaits)
     R = len(gaits)
-    lam = _engine_lambdas(model, engine)
+    compiled = _compiled(engine)
     out = {"V": np.zeros(R), "cycles": np.ones(R, dtype=int), "converged": np.ones(R, dtype=bool),
            "mean_axial_force": np.full(R, np.nan), "mean_lateral_force": np.full(R, np.nan),
            "mean_yaw_moment": np.full(R, np.nan)}
@@ -288,19 +295,18 @@ def steady_state_batch(gaits, params: SwimmerParameters | None = None, coefficie
         idx = np.arange(start, min(R, start + chunk))
         shape = _int.cycle_shape(params, [gaits[i] for i in idx], model, steps_per_cycle)
         if tethered:
-            F, M = _int.tethered_loads(shape, model)
+            F, M = _int.tethered_loads(shape)
             mean = _int.simpson_mean(np.concatenate([F, M[..., None]], axis=-1), shape.step, shape.period)
             out["mean_axial_force"][idx], out["mean_lateral_force"][idx], out["mean_yaw_moment"][idx] = mean.T
-        elif lam is not None:
-            out["V"][idx], out["cycles"][idx], out["converged"][idx] = _kernel.run_free(shape, lam, rtol, atol,
-                                                                                      max_cycles)
+        elif compiled:
+            out["V"][idx], out["cycles"][idx], out["converged"][idx] = _kernel.run_free(shape, rtol, atol, max_cycles)
         else:
-            _free_batch(shape, model, idx, out, rtol, atol, max_cycles)
+            _free_batch(shape, idx, out, rtol, atol, max_cycles)
     out["V_over_L"] = out["V"] / params.L
     return out
 
 
-def _free_batch(shape, model, idx, out, rtol, atol, max_cycles):
+def _free_batch(shape, idx, out, rtol, atol, max_cycles):
     """The numpy path: integrate the runs ``idx`` together, recording each at its convergence.
     Converged runs ride along until a third of the batch is done, then the batch is compacted
     (copying the shape arrays at every convergence would cost more than the extra arithmetic)."""
@@ -311,7 +317,7 @@ def _free_batch(shape, model, idx, out, rtol, atol, max_cycles):
     V_prev = np.full(len(idx), np.nan)
     out["converged"][idx] = False
     for k in range(1, max_cycles + 1):
-        X = _int.rk4_cycle(X, shape, model)
+        X = _int.rk4_cycle(X, shape)
         V = (X[:, 0] - x_prev) / shape.period
         done = ~finished & (np.abs(V - V_prev) <= rtol * np.abs(V) + atol)
         last = ~finished if k == max_cycles else done

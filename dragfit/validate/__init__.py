@@ -19,7 +19,7 @@ from dragfit.validate.two_arm import far_plane_result, is_far, isolated_referenc
 
 
 def validate(datasets, table, *, transient_window: float | None = None, leave_out: bool = True,
-             table_name: str | None = None, fitted=None) -> dict:
+             table_name: str | None = None, exponents=None) -> dict:
     """Return every metric of ``table`` against the CFD cases ``datasets`` (JSON-ready dict).
 
     datasets : list of xarray.Dataset
@@ -31,8 +31,8 @@ def validate(datasets, table, *, transient_window: float | None = None, leave_ou
         ``method.transient_window_s``, else the identification's default.
     leave_out : bool
         Also run the leave-one-case-out study (needs two or more cases): the headline, out of sample.
-    fitted : FittedLawTable, optional
-        The table with fitted speed exponents: the sculling cases also compare that law (``law_n``).
+    exponents : dict, optional
+        A ``dragfit.exponent/1`` document: the sculling cases also compare that law (``law_n``).
 
     Impulsive cases go to ``cases`` (and the leave-one-out study), sculling cases of an isolated
     arm to ``sculling`` (:func:`~dragfit.validate.sculling.validate_sculling`), two-arm rig cases
@@ -59,7 +59,7 @@ def validate(datasets, table, *, transient_window: float | None = None, leave_ou
     baseline = None if strip is None else (strip.lambda_N, strip.lambda_T)
     cases = [{**compare_case(ds, table.lambda_N, table.lambda_T, transient_window, baseline), "in_sample": True}
              for ds in impulsive]
-    scull = [(ds, validate_sculling(ds, table, fitted)) for ds, kind in zip(datasets, kinds) if kind == "sculling"]
+    scull = [(ds, validate_sculling(ds, table, exponents)) for ds, kind in zip(datasets, kinds) if kind == "sculling"]
     isolated = [(ds, res) for ds, res in scull if is_far(ds)]
     pairs = [pair_result(ds, res, *isolated_reference(ds, res, isolated)) for ds, res in scull
              if rig_of(ds) is not None and not is_far(ds)]

@@ -100,7 +100,7 @@ def plot_sculling(result: dict, ds, table, path) -> Path:
     import matplotlib.pyplot as plt
 
     from dragfit.identify import case_kinematics
-    from dragfit.validate.sculling import model_forces
+    from dragfit.validate.sculling import sculling_models
 
     styles = {"cfd": ("k", "-", "CFD"), "law1": ("tab:blue", "--", "law (1)"),
               "law1_added_mass": ("tab:red", ":", "law (1) + added mass")}
@@ -118,9 +118,8 @@ def plot_sculling(result: dict, ds, table, path) -> Path:
     ax.legend(fontsize=8, loc="upper left")  # the curves rise to the right: the upper left is free
     kin = case_kinematics(ds)
     t = kin["time"].values
-    mass = np.asarray(result["added_mass_N_kg"])
-    series = {"cfd": kin["F_N"].values, "law1": model_forces(kin, table.lambda_N, table.lambda_T)[0],
-              "law1_added_mass": model_forces(kin, table.lambda_N, table.lambda_T, mass)[0]}
+    fluid = sculling_models(table, kin)[0]
+    series = {"cfd": kin["F_N"].values, **{k: fluid[k].forces(kin)[0] for k in styles if k in fluid}}
     T = result["period_s"]
     ramp = result["motion"]["ramp_s"]
     n = kin.sizes["segment"]

@@ -13,7 +13,7 @@ Omega x (M V) of Kirchhoff's equations, which the simulator's locked inertia con
 stroke starts and ends at rest, where that impulse is 0, so the added mass changes the force
 history but neither the strokes' impulses nor the cycle-mean force: whatever the CFD shows
 beyond law (1) in those is not added mass. Compared over the complete cycles after the first
-(the first starts from still water). Given a table with fitted speed exponents (``fitted``),
+(the first starts from still water). Given the fitted speed exponents (``exponents``),
 the law F = -lambda_n sgn(v) |v|^n (``law_n``, no added mass) is compared beside them.
 
 The arm's force (summed over its segments, the base cap excluded) in the CFD frame,
@@ -44,15 +44,15 @@ import numpy as np
 import xarray as xr
 
 from dragfit.cfd.motion import Sculling
+from dragfit.coefficients import table_models
 from dragfit.errors import InputError
 from dragfit.identify import case_kinematics, dataset_motion, rotation_about_z
-from dragfit.identify.added_mass import potential_added_mass
+from dragfit.laws import AddedMass, FluidModel, PowerLawDrag
 from dragfit.water import DENSITY
-from dragfit.identify.synthetic import added_mass_forces, drag_law_forces
 from dragfit.validate import metrics
 
 MODELS = ("law1", "law1_added_mass")
-#: The model with the fitted speed exponents (``validate_sculling(..., fitted=...)``).
+#: The model with the fitted speed exponents (``validate_sculling(..., exponents=...)``).
 FITTED = "law_n"
 OFFSETS_DEG = np.arange(0.0, 60.5, 0.5)  # [deg] the thrust curve's offsets psi
 #: A run is complete when its last time is within this of the end time, relative: OpenFOAM
@@ -60,27 +60,24 @@ OFFSETS_DEG = np.arange(0.0, 60.5, 0.5)  # [deg] the thrust curve's offsets psi
 END_TOLERANCE = 1e-6
 
 
-def model_forces(kin: xr.Dataset, lambda_N, lambda_T, added_mass_N=None, n_N=None,
-                 n_T=None) -> tuple[np.ndarray, np.ndarray]:
-    """Return ``(F_N, F_T)`` : (time, segment) float of law (1), plus the added mass's force if given. [N]
+def sculling_models(table, kin: xr.Dataset, exponents=None) -> tuple[dict, str]:
+    """Return ``({name: FluidModel}, added_mass_source)``: every model a sculling case is compared with.
 
-    kin : :func:`case_kinematics` of a case (``velocity_N/T`` [m/s], ``dvdt_N`` [m/s^2], ``omega`` [rad/s]).
-    lambda_N, lambda_T : (n,) float [kg/m, or N (s/m)^n with exponents];  added_mass_N : (n,) float [kg] or None.
-    n_N, n_T : (n,) float, optional: the fitted speed exponents, F = -lambda sgn(v) |v|^n (default 2).
+    ``law1``; ``law1_added_mass`` with the table's added mass, or strip theory's rho pi d^2 l / 4
+    where it has none; ``law_n`` given a ``dragfit.exponent/1`` document ``exponents``; and every
+    model the table carries (:func:`dragfit.coefficients.table_models`, e.g. ``wake``).
     """
-    v_N, v_T = kin["velocity_N"].values, kin["velocity_T"].values
-    if n_N is None and n_T is None:
-        F_N, F_T = drag_law_forces(lambda_N, lambda_T, v_N, v_T)
-    else:
-        n_N = np.full(np.shape(lambda_N), 2.0) if n_N is None else np.asarray(n_N, dtype=float)
-        n_T = np.full(np.shape(lambda_T), 2.0) if n_T is None else np.asarray(n_T, dtype=float)
-        F_N = -np.asarray(lambda_N) * np.sign(v_N) * np.abs(v_N) ** n_N
-        F_T = -np.asarray(lambda_T) * np.sign(v_T) * np.abs(v_T) ** n_T
-    if added_mass_N is not None:
-        a_N, a_T = added_mass_forces(added_mass_N, kin["velocity_N"].values, kin["dvdt_N"].values,
-                                     kin["omega"].values)
-        F_N, F_T = F_N + a_N, F_T + a_T
-    return F_N, F_T
+    models = table_models(table)
+    source = "table (identified)"
+    if "law1_added_mass" not in models:
+        rho = float(kin.attrs.get("density_kg_m3", DENSITY))
+        strip = AddedMass.strip(kin["d"].values, kin["l"].values, rho)
+        models["law1_added_mass"] = models["law1"].with_laws("law1_added_mass", strip)
+        source = "strip theory (C_a = 1)"
+    if exponents is not None:
+        models[FITTED] = FluidModel(FITTED, (PowerLawDrag.from_exponents(table, exponents, "exponent"),))
+    order = [*MODELS, FITTED]
+    return {k: models[k] for k in sorted(models, key=lambda k: order.index(k) if k in order else len(order))}, source
 
 
 def arm_force(kin: xr.Dataset, F_N, F_T) -> np.ndarray:
@@ -112,23 +109,15 @@ def axial_thrust(mean_force, amplitude: float, offsets) -> np.ndarray:
     return -np.cos(beta) * mean_force[0] - np.sin(beta) * mean_force[1]
 
 
-def added_mass_of(table, kin: xr.Dataset) -> tuple[np.ndarray, str]:
-    """Return the added mass per segment [kg] the validation uses, and where it came from."""
-    mass = getattr(table, "added_mass_N", None)
-    if mass is not None and np.all(np.isfinite(mass)):
-        return np.asarray(mass, dtype=float), "table (identified)"
-    rho = float(kin.attrs.get("density_kg_m3", DENSITY))
-    return potential_added_mass(kin["d"].values, kin["l"].values, rho), "strip theory (C_a = 1)"
-
-
-def validate_sculling(ds: xr.Dataset, table, fitted=None) -> dict:
+def validate_sculling(ds: xr.Dataset, table, exponents=None) -> dict:
     """Return the sculling validation of ``table`` on one sculling case (JSON-ready dict).
 
     ds : a forces dataset whose ``motion`` is sculling with at least 2 cycles;
-    table : a CoefficientTable (``lambda_N``, ``lambda_T`` [kg/m], optional ``added_mass_N`` [kg]).
-    fitted : a :class:`~dragfit.sim.forces.FittedLawTable` (the table with the fitted speed
-        exponents, ``dragfit identify --exponent``), optional: then the model ``law_n``,
-        F = -lambda_n sgn(v) |v|^n without added mass, is compared too.
+    table : a CoefficientTable (``lambda_N``, ``lambda_T`` [kg/m], optional ``added_mass_N`` [kg],
+        optional carried laws).
+    exponents : a ``dragfit.exponent/1`` document (``dragfit identify --exponent``), optional: then
+        the model ``law_n``, F = -lambda_n sgn(v) |v|^n without added mass, is compared too.
+    Every model of :func:`sculling_models` is compared under its own name.
     """
     motion = dataset_motion(ds.attrs, str(ds.attrs.get("case", "dataset")))
     case = str(ds.attrs.get("case"))
@@ -143,14 +132,10 @@ def validate_sculling(ds: xr.Dataset, table, fitted=None) -> dict:
     if t[-1] < motion.end_time * (1 - END_TOLERANCE):
         raise InputError(f"case {case}: forces end at t = {t[-1]:.6g} s before the motion's {motion.cycles} cycles "
                          f"({motion.end_time:.6g} s); expected a complete run")
-    mass, source = added_mass_of(table, kin)
-    forces = {"cfd": (kin["F_N"].values, kin["F_T"].values),
-              "law1": model_forces(kin, table.lambda_N, table.lambda_T),
-              "law1_added_mass": model_forces(kin, table.lambda_N, table.lambda_T, mass)}
-    models = MODELS
-    if fitted is not None:
-        forces[FITTED] = model_forces(kin, fitted.lambda_N, fitted.lambda_T, n_N=fitted.n_N, n_T=fitted.n_T)
-        models = (*MODELS, FITTED)
+    fluid, source = sculling_models(table, kin, exponents)
+    forces = {"cfd": (kin["F_N"].values, kin["F_T"].values), **{k: m.forces(kin) for k, m in fluid.items()}}
+    models = tuple(fluid)
+    mass = fluid["law1_added_mass"].added_mass.m_N
     later = (t >= T) & (t <= motion.end_time * (1 + 1e-12))
     segments = []
     for k, segment in enumerate(kin["segment"].values):

@@ -26,7 +26,7 @@ def speed_interval(table, gait, *, draws: int = 200, confidence: float = 0.95, s
     gait : a gait of :mod:`dragfit.sim.gaits` (e.g. FIG9).
     """
     params = params or SwimmerParameters()
-    value = float(steady_state_batch([gait], params, table)["V_over_L"][0])
+    value = float(steady_state_batch([gait], params, table, law="law1")["V_over_L"][0])
     ci_N, ci_T = table.ci("N"), table.ci("T")
     if not (np.isfinite(ci_N).all() and np.isfinite(ci_T).all()):
         return {"V_over_L": value, "ci": None, "draws": 0, "confidence": confidence,

@@ -119,7 +119,7 @@ def test_bundled_added_mass_is_stokes_wangs_oscillating_cylinder():
     # measured within 6.1 % of it on segments 2-10. 8 %: the theory is asymptotic (KC << 1, beta >> 1)
     # and the segments are short, tapered and suckered. Segment 1 (+10 %) meets the base cap and the
     # body's side of the flow, which the theory has no part of.
-    from dragfit.identify.added_mass import stokes_wang_added_mass
+    from dragfit.laws.added_mass import stokes_wang_added_mass
 
     table = load_table("bundled")
     assert table.added_mass_N is not None, "the bundled table carries no added mass (cfd_data/oscillation-2)"

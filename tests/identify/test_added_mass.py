@@ -1,4 +1,4 @@
-"""The Morison fit (dragfit.identify.added_mass): known lambda_N and added mass recovered through the real
+"""The Morison fit (dragfit.laws.added_mass): known lambda_N and added mass recovered through the real
 file formats, and the coverage of its intervals on correlated noise."""
 
 from __future__ import annotations
@@ -15,7 +15,8 @@ from dragfit.coefficients import load_table
 from dragfit.errors import FitError
 from dragfit.geometry import ArmParameters
 from dragfit.identify import case_kinematics, synthetic_case
-from dragfit.identify.added_mass import correlation_block, morison_fit, potential_added_mass, stokes_wang_added_mass
+from dragfit.stats import correlation_block
+from dragfit.laws.added_mass import morison_fit, potential_added_mass, stokes_wang_added_mass
 from dragfit.identify.synthetic import motion_forces
 from tests.motion_cases import write_motion_case
 

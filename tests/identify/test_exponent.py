@@ -1,4 +1,4 @@
-"""The speed exponent of law (1) (dragfit.identify.exponent): known exponents recovered from cases at
+"""The speed exponent of law (1) (dragfit.laws.power): known exponents recovered from cases at
 different rates, impulsive and sculling (through the real file formats), and intervals on noise."""
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from dragfit.cli import main
 from dragfit.errors import FitError
 from dragfit.geometry import DEFAULT_BENDS, ArmParameters, segment_frames
 from dragfit.identify import case_kinematics, rotation_about_z, segment_velocities, synthetic_case
-from dragfit.identify.exponent import fit_exponent
+from dragfit.laws.power import fit_exponent
 from tests.motion_cases import write_motion_case
 
 LAMBDA = np.linspace(0.5, 0.05, 10)  # [kg/m at n = 2]

@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from dragfit.sim import QuadraticDrag, Sculling, body_masses, chain_kinematics, momentum_map, steady_state_batch, swim
+from dragfit.laws import FluidModel, QuadraticDrag
+from dragfit.sim import Sculling, body_masses, chain_kinematics, momentum_map, steady_state_batch, swim
 from dragfit.sim import integrate as I
-from dragfit.sim.forces import Combined, cylinder_added_mass, drag_from_table
+from dragfit.sim.forces import cylinder_added_mass, drag_from_table
 from dragfit.sim.gaits import FIG9, FIG12
 from dragfit.sim.model import arm_angles
 
@@ -75,7 +76,7 @@ def test_without_drag_momentum_stays_zero_and_the_centre_of_mass_stays_put(param
     # summation over bodies (not the integrator's own state) to 1e-10 of the shape-change momentum
     # (the solve's rounding is ~1e-15). The centre of mass then stays put up to the RK4 truncation
     # of the pose: measured 4e-10 L over 3 cycles for the turning gait at 140 steps, so 2e-9 L.
-    run = swim(gait, params, fluid=QuadraticDrag(np.zeros(21), np.zeros(21)), max_cycles=3)
+    run = swim(gait, params, fluid=FluidModel("none", (QuadraticDrag(np.zeros(21), np.zeros(21)),)), max_cycles=3)
     P, H, com, scale = world_momentum(run, params)
     assert np.abs(P).max() < 1e-10 * scale
     assert np.abs(H).max() < 1e-10 * scale * params.L
@@ -116,12 +117,28 @@ def test_halving_the_step_changes_V_by_less_than_1e6(params, strip, gait):
     assert err[70] / err[140] > 4 and err[140] / err[280] > 4
 
 
-def test_rk4_agrees_with_an_adaptive_integrator_through_the_reversals(params, strip):
+def wake_model(params, table):
+    """Return a wake model on the swimmer (alpha 0.3, kappa 0.3 on every segment) with the table's law (1)."""
+    from dragfit.laws import TangentialLaw, WakeDrag
+
+    n = params.n_segments
+    law = FluidModel("wake", (WakeDrag(table.lambda_N, np.full(n, 0.3), np.full(n, 0.3)),
+                              TangentialLaw(table.lambda_T, np.full(n, 2.0), 0.1 * table.lambda_T)))
+    return law.swimmer(params.n_arms)
+
+
+@pytest.mark.parametrize("memory", [False, True], ids=["law1", "wake"])
+def test_rk4_agrees_with_an_adaptive_integrator_through_the_reversals(params, strip, memory):
     # Second method: scipy's DOP853 at rtol 1e-12 on the same equations written in continuous time
-    # (shape from the gait at each t, momentum map solved at each call), restarted at every stroke
-    # reversal; RK4 at the default step must agree to 1e-7 of the distance swum after two cycles.
+    # (shape from the gait at each t, momentum map solved at each call; the wake states beside the
+    # momenta), restarted at every stroke reversal; RK4 at the default step must agree to 1e-7 of the
+    # distance swum after two cycles (law (1)); with the wake's relaxation, whose rate times the step
+    # reaches 0.2 here, RK4's local error is larger: 1e-6.
+    from dragfit.sim.forces import gait_strokes
+
     gait = FIG9
-    fluid = drag_from_table(params, strip)
+    fluid = wake_model(params, strip) if memory else drag_from_table(params, strip)
+    rows = fluid.rows(gait_strokes(params, gait))
     mass, inertia = body_masses(params)
 
     def rhs(t, X, lo, hi):
@@ -133,29 +150,33 @@ def test_rk4_agrees_with_an_adaptive_integrator_through_the_reversals(params, st
         rhs_m = np.array([cs * X[3] + sn * X[4], -sn * X[3] + cs * X[4], X[5] - (X[0] * X[4] - X[1] * X[3])]) - g
         u = np.linalg.solve(M, rhs_m)
         w = u[:2] + u[2] * np.stack([-c[:, 1], c[:, 0]], -1) + cd
-        f, tau = fluid.forces(w, tg, u[2] + ad)
+        wake = X[6:] if memory else np.zeros(params.n_bodies)
+        f, tau, du = (a[0] for a in I.fluid_loads(w[None], tg[None], rows[None], wake[None]))
         F, Mb = f.sum(0), (c[:, 0] * f[:, 1] - c[:, 1] * f[:, 0]).sum() + tau.sum()
         Fw = np.array([cs * F[0] - sn * F[1], sn * F[0] + cs * F[1]])
-        return [cs * u[0] - sn * u[1], sn * u[0] + cs * u[1], u[2], *Fw, X[0] * Fw[1] - X[1] * Fw[0] + Mb]
+        dX = [cs * u[0] - sn * u[1], sn * u[0] + cs * u[1], u[2], *Fw, X[0] * Fw[1] - X[1] * Fw[0] + Mb]
+        return [*dX, *du] if memory else dX
 
     T = gait.period
     edges = [0, T / 7, T, 8 * T / 7, 2 * T]
-    X = np.zeros(6)
+    shape = I.cycle_shape(params, [gait], fluid, 140)
+    X = np.zeros(shape.n_state)
     for lo, hi in zip(edges[:-1], edges[1:]):
         X = solve_ivp(rhs, (lo, hi), X, method="DOP853", rtol=1e-12, atol=1e-15, args=(lo, hi)).y[:, -1]
-    shape = I.cycle_shape(params, [gait], fluid, 140)
     Y = I.initial_state(shape)
     for _ in range(2):
-        Y = I.rk4_cycle(Y, shape, fluid)
-    assert abs(Y[0, 0] - X[0]) < 1e-7 * abs(X[0])
-    np.testing.assert_allclose(Y[0, 3:5], X[3:5], atol=1e-7 * np.abs(X[3]))
+        Y = I.rk4_cycle(Y, shape)
+    tol = 1e-6 if memory else 1e-7
+    assert abs(Y[0, 0] - X[0]) < tol * abs(X[0])
+    np.testing.assert_allclose(Y[0, 3:5], X[3:5], atol=tol * np.abs(X[3]))
 
 
 def test_compiled_kernel_equals_the_numpy_integrator(params, strip):
     # Two implementations of the same scheme (numba kernel, numpy batch): equal to rounding, same
     # cycle counts; with added mass too (the kernel takes the inertia from the same precompute).
     gaits = [FIG9, FIG12, Sculling(deg(5), deg(10), deg(75))]
-    for fluid in (drag_from_table(params, strip), Combined(drag_from_table(params, strip), cylinder_added_mass(params))):
+    drag = drag_from_table(params, strip)
+    for fluid in (drag, drag.with_laws("law1 + strip added mass", cylinder_added_mass(params))):
         a = steady_state_batch(gaits, params, fluid=fluid, engine="numba")
         b = steady_state_batch(gaits, params, fluid=fluid, engine="numpy")
         np.testing.assert_allclose(a["V"], b["V"], rtol=1e-12)

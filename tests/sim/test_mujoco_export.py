@@ -18,6 +18,7 @@ import pytest
 from dragfit.cli import main
 from dragfit.coefficients import load_table
 from dragfit.sim.gaits import Sculling
+from dragfit.sim.mujoco_export import USER
 from dragfit.sim.model import SwimmerParameters, body_masses
 from dragfit.sim.swim import swim
 
@@ -37,8 +38,8 @@ def test_mjcf_carries_the_swimmer_and_the_table(exported):
     table = load_table("bundled")
     for arm in (0, 1):
         for i in range(10):
-            lam_T, lam_N = map(float, bodies[f"arm{arm}_seg{i + 1:02d}"].get("user").split())
-            assert (lam_T, lam_N) == pytest.approx((table.lambda_T[i], table.lambda_N[i]), rel=1e-11)
+            user = dict(zip(USER, map(float, bodies[f"arm{arm}_seg{i + 1:02d}"].get("user").split())))
+            assert (user["lambda_T"], user["lambda_N"]) == (table.lambda_T[i], table.lambda_N[i])
     mass, _ = body_masses(SwimmerParameters())
     assert float(bodies["arm1_seg03"].find("inertial").get("mass")) == pytest.approx(mass[13], rel=1e-11)
 
@@ -92,7 +93,8 @@ def test_fitted_ellipsoid_reproduces_the_table_along_the_axes(exported):
         sys.path.remove(str(exported))
     root = ET.fromstring(simulate.ellipsoid_mjcf(exported / "swimmer.xml"))
     body = next(b for b in root.iter("body") if b.get("name") == "arm0_seg04")
-    geom, (lam_T, lam_N) = body.find("geom"), map(float, body.get("user").split())
+    user = dict(zip(USER, map(float, body.get("user").split())))
+    geom, lam_T, lam_N = body.find("geom"), user["lambda_T"], user["lambda_N"]
     xml = (f'<mujoco><option gravity="0 0 0" density="1000" viscosity="0"/><worldbody><body>'
            f'<joint type="slide" axis="1 0 0"/><joint type="slide" axis="0 1 0"/>'
            f'<geom type="capsule" fromto="{geom.get("fromto")}" size="{geom.get("size")}" fluidshape="ellipsoid" '

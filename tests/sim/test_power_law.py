@@ -10,9 +10,10 @@ import numpy as np
 import pytest
 
 from dragfit.cli import main
+from dragfit.laws import FluidModel, PowerLawDrag, QuadraticDrag
 from dragfit.sim import swim
-from dragfit.sim.forces import FittedLawTable, power_law_drag, quadratic_drag
 from dragfit.sim.gaits import FIG9, Sculling
+from dragfit.sim.integrate import fluid_loads
 
 
 def exponent_doc(n_N, n_T, table):
@@ -24,28 +25,32 @@ def exponent_doc(n_N, n_T, table):
 
 
 def test_exponent_two_is_the_quadratic_law():
-    # second method: the power law at n = 2 against eq. 1's own function, on random velocities
+    # the power law at n = 2 against eq. 1, on random velocities: the same bytes (the signed power is
+    # x|x| by multiplication at n = 2, not pow)
     rng = np.random.default_rng(0)
     w, angle = rng.standard_normal((5, 21, 2)), rng.uniform(0, 2 * np.pi, (5, 21))
     tangent = np.stack([np.cos(angle), np.sin(angle)], axis=-1)
     lam_T, lam_N = rng.uniform(0, 1, 21), rng.uniform(0, 1, 21)
-    np.testing.assert_allclose(power_law_drag(w, tangent, lam_T, lam_N, np.full(21, 2.0), np.full(21, 2.0)),
-                               quadratic_drag(w, tangent, lam_T, lam_N), rtol=1e-13, atol=1e-15)
+    power = FluidModel("law_n", (PowerLawDrag(lam_N, lam_T, np.full(21, 2.0), np.full(21, 2.0)),))
+    quadratic = FluidModel("law1", (QuadraticDrag(lam_N, lam_T),))
+    rows = [np.broadcast_to(m.rows(np.zeros(21)), (5, 21, 7)) for m in (power, quadratic)]
+    np.testing.assert_array_equal(fluid_loads(w, tangent, rows[0], np.zeros((5, 21)))[0],
+                                  fluid_loads(w, tangent, rows[1], np.zeros((5, 21)))[0])
 
 
 def test_fitted_law_at_n2_swims_as_the_table(params, strip):
-    # the generic numpy integrator with the power law at n = 2 against the compiled quadratic kernel
-    fitted = FittedLawTable.from_exponents(strip, exponent_doc(2.0, 2.0, strip))
-    assert swim(FIG9, params, fitted).V == pytest.approx(swim(FIG9, params, strip).V, rel=1e-10)
+    # the power law at n = 2 is law (1): the same run
+    doc = exponent_doc(2.0, 2.0, strip)
+    assert swim(FIG9, params, strip, exponents=doc).V == pytest.approx(swim(FIG9, params, strip).V, rel=1e-12)
 
 
 def test_exponents_below_two_break_the_omega_scaling(params, strip):
     # eq. 1 makes V exactly proportional to omega (time rescales, forces scale as v^2); a law with
     # n = 1.8 does not: doubling omega then less than doubles V
-    fitted = FittedLawTable.from_exponents(strip, exponent_doc(1.8, 1.5, strip))
+    doc = exponent_doc(1.8, 1.5, strip)
     gaits = [Sculling(math.radians(20), math.radians(30), math.radians(w)) for w in (40, 80)]
     quadratic = [swim(g, params, strip).V for g in gaits]
-    power = [swim(g, params, fitted).V for g in gaits]
+    power = [swim(g, params, strip, exponents=doc).V for g in gaits]
     assert quadratic[1] / quadratic[0] == pytest.approx(2.0, rel=1e-5)
     assert abs(power[1] / power[0] - 2.0) > 0.01
 
@@ -56,6 +61,6 @@ def test_simulate_takes_an_exponent_file(strip, tmp_path, capsys):
     args = ["simulate", "--coefficients", "strip", "--amplitude", "20", "--offset", "30", "--omega", "40deg/s", "--json"]
     assert main([*args, "--exponent", str(path)]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert out["coefficients"].endswith("+ fitted exponents")
+    assert out["law"] == "law_n"
     assert main([*args, "--exponent", str(tmp_path / "missing.json")]) == 2
     assert "missing.json: no such file; expected a speed-exponent fit" in capsys.readouterr().err

@@ -96,13 +96,17 @@ def test_omega_axis_from_one_run_per_point_equals_full_runs(strip, tethered):
             np.testing.assert_allclose(fast[name].values, full[name].values, rtol=rel, atol=floor, err_msg=name)
 
 
-def test_omega_shortcut_only_for_an_exactly_quadratic_model(strip):
-    # A fluid model that does not say it is quadratic (a future non-quadratic drag) gets full runs.
-    from dragfit.sim.forces import Combined, drag_from_table
+def test_omega_shortcut_only_for_a_homogeneous_model(strip):
+    # A fluid model with an exponent other than 2 (the fitted |v|^n law) is not homogeneous in the
+    # rates: it gets full runs; law (1) and a single omega (nothing to scale) as before.
+    from dragfit.laws import FluidModel, PowerLawDrag
+    from dragfit.sim.forces import drag_from_table
     from dragfit.sim.model import SwimmerParameters
     from dragfit.sim.sweep import omega_scalable
 
     drag = drag_from_table(SwimmerParameters(), strip)
-    assert drag.quadratic and Combined(drag).quadratic
-    assert not omega_scalable(Combined(drag, object()), OMEGA_GRID)
+    assert drag.homogeneous and omega_scalable(drag, OMEGA_GRID)
+    n = np.full(drag.n, 1.8)
+    power = FluidModel("law_n", (PowerLawDrag(drag.law("law1").lambda_N, drag.law("law1").lambda_T, n, n),))
+    assert not power.homogeneous and not omega_scalable(power, OMEGA_GRID)
     assert not omega_scalable(drag, {**OMEGA_GRID, "omega": np.radians([40.0])})  # nothing to scale

@@ -16,7 +16,7 @@ from dragfit.cli import main
 from dragfit.coefficients import load_table, make_table
 from dragfit.errors import InputError
 from dragfit.geometry import ArmParameters
-from dragfit.identify.added_mass import potential_added_mass
+from dragfit.laws.added_mass import potential_added_mass
 from dragfit.identify.synthetic import motion_forces
 from dragfit.sim import SwimmerParameters
 from dragfit.sim.gaits import Sculling as SculGait
@@ -139,7 +139,6 @@ def test_fitted_exponent_law_is_compared_when_given(tmp_path):
     # OpenFOAM files: the fitted-law model (validate --exponent) must return them to round-off
     # (NRMSE < 1e-12), law (1) with the quadratic table must not (it is a different law)
     from dragfit.coefficients import write_table
-    from dragfit.sim.forces import FittedLawTable
 
     table = load_table("strip")
     n_N = np.full(10, 1.6)
@@ -149,8 +148,7 @@ def test_fitted_exponent_law_is_compared_when_given(tmp_path):
     doc = {"schema": "dragfit.exponent/1",
            "F_N": {"segments": [{"segment": i + 1, "n": 1.6, "lambda_n": float(table.lambda_N[i])}
                                 for i in range(10)]}}
-    fitted = FittedLawTable.from_exponents(table, doc)
-    r = validate_sculling(case, table, fitted)
+    r = validate_sculling(case, table, doc)
     for s in r["segments"]:
         assert s["F_N"]["nrmse_law_n"] < 1e-12 and s["F_N"]["nrmse_law1"] > 1e-2
     np.testing.assert_allclose(r["cycle_mean_force_model_N"]["law_n"], r["cycle_mean_force_cfd_N"], rtol=1e-12)

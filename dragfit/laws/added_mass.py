@@ -1,8 +1,14 @@
-"""Added mass per segment: the Morison form fitted jointly with the normal drag (issue 15, item 2).
+"""Added mass per segment: the law and its fit, the Morison form with the normal drag (issue 15, item 2).
 
-Where the arm accelerates (an oscillation, the sculling reversals), law (1) alone misses the
-force the fluid needs to be accelerated with the segment. Per segment i, over every sample of
-every case given,
+The law: a normal added mass m_a,N [kg] per body (m_T = 0, the added rotational inertia
+J = m_a,N l^2 / 12 of a uniform line of added mass along a segment of length l). It is inertia:
+the simulator adds it to the locked inertia (the fluid impulse), exact through the sculling
+law's velocity jumps; on prescribed kinematics its force is -d/dt (m_a,N v_N n),
+:func:`~dragfit.laws.formulas.rotation_added_mass_force`.
+
+The fit. Where the arm accelerates (an oscillation, the sculling reversals), law (1) alone misses
+the force the fluid needs to be accelerated with the segment. Per segment i, over every sample
+of every case given,
 
     F_N,i = -lambda_N,i v_N,i |v_N,i| - m_a,N,i dv_N,i/dt,
 
@@ -18,12 +24,14 @@ one linear least-squares problem. The added-mass coefficient
 is 1 in potential flow for a long circular cylinder moving normal to its axis, the physical
 anchor to report against (finite length and the neighbouring segments lower it).
 
-Confidence intervals: the circular block bootstrap of :func:`~dragfit.identify.lsq.
-block_bootstrap_weights` (blocks keep the serial correlation of CFD residuals; within each case),
-percentile intervals. The block length defaults to twice the residuals' integrated
-autocorrelation time (:func:`correlation_block`), at least the usual samples^(1/3): CFD residuals
-are correlated over many steps, and blocks much shorter than that correlation make the intervals
-too narrow (tests/identify/test_added_mass.py measures the coverage on AR(1) noise).
+Confidence intervals: the circular block bootstrap of :func:`~dragfit.stats.block_bootstrap_weights`
+(blocks keep the serial correlation of CFD residuals; within each case), percentile intervals.
+The block length defaults to twice the residuals' integrated autocorrelation time
+(:func:`~dragfit.stats.correlation_block`), at least the usual samples^(1/3): CFD residuals are
+correlated over many steps, and blocks much shorter than that correlation make the intervals too
+narrow (tests/identify/test_added_mass.py measures the coverage on AR(1) noise).
+
+The fit's JSON form is ``dragfit.added-mass/1`` (:func:`added_mass_document`, written here only).
 """
 
 from __future__ import annotations
@@ -35,10 +43,55 @@ import numpy as np
 import xarray as xr
 
 from dragfit.errors import FitError
-from dragfit.identify.lsq import ILL_CONDITIONED, block_bootstrap_weights
-from dragfit.identify.normal import after_window
+from dragfit.laws.base import Law, after_window, as_array
+from dragfit.stats import ILL_CONDITIONED, block_bootstrap_weights, correlation_block
 from dragfit.water import DENSITY, KINEMATIC_VISCOSITY
 
+#: The schema of the Morison fit's JSON document.
+SCHEMA = "dragfit.added-mass/1"
+
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class AddedMass(Law):
+    """A normal added mass on n bodies: inertia, no drag.
+
+    m_N : (n,) float   normal added mass, finite, >= 0. [kg]
+    m_T : (n,) float   tangential added mass [kg] (default 0).
+    J : (n,) float     added rotational inertia about the centre [kg m^2] (default 0).
+    """
+
+    m_N: np.ndarray
+    m_T: np.ndarray | None = None
+    J: np.ndarray | None = None
+
+    name = "added_mass"
+    UNITS = {"m_N": "kg", "m_T": "kg", "J": "kg m^2"}
+
+    def __post_init__(self):
+        m_N = as_array("added mass m_N", self.m_N)
+        object.__setattr__(self, "m_N", m_N)
+        for name in ("m_T", "J"):
+            value = getattr(self, name)
+            object.__setattr__(self, name, np.zeros(m_N.size) if value is None else
+                               as_array(f"added mass {name}", value, m_N.size))
+
+    def columns(self, stroke_m) -> dict:
+        return {}
+
+    def body_entry(self, body_lambda_N: float, body_lambda_T: float) -> dict:
+        return {"m_N": 0.0, "m_T": 0.0, "J": 0.0}
+
+    @classmethod
+    def of_segments(cls, m_N, l) -> "AddedMass":
+        """Return m_a,N per segment with m_T = 0 and J = m_N l^2 / 12 (segment length l [m])."""
+        m_N = as_array("added mass m_N", m_N)
+        return cls(m_N, np.zeros(m_N.size), m_N * np.asarray(l, dtype=float) ** 2 / 12.0)
+
+    @classmethod
+    def strip(cls, d, l, density: float = DENSITY, coefficient: float = 1.0) -> "AddedMass":
+        """Return strip theory's C_a rho pi d^2 l / 4 per segment (d, l [m], density [kg/m^3])."""
+        return cls.of_segments(coefficient * potential_added_mass(d, l, density), l)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -101,29 +154,6 @@ def _interval(values, confidence: float) -> np.ndarray:
     return np.quantile(values[1:], [alpha, 1.0 - alpha], axis=0).T
 
 
-def correlation_block(residuals) -> int:
-    """Return a bootstrap block length [samples]: 2 tau, tau the integrated autocorrelation time.
-
-    residuals : (m, k) float
-        Residual series of one case, one column per segment. tau = 1 + 2 sum rho_j over the lags
-        before rho first drops below 0 (the initial-positive-sequence rule), the median over the
-        columns; at least ceil(m^(1/3)), at most m / 4.
-    """
-    r = np.asarray(residuals, dtype=float)
-    m = r.shape[0]
-    r = r - r.mean(axis=0)
-    spectrum = np.fft.rfft(r, n=2 * m, axis=0)
-    acf = np.fft.irfft(spectrum * np.conj(spectrum), axis=0)[:m]
-    acf = acf / np.where(acf[0] > 0, acf[0], 1.0)
-    taus = []
-    for column in acf.T:
-        negative = np.flatnonzero(column[1:] < 0)
-        lags = column[1: 1 + (negative[0] if negative.size else m - 1)]
-        taus.append(1.0 + 2.0 * lags.sum())
-    block = int(np.ceil(2.0 * np.median(taus)))
-    return int(min(max(block, np.ceil(m ** (1.0 / 3.0))), max(1, m // 4)))
-
-
 def potential_added_mass(d, l, rho: float) -> np.ndarray:
     """Return rho pi d^2 l / 4 : (n,) float, a circular cylinder's added mass normal to its axis. [kg]
 
@@ -182,3 +212,8 @@ def morison_fit(kins: list[xr.Dataset], *, window: float = 0.0, n_boot: int = 20
         C_a_N_ci=_interval(mass / potential, confidence), rms_N=rms, cases=names,
         n_samples=int(y.shape[0]), confidence=confidence, n_boot=int(n_boot),
         replicas={"lambda_N": lam[1:], "added_mass_N": mass[1:]})
+
+
+def added_mass_document(fit: MorisonFit, window: float, **extra) -> dict:
+    """Return the ``dragfit.added-mass/1`` document of a Morison fit (JSON-ready; ``extra`` added as given)."""
+    return {"schema": SCHEMA, **fit.summary(), "transient_window_s": float(window), **extra}

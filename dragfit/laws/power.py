@@ -1,7 +1,9 @@
-"""The speed exponent of law (1) per segment and component (issue 15, item 6).
+"""The fitted |v|^n law and its fit: the speed exponent per segment and component (issue 15, item 6).
 
-lambda = F / v^2 is a constant only if the force is quadratic in the speed. Per segment i and
-component c (N: normal, T: tangential) the power law
+    F_c = -lambda_n,c sgn(v_c) |v_c|^n_c,   c = N, T
+
+lambda_n [N (s/m)^n] (kg/m at n = 2), n [-] per body. lambda = F / v^2 is a constant only if the
+force is quadratic in the speed. Per segment i and component c the power law
 
     |F_c,i| = lambda_n,c,i |v_c,i|^n_c,i
 
@@ -13,11 +15,14 @@ mass). A sample enters where its velocity component is a real part of the motion
 bent arms' tangential force also carries the normal-to-tangential coupling (Section IV-A), which
 this fit does not separate: n_T of a bent arm is that of the whole tangential force.
 
-Intervals: the circular block bootstrap within each case (:func:`~dragfit.identify.lsq.
-block_bootstrap_weights`, blocks from :func:`~dragfit.identify.added_mass.correlation_block`),
+Intervals: the circular block bootstrap within each case (:func:`~dragfit.stats.
+block_bootstrap_weights`, blocks from :func:`~dragfit.stats.correlation_block`),
 percentile intervals; ``quadratic`` says whether 2 lies inside. With cases at only two speeds per
 segment the fit is a two-point slope: the interval reflects the noise within the cases, not a
 model error between them.
+
+The fit's JSON form is ``dragfit.exponent/1`` (:func:`exponent_document`, written here only;
+:meth:`PowerLawDrag.from_exponents` reads it onto a table).
 """
 
 from __future__ import annotations
@@ -27,13 +32,66 @@ import dataclasses
 import numpy as np
 import xarray as xr
 
-from dragfit.errors import FitError, FormatError
+from dragfit.errors import FitError, FormatError, InputError
 from dragfit.inputs import Field, check_fields, read_json_object
-from dragfit.identify.added_mass import correlation_block
-from dragfit.identify.lsq import block_bootstrap_weights
-from dragfit.identify.normal import after_window
+from dragfit.laws.base import Law, after_window, as_array
+from dragfit.stats import block_bootstrap_weights, correlation_block
 
+#: The schema of the exponent fit's JSON document.
 SCHEMA = "dragfit.exponent/1"
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class PowerLawDrag(Law):
+    """The fitted |v|^n law on n bodies; n = 2 everywhere is law (1).
+
+    lambda_N, lambda_T : (n,) float   [N (s/m)^n];  n_N, n_T : (n,) float  exponents, > 0 [-]
+    It breaks the exact V proportional to omega scaling of eq. 1 where an exponent is not 2.
+    """
+
+    lambda_N: np.ndarray
+    lambda_T: np.ndarray
+    n_N: np.ndarray
+    n_T: np.ndarray
+
+    name = "law_n"
+    sets = ("lambda_N", "lambda_T", "n_N", "n_T")
+    UNITS = {"lambda_N": "N (s/m)^n_N", "lambda_T": "N (s/m)^n_T", "n_N": "1", "n_T": "1"}
+
+    def __post_init__(self):
+        n = as_array("law_n lambda_N", self.lambda_N).size
+        for name in ("lambda_N", "lambda_T"):
+            object.__setattr__(self, name, as_array(f"law_n {name}", getattr(self, name), n))
+        for name in ("n_N", "n_T"):
+            object.__setattr__(self, name, as_array(f"law_n {name}", getattr(self, name), n, positive=True))
+
+    def columns(self, stroke_m) -> dict:
+        return {"lambda_N": self.lambda_N, "lambda_T": self.lambda_T, "n_N": self.n_N, "n_T": self.n_T}
+
+    def body_entry(self, body_lambda_N: float, body_lambda_T: float) -> dict:
+        return {"lambda_N": body_lambda_N, "lambda_T": body_lambda_T, "n_N": 2.0, "n_T": 2.0}
+
+    @classmethod
+    def from_exponents(cls, table, doc: dict, source: str = "exponent") -> "PowerLawDrag":
+        """Return the law of a ``dragfit.exponent/1`` document on a table's segments.
+
+        table : duck-typed ``.lambda_N``, ``.lambda_T`` [kg/m]: segments the fit left out keep the
+        table's lambda and n = 2. FormatError / InputError naming ``source`` for a wrong document.
+        """
+        check_exponents(doc, source)
+        values = {}
+        for c in ("N", "T"):
+            lam = np.array(getattr(table, f"lambda_{c}"), dtype=float)
+            n = np.full(lam.size, 2.0)
+            for row in (doc.get(f"F_{c}") or {}).get("segments", []):
+                i = int(row["segment"]) - 1
+                if not 0 <= i < lam.size:
+                    raise InputError(f"{source}: F_{c} segment {row['segment']}: expected 1..{lam.size}")
+                lam[i], n[i] = float(row["lambda_n"]), float(row["n"])
+            values[c] = (lam, n)
+        return cls(values["N"][0], values["T"][0], values["N"][1], values["T"][1])
+
+
 #: Relative spread of log|v| below which a segment's speeds do not determine n. [-]
 MIN_SPREAD = 0.05
 #: The largest speed exponent a document may give [-]: laminar drag is 1 (Stokes), bluff-body drag
@@ -172,3 +230,26 @@ def check_exponents(doc, source) -> dict:
                                   "twice; expected one fit per segment")
             seen.add(row["segment"])
     return doc
+def fit_exponents(kins: list[xr.Dataset], *, window: float = 0.2, **options) -> dict:
+    """Return ``{"N": ExponentFit or FitError, "T": ...}``: both components' fits (a component no
+    case informs, e.g. F_T of a straight arm, gets the FitError that says why)."""
+    out = {}
+    for c in ("N", "T"):
+        try:
+            out[c] = fit_exponent(kins, c, window=window, **options)
+        except FitError as exc:
+            out[c] = exc
+    return out
+
+
+def exponent_document(fits: dict, window: float, **extra) -> dict:
+    """Return the ``dragfit.exponent/1`` document of :func:`fit_exponents`' result (JSON-ready).
+
+    ``F_N``/``F_T``: each fit's :meth:`ExponentFit.summary`, or ``{"error": message}``; ``extra``
+    (e.g. ``cases``, ``provenance``) is added as given.
+    """
+    doc = {"schema": SCHEMA, "transient_window_s": float(window)}
+    for c in ("N", "T"):
+        fit = fits[c]
+        doc[f"F_{c}"] = {"error": str(fit)} if isinstance(fit, Exception) else fit.summary()
+    return {**doc, **extra}

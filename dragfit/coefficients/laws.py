@@ -1,0 +1,45 @@
+"""The force-law models a coefficient table gives (docs/coefficients.md, "The laws a table carries").
+
+Every table gives law (1) (``law1``: its lambda_N, lambda_T) and, where it carries an added mass,
+``law1_added_mass``. A table may also carry fitted laws in the optional top-level field
+``laws`` (``{"models": [FluidModel JSON...], "best": name}``, :mod:`dragfit.laws`), which a v1
+reader ignores: e.g. the wake model with its tangential law and the added mass. ``best`` is the
+model the simulator uses by default (``law1`` when the table says nothing).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from dragfit.errors import FormatError, InputError
+from dragfit.laws import AddedMass, FluidModel, QuadraticDrag, model_from_json
+
+#: The model a table without a ``laws`` field is simulated with.
+DEFAULT_MODEL = "law1"
+
+
+def table_models(table) -> dict:
+    """Return ``{name: FluidModel}`` over the table's segments: law1, law1_added_mass, and its carried laws."""
+    law1 = QuadraticDrag.from_table(table)
+    models = {"law1": FluidModel("law1", (law1,))}
+    mass = getattr(table, "added_mass_N", None)
+    if mass is not None and np.all(np.isfinite(mass)):
+        l = np.asarray(table.segments["l"], dtype=float)
+        models["law1_added_mass"] = FluidModel("law1_added_mass", (law1, AddedMass.of_segments(mass, l)))
+    carried = (getattr(table, "laws", None) or {}).get("models", [])
+    name = getattr(table, "name", "table")
+    for k, doc in enumerate(carried):
+        try:
+            model = model_from_json(doc, f"table {name!r}: field 'laws.models[{k}]'")
+        except InputError as exc:
+            raise FormatError(str(exc)) from None
+        if model.n != table.n_segments:
+            raise FormatError(f"table {name!r}: field 'laws.models[{k}]': {model.n} segments; the table has "
+                              f"{table.n_segments}")
+        models[model.name] = model
+    return models
+
+
+def best_model(table) -> str:
+    """Return the name of the model the table recommends (its ``laws.best``), else :data:`DEFAULT_MODEL`."""
+    return (getattr(table, "laws", None) or {}).get("best", DEFAULT_MODEL)
