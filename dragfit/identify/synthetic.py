@@ -43,22 +43,30 @@ def drag_law_forces(lambda_N, lambda_T, v_N, v_T, kappa=None):
     return F_N, F_T
 
 
-def ar1_noise(rng, shape, time, correlation_s: float) -> np.ndarray:
+def ar1_noise(rng, shape, time, correlation_s: float, in_time: bool = False) -> np.ndarray:
     """Return unit-variance stationary AR(1) noise of ``shape`` (time first), correlation time ``correlation_s``. [-]
 
     time : (n_time,) float
-        Sample times, about evenly spaced (their mean step sets the lag-one coefficient
-        phi = exp(-dt / tau)). [s]
+        Sample times [s]. By default about evenly spaced: their mean step sets one lag-one
+        coefficient phi = exp(-dt / tau). ``in_time``: the correlation decays in time, exp(-|t - t'| /
+        tau), however uneven the sampling (each step its own phi_k = exp(-(t_k - t_k-1) / tau); a
+        CFD run's adaptive steps are finer in its power strokes).
     correlation_s : float
         tau; 0 gives white noise. [s]
     """
     white = rng.standard_normal(shape)
     if correlation_s <= 0 or len(time) < 2:
         return white
-    phi = float(np.exp(-np.mean(np.diff(time)) / correlation_s))
-    # x_0 ~ N(0, 1), x_k = phi x_(k-1) + sqrt(1 - phi^2) e_k: unit variance at every sample
-    white[1:] *= np.sqrt(1.0 - phi ** 2)
-    return lfilter([1.0], [1.0, -phi], white, axis=0)
+    if not in_time:
+        phi = float(np.exp(-np.mean(np.diff(time)) / correlation_s))
+        # x_0 ~ N(0, 1), x_k = phi x_(k-1) + sqrt(1 - phi^2) e_k: unit variance at every sample
+        white[1:] *= np.sqrt(1.0 - phi ** 2)
+        return lfilter([1.0], [1.0, -phi], white, axis=0)
+    phi = np.exp(-np.diff(np.asarray(time, dtype=float)) / correlation_s)
+    out = white.copy()
+    for k in range(1, out.shape[0]):
+        out[k] = phi[k - 1] * out[k - 1] + np.sqrt(1.0 - phi[k - 1] ** 2) * white[k]
+    return out
 
 
 def synthetic_case(lambda_N, lambda_T, configuration: str, omega: float, *, params=None, bend=None, kappa=None,

@@ -18,7 +18,9 @@ amplitudes collapse when time is measured in strokes, as the bundled sculling ru
 The fit (:func:`fit_wake`, the protocol of docs/held-out.md section 4): per segment, weighted
 least squares of the CFD's F_N over the complete cycles after the first, outside the rate
 ramps, each stroke weighted by the inverse RMS of its CFD force; intervals from the residuals'
-long-run covariance (a sandwich with batch means over blocks of twice their correlation time).
+covariance for residuals correlated in time as exp(-|dt| / tau), tau and their scale the
+residuals' own), whose coverage :mod:`dragfit.laws.coverage` measures on synthetic runs with
+correlated noise.
 """
 
 from __future__ import annotations
@@ -94,7 +96,7 @@ class WakeFit:
     alpha, kappa : (n,) float;  alpha_ci, kappa_ci : (n, 2) float at ``confidence`` [-]
     nrmse_law1, nrmse_wake : (n,) float   weighted NRMSE of F_N on the fitted samples, law (1) +
         added mass and the wake model + added mass [-]
-    block : (n,) int   the covariance's block length [samples];  samples : int
+    correlation_s : (n,) float   the residuals' correlation time the covariance assumes [s];  samples : int
     cases : list of str;  confidence : float;  solutions : list of scipy OptimizeResult (the raw result)
     """
 
@@ -104,7 +106,7 @@ class WakeFit:
     kappa_ci: np.ndarray
     nrmse_law1: np.ndarray
     nrmse_wake: np.ndarray
-    block: np.ndarray
+    correlation_s: np.ndarray
     samples: int
     cases: list
     confidence: float
@@ -119,10 +121,10 @@ class WakeFit:
         rows = [{"segment": i + 1, "alpha": float(self.alpha[i]), "alpha_ci": self.alpha_ci[i].tolist(),
                  "kappa": float(self.kappa[i]), "kappa_ci": self.kappa_ci[i].tolist(),
                  "nrmse_law1_added_mass": float(self.nrmse_law1[i]), "nrmse_wake": float(self.nrmse_wake[i]),
-                 "block_samples": int(self.block[i])} for i in range(self.alpha.size)]
+                 "residual_correlation_s": float(self.correlation_s[i])} for i in range(self.alpha.size)]
         return {"method": "per segment, weighted least squares of F_N (each stroke by 1 / its CFD RMS) over the "
-                          "complete cycles after the first, outside the rate ramps; intervals from a batch-means "
-                          "sandwich covariance of (alpha, log kappa)",
+                          "complete cycles after the first, outside the rate ramps; intervals from a sandwich covariance "
+                          "of (alpha, log kappa) with exponentially correlated residuals",
                 "cases": list(self.cases), "samples": self.samples, "confidence": self.confidence, "segments": rows}
 
 
@@ -159,20 +161,53 @@ def _segment_model(kin, i, stroke, lam, m_a):
     return forces
 
 
-def _covariance(jac, residual, sizes, block):
-    """Return the sandwich covariance (2, 2) of least squares with serially correlated residuals.
+def correlation_time(residual, t, stroke) -> float:
+    """Return the residuals' correlation time [s], the largest of their strokes'.
 
-    (J'J)^-1 S (J'J)^-1 with S = sum over non-overlapping blocks (within each case) of the block
-    sums of J_k r_k, outer-multiplied: the batch-means estimate of the scores' long-run covariance.
+    Within each stroke kind (``stroke`` the sign of omega per sample) the sampling is about even:
+    there an exponential correlation exp(-dt / tau) has the integrated autocorrelation time
+    (1 + phi) / (1 - phi) ~ 2 tau / dt samples, half of :func:`~dragfit.stats.correlation_block`,
+    so tau = block dt / 4 with that stroke's median step. The largest is kept (the cautious side).
     """
-    scores = jac * residual[:, None]
+    taus = [0.0]
+    for sign in np.unique(stroke):
+        part = stroke == sign
+        steps = np.diff(t[part])
+        if part.sum() > 8:
+            # samples of several strokes of a kind, joined: their steps across the gaps are left out
+            dt = float(np.median(steps))
+            taus.append(correlation_block(np.asarray(residual)[part, None]) * dt / 4.0)
+    return max(taus)
+
+
+def _covariance(jac, residual, times, strokes, correlation_s):
+    """Return the covariance (2, 2) of least squares whose residuals are correlated in time.
+
+    (J'J)^-1 S (J'J)^-1 with S = sum_k sum_j (s_k J_k)(s_j J_j)' exp(-|t_k - t_j| / tau) within each
+    case: the scores' covariance when the residuals are an exponentially correlated process in time
+    (an AR(1) in time; uneven sampling and the gaps at the ramps are handled by the times), of
+    standard deviation s_k, the RMS residual of the sample's stroke kind, and correlation time tau
+    (``correlation_s`` per case, :func:`correlation_time`). Two exponential recursions, forward and
+    backward. (Weighting products of residuals by that kernel instead, as a kernel HAC estimator
+    does, would count the correlation twice over and halve the variance.)
+    times, strokes : list of (m_case,) sample times [s] and stroke signs, in the order of ``jac``.
+    """
     meat = np.zeros((jac.shape[1], jac.shape[1]))
     start = 0
-    for m in sizes:
-        for lo in range(start, start + m, block):
-            s = scores[lo:min(lo + block, start + m)].sum(axis=0)
-            meat += np.outer(s, s)
-        start += m
+    for t, stroke, tau in zip(times, strokes, correlation_s):
+        r = residual[start:start + t.size]
+        scale = np.zeros(t.size)
+        for sign in np.unique(stroke):
+            scale[stroke == sign] = math.sqrt(float(np.mean(r[stroke == sign] ** 2)))
+        h = jac[start:start + t.size] * scale[:, None]
+        start += t.size
+        decay = np.exp(-np.diff(t) / tau) if tau > 0 else np.zeros(t.size - 1)
+        forward, backward = h.copy(), h.copy()
+        for k in range(1, t.size):
+            forward[k] += decay[k - 1] * forward[k - 1]
+        for k in range(t.size - 2, -1, -1):
+            backward[k] += decay[k] * backward[k + 1]
+        meat += h.T @ (forward + backward - h)
     bread = np.linalg.pinv(jac.T @ jac)
     return bread @ meat @ bread
 
@@ -198,10 +233,10 @@ def fit_wake(kins, lambda_N, added_mass_N=None, *, confidence: float = 0.95) -> 
                            "needs sculling cases of 2 or more cycles")
         masks.append(mask)
     strokes = [kinematic_strokes(kin) for kin in kins]
-    z = norm.ppf(0.5 + confidence / 2.0)
     out = {k: np.zeros(n) for k in ("alpha", "kappa", "nrmse_law1", "nrmse_wake")}
     ci = {k: np.zeros((n, 2)) for k in ("alpha", "kappa")}
-    blocks, solutions = np.zeros(n, int), []
+    correlation, solutions = np.zeros(n), []
+    z = norm.ppf(0.5 + confidence / 2.0)
     for i in range(n):
         models = [_segment_model(kin, i, s[i], lambda_N[i], m_a[i]) for kin, s in zip(kins, strokes)]
         observed = [kin["F_N"].values[:, i] for kin in kins]
@@ -216,20 +251,22 @@ def fit_wake(kins, lambda_N, added_mass_N=None, *, confidence: float = 0.95) -> 
         if not sol.success:
             raise FitError(f"segment {i + 1}: the wake fit did not converge ({sol.message})")
         solutions.append(sol)
-        sizes = [int(m.sum()) for m in masks]
-        bounds_at = np.cumsum([0, *sizes])
-        block = max(correlation_block(sol.fun[lo:hi, None]) for lo, hi in zip(bounds_at[:-1], bounds_at[1:]))
-        cov = _covariance(sol.jac, sol.fun, sizes, block)
+        times = [kin["time"].values[m] for kin, m in zip(kins, masks)]
+        bounds_at = np.cumsum([0, *[t.size for t in times]])
+        signs = [np.sign(kin["omega"].values[m]) for kin, m in zip(kins, masks)]
+        taus = [correlation_time(sol.fun[lo:hi], t, sign)
+                for lo, hi, t, sign in zip(bounds_at[:-1], bounds_at[1:], times, signs)]
+        cov = _covariance(sol.jac, sol.fun, times, signs, taus)
         se = np.sqrt(np.maximum(np.diag(cov), 0.0))
         out["alpha"][i], out["kappa"][i] = sol.x[0], math.exp(sol.x[1])
         ci["alpha"][i] = sol.x[0] - z * se[0], sol.x[0] + z * se[0]
         ci["kappa"][i] = np.exp([sol.x[1] - z * se[1], sol.x[1] + z * se[1]])
-        blocks[i] = block
+        correlation[i] = max(taus)
         law1 = residual((0.0, LOG_KAPPA_BOUNDS[1]))   # alpha = 0: u stays 0, law (1) + added mass
         scale = math.sqrt(np.mean(np.concatenate([(F * w)[m] for F, w, m in zip(observed, weights, masks)]) ** 2))
         out["nrmse_law1"][i] = math.sqrt(np.mean(law1 ** 2)) / scale
         out["nrmse_wake"][i] = math.sqrt(np.mean(sol.fun ** 2)) / scale
     return WakeFit(alpha=out["alpha"], kappa=out["kappa"], alpha_ci=ci["alpha"], kappa_ci=ci["kappa"],
-                   nrmse_law1=out["nrmse_law1"], nrmse_wake=out["nrmse_wake"], block=blocks,
+                   nrmse_law1=out["nrmse_law1"], nrmse_wake=out["nrmse_wake"], correlation_s=correlation,
                    samples=int(sum(m.sum() for m in masks)), cases=[k.attrs["case"] for k in kins],
                    confidence=confidence, solutions=solutions)

@@ -161,13 +161,19 @@ def validate_sculling(ds: xr.Dataset, table, exponents=None) -> dict:
     at_peak = int(np.argmax(thrust["cfd"]))
     return {
         "case": case, "motion": {"kind": "sculling", "amplitude_deg": motion.amplitude_deg,
-                                 "omega_rad_s": motion.omega_rad_s, "cycles": motion.cycles, "ramp_s": motion.ramp_s},
+                                 "omega_rad_s": motion.omega_rad_s, "cycles": motion.cycles, "ramp_s": motion.ramp_s,
+                                 "power_ratio": motion.power_ratio},
         "period_s": T, "cycles_compared": [k + 1 for k in cycles], "samples": int(later.sum()),
         "added_mass_source": source, "added_mass_N_kg": mass.tolist(),
         "segments": segments,
         "impulse_per_stroke_N_s": impulse,
         "cycle_mean_force_cfd_N": mean["cfd"].tolist(),
         "cycle_mean_force_model_N": {m: mean[m].tolist() for m in models},
+        "cycle_mean_direction_deg": {key: float(np.degrees(math.atan2(value[1], value[0]))) for key, value in mean.items()},
+        "thrust_at_30deg_N": {key: float(axial_thrust(value, A, [math.radians(30.0)])[0]) for key, value in mean.items()},
+        # the sculling CFD's own discretisation band (issue 24) is not measured here; when a mesh series
+        # of this motion exists it goes here, and a model error inside it is no evidence against the model
+        "mesh_band": None,
         "thrust_offsets_deg": OFFSETS_DEG.tolist(),
         "thrust_N": {key: values.tolist() for key, values in thrust.items()},
         "thrust_peak_offset_deg": peak,

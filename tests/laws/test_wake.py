@@ -1,0 +1,91 @@
+"""The wake model: its fit through real files, its intervals' coverage, the table that carries it, the held-out
+comparison (issue 20, items 2 and 3).
+
+References: the model's own forces (a known alpha, kappa per segment) written as OpenFOAM v1912
+function-object files and read back by ingest; the coverage of nominal intervals on AR(1) noise
+in time (dragfit.laws.coverage); the held-out quantities against the same arithmetic done here.
+"""
+
+import numpy as np
+import pytest
+
+from dragfit.cfd import ingest
+from dragfit.cfd.motion import Sculling
+from dragfit.coefficients import load_table, table_models
+from dragfit.identify.synthetic import model_motion_forces
+from dragfit.identify.wake import wake_model, with_models
+from dragfit.laws import AddedMass, FluidModel, TangentialLaw, WakeDrag
+from dragfit.laws.coverage import coverage_study
+from dragfit.validate.held_out import GOALS, prediction
+from dragfit.validate.sculling import validate_sculling
+
+from tests.motion_cases import write_motion_case
+
+ALPHA = np.array([0.38, 0.27, 0.17, 0.22, 0.16, 0.29, 0.31, 0.38, 0.39, 0.41])
+KAPPA = np.array([0.15, 0.22, 0.39, 0.30, 0.31, 0.24, 0.25, 0.12, 0.11, 0.062])
+
+
+@pytest.fixture(scope="module")
+def table():
+    return load_table("bundled")
+
+
+def truth(table) -> FluidModel:
+    mass = AddedMass.of_segments(table.added_mass_N, table.segments["l"].values)
+    return FluidModel("wake", (WakeDrag(table.lambda_N, ALPHA, KAPPA), TangentialLaw.from_table(table), mass))
+
+
+@pytest.fixture(scope="module")
+def cases(table, tmp_path_factory):
+    """Sculling cases at A = 10 and 20 deg of the known wake model, through OpenFOAM files and ingest."""
+    out = {}
+    for amplitude in (10.0, 20.0):
+        motion = Sculling(amplitude, 1.0, cycles=3)
+        time = np.linspace(0.0, motion.end_time, 4001)[1:]
+        folder = tmp_path_factory.mktemp(f"sculling-A{amplitude:g}")
+        forces = model_motion_forces(motion, time, truth(table))
+        out[amplitude] = ingest([write_motion_case(folder, motion, forces, time=time)])
+    return out
+
+
+def test_the_wake_model_is_recovered_through_real_files(table, cases):
+    # the files keep 7 significant digits of the forces (OpenFOAM's writePrecision): alpha to 1e-4,
+    # kappa to 1e-3 relative; the rest of the model is the table's own
+    model, fit = wake_model(table, [cases[20.0]])
+    np.testing.assert_allclose(fit.alpha, ALPHA, atol=1e-4)
+    np.testing.assert_allclose(fit.kappa, KAPPA, rtol=1e-3)
+    assert [law.name for law in model.laws] == ["wake", "tangential", "added_mass"]
+    np.testing.assert_array_equal(model.law("wake").lambda_N, table.lambda_N)
+
+
+def test_a_table_carrying_the_model_is_validated_under_its_name(table, cases):
+    # the validation then compares law1, law1_added_mass and wake; the wake model, the very one the
+    # forces came from, predicts the other amplitude's cycle-mean force and impulses to 1e-4 (the
+    # fit's error through 7-digit files), and meets every goal there; law (1) does not
+    model, _ = wake_model(table, [cases[20.0]])
+    carrying = with_models(table, [model])
+    assert set(table_models(carrying)) == {"law1", "law1_added_mass", "wake"}
+    result = validate_sculling(cases[10.0], carrying)
+    assert list(result["cycle_mean_force_model_N"]) == ["law1", "law1_added_mass", "wake"]
+    np.testing.assert_allclose(result["cycle_mean_force_model_N"]["wake"], result["cycle_mean_force_cfd_N"],
+                               rtol=1e-4)
+    held = prediction(result)
+    errors = held["models"]["wake"]["errors"]
+    assert abs(errors["thrust_30deg_relative"]) < 1e-4 and abs(errors["direction_deg"]) < 1e-2
+    assert held["models"]["wake"]["goals_met"]["all"] and not held["models"]["law1"]["goals_met"]["all"]
+    # the errors are the arithmetic they say: the vector difference over the CFD impulse's magnitude
+    cfd, law1 = held["cfd"]["impulse_recovery_N_s"], held["models"]["law1"]["impulse_recovery_N_s"]
+    assert held["models"]["law1"]["errors"]["impulse_recovery_relative"] == pytest.approx(
+        np.linalg.norm(np.subtract(law1, cfd)) / np.linalg.norm(cfd), rel=1e-12)
+    assert held["mesh_band"] is None and GOALS["impulse_relative"] == 0.15
+
+
+def test_nominal_intervals_cover_on_correlated_noise(table):
+    # 16 seeds, segment 9, noise 0.3 of each stroke's RMS force, AR(1) in time over 20 ms (the
+    # bundled fits' weighted residuals are 0.15-0.9 of it, correlated over 10-40 ms): the nominal
+    # 95 % intervals of alpha and kappa must cover in at least 13 of 16 (0.81; measured 0.95-1.0 on
+    # this segment; over segments 2, 5, 9 and 40 seeds, benchmarks/bench_wake_coverage.py). Fixed seeds.
+    result = coverage_study(range(16), lambda_N=table.lambda_N, alpha=ALPHA, kappa=KAPPA,
+                            added_mass_N=table.added_mass_N, segments=[9], noise=0.3, correlation_s=0.02)
+    assert result["covered_fraction"]["alpha"] >= 13 / 16 and result["covered_fraction"]["kappa"] >= 13 / 16
+    assert result["median_relative_half_width"]["alpha"] < 0.2
