@@ -17,7 +17,8 @@ import dataclasses
 
 import numpy as np
 
-from dragfit.laws.base import Law, as_array
+from dragfit.errors import FitError
+from dragfit.laws.base import Law, after_window, as_array
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -60,3 +61,37 @@ class TangentialLaw(Law):
                                 dtype=float)
         return cls(np.asarray(table.lambda_T, dtype=float), np.full(table.n_segments, 2.0),
                    kappa_norm * np.asarray(table.c, dtype=float))
+
+    @classmethod
+    def fit(cls, kins, n_T, kappa_norm, segments: dict, extrapolated_norm, *, window: float = 0.2) -> "TangentialLaw":
+        """Return the tangential law with exponent ``n_T`` fitted on impulsive cases, per segment, normalised by c.
+
+        On each case's segments with tangential data (``segments``: case name -> 1-based list), the
+        force left after the coupling, F_T - kappa~_c c v_N^2, is fitted by least squares to
+        -lambda~_T c sgn(v_T) |v_T|^n_T over the samples at t >= ``window`` [s] of every case at once
+        (lambda~_T [N (s/m)^n_T] shared by the arms, as the paper's lambda~ are); segments no case
+        informs get ``extrapolated_norm`` (n,) [N (s/m)^n_T]. The returned law is on the normalised
+        coefficients: :meth:`on_arm` puts it on an arm's c and kappa~_c.
+        kappa_norm : (n,) the straight arm's coupling kappa / c [kg/m].
+        """
+        n = np.size(kappa_norm)
+        num, den = np.zeros(n), np.zeros(n)
+        for kin in kins:
+            part = after_window(kin, window)
+            use = np.isin(part["segment"].values, segments.get(part.attrs["case"], []))
+            c = part["c"].values
+            v_T, v_N = part["velocity_T"].values, part["velocity_N"].values        # (time, n)
+            x = c * np.sign(v_T) * np.abs(v_T) ** np.asarray(n_T, dtype=float)
+            rest = part["F_T"].values - kappa_norm * c * v_N ** 2
+            num += np.where(use, -(rest * x).sum(axis=0), 0.0)
+            den += np.where(use, (x * x).sum(axis=0), 0.0)
+        lam = np.where(den > 0, num / np.where(den > 0, den, 1.0), np.asarray(extrapolated_norm, dtype=float))
+        if np.any(lam < 0):
+            raise FitError(f"tangential law: segments {(np.flatnonzero(lam < 0) + 1).tolist()}: the force left after "
+                           "the coupling pushes along the motion; expected a drag (lambda_T > 0)")
+        return cls(lam, np.broadcast_to(np.asarray(n_T, dtype=float), (n,)).copy(), np.asarray(kappa_norm, float))
+
+    def on_arm(self, c) -> "TangentialLaw":
+        """Return the law of normalised coefficients on an arm of aspect factors ``c`` (n,) [-]: lambda~ c, kappa~ c."""
+        c = np.asarray(c, dtype=float)
+        return TangentialLaw(self.lambda_T * c, self.n_T, self.kappa_c * c)

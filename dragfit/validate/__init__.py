@@ -15,6 +15,7 @@ from dragfit.identify import DEFAULT_WINDOW, motion_kind
 from dragfit.validate.compare import compare_case, predicted_forces, whole_arm
 from dragfit.validate.loo import leave_one_out
 from dragfit.validate.sculling import validate_sculling
+from dragfit.validate.tangential import tangential_loo
 from dragfit.validate.two_arm import far_plane_result, is_far, isolated_reference, pair_result, pair_series, rig_of
 
 
@@ -44,7 +45,8 @@ def validate(datasets, table, *, transient_window: float | None = None, leave_ou
 
     Every ``cases[]`` entry is in sample (``"in_sample": true``: the table may have been fitted to
     it) and carries ``skill_vs_strip``; every ``leave_one_out[]`` entry carries ``nrmse_held_out``,
-    ``r2_held_out`` and the held-out ``skill_vs_strip``.
+    ``r2_held_out`` and the held-out ``skill_vs_strip``; ``tangential_held_out`` the held-out F_T
+    skill of the candidate tangential laws (:mod:`dragfit.validate.tangential`).
     """
     datasets = list(datasets)
     if transient_window is None:
@@ -66,10 +68,12 @@ def validate(datasets, table, *, transient_window: float | None = None, leave_ou
     plain = [(ds, res) for ds, res in isolated if rig_of(ds) is None]
     far = [far_plane_result(ds, res, isolated_reference(ds, res, plain)[0]) for ds, res in isolated
            if rig_of(ds) is not None]
+    held_out = leave_out and len(impulsive) > 1
     return {"table": table_name or table.name, "transient_window_s": transient_window,
             "baseline": "strip-theory table (no CFD): skill = 1 - MSE_table / MSE_strip",
             "cases": cases,
             "leave_one_out": leave_one_out(impulsive, cases, transient_window, baseline) if leave_out else [],
+            "tangential_held_out": tangential_loo(impulsive, transient_window, strip) if held_out else [],
             "sculling": [res for ds, res in scull if rig_of(ds) is None],
             **({"two_arm": {"pairs": pairs, "series": pair_series(pairs), "far_plane": far}} if pairs or far else {})}
 

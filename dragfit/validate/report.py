@@ -81,6 +81,9 @@ def plot_errors(result: dict, path) -> Path:
 
 #: Column headings of the sculling table's models.
 MODEL_NAMES = {"law1": "law (1)", "law1_added_mass": "law (1) + added mass", "law_n": "fitted |v|^n law"}
+#: The tangential laws held out (dragfit.validate.tangential), as the report names them.
+TANGENTIAL_NAMES = {"law1": "law (1)", "law1_coupling": "law (1) + coupling", "blasius_coupling": "|v_T|^1.5 + coupling",
+                    "fitted_n_coupling": "fitted n_T + coupling"}
 #: Line style and label of the fitted-exponent model in the sculling figure.
 FITTED_STYLE = {"law_n": ("tab:green", "-.", MODEL_NAMES["law_n"])}
 
@@ -269,6 +272,17 @@ def markdown(result: dict, figures: dict[str, str]) -> str:
                                  for c in e["fallback_cost"])
                 lines.append(f"\n{e['case']} held out: {e['fallback']}. Its cost, the in-sample NRMSE of the "
                              f"training cases with the full table → the fallback table: {cost}.")
+        lines.append("")
+    if result.get("tangential_held_out"):
+        lines += ["## Out of sample: the tangential law (each case held out)", "",
+                  "F_T of the held-out case predicted by each candidate fitted on the other cases only; skill = "
+                  "1 − MSE / MSE_strip of F_T. The coupling is the straight arm's normal-to-tangential force "
+                  "κ̃_c c v_N² (Section IV-A): without a straight case in training it is not measured (0).", "",
+                  "| held out | " + " | ".join(TANGENTIAL_NAMES[k] for k in TANGENTIAL_NAMES) + " |",
+                  "|---|" + "---|" * len(TANGENTIAL_NAMES)]
+        for e in result["tangential_held_out"]:
+            lines.append(f"| {e['case']} | " + " | ".join(_fmt(e["skill_F_T"].get(k)) for k in TANGENTIAL_NAMES)
+                         + " |")
         lines.append("")
     lines += ["## In sample: the table against the cases it was fitted to", ""]
     for case in result["cases"]:
