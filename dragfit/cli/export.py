@@ -21,13 +21,17 @@ def register(sub) -> None:
     targets.required = True
     m = targets.add_parser("mujoco", help="MJCF model and simulate.py (MuJoCo's passive-force callback)",
                            description="Write DIR/swimmer.xml (body, capsule segments with the swimmer's masses "
-                                       "and inertias, planar joints, drag coefficients as body user data) and "
-                                       "DIR/simulate.py, which drives the prescribed sculling gait exactly and "
+                                       "and inertias, planar joints, the model's force laws as body user data) and "
+                                       "DIR/simulate.py (with dragfit_formulas.py, dragfit_stroke.py), which "
+                                       "drives the prescribed sculling gait exactly and "
                                        "prints one JSON object with V_over_L: python3 DIR/simulate.py "
                                        "--amplitude DEG --offset DEG --omega RAD_S --json (or --omega 40deg/s). Needs 'pip install "
                                        "dragfit[mujoco]' (or mujoco) to run, not to export.")
     m.add_argument("--coefficients", required=True, metavar="TABLE",
                    help="a coefficient table file, or 'bundled' / 'strip'")
+    m.add_argument("--law", metavar="NAME",
+                   help="the force-law model to export: law1, law1_added_mass or one the table carries (wake); "
+                        "default the table's best")
     m.add_argument("--out", required=True, metavar="DIR", help="output folder")
     m.add_argument("--json", action="store_true", help="print one JSON object with the files written")
     m.set_defaults(func=run_mujoco)
@@ -54,12 +58,13 @@ def run_mujoco(args) -> int:
     check_folder_target("--out", args.out)
     check_outputs(coefficient_inputs(args), [("--out", Path(args.out) / name) for name in (MODEL, SCRIPT)])
     table = load_table(args.coefficients)
-    written = export_mujoco(table, args.out)
-    progress(f"dragfit export mujoco: {table.name}, {len(table.lambda_N)} segments per arm -> "
+    written = export_mujoco(table, args.out, law=args.law)
+    progress(f"dragfit export mujoco: {table.name}, model {args.law or 'the table best'}, "
+             f"{len(table.lambda_N)} segments per arm -> "
              f"{', '.join(str(p) for p in written.values())}; run: python3 {written['script']} "
              "--amplitude 20 --offset 30 --omega 40deg/s --json")
     if args.json:
-        emit_json({"coefficients": table.name, "files": {k: str(v) for k, v in written.items()}})
+        emit_json({"coefficients": table.name, "law": args.law, "files": {k: str(v) for k, v in written.items()}})
     return 0
 
 

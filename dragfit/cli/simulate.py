@@ -38,13 +38,18 @@ def add_run_options(p) -> None:
     p.add_argument("--max-cycles", type=int, default=DEFAULT_MAX_CYCLES, metavar="N",
                    help=f"give up (converged: false) after N periods [-] (default {DEFAULT_MAX_CYCLES})")
     p.add_argument("--added-mass", nargs="?", const="strip", default="none", choices=ADDED_MASS, metavar="KIND",
-                   help="added mass of the segments, in the locked inertia: none (the paper's model, default), "
-                        "strip (strip theory, C_a = 1; also --added-mass alone) or table (added_mass_N of the "
-                        "coefficient table, identified from a sculling or oscillation case)")
+                   help="added mass of the segments, in the locked inertia: none (the model's own: none for law1, "
+                        "the paper's model, default), strip (strip theory, C_a = 1; also --added-mass alone) or "
+                        "table (added_mass_N of the coefficient table, identified from a sculling or oscillation case)")
+    p.add_argument("--law", metavar="NAME",
+                   help="the force-law model: law1 (eq. 1), law1_added_mass (with the table's added mass), "
+                        "law_n (with --exponent), or one the table carries (the bundled table: law1_tangential, "
+                        "wake); default the table's best (wake for the bundled table, law1 for one that carries "
+                        "no laws). --added-mass strip|table puts that added mass in place of the model's own")
     p.add_argument("--exponent", metavar="FILE",
                    help="drag law with the fitted speed exponents of FILE (dragfit.exponent/1, written by "
                         "dragfit identify --exponent): |F| = lambda_n |v|^n per segment; segments not fitted "
-                        "keep the table's quadratic law")
+                        "keep the table's quadratic law (the model law_n, the default with this option)")
     p.add_argument("--json", action="store_true", help="print one JSON object with the results on stdout")
 
 
@@ -167,7 +172,7 @@ def _run(args) -> int:
     if warning:
         warnings.warn(warning, DragfitWarning)  # printed after the run succeeds
     if args.tethered:
-        result = tether(gait, coefficients=table, added_mass=args.added_mass, exponents=exponents,
+        result = tether(gait, coefficients=table, added_mass=args.added_mass, law=args.law, exponents=exponents,
                         steps_per_cycle=args.steps)
     else:
         result = swim_once(gait, table, args, rtol, exponents)
@@ -204,8 +209,8 @@ def swim_once(gait, table, args, rtol: float, exponents=None):
     """Return one free run for ``dragfit simulate``: on numpy while it is short, else compiled."""
     from dragfit.sim.swim import swim
 
-    options = dict(coefficients=table, added_mass=args.added_mass, exponents=exponents, steps_per_cycle=args.steps,
-                   rtol=rtol)
+    options = dict(coefficients=table, added_mass=args.added_mass, law=args.law, exponents=exponents,
+                   steps_per_cycle=args.steps, rtol=rtol)
     quick = max(2, QUICK_STEPS // args.steps)
     if args.max_cycles <= quick:
         return swim(gait, max_cycles=args.max_cycles, engine="numpy", **options)

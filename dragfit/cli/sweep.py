@@ -149,13 +149,15 @@ def _run(args) -> int:
     report = _report_runs if tty else None
     ds = run_sweep(grid, args.gait, None, table, tethered=args.tethered, direction=args.direction,
                    steps_per_cycle=args.steps, rtol=rtol, max_cycles=args.max_cycles, workers=args.workers,
-                   scheduler=args.scheduler, progress=report, added_mass=args.added_mass, exponents=exponents)
+                   scheduler=args.scheduler, progress=report, added_mass=args.added_mass, law=args.law,
+                   exponents=exponents)
     runs = runs_list(ds)
     require_finite(runs, "dragfit sweep")  # before anything is written
     write_sweep(ds, args.out)
     if "converged" in ds and not bool(ds["converged"].all()):
         progress(f"dragfit sweep: {int((ds['converged'] == 0).sum())} runs did not converge in {args.max_cycles} periods")
-    out = {"out": str(args.out), "gait": args.gait, "tethered": args.tethered, "n_runs": total}
+    out = {"out": str(args.out), "gait": args.gait, "tethered": args.tethered, "n_runs": total, "law": ds.attrs["law"],
+           "omega_axis": ds.attrs["omega_axis"]}
     if args.plots:
         from dragfit.sim.figures import plot_sweep
 

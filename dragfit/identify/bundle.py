@@ -8,8 +8,10 @@ geometry and patch map from the manifest), and all cases are identified together
 ``dragfit identify --convergence CFD_DATA/convergence/convergence.json`` would, with the default
 transient window and the paper's tangential segments: the impulsive cases give law (1)'s
 coefficients, an oscillation case the added mass; sculling cases are validation data (``dragfit
-validate``) and stay out of the table, so the sculling validation of the table is out of
-sample. The same as running those two commands on the cases of the table,
+validate``) and stay out of law (1)'s identification, so its sculling validation is out of
+sample; the two bundled sculling runs (:data:`WAKE_TRAINING`) then fit the wake model the table
+carries (``laws``, :mod:`dragfit.identify.wake`; every other sculling run stays held out for it,
+docs/held-out.md). The same as running those two commands on the cases of the table,
 without the intermediate NetCDF files; the table's provenance lists every force file (path
 relative to CFD_DATA's parent, sha256, case), and its uncertainty budget the mesh errors of the
 level the cases were run at (the ``shipped`` block of the convergence series, when there is one).
@@ -18,6 +20,7 @@ level the cases were run at (the ``shipped`` block of the convergence series, wh
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 import warnings
@@ -26,6 +29,7 @@ from pathlib import Path
 from dragfit.cfd import ingest
 from dragfit.coefficients import bundled_path, write_table
 from dragfit.errors import DragfitError, InputError
+from dragfit.geometry import ArmParameters, geometry_from_attrs
 from dragfit.identify.kinematics import motion_kind
 from dragfit.identify.pipeline import DEFAULT_WINDOW, identify
 from dragfit.identify.uncertainty import discretisation_errors
@@ -34,6 +38,10 @@ MANIFEST = "dragfit-case.json"
 
 #: The motions whose cases identify the table; sculling cases validate it.
 TABLE_MOTIONS = ("impulsive", "oscillation")
+
+#: The sculling runs the bundled table's wake model is fitted on (docs/held-out.md section 5): the
+#: two of the bundled arm at A = 10 and 20 deg, 1 rad/s; any other sculling run is held out.
+WAKE_TRAINING = ("sculling-A10", "sculling-A20")
 
 #: The convergence series beside the cases, relative to CFD_DATA.
 CONVERGENCE = Path("convergence") / "convergence.json"
@@ -45,9 +53,39 @@ def case_folders(root) -> list[Path]:
     return sorted(p.parent for p in root.glob(f"*/{MANIFEST}"))
 
 
+def bundled_arm(ds) -> bool:
+    """Return True for a case of the bundled arm (the default suckered arm, ``ArmParameters()``); a case of
+    another arm (the plain arm without suckers) is another table's, and a held-out run here."""
+    return geometry_from_attrs(ds.attrs)[1] == ArmParameters()
+
+
 def table_cases(datasets) -> list:
-    """Return the datasets that identify the table (motions :data:`TABLE_MOTIONS`), in order."""
-    return [ds for ds in datasets if motion_kind(ds) in TABLE_MOTIONS]
+    """Return the datasets that identify the table (motions :data:`TABLE_MOTIONS`, the bundled arm), in order."""
+    return [ds for ds in datasets if motion_kind(ds) in TABLE_MOTIONS and bundled_arm(ds)]
+
+
+def wake_cases(datasets) -> list:
+    """Return the sculling datasets the bundled wake model is fitted on (:data:`WAKE_TRAINING`), in order."""
+    return [ds for ds in datasets
+            if motion_kind(ds) == "sculling" and ds.attrs.get("case") in WAKE_TRAINING and bundled_arm(ds)]
+
+
+def carry_models(identification, sculling, inputs=()):
+    """Return the identified table carrying ``law1_tangential`` and the wake model fitted on ``sculling``.
+
+    The wake model is the table's best (the simulator's default); without sculling cases the table
+    carries only the tangential variant of law (1). ``inputs``: provenance of the sculling files.
+    """
+    from dragfit.identify.wake import wake_model, with_models
+    from dragfit.laws import FluidModel, QuadraticDrag, TangentialLaw
+
+    table = identification.table
+    coupled = FluidModel("law1_tangential", (QuadraticDrag.from_table(table), TangentialLaw.from_table(table)))
+    if not sculling:
+        return with_models(table, [coupled], best="law1")
+    model, fit = wake_model(table, sculling)
+    return with_models(table, [coupled, model], best=model.name,
+                       fits={model.name: {**fit.summary(), "inputs": list(inputs)}})
 
 
 def _relative(path: str, base: Path) -> str:
@@ -58,7 +96,8 @@ def _relative(path: str, base: Path) -> str:
 
 
 def identify_cases(root, *, transient_window: float | None = None, name: str = "bundled-cfd_data", n_boot: int = 200):
-    """Return the :class:`~dragfit.identify.Identification` of every case under ``root``.
+    """Return the :class:`~dragfit.identify.Identification` of every case under ``root``, its table
+    carrying the wake model of the :data:`WAKE_TRAINING` runs (:func:`carry_models`).
 
     The discretisation component comes from ``root/convergence/convergence.json`` when that file
     exists (not assessed otherwise).
@@ -67,23 +106,29 @@ def identify_cases(root, *, transient_window: float | None = None, name: str = "
     folders = case_folders(root)
     if not folders:
         raise InputError(f"{root}: no case folders (with {MANIFEST}); expected the finished CFD cases")
-    datasets, inputs = [], []
+    datasets, inputs, sculling, sculling_inputs = [], [], [], []
     for folder in folders:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # the base patch is kept apart on purpose
             ds = ingest([folder])
-        if motion_kind(ds) not in TABLE_MOTIONS:
+        if table_cases([ds]):
+            datasets.append(ds)
+            files = inputs
+        elif wake_cases([ds]):
+            sculling.append(ds)
+            files = sculling_inputs
+        else:
             continue
-        datasets.append(ds)
         for item in json.loads(ds.attrs["inputs"]):
-            inputs.append({"path": _relative(item["path"], root.parent), "sha256": item["sha256"],
-                           "case": ds.attrs["case"]})
+            files.append({"path": _relative(item["path"], root.parent), "sha256": item["sha256"],
+                          "case": ds.attrs["case"]})
     window = DEFAULT_WINDOW if transient_window is None else transient_window
     series = root / CONVERGENCE
     disc = discretisation_errors(series) if series.is_file() else None
     if disc is not None:
         disc["source"] = _relative(disc["source"], root.parent)
-    return identify(datasets, transient_window=window, name=name, inputs=inputs, discretisation=disc, n_boot=n_boot)
+    result = identify(datasets, transient_window=window, name=name, inputs=inputs, discretisation=disc, n_boot=n_boot)
+    return dataclasses.replace(result, table=carry_models(result, sculling, sculling_inputs))
 
 
 def make_bundled(root="cfd_data", out=None, plots=None) -> Path:

@@ -266,9 +266,18 @@ def compiled_formulas() -> dict:
     ``wake_relax``), made once; the helpers they call are registered as jitable first."""
     if "formulas" not in _COMPILED:
         import numba
-        from numba.extending import register_jitable
+        from numba.extending import overload
 
-        register_jitable(formulas.signed_power)
+        @overload(formulas.signed_power, jit_options={"cache": True})
+        def _signed_power(x, n):
+            # the same values as formulas.signed_power, bit for bit (its blend is 1 x|x| + 0 ... at n = 2,
+            # 0 x|x| + 1 x|x|^(n-1) elsewhere), without the pow a scalar branch need not evaluate
+            def branch(x, n):
+                if n == 2.0:
+                    return x * abs(x)
+                return x * abs(x) ** (n - 1.0)
+            return branch
+
         jit = numba.njit(cache=True)
         _COMPILED["formulas"] = {name: jit(getattr(formulas, name)) for name in ("drag_force", "wake_rate", "wake_relax")}
     return _COMPILED["formulas"]

@@ -82,18 +82,27 @@ def rotation_added_mass_force(m_a, v_N, dvdt_N, omega):
     return m_a * omega * v_N, -m_a * dvdt_N
 
 
-def rk4(rates):
-    """Return the classic RK4 step ``step(x, h, args) -> x(t + h)`` of dx/dt = rates(x, c, args).
+def axpy(out, x, a, y):
+    """Write x + a y into ``out`` (arrays of one shape; ``out`` may be ``x``) and return it."""
+    return np.add(x, a * y, out)
 
-    rates(x, c, args) evaluates at the fraction c of the step (0, 1/2, 1): the caller knows the
-    step's time and whatever the right-hand side needs at c. Compiled by numba for the kernel
-    (``numba.njit(rk4(rates))`` with an njit ``rates``), called as is by numpy and MuJoCo.
+
+def rk4(rates, combine=axpy):
+    """Return the classic RK4 step of dx/dt = rates(x, c, args): ``step(x, h, args, k, y, out)``.
+
+    rates(x, c, args, dxdt) writes dx/dt at the fraction c of the step (0, 1/2, 1) into ``dxdt``:
+    the caller knows the step's time and whatever the right-hand side needs at c. The step writes
+    x(t + h) into ``out`` (not aliasing ``x``), with ``k`` and ``y`` as work arrays of x's shape.
+    combine(out, x, a, y) writes x + a y: numpy's ufuncs by default (arrays of runs), an element
+    loop in the compiled kernel (numba compiles ``rk4(rates, combine)`` with njit functions), so the
+    scheme itself, its nodes and weights, are written here once for every path.
     """
-    def step(x, h, args):
-        k = rates(x, RK4_NODES[0], args)
-        total = RK4_WEIGHTS[0] * k
+    def step(x, h, args, k, y, out):
+        rates(x, RK4_NODES[0], args, k)
+        combine(out, x, h * RK4_WEIGHTS[0], k)
         for s in range(1, 4):
-            k = rates(x + RK4_NODES[s] * h * k, RK4_NODES[s], args)
-            total = total + RK4_WEIGHTS[s] * k
-        return x + h * total
+            combine(y, x, RK4_NODES[s] * h, k)
+            rates(y, RK4_NODES[s], args, k)
+            combine(out, out, h * RK4_WEIGHTS[s], k)
+        return out
     return step

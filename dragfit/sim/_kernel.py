@@ -22,12 +22,14 @@ numba = None          # imported on first use (keeps `import dragfit` and the CL
 _COMPILED = {}
 
 
-def _rates_py(X, c, args):
-    """dX/dt of one run at the fraction c of a step; args = (centre, centre_dot, tangent, rows, Minv, g) at
-    the step's three samples: c, cd, tg (3, n_body, 2), rows (n_body, len(ROW)), Minv (3, 3, 3), g (3, 3)."""
-    centre, centre_dot, tangent, rows, Minv_all, g_all = args
+def _rates_py(X, c, args, out):
+    """Write dX/dt of run r at the fraction c of step n into ``out``; args = (centre, centre_dot, tangent,
+    rows, inv_inertia, shape_momentum, n, r), the CycleShape's arrays whole (indexing them element by
+    element is three times faster in numba than taking each step's slices)."""
+    centre, centre_dot, tangent, rows_all, Minv_all, g_all, n, r = args
     s = int(2.0 * c)
-    Minv, g = Minv_all[s], g_all[s]
+    Minv, g = Minv_all[n, s, r], g_all[n, s, r]
+    rows = rows_all[r]
     cs, sn = math.cos(X[2]), math.sin(X[2])
     r0 = cs * X[3] + sn * X[4] - g[0]
     r1 = -sn * X[3] + cs * X[4] - g[1]
@@ -35,27 +37,26 @@ def _rates_py(X, c, args):
     ux = Minv[0, 0] * r0 + Minv[0, 1] * r1 + Minv[0, 2] * r2
     uy = Minv[1, 0] * r0 + Minv[1, 1] * r1 + Minv[1, 2] * r2
     om = Minv[2, 0] * r0 + Minv[2, 1] * r1 + Minv[2, 2] * r2
-    out = np.zeros(X.size)
     memory = X.size > 6
     q0 = 0.0
     q1 = 0.0
     q2 = 0.0
-    for b in range(centre.shape[1]):
-        wx = ux - om * centre[s, b, 1] + centre_dot[s, b, 0]
-        wy = uy + om * centre[s, b, 0] + centre_dot[s, b, 1]
-        tx, ty = tangent[s, b, 0], tangent[s, b, 1]
+    for b in range(centre.shape[3]):
+        cx, cy = centre[n, s, r, b, 0], centre[n, s, r, b, 1]
+        wx = ux - om * cy + centre_dot[n, s, r, b, 0]
+        wy = uy + om * cx + centre_dot[n, s, r, b, 1]
+        tx, ty = tangent[n, s, r, b, 0], tangent[n, s, r, b, 1]
         vt = wx * tx + wy * ty
         vn = wy * tx - wx * ty
-        p = rows[b]
         u = X[6 + b] if memory else 0.0
-        ft, fn = _drag(vt, vn, u, p[0], p[1], p[2], p[3], p[4])
+        ft, fn = _drag(vt, vn, u, rows[b, 0], rows[b, 1], rows[b, 2], rows[b, 3], rows[b, 4])
         if memory:
-            out[6 + b] = _wake(vn, u, p[5], p[6])
+            out[6 + b] = _wake(vn, u, rows[b, 5], rows[b, 6])
         fx = ft * tx - fn * ty
         fy = ft * ty + fn * tx
         q0 += fx
         q1 += fy
-        q2 += centre[s, b, 0] * fy - centre[s, b, 1] * fx
+        q2 += cx * fy - cy * fx
     Fx = cs * q0 - sn * q1
     Fy = sn * q0 + cs * q1
     out[0] = cs * ux - sn * uy
@@ -64,6 +65,13 @@ def _rates_py(X, c, args):
     out[3] = Fx
     out[4] = Fy
     out[5] = X[0] * Fy - X[1] * Fx + q2
+    return out
+
+
+def _combine_py(out, x, a, y):
+    """out = x + a y, element by element (the compiled kernel's combine of formulas.rk4)."""
+    for i in range(x.size):
+        out[i] = x[i] + a * y[i]
     return out
 
 
@@ -78,20 +86,22 @@ def _twist_py(X, Minv, g):
 
 
 def _args(c, cd, tg, rows, Minv, g, n, r):
-    return c[n, :, r], cd[n, :, r], tg[n, :, r], rows[r], Minv[n, :, r], g[n, :, r]
+    return c, cd, tg, rows, Minv, g, n, r          # a tuple: the right-hand side's args of formulas.rk4
 
 
 def _free_runs_py(c, cd, tg, rows, Minv, g, step, period, n_state, rtol, atol, max_cycles, V, cycles, converged):
     N, R = c.shape[0], c.shape[2]
     for r in numba.prange(R):
-        X = np.zeros(n_state)
+        X, X1 = np.zeros(n_state), np.zeros(n_state)
+        k, y = np.zeros(n_state), np.zeros(n_state)
         h = step[r]
         x_prev = 0.0
         V_prev = np.nan
         converged[r] = False
         for cycle in range(1, max_cycles + 1):
             for n in range(N):
-                X = _step(X, h, _args(c, cd, tg, rows, Minv, g, n, r))
+                _step(X, h, _args(c, cd, tg, rows, Minv, g, n, r), k, y, X1)
+                X, X1 = X1, X
             Vk = (X[0] - x_prev) / period[r]
             V[r] = Vk
             cycles[r] = cycle
@@ -106,7 +116,8 @@ def _record_run_py(c, cd, tg, rows, Minv, g, h, period, rtol, atol, max_cycles, 
     """One run from rest, storing the state at every step start and end in S (K N + 1, n_state) and the
     body twist (u_x, u_y, omega) at every step start in W (K N, 3); returns (cycles, converged)."""
     N = c.shape[0]
-    X = np.zeros(S.shape[1])
+    X, X1 = np.zeros(S.shape[1]), np.zeros(S.shape[1])
+    k, y = np.zeros(S.shape[1]), np.zeros(S.shape[1])
     x_prev = 0.0
     V_prev = np.nan
     i = 0
@@ -114,7 +125,8 @@ def _record_run_py(c, cd, tg, rows, Minv, g, h, period, rtol, atol, max_cycles, 
         for n in range(N):
             S[i] = X
             W[i, 0], W[i, 1], W[i, 2] = _twist_py(X, Minv[n, 0, 0], g[n, 0, 0])
-            X = _step(X, h, _args(c, cd, tg, rows, Minv, g, n, 0))
+            _step(X, h, _args(c, cd, tg, rows, Minv, g, n, 0), k, y, X1)
+            X, X1 = X1, X
             i += 1
         Vk = (X[0] - x_prev) / period
         if abs(Vk - V_prev) <= rtol * abs(Vk) + atol:
@@ -128,7 +140,7 @@ def _record_run_py(c, cd, tg, rows, Minv, g, h, period, rtol, atol, max_cycles, 
 
 _drag = formulas.drag_force
 _wake = formulas.wake_rate
-_step = formulas.rk4(_rates_py)
+_step = formulas.rk4(_rates_py, _combine_py)
 
 
 def available() -> bool:
@@ -153,7 +165,7 @@ def compiled():
         _drag, _wake = laws["drag_force"], laws["wake_rate"]
         _twist_py, _args = jit(_twist_py), jit(_args)
         rates = _COMPILED["rates"] = jit(_rates_py)
-        _step = jit(formulas.rk4(rates))
+        _step = jit(formulas.rk4(rates, jit(_combine_py)))
         _COMPILED["free"] = nb.njit(cache=True, parallel=True)(_free_runs_py)
         _COMPILED["record"] = jit(_record_run_py)
     return _COMPILED["free"]
@@ -175,7 +187,8 @@ def _arrays(shape):
 def rates_at(shape, X, c: float, n: int, r: int = 0) -> np.ndarray:
     """Return the compiled dX/dt (n_state,) of run ``r`` at the fraction c of step n (for comparisons)."""
     compiled()
-    return _COMPILED["rates"](np.asarray(X, dtype=float), float(c), _args(*_arrays(shape), int(n), int(r)))
+    X = np.asarray(X, dtype=float)
+    return _COMPILED["rates"](X, float(c), _args(*_arrays(shape), int(n), int(r)), np.zeros(X.size))
 
 
 def run_free(shape, rtol, atol, max_cycles):

@@ -5,7 +5,7 @@ The simulator takes its fluid as one :class:`~dragfit.laws.FluidModel` over the 
 
 - its drag rows (:meth:`~dragfit.laws.FluidModel.rows`, the parameters of
   :func:`~dragfit.laws.formulas.drag_force`), per run, since the wake's relaxation length is a
-  fraction of each segment's stroke (:func:`gait_strokes`);
+  fraction of each segment's stroke (:func:`shape_strokes`);
 - its added mass (:class:`~dragfit.laws.AddedMass`: m_T, m_N [kg], J [kg m^2] per body), which
   the integrator adds to the locked inertia (the fluid impulse; exact in the momentum
   formulation);
@@ -19,7 +19,6 @@ builds the swimmer's model from a coefficient table and the option values of ``s
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
@@ -139,20 +138,26 @@ def drag_from_table(params, table, law: str = "law1", exponents=None) -> FluidMo
     return on_swimmer(params, segment_model(table, law, "none", exponents, params), table)
 
 
-def gait_strokes(params, gait) -> np.ndarray:
-    """Return the stroke length [m] (n_body,) of every body under ``gait``: 0 for the main body.
+def shape_strokes(centre_dot, tangent, period: float) -> np.ndarray:
+    """Return each body's stroke length [m] (R, n_body): its centre's path between reversals in the body frame.
 
-    A segment's stroke is the arc its centre sweeps as phi_1 turns between its extremes, the
-    gait's ``stroke_angle`` [rad] (2A for sculling) times the centre's distance from the arm's
-    base, (j - 1/2) l for segment j (the arm straight, as in sculling; an approximation for an
-    undulating arm).
+    centre_dot, tangent : (N, 3, R, n_body, 2) shape velocities [m/s] and unit axes at the RK4 samples
+    of one period (:class:`~dragfit.sim.integrate.CycleShape`); period : (R, 1) [s]. The path is the period
+    mean of |v_N| (Simpson per step) times the period; the reversals, the sign changes of v_N over the
+    period (at least 1). For sculling that is 2A times the centre's distance from the arm's base
+    exactly (|v_N| = r omega and 6 r omega, two reversals); for an undulating arm, its own path. The
+    main body does not move in its own frame: 0, no memory.
     """
-    angle = float(getattr(gait, "stroke_angle", math.nan))
-    if not math.isfinite(angle):
-        t = np.linspace(0.0, gait.period, 2001)
-        phi1 = np.asarray(gait.phi(t))[..., 0]
-        angle = float(np.max(phi1) - np.min(phi1))
-    return angle * arm_radii(params)
+    v_N = centre_dot[..., 1] * tangent[..., 0] - centre_dot[..., 0] * tangent[..., 1]    # (N, 3, R, n_body)
+    mean = ((np.abs(v_N[:, 0]) + 4.0 * np.abs(v_N[:, 1]) + np.abs(v_N[:, 2])) / 6.0).mean(axis=0)
+    samples = v_N.reshape(-1, *v_N.shape[2:])                                           # in time order
+    changes = np.ones(mean.shape)
+    for index in np.ndindex(mean.shape):
+        signs = np.sign(samples[(slice(None), *index)])
+        signs = signs[signs != 0]
+        if signs.size:  # around the period: the last sample's sign against the first's too
+            changes[index] = max(1, int(np.count_nonzero(signs != np.roll(signs, 1))))
+    return np.where(mean > 0, mean * np.asarray(period, dtype=float) / changes, 0.0)
 
 
 def arm_radii(params) -> np.ndarray:
@@ -162,5 +167,5 @@ def arm_radii(params) -> np.ndarray:
 
 
 __all__ = ["ADDED_MASS", "BODY_LAMBDA", "added_mass_kind",
-           "arm_radii", "cylinder_added_mass", "drag_from_coefficients", "drag_from_table", "gait_strokes", "on_swimmer",
+           "arm_radii", "cylinder_added_mass", "drag_from_coefficients", "drag_from_table", "on_swimmer", "shape_strokes",
            "segment_model", "strip_added_mass", "table_added_mass"]

@@ -26,7 +26,7 @@ import numpy as np
 from dragfit.errors import InputError
 from dragfit.laws import formulas
 from dragfit.laws.formulas import ROW
-from dragfit.sim.forces import gait_strokes
+from dragfit.sim.forces import shape_strokes
 from dragfit.sim.model import arm_angles, body_masses, chain_kinematics, momentum_map
 
 #: RK4 sample points inside a step (c = 0, 1/2, 1).
@@ -119,7 +119,8 @@ def cycle_shape(params, gaits, fluid, steps_per_cycle: int) -> CycleShape:
     phi_dot = np.stack([per_run(g.phi_dot, t_rate[:, :, r]) for r, g in enumerate(gaits)], axis=2)
     c, cd, tg, ad = chain_kinematics(params, phi, phi_dot)
     matrix, g = momentum_map(c, tg, cd, ad, mass, inertia, aT, aN, aJ)
-    rows = np.stack([fluid.rows(gait_strokes(params, gait)) for gait in gaits])
+    strokes = shape_strokes(cd, tg, period[:, None])                         # (R, n_body) [m]
+    rows = np.stack([fluid.rows(stroke) for stroke in strokes])
     shape = CycleShape(c, cd, tg, np.stack([-c[..., 1], c[..., 0]], axis=-1), ad, np.linalg.inv(matrix), g,
                        period, step, rows, fluid.memory)
     check_relaxation(shape)
@@ -192,8 +193,9 @@ def _wake(X, shape):
     return X[:, 6:] if shape.memory else np.zeros(shape.rows.shape[:2])
 
 
-def rates(X, c, args):
-    """Return dX/dt (R, n_state) at the fraction ``c`` (0, 1/2, 1) of step ``n``; args = (shape, n)."""
+def rates(X, c, args, dX=None):
+    """Return dX/dt (R, n_state) at the fraction ``c`` (0, 1/2, 1) of step ``n``, written into ``dX`` if
+    given; args = (shape, n)."""
     shape, n = args
     s = int(2.0 * c)
     xi = body_twist(X, shape.inv_inertia[n, s], shape.shape_momentum[n, s])
@@ -202,7 +204,7 @@ def rates(X, c, args):
     Fb, Mb = external_load(f, tau, shape.centre[n, s])
     cs, si = np.cos(X[:, 2]), np.sin(X[:, 2])
     Fx, Fy = cs * Fb[:, 0] - si * Fb[:, 1], si * Fb[:, 0] + cs * Fb[:, 1]
-    dX = np.empty_like(X)
+    dX = np.empty_like(X) if dX is None else dX
     dX[:, 0] = cs * xi[:, 0] - si * xi[:, 1]
     dX[:, 1] = si * xi[:, 0] + cs * xi[:, 1]
     dX[:, 2] = xi[:, 2]
@@ -223,10 +225,11 @@ def rk4_cycle(X, shape: CycleShape, record=None):
     the body twist there (right limit at a velocity jump).
     """
     h = shape.step[:, None]
+    k, y = np.empty_like(X), np.empty_like(X)
     for n in range(shape.steps_per_cycle):
         if record is not None:
             record(n, X, body_twist(X, shape.inv_inertia[n, 0], shape.shape_momentum[n, 0]))
-        X = _step(X, h, (shape, n))
+        X = _step(X, h, (shape, n), k, y, np.empty_like(X))
     return X
 
 
@@ -241,13 +244,18 @@ TETHER_MAX_CYCLES = 200
 TETHER_ATOL = 1e-12
 
 
-def _tether_rates(U, c, args):
-    """d(wake state)/dt (R, n_body) of the held swimmer at the fraction c of step n; args = (shape, n)."""
+def _tether_rates(U, c, args, dU=None):
+    """d(wake state)/dt (R, n_body) of the held swimmer at the fraction c of step n, into ``dU`` if given;
+    args = (shape, n)."""
     shape, n = args
     s = int(2.0 * c)
     zero = np.zeros((U.shape[0], 3))
     w, _ = body_velocities(zero, shape.rot_centre[n, s], shape.centre_dot[n, s], shape.angle_dot[n, s])
-    return fluid_loads(w, shape.tangent[n, s], shape.rows, U)[2]
+    rate = fluid_loads(w, shape.tangent[n, s], shape.rows, U)[2]
+    if dU is None:
+        return rate
+    dU[...] = rate
+    return dU
 
 
 _tether_step = formulas.rk4(_tether_rates)
@@ -267,10 +275,11 @@ def tethered_wake(shape: CycleShape) -> np.ndarray:
     if not shape.memory:
         return out
     h = shape.step[:, None]
+    k, y = np.empty_like(U), np.empty_like(U)
     for _ in range(TETHER_MAX_CYCLES):
         start = U.copy()
         for n in range(N):
-            U1 = _tether_step(U, h, (shape, n))
+            U1 = _tether_step(U, h, (shape, n), k, y, np.empty_like(U))
             slope = _tether_rates(U, 0.0, (shape, n)) - _tether_rates(U1, 1.0, (shape, n))
             out[n, 0], out[n, 1], out[n, 2] = U, 0.5 * (U + U1) + h / 8.0 * slope, U1
             U = U1

@@ -145,8 +145,9 @@ class Swimmer:
             M += m_T * np.outer(J_t, J_t) + m_N * np.outer(J_n, J_n) + J * np.outer(self.jacr[2], self.jacr[2])
         return M
 
-    def rates(self, x, c, args):
-        """Return d(q_b, p_b, u)/dt at the fraction c of a step; args = (stroke piece, its time at the step, h)."""
+    def rates(self, x, c, args, dxdt=None):
+        """Return d(q_b, p_b, u)/dt at the fraction c of a step, written into ``dxdt`` if given; args =
+        (stroke piece, its time at the step, h)."""
         (start, rate), tau, h = args
         qj, vj = self.joints(start + rate * (tau + c * h), rate)
         qb, pb, FLUID.u[:] = x[:3], x[3:6], x[6:]
@@ -154,7 +155,11 @@ class Swimmer:
         vb = np.linalg.solve(M[:3, :3], pb - M[:3, 3:] @ vj)
         self.d.qvel[:3], self.d.qvel[3:] = vb, vj
         mujoco.mj_fwdVelocity(self.m, self.d)
-        return np.concatenate([vb, self.d.qfrc_passive[:3], FLUID.du])
+        rate = np.concatenate([vb, self.d.qfrc_passive[:3], FLUID.du])
+        if dxdt is None:
+            return rate
+        dxdt[:] = rate
+        return dxdt
 
 
 def run(model, gait: Sculling, rtol: float = 1e-6, steps: int = STEPS_PER_CYCLE, builtin: bool = False):
@@ -167,13 +172,14 @@ def run(model, gait: Sculling, rtol: float = 1e-6, steps: int = STEPS_PER_CYCLE,
     sw = Swimmer(model)
     step = formulas.rk4(sw.rates)
     x = np.zeros(6 + FLUID.bodies.size)
+    k, y = np.zeros(x.size), np.zeros(x.size)
     x_ends, V = [0.0], []
     for _ in range(MAX_CYCLES):
         for duration, start, rate in gait.pieces:
             n = round(steps * duration / gait.period)
             h = duration / n
-            for k in range(n):
-                x = step(x, h, ((start, rate), k * h, h))
+            for j in range(n):
+                x = step(x, h, ((start, rate), j * h, h), k, y, np.zeros(x.size))
         x_ends.append(x[0])
         V.append((x_ends[-1] - x_ends[-2]) / gait.period)
         if len(V) >= 2 and abs(V[-1] - V[-2]) <= rtol * abs(V[-1]) + ATOL:
@@ -238,7 +244,7 @@ def ellipsoid_mjcf(path) -> str:
             semi = tuple(size)
         blunt, slender = ellipsoid_coefficients(semi, lam_T, lam_N)
         geom.set("fluidshape", "ellipsoid")
-        geom.set("fluidcoef", f"{blunt:.9g} {slender:.9g} 0 0 0")
+        geom.set("fluidcoef", f"{blunt:.17g} {slender:.17g} 0 0 0")  # every digit: the fit is exact
     return ET.tostring(root, encoding="unicode")
 
 

@@ -133,7 +133,8 @@ def run_sweep(grid: dict, gait: str = "sculling", params=None, coefficients="bun
     if scaled:
         merged = omega_scaled(merged, run_grid, grid, names)
     ds = _dataset(grid, names, merged, gait, direction, tethered, params, table, steps_per_cycle, rtol, atol)
-    ds.attrs["added_mass"] = added_mass_kind(added_mass)
+    ds.attrs["added_mass"] = "model" if added_mass_kind(added_mass) == "none" and model.added_mass is not None \
+        else added_mass_kind(added_mass)
     ds.attrs["law"] = model.name
     ds.attrs["omega_axis"] = (f"scaled from one run per point at omega = {run_grid['omega'][0]:g} rad/s (a fluid model "
                               "homogeneous in the rates: V ~ omega, forces ~ omega^2)" if scaled else "one run per point")

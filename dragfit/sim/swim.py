@@ -91,7 +91,7 @@ class SwimResult:
     atol: float = DEFAULT_ATOL
     force: np.ndarray | None = None
     mean_force: tuple[float, float, float] | None = None
-    added_mass: str = "none"
+    added_mass: str = "none"        # none, strip, table, or model (the model's own, e.g. the wake model's)
     law: str = "law1"
 
     @property
@@ -203,7 +203,14 @@ def swim(gait, params: SwimmerParameters | None = None, coefficients="bundled", 
     vel = np.stack([c * W[:, 0] - s * W[:, 1], s * W[:, 0] + c * W[:, 1], W[:, 2]], axis=-1)
     cyc = np.diff(np.asarray(x_ends)) / gait.period
     return SwimResult(gait, params, False, N, name, np.arange(len(W)) * shape.step[0], S[:-1, :3], vel, power,
-                      cyc[:cycles], converged, rtol, atol, added_mass=added_mass_kind(added_mass), law=model.name)
+                      cyc[:cycles], converged, rtol, atol, added_mass=_added_mass_label(added_mass, model),
+                      law=model.name)
+
+
+def _added_mass_label(option, model) -> str:
+    """Return the run's added mass as results say it: the option, or ``model`` where the model brings its own."""
+    kind = added_mass_kind(option)
+    return "model" if kind == "none" and model.added_mass is not None else kind
 
 
 def _compiled(engine) -> bool:
@@ -262,7 +269,7 @@ def tether(gait, params: SwimmerParameters | None = None, coefficients="bundled"
     zeros = np.zeros((N, 3))
     return SwimResult(gait, params, True, N, name, np.arange(N) * shape.step[0], zeros, zeros, np.zeros((N, 2)),
                       np.zeros(0), True, force=loads, mean_force=tuple(float(m) for m in mean),
-                      added_mass=added_mass_kind(added_mass), law=model.name)
+                      added_mass=_added_mass_label(added_mass, model), law=model.name)
 
 
 def steady_state_batch(gaits, params: SwimmerParameters | None = None, coefficients="bundled", fluid=None, *,

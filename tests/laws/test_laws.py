@@ -58,6 +58,8 @@ def test_the_table_carries_its_laws_and_v1_readers_are_unaffected(table, tmp_pat
     # optional top-level field 'laws': read back by every format; a v1 document without it reads as
     # before (law1, law1_added_mass only), and the schema check accepts the field
     doc = table.to_dict()
+    doc.pop("laws", None)
+    v1 = table_from_dict(doc, "v1 table")
     doc["laws"] = {"models": [models(table)["wake"].to_json()], "best": "wake"}
     carrying = table_from_dict(doc, "with laws")
     for path, write, read in ((tmp_path / "t.json", write_table, read_table), (tmp_path / "t.csv", write_csv, read_csv),
@@ -66,7 +68,7 @@ def test_the_table_carries_its_laws_and_v1_readers_are_unaffected(table, tmp_pat
         assert set(table_models(back)) == {"law1", "law1_added_mass", "wake"}
         np.testing.assert_array_equal(table_models(back)["wake"].rows(np.ones(10)),
                                       models(table)["wake"].rows(np.ones(10)))
-    assert set(table_models(table)) == {"law1", "law1_added_mass"} and "laws" not in table.to_dict()
+    assert set(table_models(v1)) == {"law1", "law1_added_mass"} and "laws" not in v1.to_dict()
 
 
 def test_law1_fit_recovers_the_table_from_its_own_forces(table):

@@ -89,3 +89,32 @@ def test_nominal_intervals_cover_on_correlated_noise(table):
                             added_mass_N=table.added_mass_N, segments=[9], noise=0.3, correlation_s=0.02)
     assert result["covered_fraction"]["alpha"] >= 13 / 16 and result["covered_fraction"]["kappa"] >= 13 / 16
     assert result["median_relative_half_width"]["alpha"] < 0.2
+
+
+def test_the_simulators_tethered_thrust_is_the_validations_under_the_wake_model(table, tmp_path):
+    # second method for the memory: the simulator's tethered two-arm swimmer (RK4 on the wake states,
+    # arms turning about their anchors) against the validation's prescribed kinematics (the exact
+    # exponential step between samples) on the same sculling stroke: one arm's cycle-mean axial
+    # thrust at three offsets. Different integrators of the same ODE, 700 steps a period against
+    # 12,000 samples, and a ramp of 1e-4 s in the CFD-frame motion: agreement to 0.5 % (measured
+    # 0.14-0.2 %). The model without its added mass: the tethered run's mean is the fluid's drag
+    # (the added mass's force is -d/dt of a periodic impulse, mean 0), while the trapezoid rule over
+    # a ramp shorter than the sampling leaves a residue of it in the CFD frame (docs/prescribed-motions.md)
+    import math
+
+    from dragfit.sim.gaits import Sculling as SculGait
+    from dragfit.sim.model import SwimmerParameters
+    from dragfit.sim.swim import tether
+
+    motion = Sculling(20.0, 1.0, cycles=3, ramp_s=1e-4)
+    time = np.linspace(0.0, motion.end_time, 12001)[1:]
+    model = FluidModel("wake", truth(table).laws[:2])
+    case = ingest([write_motion_case(tmp_path / "sharp", motion, model_motion_forces(motion, time, model),
+                                     time=time)])
+    carrying = with_models(table, [model])
+    r = validate_sculling(case, carrying)
+    thrust = dict(zip(r["thrust_offsets_deg"], r["thrust_N"]["wake"]))
+    for psi in (10.0, 30.0, 45.0):
+        gait = SculGait(math.radians(20.0), math.radians(psi), 1.0)
+        reference = tether(gait, SwimmerParameters(), carrying, law="wake", steps_per_cycle=700).mean_axial_force / 2
+        assert thrust[psi] == pytest.approx(reference, rel=5e-3), psi

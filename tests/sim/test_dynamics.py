@@ -134,11 +134,9 @@ def test_rk4_agrees_with_an_adaptive_integrator_through_the_reversals(params, st
     # momenta), restarted at every stroke reversal; RK4 at the default step must agree to 1e-7 of the
     # distance swum after two cycles (law (1)); with the wake's relaxation, whose rate times the step
     # reaches 0.2 here, RK4's local error is larger: 1e-6.
-    from dragfit.sim.forces import gait_strokes
-
     gait = FIG9
     fluid = wake_model(params, strip) if memory else drag_from_table(params, strip)
-    rows = fluid.rows(gait_strokes(params, gait))
+    rows = I.cycle_shape(params, [gait], fluid, 140).rows[0]
     mass, inertia = body_masses(params)
 
     def rhs(t, X, lo, hi):

@@ -94,5 +94,5 @@ def test_the_simulator_reads_the_table(tmp_path, table):
     seg["lambda_N"] = seg["lambda_N"] * 2
     for column in ("lambda_N_norm", "lambda_N_ci_low", "lambda_N_ci_high"):  # the derived columns with it
         seg[column] = seg[column] * 2
-    heavier = dataclasses.replace(table, segments=seg)
+    heavier = dataclasses.replace(table, segments=seg, laws={})   # laws fitted with other coefficients go
     assert steady_state_batch([FIG9], coefficients=heavier)["V"][0] != pytest.approx(same, rel=1e-3)

@@ -30,8 +30,10 @@ def exported(tmp_path_factory):
     return out
 
 
-def test_mjcf_carries_the_swimmer_and_the_table(exported):
-    """Without mujoco: the XML has the body, 2 x 10 segments, and the table's lambdas as user data."""
+def test_mjcf_carries_the_swimmer_and_the_table(tmp_path):
+    """Without mujoco: the XML has the body, 2 x 10 segments, and law (1)'s lambdas as user data, exactly."""
+    assert main(["export", "mujoco", "--coefficients", "bundled", "--law", "law1", "--out", str(tmp_path)]) == 0
+    exported = tmp_path
     root = ET.parse(exported / "swimmer.xml").getroot()
     bodies = {b.get("name"): b for b in root.iter("body")}
     assert len(bodies) == 21 and (exported / "simulate.py").is_file()
