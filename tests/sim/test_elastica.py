@@ -39,7 +39,8 @@ from dragfit.identify import case_kinematics
 from dragfit.sim import rod_forcing, sculling_arm
 from dragfit.sim.rod_forcing import segment_nodes
 from dragfit.sim.soft_arm import arm_rod, run_tethered
-from dragfit.validate.sculling import arm_force, model_forces, validate_sculling, window_integral
+from dragfit.laws import FluidModel, QuadraticDrag
+from dragfit.validate.sculling import arm_force, validate_sculling, window_integral
 
 ROOT = Path(__file__).resolve().parents[2]
 TOLERANCE = 0.01  # [-] relative, see the module docstring
@@ -59,13 +60,18 @@ def table():
 def law1_per_segment(ds, table, t0, t1):
     """Cycle-mean force of each segment under law (1) at the case's kinematics over [t0, t1] : (n, 2) [N]."""
     kin = case_kinematics(ds)
-    F_N, F_T = model_forces(kin, table.lambda_N, table.lambda_T)
+    F_N, F_T = law1_model(table).forces(kin)
     t = kin["time"].values
     out = []
     for k in range(kin.sizes["segment"]):
         one = kin.isel(segment=[k])
         out.append(window_integral(t, arm_force(one, F_N[:, [k]], F_T[:, [k]]), t0, t1) / (t1 - t0))
     return np.array(out)
+
+
+def law1_model(table) -> FluidModel:
+    """Law (1) of the table (dragfit.laws), as the validation evaluates it."""
+    return FluidModel("law1", (QuadraticDrag.from_table(table),))
 
 
 def relative(a, b):
@@ -91,7 +97,7 @@ def test_stiff_rod_reproduces_the_rigid_arms_law1(sculling_a10, table):
     assert result["thrust_N"] == pytest.approx(report["thrust_N"]["law1"][i], rel=TOLERANCE)
     # the base's mean power is the drag's dissipation, sum lambda |v_N|^3, of the rigid arm
     kin = case_kinematics(sculling_a10)
-    F_N, _ = model_forces(kin, table.lambda_N, table.lambda_T)
+    F_N, _ = law1_model(table).forces(kin)
     t = kin["time"].values
     rigid_power = window_integral(t, -(F_N * kin["velocity_N"].values).sum(axis=1), T, 2 * T) / T
     assert result["base_power_W"] == pytest.approx(rigid_power, rel=TOLERANCE)
