@@ -140,7 +140,7 @@ def test_single_run_starts_on_numpy_and_hands_long_runs_to_the_kernel():
 
     table = load_table("strip")
     for steps in (140, 560):  # 16 quick periods at 140 steps, 4 at 560: Fig. 9 settles in 8
-        args = Namespace(added_mass=False, steps=steps, max_cycles=60)
+        args = Namespace(added_mass=False, law=None, steps=steps, max_cycles=60)
         got = swim_once(FIG9, table, args, 1e-6)
         ref = swim(FIG9, coefficients=table, steps_per_cycle=steps, max_cycles=60)
         assert got.cycles == ref.cycles == 8 and got.converged

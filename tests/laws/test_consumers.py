@@ -150,19 +150,29 @@ def test_simulator_numpy_kernel_and_mujoco_give_the_same_loads(table, name, tmp_
 
 def mujoco_loads(table, model, params, shape, X, numpy_rates, tmp_path):
     """MuJoCo's passive callback at the same state: its generalized force on (x, y, yaw), the wake rates."""
-    pytest.importorskip("mujoco", reason="mujoco not installed (pip install 'dragfit[mujoco]')")
+    mujoco = pytest.importorskip("mujoco", reason="mujoco not installed (pip install 'dragfit[mujoco]')")
     from dragfit.sim.mujoco_export import export_mujoco
 
     written = export_mujoco(table, tmp_path, fluid=model)
+    exported = ("simulate", "dragfit_formulas", "dragfit_stroke")
     sys.path.insert(0, str(tmp_path))
     try:
         import importlib
 
-        for name in ("simulate", "dragfit_formulas", "dragfit_stroke"):
+        for name in exported:
             sys.modules.pop(name, None)
         simulate = importlib.import_module("simulate")
     finally:
         sys.path.remove(str(tmp_path))
+    try:
+        return _mujoco_rates(simulate, written, shape, X, numpy_rates)
+    finally:  # MuJoCo's callback is global: a later model (another test's) must not meet this one's
+        mujoco.set_mjcb_passive(None)
+        for name in exported:
+            sys.modules.pop(name, None)
+
+
+def _mujoco_rates(simulate, written, shape, X, numpy_rates):
     mj = simulate.load_model(written["mjcf"])
     gait = simulate.Sculling(FIG9.amplitude, FIG9.offset, FIG9.omega)
     simulate.FLUID = simulate.Fluid(mj, gait)
