@@ -30,8 +30,9 @@ def add_run_options(p) -> None:
                    help="undulation wave toward the tips (the paper's text, default) or the base (eq. 4 as printed)")
     p.add_argument("--tethered", action="store_true",
                    help="hold the body fixed and report the period-mean axial force [N] (positive forward)")
-    p.add_argument("--steps", type=int, default=DEFAULT_STEPS, metavar="N",
-                   help=f"RK4 steps per gait period [-], a multiple of 7 (default {DEFAULT_STEPS})")
+    p.add_argument("--steps", type=int, metavar="N",
+                   help=f"RK4 steps per gait period [-], a multiple of 7 (default {DEFAULT_STEPS}, more where the wake "
+                        "model's relaxation needs it)")
     p.add_argument("--rtol", default=str(DEFAULT_RTOL), metavar="TOL",
                    help=f"steady state when |V_k - V_(k-1)| <= TOL |V_k| + 1e-9 m/s, TOL [-] "
                         f"(default {DEFAULT_RTOL:g})")
@@ -93,14 +94,15 @@ def register(sub) -> None:
 
 def check_run_options(args) -> None:
     """Raise InputError for run options the gaits cannot take (named as on the command line)."""
-    if args.steps < 7 or args.steps % 7:
+    if args.steps is not None and (args.steps < 7 or args.steps % 7):
         raise InputError(f"--steps: expected a multiple of 7 (stroke reversals at T/7 on step boundaries), "
                          f"got {args.steps}")
     if args.max_cycles < 2:
         raise InputError(f"--max-cycles: expected at least 2, got {args.max_cycles}")
     if parse_float(args.rtol, "--rtol") < 0:
         raise InputError(f"--rtol: expected a tolerance >= 0, got {args.rtol}")
-    limits.check("steps", args.steps, "--steps")
+    if args.steps is not None:
+        limits.check("steps", args.steps, "--steps")
     limits.check("cycles", args.max_cycles, "--max-cycles")
 
 
@@ -158,12 +160,12 @@ def run(args) -> int:
 def _run(args) -> int:
     from dragfit.sim.ranges import check_gait
     from dragfit.sim.sweep import make_gait
-    from dragfit.sim.swim import tether
+    from dragfit.sim.swim import DEFAULT_STEPS, tether
 
     gait = make_gait(args.gait, gait_values(args), args.direction)
     warning = check_gait(gait)
     if not args.tethered:  # the whole time series is kept
-        limits.check("samples", args.steps * args.max_cycles, "--steps x --max-cycles")
+        limits.check("samples", (args.steps or DEFAULT_STEPS) * args.max_cycles, "--steps x --max-cycles")
     check_outputs(coefficient_inputs(args), [("--out", args.out)])
     if args.plots:
         check_folder_target("--plots", args.plots)
@@ -207,11 +209,11 @@ QUICK_STEPS = 16 * 140
 
 def swim_once(gait, table, args, rtol: float, exponents=None):
     """Return one free run for ``dragfit simulate``: on numpy while it is short, else compiled."""
-    from dragfit.sim.swim import swim
+    from dragfit.sim.swim import DEFAULT_STEPS, swim
 
     options = dict(coefficients=table, added_mass=args.added_mass, law=args.law, exponents=exponents,
                    steps_per_cycle=args.steps, rtol=rtol)
-    quick = max(2, QUICK_STEPS // args.steps)
+    quick = max(2, QUICK_STEPS // (args.steps or DEFAULT_STEPS))
     if args.max_cycles <= quick:
         return swim(gait, max_cycles=args.max_cycles, engine="numpy", **options)
     result = swim(gait, max_cycles=quick, engine="numpy", **options)

@@ -19,6 +19,7 @@ one-sided limits of its own stroke, and floating-point rounding of t cannot pick
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -98,8 +99,27 @@ def _multiple(gait) -> int:
     return 1
 
 
-def cycle_shape(params, gaits, fluid, steps_per_cycle: int) -> CycleShape:
-    """Return the shape samples of one period for every gait of ``gaits`` (a batch of runs)."""
+def cycle_shape(params, gaits, fluid, steps_per_cycle: int | None) -> CycleShape:
+    """Return the shape samples of one period for every gait of ``gaits`` (a batch of runs).
+
+    steps_per_cycle : int, or None for automatic: :data:`AUTO_STEPS`, raised to the next multiple
+    that puts every gait's breakpoints on step boundaries where a wake state needs more steps
+    (:func:`check_relaxation`); a number given is kept, and too few for the wake raise InputError.
+    """
+    if steps_per_cycle is not None:
+        return _cycle_shape(params, gaits, fluid, int(steps_per_cycle), False)
+    multiple = math.lcm(*(_multiple(g) for g in gaits))
+    shape = _cycle_shape(params, gaits, fluid, AUTO_STEPS, True)
+    for _ in range(3):  # the finer sampling may meet a faster instant: check again
+        need = steps_needed(shape)
+        if need <= shape.steps_per_cycle:
+            return shape
+        shape = _cycle_shape(params, gaits, fluid, -(-need // multiple) * multiple, True)
+    check_relaxation(shape)
+    return shape
+
+
+def _cycle_shape(params, gaits, fluid, steps_per_cycle: int, automatic: bool) -> CycleShape:
     N = int(steps_per_cycle)
     for gait in gaits:
         check_steps(gait, N)
@@ -123,26 +143,39 @@ def cycle_shape(params, gaits, fluid, steps_per_cycle: int) -> CycleShape:
     rows = np.stack([fluid.rows(stroke) for stroke in strokes])
     shape = CycleShape(c, cd, tg, np.stack([-c[..., 1], c[..., 0]], axis=-1), ad, np.linalg.inv(matrix), g,
                        period, step, rows, fluid.memory)
-    check_relaxation(shape)
+    if not automatic:
+        check_relaxation(shape)
     return shape
 
 
 #: The largest relaxation rate times step the wake state may have: RK4's stability limit on the
 #: real axis is 2.79; below 1.5 its per-step error on exp(-z) is under 1.5 %. [-]
 MAX_RELAXATION_STEP = 1.5
+#: The automatic number of steps per period before a wake asks for more (the default of the runs).
+AUTO_STEPS = 140
+
+
+def _relaxation_step(shape: CycleShape) -> float:
+    """Return the largest relaxation rate times step of the shape's wake states, at its own speeds. [-]"""
+    if not shape.memory:
+        return 0.0
+    inv_length = shape.rows[..., ROW.index("inv_length")]                          # (R, n_body)
+    speed = np.linalg.norm(shape.centre_dot, axis=-1).max(axis=(0, 1))              # (R, n_body)
+    return float(np.max(inv_length * speed * shape.step[:, None]))
+
+
+def steps_needed(shape: CycleShape) -> int:
+    """Return the fewest steps per period that keep every wake's relaxation step within :data:`MAX_RELAXATION_STEP`."""
+    return int(np.ceil(_relaxation_step(shape) / MAX_RELAXATION_STEP * shape.steps_per_cycle))
 
 
 def check_relaxation(shape: CycleShape) -> None:
     """Raise InputError when a wake relaxes faster than the RK4 step can follow (at the shape's own speeds)."""
-    if not shape.memory:
-        return
-    inv_length = shape.rows[..., ROW.index("inv_length")]                          # (R, n_body)
-    speed = np.linalg.norm(shape.centre_dot, axis=-1).max(axis=(0, 1))              # (R, n_body)
-    worst = float(np.max(inv_length * speed * shape.step[:, None]))
+    worst = _relaxation_step(shape)
     if worst > MAX_RELAXATION_STEP:
-        need = int(np.ceil(worst / MAX_RELAXATION_STEP * shape.steps_per_cycle))
         raise InputError(f"steps_per_cycle: {shape.steps_per_cycle} steps let the wake state relax by {worst:.3g} "
-                         f"times its rate in one step (at most {MAX_RELAXATION_STEP:g}); expected at least {need}")
+                         f"times its rate in one step (at most {MAX_RELAXATION_STEP:g}); expected at least "
+                         f"{steps_needed(shape)}")
 
 
 def body_twist(X, inv_inertia, shape_momentum):

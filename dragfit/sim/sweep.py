@@ -16,7 +16,7 @@ import numpy as np
 from dragfit.errors import InputError, ParameterError
 from dragfit.sim.forces import added_mass_kind
 from dragfit.sim.gaits import Sculling, Undulation
-from dragfit.sim.swim import DEFAULT_ATOL, DEFAULT_MAX_CYCLES, DEFAULT_RTOL, DEFAULT_STEPS, steady_state_batch
+from dragfit.sim.swim import DEFAULT_ATOL, DEFAULT_MAX_CYCLES, DEFAULT_RTOL, steady_state_batch
 
 #: Seconds to wait for a Dask scheduler before giving up.
 _CONNECT_TIMEOUT_S = 30
@@ -49,7 +49,7 @@ class SweepJob:
     params: object
     coefficients: object          # a table (picklable) or a name
     tethered: bool
-    steps_per_cycle: int
+    steps_per_cycle: int | None
     rtol: float
     atol: float
     max_cycles: int
@@ -76,7 +76,7 @@ def run_job(job: SweepJob) -> dict:
 
 
 def run_sweep(grid: dict, gait: str = "sculling", params=None, coefficients="bundled", *, tethered: bool = False,
-              direction: str = "tip", steps_per_cycle: int = DEFAULT_STEPS, rtol: float = DEFAULT_RTOL,
+              direction: str = "tip", steps_per_cycle: int | None = None, rtol: float = DEFAULT_RTOL,
               atol: float = DEFAULT_ATOL, max_cycles: int = DEFAULT_MAX_CYCLES, workers: int = 1,
               scheduler: str | None = None, chunk: int = 50, progress=None, added_mass: bool | str = False,
               law: str | None = None, exponents=None, scale_omega: bool | None = None):
@@ -132,7 +132,8 @@ def run_sweep(grid: dict, gait: str = "sculling", params=None, coefficients="bun
     merged = {k: np.concatenate([r[k] for r in results]) for k in results[0]}
     if scaled:
         merged = omega_scaled(merged, run_grid, grid, names)
-    ds = _dataset(grid, names, merged, gait, direction, tethered, params, table, steps_per_cycle, rtol, atol)
+    ds = _dataset(grid, names, merged, gait, direction, tethered, params, table, int(merged["steps_per_cycle"].max()),
+                  rtol, atol)
     ds.attrs["added_mass"] = "model" if added_mass_kind(added_mass) == "none" and model.added_mass is not None \
         else added_mass_kind(added_mass)
     ds.attrs["law"] = model.name

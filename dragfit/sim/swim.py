@@ -26,8 +26,10 @@ from dragfit.sim.model import SwimmerParameters, arm_angles, chain_kinematics
 
 #: Default RK4 steps per period: a multiple of 7 (stroke reversals on step boundaries) at which
 #: halving the step changes V/L by at most 3.3e-8 relative over the Fig. 10 grid and 2.2e-7 for
-#: the Fig. 12 undulation (tests/sim/test_dynamics.py, benchmarks/bench_sim.py).
-DEFAULT_STEPS = 140
+#: the Fig. 12 undulation (tests/sim/test_dynamics.py, benchmarks/bench_sim.py). The runs' default
+#: (``steps_per_cycle=None``) is this, or more where a wake model's relaxation needs it
+#: (:func:`dragfit.sim.integrate.cycle_shape`).
+DEFAULT_STEPS = _int.AUTO_STEPS
 DEFAULT_RTOL = 1e-6
 DEFAULT_ATOL = 1e-9        # [m/s]
 DEFAULT_MAX_CYCLES = 200
@@ -181,7 +183,7 @@ def converged_at(x_ends, period, rtol, atol):
 
 def swim(gait, params: SwimmerParameters | None = None, coefficients="bundled", fluid=None, *,
          added_mass: bool | str = False, law: str | None = None, exponents=None,
-         steps_per_cycle: int = DEFAULT_STEPS, rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL,
+         steps_per_cycle: int | None = None, rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL,
          max_cycles: int = DEFAULT_MAX_CYCLES, engine: str = "auto") -> SwimResult:
     """Return the free-swimming run of ``gait`` from rest to steady state (or ``max_cycles``).
 
@@ -257,7 +259,7 @@ def _drag_power(S, W, shape):
 
 def tether(gait, params: SwimmerParameters | None = None, coefficients="bundled", fluid=None, *,
            added_mass: bool | str = False, law: str | None = None, exponents=None,
-           steps_per_cycle: int = DEFAULT_STEPS) -> SwimResult:
+           steps_per_cycle: int | None = None) -> SwimResult:
     """Return the tethered run of ``gait`` (body held at rest): one period of fluid loads (its periodic state)."""
     params = params or SwimmerParameters()
     model, name = resolve_fluid(params, coefficients, fluid, added_mass, law, exponents)
@@ -274,14 +276,14 @@ def tether(gait, params: SwimmerParameters | None = None, coefficients="bundled"
 
 def steady_state_batch(gaits, params: SwimmerParameters | None = None, coefficients="bundled", fluid=None, *,
                        tethered: bool = False, added_mass: bool | str = False, law: str | None = None,
-                       exponents=None, steps_per_cycle: int = DEFAULT_STEPS, rtol: float = DEFAULT_RTOL,
+                       exponents=None, steps_per_cycle: int | None = None, rtol: float = DEFAULT_RTOL,
                        atol: float = DEFAULT_ATOL, max_cycles: int = DEFAULT_MAX_CYCLES, chunk: int = 50,
                        engine: str = "auto") -> dict:
     """Return the steady state of many runs, integrated together (vectorised over runs).
 
     Returns a dict of (n_run,) arrays: ``V`` [m/s], ``V_over_L`` [1/s], ``cycles``,
-    ``converged``, and ``mean_axial_force``, ``mean_lateral_force`` [N], ``mean_yaw_moment``
-    [N m] (tethered: the free-run fields are 0 / 1 / True).
+    ``converged``, ``steps_per_cycle`` (the steps each run took), and ``mean_axial_force``,
+    ``mean_lateral_force`` [N], ``mean_yaw_moment`` [N m] (tethered: the free-run fields are 0 / 1 / True).
 
     law, exponents : the model, as :func:`resolve_fluid`.
     engine : "auto", "numba" or "numpy"
@@ -296,11 +298,13 @@ def steady_state_batch(gaits, params: SwimmerParameters | None = None, coefficie
     R = len(gaits)
     compiled = _compiled(engine)
     out = {"V": np.zeros(R), "cycles": np.ones(R, dtype=int), "converged": np.ones(R, dtype=bool),
+           "steps_per_cycle": np.zeros(R, dtype=int),
            "mean_axial_force": np.full(R, np.nan), "mean_lateral_force": np.full(R, np.nan),
            "mean_yaw_moment": np.full(R, np.nan)}
     for start in range(0, R, chunk):
         idx = np.arange(start, min(R, start + chunk))
         shape = _int.cycle_shape(params, [gaits[i] for i in idx], model, steps_per_cycle)
+        out["steps_per_cycle"][idx] = shape.steps_per_cycle
         if tethered:
             F, M = _int.tethered_loads(shape)
             mean = _int.simpson_mean(np.concatenate([F, M[..., None]], axis=-1), shape.step, shape.period)
