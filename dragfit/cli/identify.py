@@ -51,6 +51,10 @@ def register(sub) -> None:
     p.add_argument("--exponent", metavar="PATH",
                    help="also fit the speed exponent n of |F| = lambda_n |v|^n per segment and component over "
                         "the cases (different rates; sculling plateaus) and write it as JSON to PATH")
+    p.add_argument("--wake", action="append", default=[], metavar="SCULLING.nc",
+                   help="a sculling case (forces dataset) to fit the wake model on (repeatable): the table then "
+                        "carries it, and the tangential law, in its laws field, the wake model as its best "
+                        "(docs/model.md section 4); sculling cases given here stay out of the added-mass fit")
     p.add_argument("--json", action="store_true", help="print one JSON object: the table path and its segments")
     p.set_defaults(func=run)
 
@@ -92,7 +96,7 @@ def _run(args) -> int:
     window = parse_float(args.transient_window, "--transient-window")
     convergence = [args.convergence] if args.convergence else []
     outputs = [("--out", args.out), ("--csv", args.csv), ("--netcdf", args.netcdf), ("--exponent", args.exponent)]
-    check_outputs([*args.forces, *convergence], outputs)
+    check_outputs([*args.forces, *args.wake, *convergence], outputs)
     if args.plots:
         check_folder_target("--plots", args.plots)
     datasets, inputs = [], []
@@ -117,6 +121,8 @@ def _run(args) -> int:
                       tangential_segments=parse_segment_lists(args.tangential_segments),
                       tangential_threshold=threshold, ratio_estimator=args.ratio_estimator,
                       discretisation=discretisation_errors(args.convergence))
+    if args.wake:
+        result = _with_wake(result, args.wake)
     written = {"coefficients": str(write_table(result.table, args.out))}
     if args.csv:
         written["csv"] = str(write_csv(result.table, args.csv))
@@ -137,6 +143,24 @@ def _run(args) -> int:
     if args.json:
         emit_json({**written, **result.summary()})
     return 0
+
+
+def _with_wake(result, paths):
+    """Return the identification with its table carrying the wake model of the sculling cases ``paths``."""
+    import dataclasses
+
+    from dragfit.atomic import sha256_file
+    from dragfit.cfd import read_forces
+    from dragfit.identify.wake import carry_models
+
+    sculling = [read_forces(Path(path)) for path in paths]
+    inputs = [{"path": str(path), "sha256": sha256_file(path), "case": str(ds.attrs.get("case"))}
+              for path, ds in zip(paths, sculling)]
+    table = carry_models(result.table, sculling, inputs)
+    fit = table.laws["fits"]["wake"]["segments"]
+    progress("dragfit identify: wake model on " + ", ".join(i["case"] for i in inputs) + ": alpha = "
+             + ", ".join(f"{r['alpha']:.2f}" for r in fit) + "; kappa = " + ", ".join(f"{r['kappa']:.3g}" for r in fit))
+    return dataclasses.replace(result, table=table)
 
 
 def _run_added_mass(args, datasets, inputs, window) -> int:

@@ -32,6 +32,7 @@ from dragfit.errors import DragfitError, InputError
 from dragfit.geometry import ArmParameters, geometry_from_attrs
 from dragfit.identify.kinematics import motion_kind
 from dragfit.identify.pipeline import DEFAULT_WINDOW, identify
+from dragfit.identify.wake import carry_models
 from dragfit.identify.uncertainty import discretisation_errors
 
 MANIFEST = "dragfit-case.json"
@@ -70,24 +71,6 @@ def wake_cases(datasets) -> list:
             if motion_kind(ds) == "sculling" and ds.attrs.get("case") in WAKE_TRAINING and bundled_arm(ds)]
 
 
-def carry_models(identification, sculling, inputs=()):
-    """Return the identified table carrying ``law1_tangential`` and the wake model fitted on ``sculling``.
-
-    The wake model is the table's best (the simulator's default); without sculling cases the table
-    carries only the tangential variant of law (1). ``inputs``: provenance of the sculling files.
-    """
-    from dragfit.identify.wake import wake_model, with_models
-    from dragfit.laws import FluidModel, QuadraticDrag, TangentialLaw
-
-    table = identification.table
-    coupled = FluidModel("law1_tangential", (QuadraticDrag.from_table(table), TangentialLaw.from_table(table)))
-    if not sculling:
-        return with_models(table, [coupled], best="law1")
-    model, fit = wake_model(table, sculling)
-    return with_models(table, [coupled, model], best=model.name,
-                       fits={model.name: {**fit.summary(), "inputs": list(inputs)}})
-
-
 def _relative(path: str, base: Path) -> str:
     try:
         return str(Path(path).resolve().relative_to(base.resolve()))
@@ -97,7 +80,7 @@ def _relative(path: str, base: Path) -> str:
 
 def identify_cases(root, *, transient_window: float | None = None, name: str = "bundled-cfd_data", n_boot: int = 200):
     """Return the :class:`~dragfit.identify.Identification` of every case under ``root``, its table
-    carrying the wake model of the :data:`WAKE_TRAINING` runs (:func:`carry_models`).
+    carrying the wake model of the :data:`WAKE_TRAINING` runs (:func:`~dragfit.identify.wake.carry_models`).
 
     The discretisation component comes from ``root/convergence/convergence.json`` when that file
     exists (not assessed otherwise).
@@ -128,7 +111,7 @@ def identify_cases(root, *, transient_window: float | None = None, name: str = "
     if disc is not None:
         disc["source"] = _relative(disc["source"], root.parent)
     result = identify(datasets, transient_window=window, name=name, inputs=inputs, discretisation=disc, n_boot=n_boot)
-    return dataclasses.replace(result, table=carry_models(result, sculling, sculling_inputs))
+    return dataclasses.replace(result, table=carry_models(result.table, sculling, sculling_inputs))
 
 
 def make_bundled(root="cfd_data", out=None, plots=None) -> Path:

@@ -17,7 +17,7 @@ import numpy as np
 from dragfit.coefficients.laws import table_models
 from dragfit.errors import InputError
 from dragfit.identify.kinematics import case_kinematics, motion_kind
-from dragfit.laws import AddedMass, FluidModel, TangentialLaw
+from dragfit.laws import AddedMass, FluidModel, QuadraticDrag, TangentialLaw
 from dragfit.laws.added_mass import DEFAULT_RHO
 from dragfit.laws.wake import WakeFit, fit_wake
 
@@ -67,3 +67,18 @@ def with_models(table, models, best: str | None = None, fits: dict | None = None
     if laws["best"] not in table_models(carrying):
         raise InputError(f"best model {laws['best']!r}: not one of the table's {', '.join(table_models(carrying))}")
     return carrying
+
+
+def carry_models(table, sculling, inputs=()):
+    """Return ``table`` carrying ``law1_tangential`` and the wake model fitted on the sculling cases ``sculling``.
+
+    The wake model is the table's best (the simulator's default); without sculling cases the table
+    carries only the tangential variant of law (1), and law (1) stays its best. ``inputs``:
+    provenance of the sculling files (path, sha256, case), recorded with the fit.
+    """
+    coupled = FluidModel("law1_tangential", (QuadraticDrag.from_table(table), TangentialLaw.from_table(table)))
+    if not sculling:
+        return with_models(table, [coupled], best="law1")
+    model, fit = wake_model(table, sculling)
+    return with_models(table, [coupled, model], best=model.name,
+                       fits={model.name: {**fit.summary(), "inputs": list(inputs)}})

@@ -118,3 +118,52 @@ def test_the_simulators_tethered_thrust_is_the_validations_under_the_wake_model(
         gait = SculGait(math.radians(20.0), math.radians(psi), 1.0)
         reference = tether(gait, SwimmerParameters(), carrying, law="wake", steps_per_cycle=700).mean_axial_force / 2
         assert thrust[psi] == pytest.approx(reference, rel=5e-3), psi
+
+
+def test_identify_command_carries_the_wake_model(table, cases, tmp_path, capsys):
+    # dragfit identify IMPULSIVE... --wake SCULLING.nc: the table carries law1_tangential and the wake
+    # model as its best, read back by every format, and simulate then swims with it by default
+    import json
+
+    from dragfit.cfd import write_forces
+    from dragfit.cli import main
+    from dragfit.coefficients import best_model, read_csv, read_table
+    from dragfit.identify import synthetic_case
+
+    impulsive = [write_forces(synthetic_case(table.lambda_N, table.lambda_T, cfg, 1.0, case=cfg, frame="rotating"),
+                              tmp_path / f"{cfg}.nc") for cfg in ("straight", "concave")]
+    sculling = write_forces(cases[20.0], tmp_path / "sculling.nc")
+    out = tmp_path / "table.json"
+    assert main(["identify", *map(str, impulsive), "--wake", str(sculling), "--out", str(out), "--csv",
+                 str(tmp_path / "t.csv")]) == 0
+    assert "wake model on" in capsys.readouterr().err
+    for path in (out, tmp_path / "t.csv"):
+        carried = read_table(path) if path.suffix == ".json" else read_csv(path)
+        assert best_model(carried) == "wake" and set(table_models(carried)) >= {"law1_tangential", "wake"}
+    assert main(["simulate", "--coefficients", str(out), "--amplitude", "20", "--offset", "30", "--omega", "40",
+                 "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["law"] == "wake"
+
+
+def test_automatic_steps_follow_a_fast_wake(table):
+    # a wake relaxing over 2 % of the stroke needs more RK4 steps than the default 140 (RK4 is stable
+    # on the relaxation only for rate x step below 2.79; the limit kept is 1.5): with no number given
+    # the simulator takes the fewest multiple of 7 that meets it, an explicit 140 is refused with the
+    # number it needs, and the automatic run agrees with one at twice its steps to 1e-3 (measured
+    # 4.8e-4: the wake state's RK4 error at rate x step 1.5 is ~1 % a step; the bundled wake,
+    # kappa 0.07-0.37, stays at 140 steps and is 1.8e-5 from a run at 4x); law (1) keeps 140 (no memory)
+    from dragfit.errors import InputError
+    from dragfit.sim.gaits import FIG9
+    from dragfit.sim.swim import DEFAULT_STEPS, swim
+
+    mass = AddedMass.of_segments(table.added_mass_N, table.segments["l"].values)
+    fast = FluidModel("wake", (WakeDrag(table.lambda_N, ALPHA, np.full(10, 0.02)), TangentialLaw.from_table(table),
+                               mass))
+    carrying = with_models(table, [fast])
+    auto = swim(FIG9, coefficients=carrying, law="wake", engine="numpy")
+    assert auto.steps_per_cycle > DEFAULT_STEPS and auto.steps_per_cycle % 7 == 0 and auto.converged
+    with pytest.raises(InputError, match=r"expected at least \d+"):
+        swim(FIG9, coefficients=carrying, law="wake", steps_per_cycle=DEFAULT_STEPS, engine="numpy")
+    fine = swim(FIG9, coefficients=carrying, law="wake", steps_per_cycle=2 * auto.steps_per_cycle, engine="numpy")
+    assert auto.V_over_L == pytest.approx(fine.V_over_L, rel=1e-3)
+    assert swim(FIG9, coefficients=carrying, law="law1", engine="numpy").steps_per_cycle == DEFAULT_STEPS
