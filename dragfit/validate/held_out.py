@@ -11,10 +11,19 @@ directions: the models of each direction fitted on its training runs only.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 
+from dragfit.coefficients import table_models
+from dragfit.identify import identify
+from dragfit.identify.bundle import bundled_arm
+from dragfit.identify.kinematics import motion_kind
+from dragfit.identify.wake import NAME, carry_models, with_models
+from dragfit.laws import AddedMass, FluidModel, TangentialLaw, WakeDrag
+from dragfit.laws.added_mass import DEFAULT_RHO, potential_added_mass
+from dragfit.validate.report import MODEL_NAMES
 from dragfit.validate.sculling import validate_sculling
 
 #: The protocol's goals for the new model on every held-out run (docs/held-out.md section 6).
@@ -70,5 +79,98 @@ def held_out_study(directions: list[dict]) -> list[dict]:
         gives (its wake model fitted on ``trained_on`` only).
     """
     return [{"direction": d["name"], "trained_on": list(d["trained_on"]),
+             **({"arm_cases": d["arm_cases"]} if "arm_cases" in d else {}),
              "predictions": [prediction(validate_sculling(ds, d["table"])) for ds in d["predict"]]}
             for d in directions]
+
+
+def other_arm_table(identification, table, fit_source):
+    """Return the table of another arm carrying the wake model transferred from ``fit_source``.
+
+    identification : the :class:`~dragfit.identify.Identification` of the other arm's impulsive cases
+    (its law (1) and coupling); table : the bundled arm's table, whose C_a,N per segment gives the
+    other arm its added mass on its own segments (rho pi d^2 l / 4 times C_a: no oscillation of that
+    arm was run); fit_source : the bundled arm's table carrying its wake model, whose alpha, kappa
+    the other arm takes (docs/held-out.md section 5: does the wake transfer between geometries?).
+    """
+    own = identification.table
+    segments = own.segments.copy()
+    C_a = np.asarray(table.segments["C_a_N"], dtype=float)
+    segments["added_mass_N"] = C_a * potential_added_mass(segments["d"], segments["l"], DEFAULT_RHO)
+    segments["C_a_N"] = C_a
+    own = dataclasses.replace(own, segments=segments)
+    wake = table_models(fit_source)[NAME].law(NAME)
+    mass = AddedMass.of_segments(own.added_mass_N, own.segments["l"].values)
+    model = FluidModel(NAME, (WakeDrag(own.lambda_N, wake.alpha, wake.kappa), TangentialLaw.from_table(own), mass))
+    return with_models(own, [model])
+
+
+#: The direction of the runs no fit and no choice of the model's form has seen (docs/held-out.md section 5).
+UNSEEN = "both -> unseen"
+
+
+def protocol_directions(identification, datasets, training) -> list[dict]:
+    """Return the protocol's directions (docs/held-out.md section 5) for the sculling cases among ``datasets``.
+
+    identification : the bundled arm's identification (its table, law (1) and added mass);
+    datasets : forces datasets: the training runs and any held-out ones (``cfd_data/held-out/``);
+    training : the two sculling case names the wake is trained on (A = 10 and 20 deg). Directions:
+    each of the two predicts the other; both predict every other sculling case of the bundled arm
+    (:data:`UNSEEN`, absent without such a case); another arm's sculling cases are predicted with
+    its own impulsive cases' law (1) and the bundled arm's C_a and wake parameters (:func:`other_arm_table`).
+    """
+    base = identification.table
+    sculling = {ds.attrs["case"]: ds for ds in datasets if motion_kind(ds) == "sculling" and bundled_arm(ds)}
+    first, second = training
+    out = []
+    for train, predict in ((first, second), (second, first)):
+        if train in sculling and predict in sculling:
+            out.append({"name": f"{train} -> {predict}", "trained_on": [train],
+                        "table": carry_models(base, [sculling[train]]), "predict": [sculling[predict]]})
+    both = carry_models(base, [sculling[c] for c in training if c in sculling])
+    unseen = [ds for case, ds in sorted(sculling.items()) if case not in training]
+    if unseen:
+        out.append({"name": UNSEEN, "trained_on": [c for c in training if c in sculling], "table": both,
+                    "predict": unseen})
+    others = [ds for ds in datasets if not bundled_arm(ds)]
+    impulsive = [ds for ds in others if motion_kind(ds) == "impulsive"]
+    moving = [ds for ds in others if motion_kind(ds) == "sculling"]
+    if impulsive and moving:
+        own = identify(impulsive, transient_window=float(base.method.get("transient_window_s", 0.2)))
+        out.append({"name": "both -> another arm", "trained_on": [c for c in training if c in sculling],
+                    "table": other_arm_table(own, base, both), "predict": moving,
+                    "arm_cases": [ds.attrs["case"] for ds in impulsive]})
+    return out
+
+
+#: The models of the held-out table, in order (the report's names, :data:`dragfit.validate.report.MODEL_NAMES`).
+SHOWN = ("law1", "law1_added_mass", "law1_tangential", "wake")
+
+
+def markdown(study: list[dict]) -> list[str]:
+    """Return the held-out study as Markdown lines: one table per predicted run, every model a row."""
+    lines = []
+    if not any(d["direction"] == UNSEEN for d in study):
+        lines += ["", "The runs no fit has seen (`cfd_data/held-out/`, docs/held-out.md section 5) are absent from "
+                  "these data: only the directions between the two training amplitudes are reported."]
+    for direction in study:
+        for p in direction["predictions"]:
+            cfd = p["cfd"]
+            band = "not measured (issue 24)" if p["mesh_band"] is None else str(p["mesh_band"])
+            lines += ["", f"**{p['case']}** predicted by `{direction['direction']}` (trained on "
+                      f"{', '.join(direction['trained_on'])}); CFD: cycle-mean force {cfd['cycle_mean_force_N'][0] * 1e3:.2f}, "
+                      f"{cfd['cycle_mean_force_N'][1] * 1e3:.2f} mN (direction {cfd['direction_deg']:.1f}°), thrust at "
+                      f"ψ = 30° {cfd['thrust_30deg_N'] * 1e3:.2f} mN; the CFD's mesh band: {band}.", "",
+                      "| model | F_x, F_y [mN] | thrust 30° | direction | power impulse | recovery impulse | "
+                      "median NRMSE F_N | goals |", "|---|---|---|---|---|---|---|---|"]
+            for name, m in p["models"].items():
+                if name not in SHOWN:
+                    continue
+                e = m["errors"]
+                met = "all" if m["goals_met"]["all"] else ", ".join(k for k, v in m["goals_met"].items()
+                                                                    if v and k != "all") or "none"
+                lines.append(f"| {MODEL_NAMES[name]} | {m['cycle_mean_force_N'][0] * 1e3:.2f}, "
+                             f"{m['cycle_mean_force_N'][1] * 1e3:.2f} | {e['thrust_30deg_relative']:+.1%} | "
+                             f"{e['direction_deg']:+.1f}° | {e['impulse_power_relative']:.1%} | "
+                             f"{e['impulse_recovery_relative']:.1%} | {m['median_nrmse_F_N']:.3f} | {met} |")
+    return lines

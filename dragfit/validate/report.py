@@ -80,7 +80,8 @@ def plot_errors(result: dict, path) -> Path:
 
 
 #: Column headings of the sculling table's models.
-MODEL_NAMES = {"law1": "law (1)", "law1_added_mass": "law (1) + added mass", "law_n": "fitted |v|^n law"}
+MODEL_NAMES = {"law1": "law (1)", "law1_added_mass": "law (1) + added mass", "law_n": "fitted |v|^n law",
+               "law1_tangential": "law (1) + coupling", "wake": "wake model"}
 #: The tangential laws held out (dragfit.validate.tangential), as the report names them.
 TANGENTIAL_NAMES = {"law1": "law (1)", "law1_coupling": "law (1) + coupling", "blasius_coupling": "|v_T|^1.5 + coupling",
                     "fitted_n_coupling": "fitted n_T + coupling"}
@@ -92,6 +93,56 @@ def _peak_label(offsets, thrust) -> str:
     """Return a legend's note on where a thrust curve is largest: a peak, or the grid's edge (no peak)."""
     where, edge = grid_maximum(offsets, thrust)
     return f"peak {where:g}°" if edge is None else f"largest at the grid's edge, {where:g}°"
+def plot_water_velocity(datasets, table, path) -> Path:
+    """Write the figure behind the wake model: the water velocity law (1) needs to reproduce the CFD.
+
+    Per sculling case and segment, u = v_N + sgn(F) sqrt(|F| / lambda_N) [m/s] with F the CFD's F_N less
+    the table's added-mass force, over the cycles after the first (ramps left out), in units of the
+    recovery's speed omega r against time as a fraction of the period: runs at different amplitudes
+    collapse when time is measured in strokes (docs/model.md section 4). The lines: the same
+    velocity from the force of the table's ``wake`` model (state u_w), v_N - (v_N - u_w) / (1 - alpha).
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from dragfit.coefficients import table_models
+    from dragfit.identify import case_kinematics
+    from dragfit.laws import kinematic_strokes, wake_history
+    from dragfit.laws.formulas import ROW
+
+    model = table_models(table).get("wake")
+    fig, axes = plt.subplots(1, len(datasets), figsize=(6.5 * len(datasets), 4.4), squeeze=False)
+    mass = np.zeros(table.n_segments) if table.added_mass_N is None else np.nan_to_num(table.added_mass_N)
+    for ax, ds in zip(axes[0], datasets):
+        kin = case_kinematics(ds)
+        t, T = kin["time"].values, float(kin.attrs["period_s"])
+        keep = (t >= T) & (kin["omega_dot"].values == 0)
+        F = kin["F_N"].values + mass * kin["dvdt_N"].values
+        v = kin["velocity_N"].values
+        u = v + np.sign(F) * np.sqrt(np.abs(F) / table.lambda_N)
+        scale = float(kin.attrs["omega_rad_s"]) * np.hypot(kin["centre_x"].values, kin["centre_y"].values)
+        colours = plt.get_cmap("viridis")(np.linspace(0, 0.9, 3))
+        for segment, colour in zip((3, 6, 9), colours):
+            k = segment - 1
+            ax.plot((t[keep] - T) / T % 1.0, u[keep, k] / scale[k], ".", ms=1.5, color=colour, label=f"CFD, seg {segment}")
+            if model is not None:
+                alpha, inv_length = model.rows(kinematic_strokes(kin))[k, [ROW.index("alpha"), ROW.index("inv_length")]]
+                wake = wake_history(t, v[:, k:k + 1], alpha, inv_length)[:, 0]
+                # the model's force as law (1) would need it: the same u as the points (0 in a steady rotation)
+                needed = v[:, k] - (v[:, k] - wake) / (1.0 - alpha)
+                order = np.argsort((t[keep] - T) / T % 1.0)
+                ax.plot(((t[keep] - T) / T % 1.0)[order], (needed[keep] / scale[k])[order], "-", lw=0.8,
+                        color=colour, label=f"wake model, seg {segment}")
+        ax.set_xlabel("time in the cycle, t / T [-]")
+        ax.set_ylabel("water velocity u / (ω r) [-]")
+        ax.set_title(f"{kin.attrs['case']}: the water law (1) needs")
+        ax.set_ylim(-6, 6)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, markerscale=4, ncol=2)
+    fig.tight_layout()
+    return _save(fig, path)
 
 
 def plot_sculling(result: dict, ds, table, path) -> Path:
@@ -106,7 +157,7 @@ def plot_sculling(result: dict, ds, table, path) -> Path:
     from dragfit.validate.sculling import sculling_models
 
     styles = {"cfd": ("k", "-", "CFD"), "law1": ("tab:blue", "--", "law (1)"),
-              "law1_added_mass": ("tab:red", ":", "law (1) + added mass")}
+              "law1_added_mass": ("tab:red", ":", "law (1) + added mass"), "wake": ("tab:purple", "-", "wake model")}
     fig, (ax, bx, cx) = plt.subplots(1, 3, figsize=(15, 4.4))
     for key, (colour, ls, label) in {**styles, **FITTED_STYLE}.items():
         if key not in result["thrust_N"]:
@@ -135,7 +186,7 @@ def plot_sculling(result: dict, ds, table, path) -> Path:
     for axis, (lo, hi), title in windows:
         inside = (t >= lo) & (t <= hi)
         for segment, colour in zip(shown, colours):
-            for key, (_, ls, label) in styles.items():
+            for key, (_, ls, label) in ((k, v) for k, v in styles.items() if k in series):
                 axis.plot(t[inside], series[key][inside, segment - 1] * 1e3, color=colour, ls=ls, lw=1.0,
                           label=f"seg {segment}" if key == "cfd" else None)
         axis.set_title(title, fontsize=9)
@@ -233,9 +284,9 @@ def sculling_markdown(result: dict, figure: str) -> list[str]:
     rows += [[f"{stroke} stroke impulse J_x, J_y [mN s]", *(f"{values[k][0] * 1e3:.4g}, {values[k][1] * 1e3:.4g}"
                                                             for k in keys)]
              for stroke, values in result["impulse_per_stroke_N_s"].items()]
-    lines += pipe_table(["", "CFD", *(MODEL_NAMES[k] for k in models)], rows)
+    lines += pipe_table(["", "CFD", *(MODEL_NAMES.get(k, k) for k in models)], rows)
     lines += ["", f"Axial thrust: {result['thrust_mapping']}.", ""]
-    lines += pipe_table(["segment", *(f"NRMSE {c} {MODEL_NAMES[k]}" for c in ("F_N", "F_T") for k in models)],
+    lines += pipe_table(["segment", *(f"NRMSE {c} {MODEL_NAMES.get(k, k)}" for c in ("F_N", "F_T") for k in models)],
                    [[s["segment"], *(_fmt(s[c][f"nrmse_{k}"]) for c in ("F_N", "F_T") for k in models)]
                     for s in result["segments"]])
     return lines + ["", f"![{result['case']}]({figure})", ""]
@@ -400,6 +451,13 @@ CAPTIONS = (
      "Cycle-mean axial force [mN] (positive forward) on the mechanism held in place, against the offset ψ "
      "[deg], for two amplitudes. The paper's peak at ψ = 30° is not reproduced: with rigid straight arms "
      "under law (1) the thrust grows as sin ψ over this range (see the findings table)."),
+    (r"wake_water_velocity", "Wake", "the water velocity law (1) needs on the sculling runs",
+     "The velocity u of the water each segment meets, u = v_N + sgn(F) √(|F| / λ_N), from the CFD's normal "
+     "force less the added mass, over the cycles after the first (points, segments 3, 6, 9), in units of the "
+     "recovery's speed ω r, against the time within the cycle; lines: the same velocity from the wake model's force. Right after "
+     "the reversal (t/T = 1/7) the water moves at 2–4.5 ω r in the power stroke's direction and dies out over "
+     "about a third of the recovery; the two amplitudes collapse in t/T, which is what makes the model's "
+     "relaxation a fraction of the stroke."),
 )
 
 

@@ -167,3 +167,46 @@ def test_automatic_steps_follow_a_fast_wake(table):
     fine = swim(FIG9, coefficients=carrying, law="wake", steps_per_cycle=2 * auto.steps_per_cycle, engine="numpy")
     assert auto.V_over_L == pytest.approx(fine.V_over_L, rel=1e-3)
     assert swim(FIG9, coefficients=carrying, law="law1", engine="numpy").steps_per_cycle == DEFAULT_STEPS
+
+
+@pytest.fixture(scope="module")
+def protocol_cases(table, tmp_path_factory):
+    """The protocol's runs by name (docs/held-out.md section 5), 2 cycles each, of the known wake model:
+    the training amplitudes 10 and 20 deg and the two unseen runs (A = 15 deg at 2 rad/s; power ratio 4)."""
+    root = tmp_path_factory.mktemp("protocol")
+    out = {}
+    for name, motion in (("sculling-A10", Sculling(10.0, 1.0, cycles=2)), ("sculling-A20", Sculling(20.0, 1.0, cycles=2)),
+                         ("sculling-A15-w2", Sculling(15.0, 2.0, cycles=2)),
+                         ("sculling-A10-r4", Sculling(10.0, 1.0, cycles=2, power_ratio=4.0))):
+        time = np.linspace(0.0, motion.end_time, 3001)[1:]
+        (root / name).mkdir()
+        out[name] = ingest([write_motion_case(root / name, motion, model_motion_forces(motion, time, truth(table)),
+                                              time=time)])
+    return out
+
+
+def test_the_protocol_predicts_the_unseen_runs_when_they_are_there(table, protocol_cases):
+    # docs/held-out.md section 5: without the unseen runs, the two directions between the training
+    # amplitudes and a report that says the unseen runs are absent; with them, a third direction
+    # trained on both predicts each. The forces are the known model's, so the wake model fitted on the
+    # training runs predicts the unseen ones within the goals (7-digit files: errors ~1e-4) while
+    # law (1), which has no memory, misses the recovery impulse
+    from types import SimpleNamespace
+
+    from dragfit.validate.held_out import UNSEEN, held_out_study, markdown, protocol_directions
+
+    ident = SimpleNamespace(table=table)
+    training = ("sculling-A10", "sculling-A20")
+    seen = [protocol_cases[c] for c in training]
+    directions = protocol_directions(ident, seen, training)
+    assert [d["name"] for d in directions] == ["sculling-A10 -> sculling-A20", "sculling-A20 -> sculling-A10"]
+    assert any("are absent" in line for line in markdown(held_out_study(directions[:0])))
+    study = held_out_study(protocol_directions(ident, list(protocol_cases.values()), training))
+    unseen = next(d for d in study if d["direction"] == UNSEEN)
+    assert unseen["trained_on"] == list(training)
+    assert [p["case"] for p in unseen["predictions"]] == ["sculling-A10-r4", "sculling-A15-w2"]
+    for p in unseen["predictions"]:
+        assert p["models"]["wake"]["goals_met"]["all"], p["case"]
+        assert abs(p["models"]["wake"]["errors"]["thrust_30deg_relative"]) < 1e-3
+        assert p["models"]["law1"]["errors"]["impulse_recovery_relative"] > GOALS["impulse_relative"]
+    assert not any("are absent" in line for line in markdown(study))
