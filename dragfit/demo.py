@@ -9,6 +9,7 @@ marked reproduced or not with the numbers. No network, no OpenFOAM and no source
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import time
@@ -21,16 +22,18 @@ from dragfit import cfd_data
 from dragfit.atomic import atomic_folder, atomic_write
 from dragfit.cfd import UnmappedZoneWarning, ingest, write_forces
 from dragfit.cfd.case_manifest import MANIFEST
-from dragfit.coefficients import strip_theory_table
+from dragfit.coefficients import best_model, strip_theory_table
 from dragfit.errors import ParameterError
 from dragfit.markdown import pipe_table
 from dragfit.outputs import check_folder_target, check_replace_folder
-from dragfit.identify.bundle import CONVERGENCE, motion_kind, table_cases
+from dragfit.identify.bundle import CONVERGENCE, WAKE_TRAINING, bundled_arm, motion_kind, table_cases, wake_cases
 from dragfit.identify.figures import figure_facts
 from dragfit.identify.uncertainty import discretisation_errors
+from dragfit.identify.wake import carry_models
 from dragfit.validate.findings import score
+from dragfit.validate.held_out import held_out_study, protocol_directions
 from dragfit.validate.metrics import peak_cell
-from dragfit.validate.report import MODEL_NAMES, caption, pair_markdown
+from dragfit.validate.report import MODEL_NAMES, caption, pair_markdown, plot_water_velocity
 from dragfit.validate.sculling import OFFSETS_DEG
 from dragfit.validate.speed import speed_interval
 
@@ -154,22 +157,32 @@ def _run(out: Path, groups: dict, discretisation, start: float, step) -> dict:
          + "; the sculling cases validate)")
     ident = identify(identified, inputs=[{"path": str(p), "sha256": s, "case": c} for p, s, c in _inputs(identified)],
                      discretisation=discretisation)
+    # the two bundled sculling runs fit the wake model the table carries; every other one is held out
+    training = wake_cases(datasets)
+    step(f"wake model ({', '.join(ds.attrs['case'] for ds in training) or 'no sculling case'})")
+    ident = dataclasses.replace(ident, table=carry_models(ident.table, training, [
+        {"path": str(p), "sha256": s, "case": c} for p, s, c in _inputs(training)]))
     table = ident.table
     coefficients = {"json": write_table(table, out / "coefficients" / "coefficients.json"),
                     "csv": write_csv(table, out / "coefficients" / "coefficients.csv"),
                     "netcdf": write_netcdf(table, out / "coefficients" / "coefficients.nc")}
     identification_figures = write_figures(ident, figures)
+    if training:
+        identification_figures.append(plot_water_velocity(training, table, figures / "wake_water_velocity.png"))
 
     step("speed exponents")
     exponents, fitted = _exponents(datasets + groups[RATES], table)
 
     step("validate")
-    checked = [ds for ds in datasets if motion_kind(ds) != "oscillation"] + groups[TWO_ARM]
+    checked = [ds for ds in datasets if motion_kind(ds) != "oscillation" and bundled_arm(ds)] + groups[TWO_ARM]
     validation = validate(checked, table, table_name=str(coefficients["json"].relative_to(out)), exponents=fitted)
     pairs = validation.get("two_arm", {}).get("series", [])
     # the two-arm CFD beside the isolated arm and law (1), in the layout of Fig. 14
     pair_figures = [plot_pair(pairs, figures / "fig14_two_arm_cfd.png")] if pairs else []
     write_report(validation, checked, table, out / "validation")
+
+    step("out of sample: the protocol of docs/held-out.md")
+    held_out = held_out_study(protocol_directions(ident, datasets, WAKE_TRAINING))
 
     step("simulate: Fig. 9, 12, the Fig. 10 and 11 sweeps, tethered offsets")
     swimming, simulation_figures = _simulate(table, figures)
@@ -180,7 +193,7 @@ def _run(out: Path, groups: dict, discretisation, start: float, step) -> dict:
         exponents["fig9_V_over_L"] = swim(FIG9, coefficients=table, exponents=fitted).V_over_L
 
     findings = (identification_findings(ident)
-                + swimming_findings(**{k: v for k, v in swimming.items() if k not in ("speed", "strip_speed")})
+                + swimming_findings(**{k: v for k, v in swimming.items() if k not in ("speed", "strip_speed", "law1")})
                 + sculling_findings(validation["sculling"]) + two_arm_findings(pairs))
     summary = _summary(datasets, ident, validation, swimming, findings, time.perf_counter() - start)
     if "two_arm" in validation:
@@ -188,6 +201,7 @@ def _run(out: Path, groups: dict, discretisation, start: float, step) -> dict:
     summary["beyond_quasi_steady"] = _beyond(ident, validation["sculling"], exponents,
                                              [ds for ds in identified if motion_kind(ds) == "oscillation"],
                                              groups[HIGH_KC])
+    summary["wake"] = _wake_summary(table, held_out, validation, swimming)
     figure_list = [*identification_figures, *simulation_figures.values(), *pair_figures]
     with atomic_write(out / "summary.json") as handle:
         json.dump(summary, handle, indent=2)
@@ -310,11 +324,15 @@ def _simulate(table, figures: Path):
     from dragfit.sim.sweep import run_sweep
     from dragfit.sim.swim import steady_state_batch, swim
 
+    best = best_model(table)   # the figures under the table's best model; law (1)'s beside them
     run9 = swim(FIG9, coefficients=table)
     fig10 = run_sweep(FIG10_GRID, "sculling", coefficients=table)
     # the structural V/omega check needs runs of their own, with a scale-free steady-state test
     fig10_full = run_sweep(FIG10_GRID, "sculling", coefficients=table, scale_omega=False, atol=0.0)
-    speed = speed_interval(table, FIG9)
+    speed = speed_interval(table, FIG9, law=best)
+    law1 = {"run9": swim(FIG9, coefficients=table, law="law1"),
+            "fig10": run_sweep(FIG10_GRID, "sculling", coefficients=table, law="law1"),
+            "speed": speed_interval(table, FIG9, law="law1")}
     strip_speed = speed_interval(strip_theory_table(), FIG9)["V_over_L"]
     # Fig. 10's psi grid ends at 30 deg, where the paper puts V's maximum: a wider one (at one omega, since
     # V is proportional to omega for this law, the Fig. 10b check) shows whether it is a peak
@@ -334,7 +352,27 @@ def _simulate(table, figures: Path):
                                             number="Fig. 12"),
              "fig14": simfig.plot_tethered_offset(tethered, figures / "fig14_tethered_force.png")}
     return {"run9": run9, "fig10": fig10, "fig11": fig11, "sculling_fig11": sculling, "tethered": tethered,
-            "fig10_full": fig10_full, "fig10_offsets": fig10_offsets, "speed": speed, "strip_speed": strip_speed}, paths
+            "fig10_full": fig10_full, "fig10_offsets": fig10_offsets, "speed": speed, "strip_speed": strip_speed,
+            "law1": law1}, paths
+
+
+def _wake_summary(table, held_out, validation, swimming) -> dict:
+    """Return the wake model's parameters, the held-out study, the tangential law held out and the speed changes."""
+    fit = (table.laws.get("fits") or {}).get("wake")
+    law1 = swimming["law1"]
+    V, V1 = swimming["fig10"]["V_over_L"].values, law1["fig10"]["V_over_L"].values
+    change = V / V1 - 1.0
+    return {
+        "best": table.laws.get("best"), "fit": fit,
+        "held_out": held_out,
+        "tangential_held_out": validation.get("tangential_held_out", []),
+        "fig9": {"law": swimming["run9"].law, "V_over_L": swimming["run9"].V_over_L, "V_over_L_ci": swimming["speed"]["ci"],
+                 "law1_V_over_L": law1["run9"].V_over_L, "law1_V_over_L_ci": law1["speed"]["ci"],
+                 "change": swimming["run9"].V_over_L / law1["run9"].V_over_L - 1.0},
+        "fig10": {"change_min": float(change.min()), "change_median": float(np.median(change)),
+                  "change_max": float(change.max()), "V_over_L_max": float(V.max()),
+                  "law1_V_over_L_max": float(V1.max()), "omega_axis": swimming["fig10"].attrs["omega_axis"]},
+    }
 
 
 def _summary(datasets, ident, validation, swimming, findings, seconds) -> dict:
@@ -471,6 +509,7 @@ def _report(summary: dict, ident, out: Path, figures) -> str:
     lines += _beyond_lines(summary.get("beyond_quasi_steady") or {})
     if "two_arm" in summary:
         lines += ["", *pair_markdown(summary["two_arm"], None)]
+    lines += _wake_lines(summary.get("wake") or {})
     lines += ["", "## Figures", "", "Numbered as the paper's figures they regenerate.", ""]
     facts = figure_facts(ident)
     for (_, figure, title, text), rel in sorted((caption(Path(p).stem, facts.get(Path(p).stem)), Path(p).relative_to(out))
@@ -521,3 +560,45 @@ def _beyond_lines(beyond: dict) -> list[str]:
     if v9 is not None:
         lines += ["", f"Fig. 9 gait with the straight arm's exponents of its impulsive cases: V/L = {v9:.4f} 1/s."]
     return lines
+
+
+def _wake_lines(wake: dict) -> list[str]:
+    """Return the report's section on the wake model, the runs it has not seen and the tangential law."""
+    from dragfit.validate.held_out import markdown as held_out_markdown
+    from dragfit.validate.report import TANGENTIAL_NAMES
+
+    if not wake.get("fit"):
+        return []
+    rows = wake["fit"]["segments"]
+    lines = ["", "## The wake model: memory of the water each segment set moving", "",
+             "Fitted on " + ", ".join(wake["fit"]["cases"]) + " (docs/model.md section 4; the protocol of "
+             "docs/held-out.md). Per segment: the entrained fraction α and the relaxation length κ as a fraction "
+             "of the stroke, with 95 % intervals.", "",
+             "| segment | α | 95 % | κ | 95 % | weighted NRMSE law (1) + added mass | wake |",
+             "|---|---|---|---|---|---|---|"]
+    lines += [f"| {r['segment']} | {r['alpha']:.3f} | [{r['alpha_ci'][0]:.3f}, {r['alpha_ci'][1]:.3f}] | "
+              f"{r['kappa']:.3g} | [{r['kappa_ci'][0]:.3g}, {r['kappa_ci'][1]:.3g}] | "
+              f"{r['nrmse_law1_added_mass']:.3f} | {r['nrmse_wake']:.3f} |" for r in rows]
+    lines += ["", "### Out of sample", "", "Goals for the wake model on every run it has not seen: thrust at "
+              "ψ = 30° within 10 %, direction of the cycle-mean force within 5°, each stroke impulse within 15 % "
+              "(vector error over the CFD impulse's magnitude)."]
+    lines += held_out_markdown(wake["held_out"])
+    if wake.get("tangential_held_out"):
+        lines += ["", "### The tangential law held out", "", "F_T skill against strip theory, each impulsive case "
+                  "predicted from the others:", "", "| held out | " + " | ".join(TANGENTIAL_NAMES.values()) + " |",
+                  "|---|" + "---|" * len(TANGENTIAL_NAMES)]
+        lines += ["| " + e["case"] + " | " + " | ".join(_num(e["skill_F_T"].get(k)) for k in TANGENTIAL_NAMES) + " |"
+                  for e in wake["tangential_held_out"]]
+    f9, f10 = wake["fig9"], wake["fig10"]
+    lines += ["", "### What the wake model changes in the swimming", "",
+              f"Fig. 9 gait: V/L = {f9['V_over_L']:.4f} 1/s under the {f9['law']} model (95 % "
+              f"{_interval(f9['V_over_L_ci'])}) against {f9['law1_V_over_L']:.4f} 1/s under law (1) (95 % "
+              f"{_interval(f9['law1_V_over_L_ci'])}): {f9['change']:+.1%}. Over the Fig. 10 grid the change is "
+              f"{f10['change_min']:+.1%} to {f10['change_max']:+.1%} (median {f10['change_median']:+.1%}); the "
+              f"omega axis: {f10['omega_axis']}."]
+    return lines
+
+
+def _interval(ci) -> str:
+    return "n/a" if not ci else f"[{ci[0]:.4f}, {ci[1]:.4f}]"
+

@@ -63,6 +63,7 @@ def expected_results(summary: dict) -> dict:
                      "structural": summary["structural_checks_passed"],
                      "not_reproduced": [f["id"] for f in summary["findings"] if not f["reproduced"]]},
         "beyond_quasi_steady": _beyond_expected(summary.get("beyond_quasi_steady") or {}),
+        "wake": _wake_expected(summary.get("wake") or {}),
         "shipped_level": None if shipped is None else {
             "level": shipped["level"], "reference": sorted(set(shipped["reference"])),
             "lambda_N_rel_error_min": min(shipped["lambda_N_rel_error"]),
@@ -99,6 +100,22 @@ def _beyond_expected(beyond: dict) -> dict:
                       for configuration, doc in fits.items() for c in ("N", "T") if "error" not in doc[f"F_{c}"]},
         "fig9_V_over_L_fitted": (beyond.get("exponents") or {}).get("fig9_V_over_L"),
     }
+
+
+def _wake_expected(wake: dict) -> dict:
+    """Return the wake model's numbers the README quotes: parameters, held-out errors, tangential skills, speeds."""
+    if not wake.get("fit"):
+        return {}
+    rows = wake["fit"]["segments"]
+    held = [{"direction": d["direction"], "case": p["case"],
+             "models": {name: {**m["errors"], "goals_met": m["goals_met"]} for name, m in p["models"].items()
+                        if name in ("law1", "law1_added_mass", "law1_tangential", "wake")}}
+            for d in wake["held_out"] for p in d["predictions"]]
+    return {"cases": wake["fit"]["cases"], "alpha": [r["alpha"] for r in rows], "alpha_ci": [r["alpha_ci"] for r in rows],
+            "kappa": [r["kappa"] for r in rows], "kappa_ci": [r["kappa_ci"] for r in rows],
+            "held_out": held,
+            "tangential_skill": {e["case"]: e["skill_F_T"] for e in wake.get("tangential_held_out", [])},
+            "fig9": wake["fig9"], "fig10": {k: v for k, v in wake["fig10"].items() if k != "omega_axis"}}
 
 
 def _bound(x) -> str:
@@ -171,6 +188,7 @@ def readme_section(expected: dict) -> str:
                  + (f", r {_bound(shipped['r_rel_error'])}" if shipped["r_rel_error"] is not None else "")
                  + " (the goal is 5 %; `cfd_data/README.md`)."]
     text += _beyond_section(e.get("beyond_quasi_steady") or {}, f9["V_over_L"])
+    text += _wake_section(e.get("wake") or {})
     text += ["", "`tests/demo/test_demo.py` checks every number here against `tests/demo/expected_results.json`; "
              f"after a method change `{COMMAND}` rewrites both (after new CFD data, `python3 -m "
              "tools.bundle_cfd_data` does it too)."]
@@ -219,6 +237,39 @@ def _peak_words(where: float, verb: str = "peak") -> str:
         return (f"still rises at the grid's edge, {where:g}°: no peak inside the grid" if verb == "peaks" else
                 f"largest at the grid's edge, {where:g}°")
     return f"{verb} at {where:g}°"
+def _wake_section(w: dict) -> list[str]:
+    """Return the README paragraphs on the wake model, the runs it has not seen and the tangential law."""
+    if not w:
+        return []
+    text = ["", f"The wake model (docs/model.md section 4), fitted on {', '.join(w['cases'])}: the entrained "
+            "fraction α = " + ", ".join(f"{v:.2f}" for v in w["alpha"]) + " and the relaxation length κ = "
+            + ", ".join(f"{v:.3g}" for v in w["kappa"]) + " of the stroke, segments 1 to 10."]
+    for h in w["held_out"]:
+        parts = []
+        for name, label in (("law1", "law (1)"), ("law1_added_mass", "with added mass"), ("wake", "the wake model")):
+            if name in h["models"]:
+                e = h["models"][name]
+                parts.append(f"{label} thrust {e['thrust_30deg_relative']:+.0%}, direction {e['direction_deg']:+.1f}°, "
+                             f"impulses {e['impulse_power_relative']:.0%} / {e['impulse_recovery_relative']:.0%}")
+        goals = "met" if h["models"]["wake"]["goals_met"]["all"] else "not all met: " + ", ".join(
+            k for k, v in h["models"]["wake"]["goals_met"].items() if not v and k != "all")
+        text += ["", f"Held out, {h['case']} ({h['direction']}): " + "; ".join(parts)
+                 + f" (power / recovery; the wake model's goals {goals})."]
+    if w.get("tangential_skill"):
+        text += ["", "The tangential law held out (F_T skill against strip theory): " + "; ".join(
+            f"{case} law (1) {_skill(s.get('law1'))}, with the coupling {_skill(s.get('law1_coupling'))}"
+            for case, s in w["tangential_skill"].items()) + "."]
+    f9, f10 = w["fig9"], w["fig10"]
+    text += ["", f"Under the wake model the Fig. 9 gait swims at V/L = {f9['V_over_L']:.3f} 1/s (95 % "
+             f"{f9['V_over_L_ci'][0]:.3f} – {f9['V_over_L_ci'][1]:.3f}), {f9['change']:+.0%} against law (1)'s "
+             f"{f9['law1_V_over_L']:.3f} (95 % {f9['law1_V_over_L_ci'][0]:.3f} – {f9['law1_V_over_L_ci'][1]:.3f}); "
+             f"over the Fig. 10 grid the predicted speeds change by {f10['change_min']:+.0%} to "
+             f"{f10['change_max']:+.0%} (median {f10['change_median']:+.0%})."]
+    return text
+
+
+def _skill(value) -> str:
+    return "n/a" if value is None else f"{value:+.2f}"
 
 
 def replace_section(readme_text: str, body: str) -> str:

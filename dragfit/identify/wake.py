@@ -18,8 +18,8 @@ from dragfit.coefficients.laws import table_models
 from dragfit.errors import InputError
 from dragfit.identify.kinematics import case_kinematics, motion_kind
 from dragfit.laws import AddedMass, FluidModel, QuadraticDrag, TangentialLaw
-from dragfit.laws.added_mass import DEFAULT_RHO
 from dragfit.laws.wake import WakeFit, fit_wake
+from dragfit.water import DENSITY
 
 #: The name of the wake model in a table and in ``dragfit validate``.
 NAME = "wake"
@@ -31,7 +31,7 @@ def table_added_mass(table, kin) -> tuple[AddedMass, str]:
     l = np.asarray(table.segments["l"], dtype=float)
     if mass is not None and np.all(np.isfinite(mass)):
         return AddedMass.of_segments(mass, l), "table (identified)"
-    rho = float(kin.attrs.get("density_kg_m3", DEFAULT_RHO))
+    rho = float(kin.attrs.get("density_kg_m3", DENSITY))
     return AddedMass.strip(kin["d"].values, kin["l"].values, rho), "strip theory (C_a = 1)"
 
 

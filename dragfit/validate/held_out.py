@@ -22,9 +22,10 @@ from dragfit.identify.bundle import bundled_arm
 from dragfit.identify.kinematics import motion_kind
 from dragfit.identify.wake import NAME, carry_models, with_models
 from dragfit.laws import AddedMass, FluidModel, TangentialLaw, WakeDrag
-from dragfit.laws.added_mass import DEFAULT_RHO, potential_added_mass
+from dragfit.laws.added_mass import potential_added_mass
 from dragfit.validate.report import MODEL_NAMES
 from dragfit.validate.sculling import validate_sculling
+from dragfit.water import DENSITY
 
 #: The protocol's goals for the new model on every held-out run (docs/held-out.md section 6).
 GOALS = {"thrust_30deg_relative": 0.10, "direction_deg": 5.0, "impulse_relative": 0.15}
@@ -96,7 +97,7 @@ def other_arm_table(identification, table, fit_source):
     own = identification.table
     segments = own.segments.copy()
     C_a = np.asarray(table.segments["C_a_N"], dtype=float)
-    segments["added_mass_N"] = C_a * potential_added_mass(segments["d"], segments["l"], DEFAULT_RHO)
+    segments["added_mass_N"] = C_a * potential_added_mass(segments["d"], segments["l"], DENSITY)
     segments["C_a_N"] = C_a
     own = dataclasses.replace(own, segments=segments)
     wake = table_models(fit_source)[NAME].law(NAME)
