@@ -32,8 +32,9 @@ from dragfit.identify.uncertainty import discretisation_errors
 from dragfit.identify.wake import carry_models
 from dragfit.validate.findings import score
 from dragfit.validate.held_out import held_out_study, protocol_directions
+from dragfit.validate.held_out import markdown as held_out_markdown
 from dragfit.validate.metrics import peak_cell
-from dragfit.validate.report import MODEL_NAMES, caption, pair_markdown, plot_water_velocity
+from dragfit.validate.report import MODEL_NAMES, TANGENTIAL_NAMES, caption, pair_markdown, plot_water_velocity
 from dragfit.validate.sculling import OFFSETS_DEG
 from dragfit.validate.speed import speed_interval
 
@@ -45,9 +46,13 @@ RATES = "rates"
 HIGH_KC = "high-kc"
 #: The two-arm rig (cfd setup --arms 2): validated beside the isolated sculling cases, not in the table.
 TWO_ARM = "two-arm"
+#: Runs no fit has seen (docs/held-out.md section 5): predicted by the wake model trained on the top
+#: level's sculling runs, beside law (1) and law (1) + added mass; in no table and no validation.
+HELD_OUT = "held-out"
 #: The folders of cases the demo reads: the top level (the table's cases and the sculling runs), then
-#: :data:`RATES`, :data:`HIGH_KC` and :data:`TWO_ARM` (optional: a folder without cases is none).
-GROUPS = ("", RATES, HIGH_KC, TWO_ARM)
+#: :data:`RATES`, :data:`HIGH_KC`, :data:`TWO_ARM` and :data:`HELD_OUT` (optional: a folder without
+#: cases is none).
+GROUPS = ("", RATES, HIGH_KC, TWO_ARM, HELD_OUT)
 
 
 def find_cases(cfd_dir) -> list[Path]:
@@ -182,7 +187,7 @@ def _run(out: Path, groups: dict, discretisation, start: float, step) -> dict:
     write_report(validation, checked, table, out / "validation")
 
     step("out of sample: the protocol of docs/held-out.md")
-    held_out = held_out_study(protocol_directions(ident, datasets, WAKE_TRAINING))
+    held_out = held_out_study(protocol_directions(ident, datasets + groups[HELD_OUT], WAKE_TRAINING))
 
     step("simulate: Fig. 9, 12, the Fig. 10 and 11 sweeps, tethered offsets")
     swimming, simulation_figures = _simulate(table, figures)
@@ -510,7 +515,8 @@ def _report(summary: dict, ident, out: Path, figures) -> str:
     if "two_arm" in summary:
         lines += ["", *pair_markdown(summary["two_arm"], None)]
     lines += _wake_lines(summary.get("wake") or {})
-    lines += ["", "## Figures", "", "Numbered as the paper's figures they regenerate.", ""]
+    lines += ["", "## Figures", "", "Numbered as the paper's figures they regenerate; the one that is no "
+              "paper's, behind the wake model, is named Wake.", ""]
     facts = figure_facts(ident)
     for (_, figure, title, text), rel in sorted((caption(Path(p).stem, facts.get(Path(p).stem)), Path(p).relative_to(out))
                                                 for p in figures):
@@ -564,9 +570,6 @@ def _beyond_lines(beyond: dict) -> list[str]:
 
 def _wake_lines(wake: dict) -> list[str]:
     """Return the report's section on the wake model, the runs it has not seen and the tangential law."""
-    from dragfit.validate.held_out import markdown as held_out_markdown
-    from dragfit.validate.report import TANGENTIAL_NAMES
-
     if not wake.get("fit"):
         return []
     rows = wake["fit"]["segments"]

@@ -21,6 +21,7 @@ from pathlib import Path
 from dragfit.atomic import atomic_write
 from dragfit.demo import run_demo
 from dragfit.markdown import pipe_table
+from dragfit.validate.held_out import UNSEEN
 from dragfit.validate.sculling import OFFSETS_DEG
 
 REPO = Path(__file__).resolve().parents[1]
@@ -244,6 +245,9 @@ def _wake_section(w: dict) -> list[str]:
     text = ["", f"The wake model (docs/model.md section 4), fitted on {', '.join(w['cases'])}: the entrained "
             "fraction α = " + ", ".join(f"{v:.2f}" for v in w["alpha"]) + " and the relaxation length κ = "
             + ", ".join(f"{v:.3g}" for v in w["kappa"]) + " of the stroke, segments 1 to 10."]
+    if not any(h["direction"] == UNSEEN for h in w["held_out"]):
+        text += ["", "The runs no fit has seen (`cfd_data/held-out/`, docs/held-out.md section 5) are not in these "
+                 "data yet: held out below are only the two training amplitudes, each predicted from the other."]
     for h in w["held_out"]:
         parts = []
         for name, label in (("law1", "law (1)"), ("law1_added_mass", "with added mass"), ("wake", "the wake model")):

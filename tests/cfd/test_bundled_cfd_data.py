@@ -161,7 +161,8 @@ def test_the_tool_adds_a_new_run_and_drops_a_removed_one(tmp_path):
 def test_the_demo_is_rerun_only_for_what_it_reads():
     # the cases of dragfit.demo.GROUPS and the mesh errors; a new convergence or MRF run is not its input
     assert all(map(demo_reads, ["sculling-A20/forces.nc", "rates/straight-2rad/dragfit-case.json",
-                                "high-kc/oscillation-20/run-summary.json", "convergence/convergence.json"]))
+                                "high-kc/oscillation-20/run-summary.json", "convergence/convergence.json",
+                                "held-out/sculling-A15-w2/forces.nc"]))
     assert not any(map(demo_reads, ["convergence/no-layers.json", "convergence/straight-k-2/forces.nc",
                                     "convergence/sculling/sculling-A10-k-3/forces.nc", "mrf/straight-k-2-mrf/forces.nc"]))
 

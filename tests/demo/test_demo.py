@@ -99,11 +99,13 @@ def test_demo_on_the_bundled_data(bundled_demo):
             datasets.append(ingest([case]))
         assert "unmapped_force" in datasets[-1]  # and it is still kept
     # the table comes from the impulsive cases and the oscillation; the sculling cases validate it
+    from dragfit.identify.bundle import motion_kind, table_cases, wake_cases
     from dragfit.identify.pipeline import identify_added_mass
-    from dragfit.identify.bundle import motion_kind, table_cases
+    from dragfit.identify.wake import carry_models
     from dragfit.validate.sculling import validate_sculling
 
-    direct = identify(table_cases(datasets)).table
+    # and the wake model it carries is fitted on the two sculling runs alone (a second path)
+    direct = carry_models(identify(table_cases(datasets)).table, wake_cases(datasets))
     assert not any(motion_kind(ds) == "sculling" for ds in table_cases(datasets))
     oscillations = [ds for ds in datasets if motion_kind(ds) == "oscillation"]
     beyond = summary["beyond_quasi_steady"]
@@ -117,6 +119,11 @@ def test_demo_on_the_bundled_data(bundled_demo):
     np.testing.assert_allclose(summary["coefficients"]["lambda_N"], direct.lambda_N, rtol=1e-12)
     np.testing.assert_allclose(summary["coefficients"]["lambda_T"], direct.lambda_T, rtol=1e-12)
     assert summary["fig9"]["V_over_L"] == pytest.approx(swim(FIG9, coefficients=direct).V_over_L, rel=1e-12)
+    assert summary["wake"]["fig9"]["law"] == "wake" and summary["wake"]["fig9"]["law1_V_over_L"] == pytest.approx(
+        swim(FIG9, coefficients=direct, law="law1").V_over_L, rel=1e-12)
+    for key in ("alpha", "kappa"):
+        np.testing.assert_allclose([r[key] for r in summary["wake"]["fit"]["segments"]],
+                                   [r[key] for r in direct.laws["fits"]["wake"]["segments"]], rtol=1e-12)
     assert all(isinstance(f["reproduced"], bool) for f in summary["findings"])
     assert summary["fig9"]["V_over_L_ci"][0] < summary["fig9"]["V_over_L"] < summary["fig9"]["V_over_L_ci"][1]
 
@@ -166,14 +173,15 @@ def test_report_captions_every_figure_and_embeds_it_in_html(bundled_demo):
 
     out = bundled_demo
     report = (out / "report.md").read_text()
-    images = re.findall(r"^!\[(Fig\. [0-9]+[ab]?): [^\]]+\]\(([^)]+)\)$", report, re.M)
-    assert len(images) == len(list((out / "figures").glob("*.png"))) == 17
+    # the paper's numbers, and the one figure of no paper's (the water velocity behind the wake model)
+    images = re.findall(r"^!\[(Fig\. [0-9]+[ab]?|Wake): [^\]]+\]\(([^)]+)\)$", report, re.M)
+    assert len(images) == len(list((out / "figures").glob("*.png"))) == 18
     for number, target in images:
         assert f"![{number}: " in report and f"*{number}.* " in report.split(target, 1)[1].split("###")[0]
     page = parse((out / "report.html").read_text())
     assert [base64.b64decode(src.split(",", 1)[1]) for src in page.images] == \
         [(out / target).read_bytes() for _, target in images]
-    assert len(page.captions) == len(images) and all(c.startswith("Fig. ") for c in page.captions)
+    assert len(page.captions) == len(images) and all(c.startswith(("Fig. ", "Wake")) for c in page.captions)
     assert "validation/validation.html" in page.links and (out / "validation" / "validation.html").is_file()
     mask = os.umask(0)
     os.umask(mask)
