@@ -256,7 +256,7 @@ def case_kinematics(ds: xr.Dataset, source: str | None = None) -> xr.Dataset:
             for k, axis in enumerate("xy")}},
         coords={"time": ("time", time, {"units": "s"}), "segment": ("segment", seg)},
         attrs={"case": case, "configuration": configuration, "omega_rad_s": omega, "motion_kind": motion.kind,
-               "stroke_rad": float(getattr(motion, "stroke_rad", abs(expected[-1] - expected[0]))),
+               "stroke_rad": float(getattr(motion, "stroke_rad", abs(theta[-1] - theta[0]))),  # theta follows the motion
                "D_m": params.D, "L_m": params.L, "bend_angle_rad": bend.angle, "source": source})
     if hasattr(motion, "period"):
         out.attrs["period_s"] = float(motion.period)
