@@ -576,22 +576,21 @@ def _wake_lines(wake: dict) -> list[str]:
     lines = ["", "## The wake model: memory of the water each segment set moving", "",
              "Fitted on " + ", ".join(wake["fit"]["cases"]) + " (docs/model.md section 4; the protocol of "
              "docs/held-out.md). Per segment: the entrained fraction α and the relaxation length κ as a fraction "
-             "of the stroke, with 95 % intervals.", "",
-             "| segment | α | 95 % | κ | 95 % | weighted NRMSE law (1) + added mass | wake |",
-             "|---|---|---|---|---|---|---|"]
-    lines += [f"| {r['segment']} | {r['alpha']:.3f} | [{r['alpha_ci'][0]:.3f}, {r['alpha_ci'][1]:.3f}] | "
-              f"{r['kappa']:.3g} | [{r['kappa_ci'][0]:.3g}, {r['kappa_ci'][1]:.3g}] | "
-              f"{r['nrmse_law1_added_mass']:.3f} | {r['nrmse_wake']:.3f} |" for r in rows]
+             "of the stroke, with 95 % intervals.", ""]
+    lines += pipe_table(["segment", "α", "95 %", "κ", "95 %", "weighted NRMSE law (1) + added mass", "wake"],
+                        [[r["segment"], f"{r['alpha']:.3f}", f"[{r['alpha_ci'][0]:.3f}, {r['alpha_ci'][1]:.3f}]",
+                          f"{r['kappa']:.3g}", f"[{r['kappa_ci'][0]:.3g}, {r['kappa_ci'][1]:.3g}]",
+                          f"{r['nrmse_law1_added_mass']:.3f}", f"{r['nrmse_wake']:.3f}"] for r in rows])
     lines += ["", "### Out of sample", "", "Goals for the wake model on every run it has not seen: thrust at "
               "ψ = 30° within 10 %, direction of the cycle-mean force within 5°, each stroke impulse within 15 % "
               "(vector error over the CFD impulse's magnitude)."]
     lines += held_out_markdown(wake["held_out"])
     if wake.get("tangential_held_out"):
         lines += ["", "### The tangential law held out", "", "F_T skill against strip theory, each impulsive case "
-                  "predicted from the others:", "", "| held out | " + " | ".join(TANGENTIAL_NAMES.values()) + " |",
-                  "|---|" + "---|" * len(TANGENTIAL_NAMES)]
-        lines += ["| " + e["case"] + " | " + " | ".join(_num(e["skill_F_T"].get(k)) for k in TANGENTIAL_NAMES) + " |"
-                  for e in wake["tangential_held_out"]]
+                  "predicted from the others:", ""]
+        lines += pipe_table(["held out", *TANGENTIAL_NAMES.values()],
+                            [[e["case"], *(_num(e["skill_F_T"].get(k)) for k in TANGENTIAL_NAMES)]
+                             for e in wake["tangential_held_out"]])
     f9, f10 = wake["fig9"], wake["fig10"]
     lines += ["", "### What the wake model changes in the swimming", "",
               f"Fig. 9 gait: V/L = {f9['V_over_L']:.4f} 1/s under the {f9['law']} model (95 % "

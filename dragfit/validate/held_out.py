@@ -23,6 +23,7 @@ from dragfit.identify.kinematics import motion_kind
 from dragfit.identify.wake import NAME, carry_models, with_models
 from dragfit.laws import AddedMass, FluidModel, TangentialLaw, WakeDrag
 from dragfit.laws.added_mass import potential_added_mass
+from dragfit.markdown import pipe_table
 from dragfit.validate.report import MODEL_NAMES
 from dragfit.validate.sculling import validate_sculling
 from dragfit.water import DENSITY
@@ -159,19 +160,22 @@ def markdown(study: list[dict]) -> list[str]:
             cfd = p["cfd"]
             band = "not measured (issue 24)" if p["mesh_band"] is None else str(p["mesh_band"])
             lines += ["", f"**{p['case']}** predicted by `{direction['direction']}` (trained on "
-                      f"{', '.join(direction['trained_on'])}); CFD: cycle-mean force {cfd['cycle_mean_force_N'][0] * 1e3:.2f}, "
-                      f"{cfd['cycle_mean_force_N'][1] * 1e3:.2f} mN (direction {cfd['direction_deg']:.1f}°), thrust at "
-                      f"ψ = 30° {cfd['thrust_30deg_N'] * 1e3:.2f} mN; the CFD's mesh band: {band}.", "",
-                      "| model | F_x, F_y [mN] | thrust 30° | direction | power impulse | recovery impulse | "
-                      "median NRMSE F_N | goals |", "|---|---|---|---|---|---|---|---|"]
-            for name, m in p["models"].items():
-                if name not in SHOWN:
-                    continue
+                      f"{', '.join(direction['trained_on'])}); the CFD's mesh band: {band}. Errors relative to the "
+                      "CFD's (an impulse's: the vector difference over the CFD impulse's magnitude).", ""]
+            mean = cfd["cycle_mean_force_N"]
+            rows = [["CFD", f"{mean[0] * 1e3:.2f}, {mean[1] * 1e3:.2f}", f"{cfd['thrust_30deg_N'] * 1e3:.2f}",
+                     f"{cfd['direction_deg']:.1f}°", "", "", "", ""]]
+            for name in (n for n in SHOWN if n in p["models"]):
+                m = p["models"][name]
                 e = m["errors"]
                 met = "all" if m["goals_met"]["all"] else ", ".join(k for k, v in m["goals_met"].items()
                                                                     if v and k != "all") or "none"
-                lines.append(f"| {MODEL_NAMES[name]} | {m['cycle_mean_force_N'][0] * 1e3:.2f}, "
-                             f"{m['cycle_mean_force_N'][1] * 1e3:.2f} | {e['thrust_30deg_relative']:+.1%} | "
-                             f"{e['direction_deg']:+.1f}° | {e['impulse_power_relative']:.1%} | "
-                             f"{e['impulse_recovery_relative']:.1%} | {m['median_nrmse_F_N']:.3f} | {met} |")
+                rows.append([MODEL_NAMES[name], f"{m['cycle_mean_force_N'][0] * 1e3:.2f}, "
+                             f"{m['cycle_mean_force_N'][1] * 1e3:.2f}",
+                             f"{m['thrust_30deg_N'] * 1e3:.2f} ({e['thrust_30deg_relative']:+.1%})",
+                             f"{m['direction_deg']:.1f}° ({e['direction_deg']:+.1f}°)",
+                             f"{e['impulse_power_relative']:.1%}", f"{e['impulse_recovery_relative']:.1%}",
+                             f"{m['median_nrmse_F_N']:.3f}", met])
+            lines += pipe_table(["model", "F_x, F_y [mN]", "thrust at ψ = 30° [mN]", "direction",
+                                 "power impulse error", "recovery impulse error", "median NRMSE F_N", "goals met"], rows)
     return lines
