@@ -2,7 +2,7 @@
 
 dragfit's reports (``report.md`` of the demo, ``validation.md``) use a small part of Markdown:
 headings, paragraphs, pipe tables, images on a line of their own (a figure, with the caption
-paragraph ``*Fig. N.* ...`` that follows it), links, ``code``, ``**bold**``, ``*italic*`` and
+paragraph ``*Fig. N.* ...``, or another label in italics, that follows it), links, ``code``, ``**bold**``, ``*italic*`` and
 ``- `` lists. This module renders exactly that part, so that no Markdown package is needed;
 images become ``data:`` URIs, links to a ``.md`` file that has an ``.html`` sibling point at it.
 """
@@ -18,6 +18,8 @@ from dragfit.atomic import atomic_write
 from dragfit.markdown import split_row
 
 _IMAGE = re.compile(r"^!\[(?P<alt>[^\]]*)\]\((?P<src>[^)]+)\)$")
+#: A figure's caption: the paragraph after its image that opens with its label in italics (``*Fig. 9a.* ...``).
+_CAPTION = re.compile(r"^\*[^*\s][^*]*\.\* ")
 _INLINE = re.compile(r"`(?P<code>[^`]+)`|\*\*(?P<bold>[^*]+)\*\*|\*(?P<em>[^*]+)\*|"
                      r"\[(?P<text>[^\]]+)\]\((?P<href>[^)]+)\)")
 _MIME = {".png": "image/png", ".svg": "image/svg+xml", ".jpg": "image/jpeg", ".jpeg": "image/jpeg"}
@@ -91,7 +93,7 @@ def to_html(text: str, base: Path, title: str = "dragfit report") -> str:
             continue
         if (m := _IMAGE.match(first)) and len(block) == 1:
             caption = ""
-            if i + 1 < len(blocks) and blocks[i + 1][0].startswith("*Fig."):
+            if i + 1 < len(blocks) and _CAPTION.match(blocks[i + 1][0]):
                 caption = f"<figcaption>{inline(' '.join(blocks[i + 1]), base)}</figcaption>"
                 i += 1
             body.append(f'<figure><img src="{data_uri(base / m["src"])}" alt="{html.escape(m["alt"])}">'

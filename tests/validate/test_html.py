@@ -72,16 +72,19 @@ def test_markdown_report_becomes_one_self_contained_page(tmp_path):
     (tmp_path / "validation.html").write_text("<html></html>")
     md = ("# Report <1>\n\nText with `code`, **bold**, *em* and a [link](validation.md).\n\n"
           "| x [m] | y |\n|---|---|\n| 1 | a&b |\n\n### Fig. 5: forces\n\n![Fig. 5: forces](figures/a.png)\n\n"
-          "*Fig. 5.* Normal force [mN].\n\n![plain](figures/b.png)\n\n- one\n- two\n")
+          "*Fig. 5.* Normal force [mN].\n\n![plain](figures/b.png)\n\n*not a caption*, an emphasis.\n\n"
+          "![Wake: u](figures/a.png)\n\n*Wake.* Water velocity.\n\n- one\n- two\n")
     (tmp_path / "report.md").write_text(md)
     out = write_html(tmp_path / "report.md")
     text = out.read_text()
     page = parse(text)
     # every image embedded, the bytes those of its file
-    assert [base64.b64decode(src.split(",", 1)[1]) for src in page.images] == [a.read_bytes(), b.read_bytes()]
+    assert [base64.b64decode(src.split(",", 1)[1]) for src in page.images] == [a.read_bytes(), b.read_bytes(),
+                                                                                a.read_bytes()]
     assert all(src.startswith("data:image/png;base64,") for src in page.images)
     assert page.links == ["validation.html"]  # the .md link points at its HTML sibling
-    assert page.captions == ["Fig. 5. Normal force [mN]."]
+    # a label in italics after an image captions it (the paper's numbers, and the demo's Wake figure)
+    assert page.captions == ["Fig. 5. Normal force [mN].", "Wake. Water velocity."]
     assert {"table", "th", "td", "h1", "h3", "code", "strong", "em", "ul", "li", "figure"} <= set(page.tags)
     assert "a&amp;b" in text and "Report &lt;1&gt;" in text  # escaped
     assert not re.search(r"(src|href)=\"(https?:)?//", text)  # nothing fetched from a network
