@@ -9,7 +9,11 @@ from pathlib import Path
 import numpy as np
 
 from dragfit.atomic import atomic_write
+from dragfit.coefficients import table_models
 from dragfit.figstyle import save
+from dragfit.identify import case_kinematics
+from dragfit.laws import kinematic_strokes, wake_history
+from dragfit.laws.formulas import ROW
 from dragfit.markdown import pipe_table
 from dragfit.validate.compare import case_series
 from dragfit.validate.metrics import grid_maximum, peak_cell
@@ -106,11 +110,6 @@ def plot_water_velocity(datasets, table, path) -> Path:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from dragfit.coefficients import table_models
-    from dragfit.identify import case_kinematics
-    from dragfit.laws import kinematic_strokes, wake_history
-    from dragfit.laws.formulas import ROW
 
     model = table_models(table).get("wake")
     fig, axes = plt.subplots(1, len(datasets), figsize=(6.5 * len(datasets), 4.4), squeeze=False)
