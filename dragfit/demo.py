@@ -508,7 +508,8 @@ def _report(summary: dict, ident, out: Path, figures) -> str:
                           _num((held.get(v["case"], {}).get("skill_vs_strip") or {}).get("pooled")),
                           f"{v['r2_pooled']:.4f}", _num(v["skill_vs_strip"]["pooled"])] for v in summary["validation"]])
     f9 = summary["fig9"]
-    lines += ["", f"Fig. 9 gait: V/L = {f9['V_over_L']:.4f} 1/s, 95 % interval "
+    lines += ["", f"Fig. 9 gait under the table's best model ({MODEL_NAMES.get(f9['law'], f9['law'])}): "
+              f"V/L = {f9['V_over_L']:.4f} 1/s, 95 % interval "
               + (f"[{f9['V_over_L_ci'][0]:.4f}, {f9['V_over_L_ci'][1]:.4f}]" if f9["V_over_L_ci"] else "n/a")
               + f" from the coefficient intervals; the strip-theory table gives {f9['strip_V_over_L']:.4f} 1/s."]
     lines += _beyond_lines(summary.get("beyond_quasi_steady") or {})

@@ -22,6 +22,7 @@ from dragfit.atomic import atomic_write
 from dragfit.demo import run_demo
 from dragfit.markdown import pipe_table
 from dragfit.validate.held_out import UNSEEN
+from dragfit.validate.report import MODEL_NAMES
 from dragfit.validate.sculling import OFFSETS_DEG
 
 REPO = Path(__file__).resolve().parents[1]
@@ -58,8 +59,9 @@ def expected_results(summary: dict) -> dict:
         "held_out": [{"case": e["case"], "r2": e["r2_held_out"], "nrmse": e["nrmse_held_out"],
                       "skill_vs_strip": e["skill_vs_strip"], "fallback": bool(e["fallback"])}
                      for e in summary["leave_one_out"]],
-        "fig9": {"V_over_L": summary["fig9"]["V_over_L"], "V_over_L_ci": summary["fig9"]["V_over_L_ci"],
-                 "cycles": summary["fig9"]["cycles"], "strip_V_over_L": summary["fig9"]["strip_V_over_L"]},
+        "fig9": {"law": summary["fig9"]["law"], "V_over_L": summary["fig9"]["V_over_L"],
+                 "V_over_L_ci": summary["fig9"]["V_over_L_ci"], "cycles": summary["fig9"]["cycles"],
+                 "strip_V_over_L": summary["fig9"]["strip_V_over_L"]},
         "findings": {"all": summary["reproduced"], "data": summary["data_findings_reproduced"],
                      "structural": summary["structural_checks_passed"],
                      "not_reproduced": [f["id"] for f in summary["findings"] if not f["reproduced"]]},
@@ -168,7 +170,8 @@ def readme_section(expected: dict) -> str:
                else "the CFD table beats strip theory for every case and component")
             + (f", and no better for {', '.join(ties)} (both tables predict F_T = 0 where v_T = 0)." if ties else ".")
             + f" In sample, the pooled R² is {ins}.", "",
-            f"The Fig. 9 gait (A = 20°, ψ = 30°, ω = 40°/s) swims at V/L = {f9['V_over_L']:.3f} 1/s (95 % "
+            f"The Fig. 9 gait (A = 20°, ψ = 30°, ω = 40°/s) swims under the table's best model "
+            f"({MODEL_NAMES.get(f9['law'], f9['law'])}) at V/L = {f9['V_over_L']:.3f} 1/s (95 % "
             f"{f9['V_over_L_ci'][0]:.3f} – {f9['V_over_L_ci'][1]:.3f}, from the coefficient intervals), steady after "
             f"{f9['cycles']} cycles; the strip-theory table gives {f9['strip_V_over_L']:.3f} 1/s. Of the paper's "
             f"findings, {f['all']} checks pass: {f['data']} of those that depend on the CFD, and {f['structural']} "
@@ -188,7 +191,9 @@ def readme_section(expected: dict) -> str:
                     is not None else "")
                  + (f", r {_bound(shipped['r_rel_error'])}" if shipped["r_rel_error"] is not None else "")
                  + " (the goal is 5 %; `cfd_data/README.md`)."]
-    text += _beyond_section(e.get("beyond_quasi_steady") or {}, f9["V_over_L"])
+    # the fitted exponents change law (1)'s quadratic speed law: compared with law (1)'s own speed
+    text += _beyond_section(e.get("beyond_quasi_steady") or {}, (e.get("wake") or {}).get("fig9", f9)
+                            .get("law1_V_over_L", f9["V_over_L"]))
     text += _wake_section(e.get("wake") or {})
     text += ["", "`tests/demo/test_demo.py` checks every number here against `tests/demo/expected_results.json`; "
              f"after a method change `{COMMAND}` rewrites both (after new CFD data, `python3 -m "
@@ -228,7 +233,7 @@ def _beyond_section(b: dict, v9: float) -> list[str]:
                  f"; n = 2 lies inside the 95 % interval on {inside} of {len(fit['n'])}."]
     if b.get("fig9_V_over_L_fitted") is not None:
         text += ["", f"With the exponents of the straight arm's impulsive cases the Fig. 9 gait swims at "
-                 f"V/L = {b['fig9_V_over_L_fitted']:.3f} 1/s (quadratic law: {v9:.3f} 1/s)."]
+                 f"V/L = {b['fig9_V_over_L_fitted']:.3f} 1/s (the quadratic law (1): {v9:.3f} 1/s)."]
     return text
 
 
