@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dragfit.errors import InputError
+from dragfit.errors import InputError, ParameterError
 from dragfit.laws import formulas
 from dragfit.laws.formulas import ROW
 from dragfit.sim.forces import shape_strokes
@@ -103,15 +103,16 @@ def cycle_shape(params, gaits, fluid, steps_per_cycle: int | None) -> CycleShape
     """Return the shape samples of one period for every gait of ``gaits`` (a batch of runs).
 
     steps_per_cycle : int, or None for automatic: :data:`AUTO_STEPS`, raised to the next multiple
-    that puts every gait's breakpoints on step boundaries where a wake state needs more steps
-    (:func:`check_relaxation`); a number given is kept, and too few for the wake raise InputError.
+    that puts every gait's breakpoints on step boundaries where a wake state needs more steps for
+    the accuracy of law (1)'s default (:data:`AUTO_RELAXATION_STEP`); a number given is kept, and
+    too few for the wake's stability (:func:`check_relaxation`) raise ParameterError.
     """
     if steps_per_cycle is not None:
         return _cycle_shape(params, gaits, fluid, int(steps_per_cycle), False)
     multiple = math.lcm(*(_multiple(g) for g in gaits))
     shape = _cycle_shape(params, gaits, fluid, AUTO_STEPS, True)
     for _ in range(3):  # the finer sampling may meet a faster instant: check again
-        need = steps_needed(shape)
+        need = steps_needed(shape, AUTO_RELAXATION_STEP)
         if need <= shape.steps_per_cycle:
             return shape
         shape = _cycle_shape(params, gaits, fluid, -(-need // multiple) * multiple, True)
@@ -151,6 +152,11 @@ def _cycle_shape(params, gaits, fluid, steps_per_cycle: int, automatic: bool) ->
 #: The largest relaxation rate times step the wake state may have: RK4's stability limit on the
 #: real axis is 2.79; below 1.5 its per-step error on exp(-z) is under 1.5 %. [-]
 MAX_RELAXATION_STEP = 1.5
+#: The relaxation rate times step the automatic steps keep to: the accuracy of law (1)'s default
+#: (halving the step changes V/L by under 1e-6). Measured on the bundled wake over the Fig. 10
+#: (A, psi) grid: V/L against a run at 1,120 steps differs by 7.1e-5 at 140 steps (0.67 per step),
+#: 3.6e-6 at 280, 6.6e-7 at 420 (0.22), 1.9e-7 at 560; 0.2 gives 469 steps. [-]
+AUTO_RELAXATION_STEP = 0.2
 #: The automatic number of steps per period before a wake asks for more (the default of the runs).
 AUTO_STEPS = 140
 
@@ -164,18 +170,18 @@ def _relaxation_step(shape: CycleShape) -> float:
     return float(np.max(inv_length * speed * shape.step[:, None]))
 
 
-def steps_needed(shape: CycleShape) -> int:
-    """Return the fewest steps per period that keep every wake's relaxation step within :data:`MAX_RELAXATION_STEP`."""
-    return int(np.ceil(_relaxation_step(shape) / MAX_RELAXATION_STEP * shape.steps_per_cycle))
+def steps_needed(shape: CycleShape, limit: float = MAX_RELAXATION_STEP) -> int:
+    """Return the fewest steps per period that keep every wake's relaxation step within ``limit`` [-]."""
+    return int(np.ceil(_relaxation_step(shape) / limit * shape.steps_per_cycle))
 
 
 def check_relaxation(shape: CycleShape) -> None:
-    """Raise InputError when a wake relaxes faster than the RK4 step can follow (at the shape's own speeds)."""
+    """Raise ParameterError when a wake relaxes faster than the RK4 step can follow (at the shape's own speeds)."""
     worst = _relaxation_step(shape)
     if worst > MAX_RELAXATION_STEP:
-        raise InputError(f"steps_per_cycle: {shape.steps_per_cycle} steps let the wake state relax by {worst:.3g} "
-                         f"times its rate in one step (at most {MAX_RELAXATION_STEP:g}); expected at least "
-                         f"{steps_needed(shape)}")
+        raise ParameterError("steps_per_cycle", f"{shape.steps_per_cycle} steps let the wake state relax by "
+                             f"{worst:.3g} times its rate in one step (at most {MAX_RELAXATION_STEP:g}); expected at "
+                             f"least {steps_needed(shape)}")
 
 
 def body_twist(X, inv_inertia, shape_momentum):

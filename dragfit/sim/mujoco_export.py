@@ -27,6 +27,8 @@ from dragfit.geometry import ArmParameters
 from dragfit.laws import formulas
 from dragfit.laws.formulas import ROW
 from dragfit.sim.forces import arm_radii
+from dragfit.sim.gaits import FIG9
+from dragfit.sim.integrate import cycle_shape
 from dragfit.sim.model import SwimmerParameters, body_masses, segment_diameters
 
 MODEL = "swimmer.xml"
@@ -98,6 +100,9 @@ def swimmer_mjcf(table, params: SwimmerParameters | None = None, *, law: str | N
     # the swimmer of `dragfit simulate` (docs/model.md section 5), with the table's number of segments
     params = params or SwimmerParameters(arm=ArmParameters(n_segments=len(table.lambda_N)))
     model, _ = resolve_fluid(params, table, fluid, added_mass=added_mass, law=law, exponents=exponents)
+    # dragfit's automatic steps for this model on the paper's sculling stroke (a wake asks for more
+    # than law (1)'s 140; for sculling they do not depend on A, psi or omega)
+    steps = cycle_shape(params, [FIG9], model, None).steps_per_cycle
     user = body_user(model, params)
     n = params.n_segments
     mass, inertia = body_masses(params)
@@ -114,6 +119,7 @@ def swimmer_mjcf(table, params: SwimmerParameters | None = None, *, law: str | N
   <size nuser_body="{len(USER)}"/>
   <custom>
     <numeric name="arm_length_m" data="{_f(params.L)}"/>
+    <numeric name="steps_per_cycle" data="{steps}"/>
     <text name="law" data="{model.name}"/>
   </custom>
   <worldbody>

@@ -47,7 +47,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # the formulas beside 
 import dragfit_formulas as formulas  # noqa: E402
 import dragfit_stroke as stroke  # noqa: E402
 
-STEPS_PER_CYCLE = 140  # the reversals fall on step boundaries for the paper's r = 6
+STEPS_PER_CYCLE = 140  # without the model's own number (an MJCF of an older export): law (1)'s default
 MAX_CYCLES = 200
 ATOL = 1e-9  # [m/s]
 #: A body's user data: its drag row (dragfit_formulas.ROW without inv_length), the wake's kappa
@@ -254,6 +254,17 @@ def _rate(text: str) -> float:
         if text.strip().endswith(unit):
             return float(text.strip()[:-len(unit)]) * factor
     return float(text)
+def model_steps(model, power_ratio: float = stroke.PAPER_POWER_RATIO) -> int:
+    """Return the RK4 steps per period for ``model``: dragfit's for it on the paper's stroke (its
+    ``steps_per_cycle``), scaled by (r + 1) / 7 where a power ratio r above 6 shortens the step
+    relative to the relaxation (the power stroke's relaxation per step grows as r + 1)."""
+    try:
+        steps = int(model.numeric("steps_per_cycle").data[0])
+    except KeyError:
+        steps = STEPS_PER_CYCLE
+    return math.ceil(steps * max(1.0, (power_ratio + 1.0) / (stroke.PAPER_POWER_RATIO + 1.0)))
+
+
 def model_law(path) -> str | None:
     """Return the name of the force-law model the MJCF carries (its ``<custom><text name="law">``)."""
     text = ET.parse(path).getroot().find("custom/text[@name='law']")
@@ -270,6 +281,9 @@ def main(argv=None) -> int:
                    help="the power stroke's rate over the recovery's [-] (default 6, eq. 3)")
     p.add_argument("--model", default=str(Path(__file__).with_name("swimmer.xml")), help="the MJCF file")
     p.add_argument("--rtol", type=float, default=1e-6, help="steady-state tolerance on V_k (default 1e-6)")
+    p.add_argument("--steps", type=int, metavar="N",
+                   help="RK4 steps per period (default: dragfit's for the exported model, the MJCF's steps_per_cycle, "
+                        "scaled by (r + 1) / 7 for a power ratio r above 6)")
     p.add_argument("--builtin-fluid", choices=("inertia", "ellipsoid"),
                    help="MuJoCo's own fluid model instead of the table: inertia (boxes from the bodies' "
                         "inertia, water) or ellipsoid (fitted to the table's lambdas)")
@@ -280,12 +294,16 @@ def main(argv=None) -> int:
         print("simulate.py: error: --amplitude and --omega: expected a positive angle [deg] and rate [rad/s]; "
               "--power-ratio: expected at least 1", file=sys.stderr)
         return 2
+    if args.steps is not None and args.steps < 7:
+        print("simulate.py: error: --steps: expected at least 7", file=sys.stderr)
+        return 2
     model = load_model(args.model, args.builtin_fluid)
     gait = Sculling(math.radians(args.amplitude), math.radians(args.offset), args.omega, args.power_ratio)
-    V, cycles, converged = run(model, gait, args.rtol, builtin=bool(args.builtin_fluid))
+    steps = args.steps or model_steps(model, args.power_ratio)
+    V, cycles, converged = run(model, gait, args.rtol, steps, builtin=bool(args.builtin_fluid))
     L = float(model.numeric("arm_length_m").data[0])
     print(json.dumps({"V_over_L": V / L, "V": V, "cycles": cycles, "converged": converged, "period_s": gait.period,
-                      "steps_per_cycle": STEPS_PER_CYCLE,
+                      "steps_per_cycle": steps,
                       "fluid": f"mujoco-{args.builtin_fluid}" if args.builtin_fluid else "table",
                       "law": None if args.builtin_fluid else model_law(args.model),
                       "amplitude_deg": args.amplitude, "offset_deg": args.offset, "omega_rad_s": args.omega}))

@@ -26,9 +26,9 @@ from dragfit.sim.model import SwimmerParameters, arm_angles, chain_kinematics
 
 #: Default RK4 steps per period: a multiple of 7 (stroke reversals on step boundaries) at which
 #: halving the step changes V/L by at most 3.3e-8 relative over the Fig. 10 grid and 2.2e-7 for
-#: the Fig. 12 undulation (tests/sim/test_dynamics.py, benchmarks/bench_sim.py). The runs' default
-#: (``steps_per_cycle=None``) is this, or more where a wake model's relaxation needs it
-#: (:func:`dragfit.sim.integrate.cycle_shape`).
+#: the Fig. 12 undulation (tests/sim/test_dynamics.py, benchmarks/bench_sim.py), law (1). The runs'
+#: default (``steps_per_cycle=None``) is this, or more where a wake model's relaxation needs them
+#: for the same accuracy (:func:`dragfit.sim.integrate.cycle_shape`: 469 for the bundled wake).
 DEFAULT_STEPS = _int.AUTO_STEPS
 DEFAULT_RTOL = 1e-6
 DEFAULT_ATOL = 1e-9        # [m/s]

@@ -145,13 +145,16 @@ def test_identify_command_carries_the_wake_model(table, cases, tmp_path, capsys)
     assert json.loads(capsys.readouterr().out)["law"] == "wake"
 
 
-def test_automatic_steps_follow_a_fast_wake(table):
-    # a wake relaxing over 2 % of the stroke needs more RK4 steps than the default 140 (RK4 is stable
-    # on the relaxation only for rate x step below 2.79; the limit kept is 1.5): with no number given
-    # the simulator takes the fewest multiple of 7 that meets it, an explicit 140 is refused with the
-    # number it needs, and the automatic run agrees with one at twice its steps to 1e-3 (measured
-    # 4.8e-4: the wake state's RK4 error at rate x step 1.5 is ~1 % a step; the bundled wake,
-    # kappa 0.07-0.37, stays at 140 steps and is 1.8e-5 from a run at 4x); law (1) keeps 140 (no memory)
+def test_automatic_steps_follow_a_fast_wake(table, tmp_path, capsys):
+    # a wake needs more RK4 steps than law (1)'s default 140 to keep its accuracy (halving the step
+    # changes V/L by under 1e-6, tests/sim/test_dynamics.py): with no number given the simulator
+    # takes the fewest multiple of 7 that keeps the relaxation rate x step within 0.2; a number too
+    # small for RK4's stability on the relaxation (above 1.5 a step) is refused with the number it
+    # needs, by the command line as --steps. Checked here: a wake over 2 % of the stroke and the
+    # bundled one (kappa 0.07-0.37) each agree with a run at twice their automatic steps to 1e-6
+    # (measured: 1,757 steps, 7.4e-8; 469 steps, 2.1e-8); law (1) keeps 140 (no memory)
+    from dragfit.cli import main
+    from dragfit.coefficients import write_table
     from dragfit.errors import InputError
     from dragfit.sim.gaits import FIG9
     from dragfit.sim.swim import DEFAULT_STEPS, swim
@@ -159,14 +162,19 @@ def test_automatic_steps_follow_a_fast_wake(table):
     mass = AddedMass.of_segments(table.added_mass_N, table.segments["l"].values)
     fast = FluidModel("wake", (WakeDrag(table.lambda_N, ALPHA, np.full(10, 0.02)), TangentialLaw.from_table(table),
                                mass))
-    carrying = with_models(table, [fast])
-    auto = swim(FIG9, coefficients=carrying, law="wake", engine="numpy")
-    assert auto.steps_per_cycle > DEFAULT_STEPS and auto.steps_per_cycle % 7 == 0 and auto.converged
-    with pytest.raises(InputError, match=r"expected at least \d+"):
-        swim(FIG9, coefficients=carrying, law="wake", steps_per_cycle=DEFAULT_STEPS, engine="numpy")
-    fine = swim(FIG9, coefficients=carrying, law="wake", steps_per_cycle=2 * auto.steps_per_cycle, engine="numpy")
-    assert auto.V_over_L == pytest.approx(fine.V_over_L, rel=1e-3)
-    assert swim(FIG9, coefficients=carrying, law="law1", engine="numpy").steps_per_cycle == DEFAULT_STEPS
+    for carrying in (with_models(table, [fast]), table):
+        auto = swim(FIG9, coefficients=carrying, law="wake")
+        assert auto.steps_per_cycle > DEFAULT_STEPS and auto.steps_per_cycle % 7 == 0 and auto.converged
+        fine = swim(FIG9, coefficients=carrying, law="wake", steps_per_cycle=2 * auto.steps_per_cycle)
+        assert auto.V_over_L == pytest.approx(fine.V_over_L, rel=1e-6)
+    with pytest.raises(InputError, match=r"^steps_per_cycle: 140 steps .* expected at least \d+$"):
+        swim(FIG9, coefficients=with_models(table, [fast]), law="wake", steps_per_cycle=DEFAULT_STEPS, engine="numpy")
+    assert swim(FIG9, coefficients=table, law="law1", engine="numpy").steps_per_cycle == DEFAULT_STEPS
+    path = write_table(with_models(table, [fast], best="wake"), tmp_path / "fast.json")
+    assert main(["simulate", "--coefficients", str(path), "--amplitude", "20", "--offset", "30", "--omega",
+                 "40deg/s", "--steps", "140"]) == 2
+    assert capsys.readouterr().err.startswith("dragfit: error: --steps: 140 steps let the wake state relax")
+
 
 
 @pytest.fixture(scope="module")

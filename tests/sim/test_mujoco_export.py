@@ -59,6 +59,8 @@ def test_mujoco_agrees_with_dragfit_simulate(exported, amplitude, offset, omega)
     got = _mujoco_V_over_L(exported, amplitude, offset, omega)
     ref = swim(Sculling(*np.radians([amplitude, offset, omega])), coefficients="bundled")
     assert got["converged"] and got["cycles"] == ref.cycles
+    # the same steps as dragfit's automatic ones for the bundled (wake) model: 469, not law (1)'s 140
+    assert got["steps_per_cycle"] == ref.steps_per_cycle and got["law"] == ref.law
     assert got["V_over_L"] == pytest.approx(ref.V_over_L, rel=1e-6)
 
 
