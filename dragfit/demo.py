@@ -30,6 +30,8 @@ from dragfit.identify.bundle import CONVERGENCE, WAKE_TRAINING, bundled_arm, mot
 from dragfit.identify.figures import figure_facts
 from dragfit.identify.uncertainty import discretisation_errors
 from dragfit.identify.wake import carry_models
+from dragfit.inputs import read_json_object
+from dragfit.validate.cfd_band import sculling_band
 from dragfit.validate.findings import score
 from dragfit.validate.held_out import held_out_study, protocol_directions
 from dragfit.validate.held_out import markdown as held_out_markdown
@@ -88,6 +90,20 @@ def load_cases(cfd_dir=None, note=print) -> tuple[dict[str, list], dict | None]:
     return groups, discretisation_errors(series) if series.is_file() else None
 
 
+#: The sculling series' analysis beside the cases: the sculling CFD's own band (docs/held-out.md section 6).
+SCULLING_SERIES = "convergence/sculling.json"
+
+
+def load_sculling_band(cfd_dir=None) -> dict | None:
+    """Return the sculling CFD's band (:func:`~dragfit.validate.cfd_band.sculling_band`) of the bundled data
+    or of ``cfd_dir``'s :data:`SCULLING_SERIES`, None where the series has not been run."""
+    path = cfd_data.ROOT / SCULLING_SERIES if cfd_dir is None else Path(cfd_dir) / SCULLING_SERIES
+    if not path.is_file():
+        return None
+    return sculling_band(read_json_object(path, "a sculling series' analysis (dragfit cfd convergence)"),
+                         f"cfd_data/{SCULLING_SERIES}")
+
+
 def _ingest(folder: Path, note):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", UnmappedZoneWarning)
@@ -108,12 +124,13 @@ def run_demo(out_dir, cfd_dir=None, progress=print) -> dict:
     check_demo_target(final, inputs)
     step = _stepper(progress, start)
     groups, discretisation = load_cases(cfd_dir, step)
+    band = load_sculling_band(cfd_dir)
     counts = ", ".join(f"{len(groups[g])} in {g or 'the top level'}" for g in GROUPS)
     step(f"CFD cases: {counts} ({'bundled' if cfd_dir is None else f'ingested from {cfd_dir}'})")
     # the report is built in a sibling folder and moved into place at the end: a failed run
     # leaves no half-written report behind, and an earlier report stands until the new one does
     with atomic_folder(final, "out_dir", DEMO, inputs) as out:
-        summary = _run(out, groups, discretisation, start, step)
+        summary = _run(out, groups, discretisation, start, step, band)
     step(f"done -> {final / 'report.md'}")
     return summary
 
@@ -132,7 +149,7 @@ def check_demo_target(out_dir: Path, inputs) -> None:
     check_replace_folder("out_dir", out_dir, inputs, DEMO)
 
 
-def _run(out: Path, groups: dict, discretisation, start: float, step) -> dict:
+def _run(out: Path, groups: dict, discretisation, start: float, step, band=None) -> dict:
     from dragfit.coefficients import write_csv, write_netcdf, write_table
     from dragfit.geometry import CONFIGURATIONS, build_arm
     from dragfit.geometry.export import export_arm
@@ -187,7 +204,7 @@ def _run(out: Path, groups: dict, discretisation, start: float, step) -> dict:
     write_report(validation, checked, table, out / "validation")
 
     step("out of sample: the protocol of docs/held-out.md")
-    held_out = held_out_study(protocol_directions(ident, datasets + groups[HELD_OUT], WAKE_TRAINING))
+    held_out = held_out_study(protocol_directions(ident, datasets + groups[HELD_OUT], WAKE_TRAINING), band)
 
     step("simulate: Fig. 9, 12, the Fig. 10 and 11 sweeps, tethered offsets")
     swimming, simulation_figures = _simulate(table, figures)

@@ -111,7 +111,9 @@ def _wake_expected(wake: dict) -> dict:
         return {}
     rows = wake["fit"]["segments"]
     held = [{"direction": d["direction"], "case": p["case"],
-             "models": {name: {**m["errors"], "goals_met": m["goals_met"]} for name, m in p["models"].items()
+             "band": p["mesh_band"],
+             "models": {name: {**m["errors"], "goals_met": m["goals_met"], "inside_cfd_band": m.get("inside_cfd_band")}
+                        for name, m in p["models"].items()
                         if name in ("law1", "law1_added_mass", "law1_tangential", "wake")}}
             for d in wake["held_out"] for p in d["predictions"]]
     return {"cases": wake["fit"]["cases"], "alpha": [r["alpha"] for r in rows], "alpha_ci": [r["alpha_ci"] for r in rows],
@@ -258,12 +260,17 @@ def _wake_section(w: dict) -> list[str]:
         for name, label in (("law1", "law (1)"), ("law1_added_mass", "with added mass"), ("wake", "the wake model")):
             if name in h["models"]:
                 e = h["models"][name]
-                parts.append(f"{label} thrust {e['thrust_30deg_relative']:+.0%}, direction {e['direction_deg']:+.1f}°, "
+                parts.append(f"{label} thrust {e['thrust_30deg_relative']:+.1%}, direction {e['direction_deg']:+.1f}°, "
                              f"impulses {e['impulse_power_relative']:.0%} / {e['impulse_recovery_relative']:.0%}")
-        goals = "met" if h["models"]["wake"]["goals_met"]["all"] else "not all met: " + ", ".join(
-            k for k, v in h["models"]["wake"]["goals_met"].items() if not v and k != "all")
+        wake = h["models"]["wake"]
+        goals = "met" if wake["goals_met"]["all"] else "not all met: " + ", ".join(
+            k for k, v in wake["goals_met"].items() if not v and k != "all")
+        inside = [k.replace("_", " ") for k, v in (wake.get("inside_cfd_band") or {}).items() if v]
+        band = "" if h.get("band") is None else (
+            f"; inside the CFD's own band (`{h['band']['source']}`, level {h['band']['level']}): "
+            + (", ".join(inside) or "none"))
         text += ["", f"Held out, {h['case']} ({h['direction']}): " + "; ".join(parts)
-                 + f" (power / recovery; the wake model's goals {goals})."]
+                 + f" (power / recovery; the wake model's goals {goals}{band})."]
     if w.get("tangential_skill"):
         text += ["", "The tangential law held out (F_T skill against strip theory): " + "; ".join(
             f"{case} law (1) {_skill(s.get('law1'))}, with the coupling {_skill(s.get('law1_coupling'))}"

@@ -24,6 +24,7 @@ from dragfit.identify.wake import NAME, carry_models, with_models
 from dragfit.laws import AddedMass, FluidModel, TangentialLaw, WakeDrag
 from dragfit.laws.added_mass import potential_added_mass
 from dragfit.markdown import pipe_table
+from dragfit.validate.cfd_band import describe
 from dragfit.validate.report import MODEL_NAMES
 from dragfit.validate.sculling import validate_sculling
 from dragfit.water import DENSITY
@@ -43,12 +44,28 @@ def _angle(a, b) -> float:
     return (d + 180.0) % 360.0 - 180.0
 
 
-def prediction(result: dict) -> dict:
-    """Return the held-out quantities and errors of one :func:`~dragfit.validate.sculling.validate_sculling` result."""
+def inside_band(errors: dict, band: dict | None) -> dict | None:
+    """Return per quantity whether a model's error lies inside the CFD's own band (then it is no
+    evidence against the model), None without a band (:func:`dragfit.validate.cfd_band.sculling_band`)."""
+    if band is None:
+        return None
+    return {"thrust": abs(errors["thrust_30deg_relative"]) <= band["thrust_30deg_N"],
+            "direction": abs(errors["direction_deg"]) <= band["force_direction_deg"],
+            "impulse_power": errors["impulse_power_relative"] <= band["power_impulse_N_s"],
+            "impulse_recovery": errors["impulse_recovery_relative"] <= band["recovery_impulse_N_s"]}
+
+
+def prediction(result: dict, band: dict | None = None) -> dict:
+    """Return the held-out quantities and errors of one :func:`~dragfit.validate.sculling.validate_sculling` result.
+
+    band : the sculling CFD's band (:func:`dragfit.validate.cfd_band.sculling_band`), carried to this
+    run where its result has none (measured on one stroke of the same level: an assumption).
+    """
     cfd_mean = result["cycle_mean_force_cfd_N"]
     impulse = result["impulse_per_stroke_N_s"]
     thrust = result["thrust_at_30deg_N"]
-    out = {"case": result["case"], "motion": result["motion"], "mesh_band": result["mesh_band"],
+    band = result["mesh_band"] if result["mesh_band"] is not None else band
+    out = {"case": result["case"], "motion": result["motion"], "mesh_band": band,
            "cfd": {"cycle_mean_force_N": cfd_mean, "cycle_mean_magnitude_N": float(np.hypot(*cfd_mean)),
                    "direction_deg": result["cycle_mean_direction_deg"]["cfd"], "thrust_30deg_N": thrust["cfd"],
                    "impulse_power_N_s": impulse["power"]["cfd"], "impulse_recovery_N_s": impulse["recovery"]["cfd"]},
@@ -69,20 +86,22 @@ def prediction(result: dict) -> dict:
             "direction_deg": result["cycle_mean_direction_deg"][name], "thrust_30deg_N": thrust[name],
             "impulse_power_N_s": impulse["power"][name], "impulse_recovery_N_s": impulse["recovery"][name],
             "nrmse_F_N": nrmse, "median_nrmse_F_N": float(np.median([v for v in nrmse if v is not None])),
-            "errors": errors, "goals_met": {**met, "all": all(met.values())}}
+            "errors": errors, "goals_met": {**met, "all": all(met.values())},
+            "inside_cfd_band": inside_band(errors, band)}
     return out
 
 
-def held_out_study(directions: list[dict]) -> list[dict]:
+def held_out_study(directions: list[dict], band: dict | None = None) -> list[dict]:
     """Return the predictions of every direction of the protocol.
 
     directions : list of ``{"name", "trained_on": [case names], "table": a table carrying its models,
         "predict": [forces datasets]}``; each predicted case is compared with every model the table
         gives (its wake model fitted on ``trained_on`` only).
+    band : the sculling CFD's band, for every prediction (:func:`prediction`).
     """
     return [{"direction": d["name"], "trained_on": list(d["trained_on"]),
              **({"arm_cases": d["arm_cases"]} if "arm_cases" in d else {}),
-             "predictions": [prediction(validate_sculling(ds, d["table"])) for ds in d["predict"]]}
+             "predictions": [prediction(validate_sculling(ds, d["table"]), band) for ds in d["predict"]]}
             for d in directions]
 
 
@@ -158,13 +177,13 @@ def markdown(study: list[dict]) -> list[str]:
     for direction in study:
         for p in direction["predictions"]:
             cfd = p["cfd"]
-            band = "not measured (issue 24)" if p["mesh_band"] is None else str(p["mesh_band"])
+            band = describe(p["mesh_band"])
             lines += ["", f"**{p['case']}** predicted by `{direction['direction']}` (trained on "
                       f"{', '.join(direction['trained_on'])}); the CFD's mesh band: {band}. Errors relative to the "
                       "CFD's (an impulse's: the vector difference over the CFD impulse's magnitude).", ""]
             mean = cfd["cycle_mean_force_N"]
             rows = [["CFD", f"{mean[0] * 1e3:.2f}, {mean[1] * 1e3:.2f}", f"{cfd['thrust_30deg_N'] * 1e3:.2f}",
-                     f"{cfd['direction_deg']:.1f}°", "", "", "", ""]]
+                     f"{cfd['direction_deg']:.1f}°", "", "", "", "", ""]]
             for name in (n for n in SHOWN if n in p["models"]):
                 m = p["models"][name]
                 e = m["errors"]
@@ -175,7 +194,14 @@ def markdown(study: list[dict]) -> list[str]:
                              f"{m['thrust_30deg_N'] * 1e3:.2f} ({e['thrust_30deg_relative']:+.1%})",
                              f"{m['direction_deg']:.1f}° ({e['direction_deg']:+.1f}°)",
                              f"{e['impulse_power_relative']:.1%}", f"{e['impulse_recovery_relative']:.1%}",
-                             f"{m['median_nrmse_F_N']:.3f}", met])
+                             f"{m['median_nrmse_F_N']:.3f}", met, _inside(m["inside_cfd_band"])])
             lines += pipe_table(["model", "F_x, F_y [mN]", "thrust at ψ = 30° [mN]", "direction",
-                                 "power impulse error", "recovery impulse error", "median NRMSE F_N", "goals met"], rows)
+                                 "power impulse error", "recovery impulse error", "median NRMSE F_N", "goals met",
+                                 "errors inside the CFD's band"], rows)
     return lines
+
+
+def _inside(flags: dict | None) -> str:
+    if flags is None:
+        return "n/a"
+    return ", ".join(k.replace("_", " ") for k, v in flags.items() if v) or "none"
