@@ -21,7 +21,7 @@ import numpy as np
 from dragfit import cfd_data
 from dragfit.atomic import atomic_folder, atomic_write
 from dragfit.cfd import UnmappedZoneWarning, ingest, write_forces
-from dragfit.cfd.case_manifest import MANIFEST
+from dragfit.cfd.case_manifest import MANIFEST, read_case_manifest
 from dragfit.coefficients import best_model, strip_theory_table
 from dragfit.errors import ParameterError
 from dragfit.markdown import pipe_table
@@ -30,8 +30,8 @@ from dragfit.identify.bundle import CONVERGENCE, WAKE_TRAINING, bundled_arm, mot
 from dragfit.identify.figures import figure_facts
 from dragfit.identify.uncertainty import discretisation_errors
 from dragfit.identify.wake import carry_models
-from dragfit.inputs import read_json_object
-from dragfit.validate.cfd_band import sculling_band
+from dragfit.validate import like_for_like
+from dragfit.validate.cfd_band import describe, read_sculling_band
 from dragfit.validate.findings import score
 from dragfit.validate.held_out import held_out_study, protocol_directions
 from dragfit.validate.held_out import markdown as held_out_markdown
@@ -51,10 +51,13 @@ TWO_ARM = "two-arm"
 #: Runs no fit has seen (docs/held-out.md section 5): predicted by the wake model trained on the top
 #: level's sculling runs, beside law (1) and law (1) + added mass; in no table and no validation.
 HELD_OUT = "held-out"
+#: Other variants of the arm (no suckers, a mesh without prism layers), each with its own impulsive
+#: run: law (1) against the sculling CFD like for like (:mod:`dragfit.validate.like_for_like`).
+PLAIN_ARM = "plain-arm"
 #: The folders of cases the demo reads: the top level (the table's cases and the sculling runs), then
-#: :data:`RATES`, :data:`HIGH_KC`, :data:`TWO_ARM` and :data:`HELD_OUT` (optional: a folder without
-#: cases is none).
-GROUPS = ("", RATES, HIGH_KC, TWO_ARM, HELD_OUT)
+#: :data:`RATES`, :data:`HIGH_KC`, :data:`TWO_ARM`, :data:`HELD_OUT` and :data:`PLAIN_ARM` (optional: a
+#: folder without cases is none).
+GROUPS = ("", RATES, HIGH_KC, TWO_ARM, HELD_OUT, PLAIN_ARM)
 
 
 def find_cases(cfd_dir) -> list[Path]:
@@ -66,6 +69,15 @@ def find_cases(cfd_dir) -> list[Path]:
                              "folder of case folders as 'dragfit cfd collect' writes them (a source checkout's "
                              "cfd_data/)")
     return cases
+
+
+def load_manifests(cfd_dir, group: str) -> list[dict]:
+    """Return the case manifests of one folder of :data:`GROUPS`, in the order :func:`load_cases` gives its cases."""
+    if cfd_dir is None:
+        return [cfd_data.manifest(name) for name in cfd_data.names(group)]
+    folder = Path(cfd_dir) / group
+    folders = find_cases(folder) if not group or list(folder.glob(f"*/{MANIFEST}")) else []
+    return [read_case_manifest(f / MANIFEST) for f in folders]
 
 
 def load_cases(cfd_dir=None, note=print) -> tuple[dict[str, list], dict | None]:
@@ -100,8 +112,7 @@ def load_sculling_band(cfd_dir=None) -> dict | None:
     path = cfd_data.ROOT / SCULLING_SERIES if cfd_dir is None else Path(cfd_dir) / SCULLING_SERIES
     if not path.is_file():
         return None
-    return sculling_band(read_json_object(path, "a sculling series' analysis (dragfit cfd convergence)"),
-                         f"cfd_data/{SCULLING_SERIES}")
+    return read_sculling_band(path, f"cfd_data/{SCULLING_SERIES}")
 
 
 def _ingest(folder: Path, note):
@@ -130,7 +141,9 @@ def run_demo(out_dir, cfd_dir=None, progress=print) -> dict:
     # the report is built in a sibling folder and moved into place at the end: a failed run
     # leaves no half-written report behind, and an earlier report stands until the new one does
     with atomic_folder(final, "out_dir", DEMO, inputs) as out:
-        summary = _run(out, groups, discretisation, start, step, band)
+        variants = [(ds, m) for group in ("", PLAIN_ARM)
+                    for ds, m in zip(groups[group], load_manifests(cfd_dir, group))]
+        summary = _run(out, groups, discretisation, start, step, band, variants)
     step(f"done -> {final / 'report.md'}")
     return summary
 
@@ -149,7 +162,7 @@ def check_demo_target(out_dir: Path, inputs) -> None:
     check_replace_folder("out_dir", out_dir, inputs, DEMO)
 
 
-def _run(out: Path, groups: dict, discretisation, start: float, step, band=None) -> dict:
+def _run(out: Path, groups: dict, discretisation, start: float, step, band=None, variants=()) -> dict:
     from dragfit.coefficients import write_csv, write_netcdf, write_table
     from dragfit.geometry import CONFIGURATIONS, build_arm
     from dragfit.geometry.export import export_arm
@@ -197,14 +210,21 @@ def _run(out: Path, groups: dict, discretisation, start: float, step, band=None)
 
     step("validate")
     checked = [ds for ds in datasets if motion_kind(ds) != "oscillation" and bundled_arm(ds)] + groups[TWO_ARM]
-    validation = validate(checked, table, table_name=str(coefficients["json"].relative_to(out)), exponents=fitted)
+    validation = validate(checked, table, table_name=str(coefficients["json"].relative_to(out)), exponents=fitted,
+                          cfd_band=band)
     pairs = validation.get("two_arm", {}).get("series", [])
     # the two-arm CFD beside the isolated arm and law (1), in the layout of Fig. 14
     pair_figures = [plot_pair(pairs, figures / "fig14_two_arm_cfd.png")] if pairs else []
     write_report(validation, checked, table, out / "validation")
 
     step("out of sample: the protocol of docs/held-out.md")
-    held_out = held_out_study(protocol_directions(ident, datasets + groups[HELD_OUT], WAKE_TRAINING), band)
+    # another geometry the wake model has not seen: the plain arm on the layered mesh, with its own impulsive run
+    other_arm = [ds for ds, m in variants if not bundled_arm(ds) and like_for_like.variant(m)["layers"]]
+    held_out = held_out_study(protocol_directions(ident, datasets + groups[HELD_OUT] + other_arm, WAKE_TRAINING),
+                              band)
+
+    step("like for like: each arm variant's sculling CFD against law (1) with its own lambda_N")
+    variant_study = like_for_like.study(variants)
 
     step("simulate: Fig. 9, 12, the Fig. 10 and 11 sweeps, tethered offsets")
     swimming, simulation_figures = _simulate(table, figures)
@@ -224,6 +244,7 @@ def _run(out: Path, groups: dict, discretisation, start: float, step, band=None)
                                              [ds for ds in identified if motion_kind(ds) == "oscillation"],
                                              groups[HIGH_KC])
     summary["wake"] = _wake_summary(table, held_out, validation, swimming)
+    summary["like_for_like"] = variant_study
     figure_list = [*identification_figures, *simulation_figures.values(), *pair_figures]
     with atomic_write(out / "summary.json") as handle:
         json.dump(summary, handle, indent=2)
@@ -336,8 +357,26 @@ def _beyond(ident, sculling, exponents, oscillations=(), high_kc=()) -> dict:
             "cycle_mean_force_cfd_N": r["cycle_mean_force_cfd_N"], "cycle_mean_force_model_N": r["cycle_mean_force_model_N"],
             "impulse_per_stroke_N_s": r["impulse_per_stroke_N_s"],
             "median_nrmse_F_N": {k: float(np.median([s["F_N"][f"nrmse_{k}"] for s in r["segments"]])) for k in models},
+            "thrust_at_30deg_over_cfd": r["thrust_at_30deg_over_cfd"], "mesh_band": r["mesh_band"],
             "added_mass_source": r["added_mass_source"]})
     return {"added_mass": added, "added_mass_high_kc": high, "sculling": cases, "exponents": exponents}
+
+
+def _like_for_like_lines(study: dict) -> list[str]:
+    """Return the report's section on law (1) against each arm variant's own sculling CFD."""
+    if not study.get("comparisons"):
+        return []
+    return ["", "## Law (1) like for like: the suckers' and the layers' share", "",
+            "Each arm variant's sculling CFD against law (1) with the λ_N of the same variant's own impulsive run "
+            "(ω = 1 rad/s, the same level), so the ratio measures the law, not a difference of geometry or mesh "
+            "(`dragfit.validate.like_for_like`; the runs in `cfd_data/plain-arm/`). Over the cycles after the first:",
+            "", *like_for_like.markdown(study["comparisons"], study["shares"])]
+
+
+def _over_cfd(over: dict) -> str:
+    """Return a model's thrust over the CFD's for a table cell: ``151 % (146–157 %)``, the interval the CFD's band allows."""
+    ratio, interval = over["ratio"], over["interval"]
+    return f"{ratio:.0%}" + ("" if interval is None else f" ({interval[0]:.0%}–{interval[1]:.0%})")
 
 
 def _simulate(table, figures: Path):
@@ -533,6 +572,7 @@ def _report(summary: dict, ident, out: Path, figures) -> str:
     if "two_arm" in summary:
         lines += ["", *pair_markdown(summary["two_arm"], None)]
     lines += _wake_lines(summary.get("wake") or {})
+    lines += _like_for_like_lines(summary.get("like_for_like") or {})
     lines += ["", "## Figures", "", "Numbered as the paper's figures they regenerate; the one that is no "
               "paper's, behind the wake model, is named Wake.", ""]
     facts = figure_facts(ident)
@@ -568,7 +608,11 @@ def _beyond_lines(beyond: dict) -> list[str]:
             ["thrust peak offset ψ in 0–60° [deg]", *(peak_cell(case["thrust_peak_offset_deg"][k], OFFSETS_DEG) for k in keys)],
             ["thrust maximum over all ψ [deg]", *(f"{case['thrust_max_offset_deg'][k]:.1f}" for k in keys)],
             ["thrust at ψ = 30° [mN]", *(f"{case['thrust_at_30deg_N'][k] * 1e3:.4g}" for k in keys)],
+            ["thrust at ψ = 30° over the CFD's (in the CFD's band)", "–",
+             *(_over_cfd(case["thrust_at_30deg_over_cfd"][k]) for k in keys[1:])],
             ["median NRMSE of F_N over segments", "–", *(f"{case['median_nrmse_F_N'][k]:.3f}" for k in keys[1:])]])
+        lines += ["", f"The CFD's own band (the sculling mesh series, `cfd_data/convergence/sculling.json`, carried "
+                  f"to the runs of its level): {describe(case['mesh_band'])}."]
     fits = (beyond.get("exponents") or {}).get("fits", {})
     for configuration, doc in fits.items():
         for c in ("N", "T"):

@@ -82,7 +82,7 @@ def test_a_named_constant_is_not_repeated_as_a_number():
         if rel in ("water.py", "sim/mujoco_simulate.py"):
             continue
         for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
-            if isinstance(node, ast.Constant) and node.value == 0.19 and rel != "coefficients/table.py":
+            if isinstance(node, ast.Constant) and node.value == 0.19 and rel != "laws/base.py":
                 found.append(f"{rel}:{node.lineno}: 0.19 (BODY_LAMBDA)")
             pairs = []
             if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):

@@ -4,7 +4,7 @@
     python3 -m tools.bundle_cfd_data --check  # write nothing; exit 1 if the compact data are out of date
 
 Run from the root of the source tree. When a case the demo reads changed (the folders of
-:data:`dragfit.demo.GROUPS`: the top level, ``rates/``, ``high-kc/``, ``two-arm/``, ``held-out/``;
+:data:`dragfit.demo.GROUPS`: the top level, ``rates/``, ``high-kc/``, ``two-arm/``, ``held-out/``, ``plain-arm/``;
 and ``convergence/convergence.json``), the demo is rerun on the new data and
 its expected numbers rewritten (``tests/demo/expected_results.json`` and README.md's section,
 :mod:`tools.expected_results`; ``--no-expected`` skips that): one command after a new run.

@@ -67,6 +67,7 @@ def expected_results(summary: dict) -> dict:
                      "not_reproduced": [f["id"] for f in summary["findings"] if not f["reproduced"]]},
         "beyond_quasi_steady": _beyond_expected(summary.get("beyond_quasi_steady") or {}),
         "wake": _wake_expected(summary.get("wake") or {}),
+        "like_for_like": _like_for_like_expected(summary.get("like_for_like") or {}),
         "shipped_level": None if shipped is None else {
             "level": shipped["level"], "reference": sorted(set(shipped["reference"])),
             "lambda_N_rel_error_min": min(shipped["lambda_N_rel_error"]),
@@ -93,7 +94,7 @@ def _beyond_expected(beyond: dict) -> dict:
         "high_kc": [{"cases": h["cases"], "C_a_N": _column(h, "C_a_N"), "KC": _column(h, "KC")}
                     for h in beyond.get("added_mass_high_kc", [])],
         "sculling": [{k: case[k] for k in ("case", "amplitude_deg", "thrust_peak_offset_deg", "thrust_max_offset_deg",
-                                           "thrust_at_30deg_N",
+                                           "thrust_at_30deg_N", "thrust_at_30deg_over_cfd", "mesh_band",
                                            "median_nrmse_F_N")} for case in beyond.get("sculling", [])],
         "exponents": {f"{configuration} F_{c}": {"cases": doc["cases"],
                                                  "segments": [r["segment"] for r in doc[f"F_{c}"]["segments"]],
@@ -197,6 +198,7 @@ def readme_section(expected: dict) -> str:
     text += _beyond_section(e.get("beyond_quasi_steady") or {}, (e.get("wake") or {}).get("fig9", f9)
                             .get("law1_V_over_L", f9["V_over_L"]))
     text += _wake_section(e.get("wake") or {})
+    text += _like_for_like_section(e.get("like_for_like") or {})
     text += ["", "`tests/demo/test_demo.py` checks every number here against `tests/demo/expected_results.json`; "
              f"after a method change `{COMMAND}` rewrites both (after new CFD data, `python3 -m "
              "tools.bundle_cfd_data` does it too)."]
@@ -220,14 +222,22 @@ def _beyond_section(b: dict, v9: float) -> list[str]:
                  + ": where KC is large it carries the wake's force and is no added mass."]
     for case in b.get("sculling", []):
         peak, at = case["thrust_peak_offset_deg"], case["thrust_at_30deg_N"]
-        models = ", ".join(f"{name} {at[k] * 1e3:.3g} mN ({at[k] / at['cfd']:.0%}), {_peak_words(peak[k])}"
+        over = case["thrust_at_30deg_over_cfd"]
+        models = ", ".join(f"{name} {at[k] * 1e3:.3g} mN ({_over(over[k])}), {_peak_words(peak[k])}"
                            for k, name in (("law1", "law (1)"), ("law1_added_mass", "with added mass"),
-                                           ("law_n", "the fitted |v|^n law")) if k in at)
+                                           ("law_n", "the fitted |v|^n law"), ("wake", "the wake model (fitted on these runs)")) if k in at)
+        band = case["mesh_band"]
         text += ["", f"Sculling CFD {case['case']} (A = {case['amplitude_deg']:g}°, ω = 1 rad/s; validation only, "
                  f"not in the table): one arm's tethered thrust at ψ = 30° is {at['cfd'] * 1e3:.3g} mN in the CFD, "
                  f"whose thrust curve over ψ = 0–60° {_peak_words(peak['cfd'], 'peaks')}; its maximum over all ψ is at "
                  f"{case['thrust_max_offset_deg']['cfd']:.1f}° (law (1)'s at {case['thrust_max_offset_deg']['law1']:.1f}°); "
-                 f"{models}."]
+                 f"{models}"
+                 + ("" if band is None else
+                    f". The CFD's own band at this level (`cfd_data/convergence/sculling.json`): thrust at 30° "
+                    f"±{100 * band['thrust_30deg_N']:.1f} %, power impulse ±{100 * band['power_impulse_N_s']:.1f} %, "
+                    f"recovery impulse ±{100 * band['recovery_impulse_N_s']:.1f} %, direction "
+                    f"±{band['force_direction_deg']:.1f}°; the percentages in brackets are the interval it allows")
+                 + "."]
     for name, fit in b.get("exponents", {}).items():
         inside = sum(fit["quadratic"])
         text += ["", f"Speed exponent, {name} ({', '.join(fit['cases'])}): n = "
@@ -239,12 +249,44 @@ def _beyond_section(b: dict, v9: float) -> list[str]:
     return text
 
 
+def _over(over: dict) -> str:
+    """Return a model's thrust over the CFD's: ``151 %``, with ``, 146–157 %`` where the CFD's band gives an interval."""
+    interval = over["interval"]
+    return f"{over['ratio']:.0%}" + ("" if interval is None else f", {interval[0]:.0%}–{interval[1]:.0%}")
+
+
 def _peak_words(where: float, verb: str = "peak") -> str:
     """Return ``peak at 30°`` for a maximum inside the offset grid, or that it is the grid's edge (no peak)."""
     if where in (min(OFFSETS_DEG), max(OFFSETS_DEG)):
         return (f"still rises at the grid's edge, {where:g}°: no peak inside the grid" if verb == "peaks" else
                 f"largest at the grid's edge, {where:g}°")
     return f"{verb} at {where:g}°"
+def _like_for_like_expected(study: dict) -> dict:
+    """Return each arm variant's CFD / law (1) ratios and what the suckers and the layers move."""
+    return {"comparisons": [{"variant": c["variant"], "impulsive_cases": c["impulsive_cases"], "case": row["case"],
+                             "amplitude_deg": row["amplitude_deg"], "cfd_thrust_30deg_N": row["cfd"]["thrust_30deg_N"],
+                             "law1_thrust_30deg_N": row["law1"]["thrust_30deg_N"],
+                             "cfd_over_law1": row["cfd_over_law1"]}
+                            for c in study.get("comparisons", []) for row in c["sculling"]],
+            "shares": [{k: m[k] for k in ("share", "amplitude_deg", "of", "to", "ratio_change", "cfd_change",
+                                          "law1_change")} for m in study.get("shares", [])]}
+
+
+def _like_for_like_section(study: dict) -> list[str]:
+    """Return the README paragraph on law (1) against each arm variant's own sculling CFD."""
+    if not study.get("comparisons"):
+        return []
+    rows = "; ".join(f"{c['variant']} ({c['case']}, A = {c['amplitude_deg']:g}°) {c['cfd_over_law1']['thrust_30deg_N']:.2f}"
+                     for c in study["comparisons"])
+    moved = "; ".join(f"the {m['share']} ({m['of']} → {m['to']}, A = {m['amplitude_deg']:g}°) multiply it by "
+                      f"{m['ratio_change']['thrust_30deg_N']:.2f} (the CFD's thrust by {m['cfd_change']['thrust_30deg_N']:.2f}, "
+                      f"its cycle-mean force by {m['cfd_change']['force_magnitude_N']:.2f}; law (1)'s by "
+                      f"{m['law1_change']['thrust_30deg_N']:.2f})" for m in study["shares"])
+    return ["", "Law (1) like for like (each arm variant's sculling CFD against law (1) with the λ_N of its own "
+            f"impulsive run; `cfd_data/plain-arm/`): the CFD's thrust at ψ = 30° over law (1)'s is {rows}"
+            + (f". Between the variants, {moved}." if moved else ".")]
+
+
 def _wake_section(w: dict) -> list[str]:
     """Return the README paragraphs on the wake model, the runs it has not seen and the tangential law."""
     if not w:

@@ -31,6 +31,9 @@ def register(sub) -> None:
     p.add_argument("--exponent", metavar="FILE",
                    help="on sculling cases, also compare the law with the fitted speed exponents of FILE "
                         "(dragfit.exponent/1, from dragfit identify --exponent)")
+    p.add_argument("--cfd-band", metavar="SERIES.json",
+                   help="a sculling series' analysis (dragfit cfd convergence --out) whose band the sculling cases "
+                        "of its level carry beside every model's error (e.g. cfd_data/convergence/sculling.json)")
     p.add_argument("--json", action="store_true", help="print one JSON object with every metric")
     p.set_defaults(func=run)
 
@@ -54,23 +57,25 @@ def _run(args) -> int:
     from dragfit.cli.simulate import coefficient_inputs, load_exponents
     from dragfit.coefficients import load_table
     from dragfit.validate import validate
+    from dragfit.validate.cfd_band import describe, read_sculling_band
     from dragfit.validate.metrics import peak_cell
     from dragfit.validate.report import REPORT_FILES, write_report
 
     if args.out:
         check_folder_target("--out", args.out)
-    check_outputs([*args.forces, *coefficient_inputs(args)],
+    check_outputs([*args.forces, *coefficient_inputs(args), *([args.cfd_band] if args.cfd_band else [])],
                   [("--out", Path(args.out) / name) for name in REPORT_FILES] if args.out else [])
     table = load_table(args.coefficients)
     exponents = load_exponents(args)
     window = None if args.transient_window is None else parse_float(args.transient_window, "--transient-window")
     datasets = [read_forces(Path(p)) for p in args.forces]
+    band = read_sculling_band(args.cfd_band) if args.cfd_band else None
     for path, ds in zip(args.forces, datasets):
         if ds.sizes["segment"] != table.n_segments:
             raise InputError(f"{path}: {ds.sizes['segment']} segments, but the table {args.coefficients} has "
                              f"{table.n_segments}; expected a table of the same arm")
     result = validate(datasets, table, transient_window=window, leave_out=not args.no_leave_one_out,
-                      table_name=str(args.coefficients), exponents=exponents)
+                      table_name=str(args.coefficients), exponents=exponents, cfd_band=band)
     for case in result["cases"]:
         progress(f"dragfit validate: {case['case']} (in sample): pooled R^2 {case['r2_pooled']:.4f}, "
                  f"NRMSE {case['nrmse_pooled']:.3f}, skill vs strip {_skill(case['skill_vs_strip'])}, "
@@ -87,6 +92,11 @@ def _run(args) -> int:
         where = ", ".join(f"{peak_cell(case['thrust_peak_offset_deg'][k], case['thrust_offsets_deg'], 'deg')} ({name})"
                           for k, name in names.items() if k in case["thrust_peak_offset_deg"])
         progress(f"dragfit validate: {case['case']} (sculling): thrust largest at psi = {where}")
+        over = case["thrust_at_30deg_over_cfd"]
+        progress(f"dragfit validate: {case['case']} (sculling): thrust at psi = 30 deg over the CFD's: " + ", ".join(
+            f"{names.get(k, k)} {v['ratio']:.1%}" + ("" if v["interval"] is None else
+                                                     f" ({v['interval'][0]:.1%} - {v['interval'][1]:.1%} in the CFD's band)")
+            for k, v in over.items()) + f"; the CFD's band: {describe(case['mesh_band'])}")
     for curve in result.get("two_arm", {}).get("series", []):
         progress(f"dragfit validate: two-arm rig, A = {curve['amplitude_deg']:g} deg, psi = "
                  f"{', '.join(f'{v:g}' for v in curve['offsets_deg'])} deg: the pair's mean axial force "

@@ -40,7 +40,7 @@ def table_models(table) -> dict:
         if wake is not None and not np.allclose(wake.lambda_N, table.lambda_N, rtol=1e-12, atol=0.0):
             raise FormatError(f"table {name!r}: field 'laws.models[{k}]': the wake's steady lambda_N is not the "
                               "table's lambda_N (the laws were fitted with other coefficients); expected them "
-                              "refitted with the table (dragfit identify --wake)")
+                              "refitted with the table (dragfit identify's wake fit)")
         models[model.name] = model
     return models
 

@@ -21,6 +21,7 @@ import numpy as np
 import pandas as pd
 
 from dragfit.errors import FormatError
+from dragfit.laws.base import BODY_LAMBDA  # the main body's drag of Section V [kg/m], a table's default
 from dragfit.limits import check
 
 SCHEMA = "dragfit.coefficients/1"
@@ -46,8 +47,6 @@ SOURCES = ("cfd", "extrapolated")
 #: unit error or would overflow the simulator's v^2 terms, so they are refused on entry.
 MAX_LAMBDA = 1.0e4
 
-#: Main-body drag of Section V. [kg/m]
-BODY_LAMBDA = 0.19
 
 UNITS = {"length": "m", "lambda": "kg/m"}
 

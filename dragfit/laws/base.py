@@ -32,6 +32,9 @@ from dragfit.errors import FitError, InputError
 from dragfit.laws import formulas
 from dragfit.laws.formulas import ROW
 
+#: The main body's drag coefficient, lambda_N = lambda_T (Section V of the paper). [kg/m]
+BODY_LAMBDA = 0.19
+
 #: The default column values: law (1)'s exponents, no coupling, no memory (coefficients 0).
 DEFAULT_ROW = dict(zip(ROW, (0.0, 0.0, *formulas.QUADRATIC_TAIL)))
 #: The drag columns that belong to each force component; a model sets each component once.
@@ -92,11 +95,11 @@ class Law:
         """Return the drag-row columns this law sets, each (n,) float (stroke_m : (n,) [m])."""
         raise NotImplementedError
 
-    def body_entry(self, body_lambda_N: float, body_lambda_T: float) -> dict:
+    def body_entry(self, body_lambda_N: float = BODY_LAMBDA, body_lambda_T: float = BODY_LAMBDA) -> dict:
         """Return this law's values on the swimmer's main body (Section V's quadratic drag)."""
         raise NotImplementedError
 
-    def swimmer(self, n_arms: int, body_lambda_N: float = 0.19, body_lambda_T: float = 0.19):
+    def swimmer(self, n_arms: int, body_lambda_N: float = BODY_LAMBDA, body_lambda_T: float = BODY_LAMBDA):
         """Return the law on the swimmer's bodies: the main body, then ``n_arms`` copies of the arm."""
         body = self.body_entry(body_lambda_N, body_lambda_T)
         return dataclasses.replace(self, **{f: np.concatenate([[body[f]], np.tile(getattr(self, f), n_arms)])
@@ -193,7 +196,7 @@ class FluidModel:
                 out[:, ROW.index(column)] = values
         return out
 
-    def swimmer(self, n_arms: int, body_lambda_N: float = 0.19, body_lambda_T: float = 0.19) -> "FluidModel":
+    def swimmer(self, n_arms: int, body_lambda_N: float = BODY_LAMBDA, body_lambda_T: float = BODY_LAMBDA) -> "FluidModel":
         """Return the model on the swimmer's bodies (main body first, then every arm's segments)."""
         return FluidModel(self.name, tuple(law.swimmer(n_arms, body_lambda_N, body_lambda_T) for law in self.laws))
 

@@ -12,6 +12,7 @@ from dragfit.coefficients import strip_theory_table
 from dragfit.errors import InputError
 from dragfit.geometry import geometry_from_attrs
 from dragfit.identify import DEFAULT_WINDOW, motion_kind
+from dragfit.validate.cfd_band import band_of
 from dragfit.validate.compare import compare_case, predicted_forces, whole_arm
 from dragfit.validate.loo import leave_one_out
 from dragfit.validate.sculling import validate_sculling
@@ -20,7 +21,7 @@ from dragfit.validate.two_arm import far_plane_result, is_far, isolated_referenc
 
 
 def validate(datasets, table, *, transient_window: float | None = None, leave_out: bool = True,
-             table_name: str | None = None, exponents=None) -> dict:
+             table_name: str | None = None, exponents=None, cfd_band=None) -> dict:
     """Return every metric of ``table`` against the CFD cases ``datasets`` (JSON-ready dict).
 
     datasets : list of xarray.Dataset
@@ -34,6 +35,9 @@ def validate(datasets, table, *, transient_window: float | None = None, leave_ou
         Also run the leave-one-case-out study (needs two or more cases): the headline, out of sample.
     exponents : dict, optional
         A ``dragfit.exponent/1`` document: the sculling cases also compare that law (``law_n``).
+    cfd_band : dict, optional
+        The sculling CFD's band (:func:`dragfit.validate.cfd_band.sculling_band`): carried to every
+        sculling case of the band's level (``resolution``), the level whose series measured it.
 
     Impulsive cases go to ``cases`` (and the leave-one-out study), sculling cases of an isolated
     arm to ``sculling`` (:func:`~dragfit.validate.sculling.validate_sculling`), two-arm rig cases
@@ -61,7 +65,8 @@ def validate(datasets, table, *, transient_window: float | None = None, leave_ou
     baseline = None if strip is None else (strip.lambda_N, strip.lambda_T)
     cases = [{**compare_case(ds, table.lambda_N, table.lambda_T, transient_window, baseline), "in_sample": True}
              for ds in impulsive]
-    scull = [(ds, validate_sculling(ds, table, exponents)) for ds, kind in zip(datasets, kinds) if kind == "sculling"]
+    scull = [(ds, validate_sculling(ds, table, exponents, band_of(ds, cfd_band)))
+             for ds, kind in zip(datasets, kinds) if kind == "sculling"]
     isolated = [(ds, res) for ds, res in scull if is_far(ds)]
     pairs = [pair_result(ds, res, *isolated_reference(ds, res, isolated)) for ds, res in scull
              if rig_of(ds) is not None and not is_far(ds)]

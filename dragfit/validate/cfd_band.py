@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 
 from dragfit.errors import InputError
+from dragfit.inputs import read_json_object
 
 #: The quantities whose band is carried: relative ones, then angles (degrees).
 RELATIVE = ("thrust_30deg_N", "force_magnitude_N", "power_impulse_N_s", "recovery_impulse_N_s")
@@ -68,3 +69,20 @@ def describe(band: dict | None) -> str:
              (("thrust_30deg_N", "thrust at 30°"), ("power_impulse_N_s", "power impulse"),
               ("recovery_impulse_N_s", "recovery impulse"), ("force_magnitude_N", "|mean force|"))]
     return ", ".join(parts) + f", direction ±{band['force_direction_deg']:.1f}° (level {band['level']}, {band['source']})"
+
+
+def band_of(ds, band: dict | None) -> dict | None:
+    """Return ``band`` for a forces dataset of the band's level (its ``resolution`` attribute), else None.
+
+    The band was measured on one series; it is carried to the other sculling runs of that level
+    (an assumption the reports state), not to a coarser or finer mesh.
+    """
+    if band is None or str(ds.attrs.get("resolution")) != band["level"]:
+        return None
+    return band
+
+
+def read_sculling_band(path, source: str | None = None) -> dict:
+    """Return :func:`sculling_band` of the sculling series' analysis file ``path`` (``source`` names it, default the path)."""
+    return sculling_band(read_json_object(path, "a sculling series' analysis (dragfit cfd convergence)"),
+                         str(path) if source is None else source)

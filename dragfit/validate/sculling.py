@@ -50,6 +50,7 @@ from dragfit.identify import case_kinematics, dataset_motion, rotation_about_z
 from dragfit.laws import AddedMass, FluidModel, PowerLawDrag
 from dragfit.water import DENSITY
 from dragfit.validate import metrics
+from dragfit.validate.cfd_band import ratio_interval
 
 MODELS = ("law1", "law1_added_mass")
 #: The model with the fitted speed exponents (``validate_sculling(..., exponents=...)``).
@@ -109,7 +110,7 @@ def axial_thrust(mean_force, amplitude: float, offsets) -> np.ndarray:
     return -np.cos(beta) * mean_force[0] - np.sin(beta) * mean_force[1]
 
 
-def validate_sculling(ds: xr.Dataset, table, exponents=None) -> dict:
+def validate_sculling(ds: xr.Dataset, table, exponents=None, band=None) -> dict:
     """Return the sculling validation of ``table`` on one sculling case (JSON-ready dict).
 
     ds : a forces dataset whose ``motion`` is sculling with at least 2 cycles;
@@ -117,6 +118,9 @@ def validate_sculling(ds: xr.Dataset, table, exponents=None) -> dict:
         optional carried laws).
     exponents : a ``dragfit.exponent/1`` document (``dragfit identify --exponent``), optional: then
         the model ``law_n``, F = -lambda_n sgn(v) |v|^n without added mass, is compared too.
+    band : the sculling CFD's own band (:func:`dragfit.validate.cfd_band.sculling_band`), optional:
+        carried as ``mesh_band`` and into ``thrust_at_30deg_over_cfd``, each model's thrust at 30 deg
+        over the CFD's with the interval the band alone allows (None without a band).
     Every model of :func:`sculling_models` is compared under its own name.
     """
     motion = dataset_motion(ds.attrs, str(ds.attrs.get("case", "dataset")))
@@ -159,6 +163,7 @@ def validate_sculling(ds: xr.Dataset, table, exponents=None) -> dict:
     # thrust(psi) = |F| cos(psi + A - beta*), beta* = atan2(-F_y, -F_x): its maximum over all psi
     unbounded = {key: float(np.degrees(math.atan2(-value[1], -value[0]) - A) % 360.0) for key, value in mean.items()}
     at_peak = int(np.argmax(thrust["cfd"]))
+    at_30 = {key: float(axial_thrust(value, A, [math.radians(30.0)])[0]) for key, value in mean.items()}
     return {
         "case": case, "motion": {"kind": "sculling", "amplitude_deg": motion.amplitude_deg,
                                  "omega_rad_s": motion.omega_rad_s, "cycles": motion.cycles, "ramp_s": motion.ramp_s,
@@ -170,10 +175,14 @@ def validate_sculling(ds: xr.Dataset, table, exponents=None) -> dict:
         "cycle_mean_force_cfd_N": mean["cfd"].tolist(),
         "cycle_mean_force_model_N": {m: mean[m].tolist() for m in models},
         "cycle_mean_direction_deg": {key: float(np.degrees(math.atan2(value[1], value[0]))) for key, value in mean.items()},
-        "thrust_at_30deg_N": {key: float(axial_thrust(value, A, [math.radians(30.0)])[0]) for key, value in mean.items()},
-        # the sculling CFD's own discretisation band (issue 24) is not measured here; when a mesh series
-        # of this motion exists it goes here, and a model error inside it is no evidence against the model
-        "mesh_band": None,
+        "thrust_at_30deg_N": at_30,
+        # the sculling CFD's own discretisation band (a mesh series of this stroke, issue 24): a model error
+        # inside it is no evidence against the model
+        "mesh_band": band,
+        "thrust_at_30deg_over_cfd": {m: {"ratio": at_30[m] / at_30["cfd"],
+                                         "interval": None if band is None else
+                                         ratio_interval(at_30[m] / at_30["cfd"], band["thrust_30deg_N"])}
+                                     for m in models},
         "thrust_offsets_deg": OFFSETS_DEG.tolist(),
         "thrust_N": {key: values.tolist() for key, values in thrust.items()},
         "thrust_peak_offset_deg": peak,
