@@ -54,7 +54,7 @@ def test_bundled_case_is_complete(case):
     summary = json.loads((case / "run-summary.json").read_text())
     if isinstance(manifest["motion"], str):  # an impulsive run: one of the paper's four cases, at some level
         assert (manifest["configuration"], manifest["omega_rad_s"]) in [*PAPER_CASES.values(), *RATE_CASES.values()]
-        assert case.name.startswith(manifest["configuration"])
+        assert manifest["configuration"] in case.name  # straight-1rad, plain-straight-1rad
     assert summary["check_mesh"]["ok"] and summary["solver_finished"]
     for fo in manifest["function_objects"]:
         for kind in ("force.dat", "moment.dat"):

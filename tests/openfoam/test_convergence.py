@@ -16,6 +16,7 @@ import pytest
 
 from dragfit.cfd.openfoam_case import resolution_mesh
 from dragfit.identify.grid_convergence import analyse_series
+from dragfit.validate import sculling_convergence
 
 REPO = Path(__file__).resolve().parents[2]
 REPORTS = sorted((REPO / "cfd_data" / "convergence").glob("*.json"))
@@ -37,13 +38,17 @@ def assert_same(a, b, where="report"):
 
 
 def test_there_are_reports_for_both_series():
-    assert {p.name for p in REPORTS} >= {"convergence.json", "no-layers.json"}
+    assert {p.name for p in REPORTS} >= {"convergence.json", "no-layers.json", "sculling.json"}
 
 
 @pytest.mark.parametrize("report", REPORTS, ids=lambda p: p.name)
 def test_report_is_what_the_command_computes_from_its_cases(report, monkeypatch):
     stored = json.loads(report.read_text())
     monkeypatch.chdir(REPO)
-    fresh = analyse_series(stored["case_folders"], resolution_mesh(stored["shipped"]["level"]).k,
-                           stored["goal"]["target"], stored["window_s"])
+    shipped = resolution_mesh(stored["shipped"]["level"]).k
+    if stored.get("series") == "sculling":  # a prescribed-motion series (dragfit.validate.sculling_convergence)
+        fresh = sculling_convergence.analyse_series(stored["case_folders"], shipped, stored["goal"]["target"],
+                                                    stored["goal"]["angle_target_deg"])
+    else:
+        fresh = analyse_series(stored["case_folders"], shipped, stored["goal"]["target"], stored["window_s"])
     assert_same(json.loads(json.dumps(fresh)), stored)
