@@ -95,7 +95,7 @@ class Law:
         """Return the drag-row columns this law sets, each (n,) float (stroke_m : (n,) [m])."""
         raise NotImplementedError
 
-    def body_entry(self, body_lambda_N: float = BODY_LAMBDA, body_lambda_T: float = BODY_LAMBDA) -> dict:
+    def body_entry(self, body_lambda_N: float, body_lambda_T: float) -> dict:
         """Return this law's values on the swimmer's main body (Section V's quadratic drag)."""
         raise NotImplementedError
 
@@ -196,7 +196,8 @@ class FluidModel:
                 out[:, ROW.index(column)] = values
         return out
 
-    def swimmer(self, n_arms: int, body_lambda_N: float = BODY_LAMBDA, body_lambda_T: float = BODY_LAMBDA) -> "FluidModel":
+    def swimmer(self, n_arms: int, body_lambda_N: float = BODY_LAMBDA,
+                body_lambda_T: float = BODY_LAMBDA) -> "FluidModel":
         """Return the model on the swimmer's bodies (main body first, then every arm's segments)."""
         return FluidModel(self.name, tuple(law.swimmer(n_arms, body_lambda_N, body_lambda_T) for law in self.laws))
 
