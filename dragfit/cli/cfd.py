@@ -65,7 +65,8 @@ def register(sub) -> None:
     s.add_argument("--layer-final", default="0.4", metavar="FRACTION",
                    help="outermost layer's thickness over the local surface cell [-]; default 0.4")
     s.add_argument("--no-layers", action="store_true",
-                   help="no prism layers (the meshes of the layer-less cases of cfd_data/)")
+                   help="no prism layers (the meshes of the layer-less cases of cfd_data/): cheaper, but the stroke "
+                        "impulses and per-segment forces move by 9-17 %% (docs/cfd.md, Prism layers)")
     s.add_argument("--np", default="1", metavar="N", help="MPI ranks the case is set up for (decomposeParDict) [-]; "
                                                       "default 1; 'cfd run' uses them unless told otherwise")
     s.add_argument("--force", action="store_true", help="replace CASE if it exists and is not empty")
@@ -243,12 +244,22 @@ def run_setup(args) -> int:
                      surface_output=args.surface_output,
                      max_co=MAX_CO if args.max_co is None else parse_float(args.max_co, "--max-co"), rig=rig)
     write_case(spec, out, force=args.force)
+    if args.no_layers:
+        warnings.warn(NO_LAYERS, DragfitWarning)
     progress(f"dragfit cfd setup: {spec.configuration}, {_describe(spec.motion)}, resolution "
              f"{args.resolution} (background {spec.mesh.background_D:.4g} D), end time {spec.end_time:.6g} s "
              f"-> {out}; next: dragfit cfd run {out} --np N")
     if args.json:
         emit_json({"case": str(out), "manifest": read_manifest(out)})
     return 0
+
+
+#: What a mesh without prism layers costs, measured on the bundled plain-arm runs (cfd_data/plain-arm/, k = -1).
+NO_LAYERS = ("--no-layers: no prism layers on the arm. Measured at k = -1 (cfd_data/plain-arm/): the sculling thrust "
+             "at psi = 30 deg and the cycle-mean force stay within 2 % of the layered mesh's, but the stroke impulses "
+             "are 9 % (power) and 17 % (recovery) lower and the impulsive lambda_N of single segments differ by up to "
+             "15 %; coarser layer-less meshes were not measured. Keep the layers for coefficients and validation "
+             "(docs/cfd.md, Prism layers)")
 
 
 def run_run(args) -> int:
