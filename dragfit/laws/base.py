@@ -23,6 +23,7 @@ model through these rows and the formulas, so none re-derives a law.
 
 from __future__ import annotations
 
+import abc
 import dataclasses
 import math
 
@@ -74,7 +75,7 @@ def read_array(doc: dict, key: str, source: str, n: int | None = None, none=None
         raise InputError(f"{source}: field {key!r}: expected numbers, got {values!r}"[:300]) from None
 
 
-class Law:
+class Law(abc.ABC):
     """Base of the laws: per-body arrays named by the dataclass fields, checked on construction."""
 
     name = "law"
@@ -91,13 +92,13 @@ class Law:
         """Number of bodies. [-]"""
         return int(np.size(getattr(self, next(iter(self.UNITS)))))
 
+    @abc.abstractmethod
     def columns(self, stroke_m) -> dict:
         """Return the drag-row columns this law sets, each (n,) float (stroke_m : (n,) [m])."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def body_entry(self, body_lambda_N: float, body_lambda_T: float) -> dict:
         """Return this law's values on the swimmer's main body (Section V's quadratic drag)."""
-        raise NotImplementedError
 
     def swimmer(self, n_arms: int, body_lambda_N: float = BODY_LAMBDA, body_lambda_T: float = BODY_LAMBDA):
         """Return the law on the swimmer's bodies: the main body, then ``n_arms`` copies of the arm."""
