@@ -75,9 +75,12 @@ def load_manifests(cfd_dir, group: str) -> list[dict]:
     """Return the case manifests of one folder of :data:`GROUPS`, in the order :func:`load_cases` gives its cases."""
     if cfd_dir is None:
         return [cfd_data.manifest(name) for name in cfd_data.names(group)]
-    folder = Path(cfd_dir) / group
-    folders = find_cases(folder) if not group or list(folder.glob(f"*/{MANIFEST}")) else []
-    return [read_case_manifest(f / MANIFEST) for f in folders]
+    return [read_case_manifest(f / MANIFEST) for f in _group_folders(Path(cfd_dir), group)]
+
+
+def _group_folders(root: Path, group: str) -> list[Path]:
+    """Return the case folders of one folder of :data:`GROUPS` under ``root`` (the top level must have some)."""
+    return find_cases(root / group) if not group or list((root / group).glob(f"*/{MANIFEST}")) else []
 
 
 def load_cases(cfd_dir=None, note=print) -> tuple[dict[str, list], dict | None]:
@@ -96,8 +99,7 @@ def load_cases(cfd_dir=None, note=print) -> tuple[dict[str, list], dict | None]:
     root = Path(cfd_dir)
     groups = {}
     for group in GROUPS:
-        folders = find_cases(root / group) if not group or list((root / group).glob(f"*/{MANIFEST}")) else []
-        groups[group] = [_ingest(folder, note) for folder in folders]
+        groups[group] = [_ingest(folder, note) for folder in _group_folders(root, group)]
     series = root / CONVERGENCE
     return groups, discretisation_errors(series) if series.is_file() else None
 

@@ -26,8 +26,6 @@ from dragfit.identify.kinematics import motion_kind
 from dragfit.markdown import pipe_table
 from dragfit.validate.sculling import validate_sculling
 
-#: The offset psi of the thrust compared (Fig. 9's, and the experiment's). [deg]
-PSI_DEG = 30.0
 #: The quantities compared, by name: each a scalar of a sculling validation entry and a model.
 QUANTITIES = ("thrust_30deg_N", "force_magnitude_N", "power_impulse_N_s", "recovery_impulse_N_s")
 
@@ -51,10 +49,9 @@ def variant(manifest: dict) -> dict:
 
 def quantities(entry: dict, model: str) -> dict:
     """Return :data:`QUANTITIES` of one model (``cfd``, ``law1``, ...) of a sculling validation entry. [N, N s]"""
-    at = int(np.argmin(np.abs(np.asarray(entry["thrust_offsets_deg"]) - PSI_DEG)))
     mean = entry["cycle_mean_force_cfd_N"] if model == "cfd" else entry["cycle_mean_force_model_N"][model]
     impulse = entry["impulse_per_stroke_N_s"]
-    return {"thrust_30deg_N": float(entry["thrust_N"][model][at]),
+    return {"thrust_30deg_N": float(entry["thrust_at_30deg_N"][model]),
             "force_magnitude_N": float(np.hypot(*mean)),
             "power_impulse_N_s": float(np.hypot(*impulse["power"][model])),
             "recovery_impulse_N_s": float(np.hypot(*impulse["recovery"][model]))}
