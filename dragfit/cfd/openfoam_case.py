@@ -54,10 +54,11 @@ from dragfit.cfd.motion import (LEGACY, Impulsive, Motion, Oscillation, Sculling
                                 to_record)
 from dragfit.cfd.surface_output import surface_function_objects, surface_manifest
 from dragfit.cfd.tethered_rig import (PREMOVE_STEPS, SYMMETRY, TANK, TwoArmRig, block_corners, block_counts,
-                                      check_rig, location_in_water, premove_table, settle_times)
+                                      check_rig, location_in_water, premove_table, rig_from_record, settle_times)
+from dragfit.cfd.towing import Tow, check_tow, stroke_directions, tow_from_record, towed_bounds, wake_shifts
 from dragfit.errors import InputError, ParameterError
 from dragfit.outputs import check_case_target
-from dragfit.geometry import CONFIGURATIONS, DEFAULT_BENDS, ArmParameters, Bend, build_arm
+from dragfit.geometry import CONFIGURATIONS, DEFAULT_BENDS, ArmParameters, Bend, build_arm, parse_geometry_record
 from dragfit.geometry.imported import read_arm_folder
 from dragfit.geometry.manifest import IMPORTED
 from dragfit.geometry.export import write_stl
@@ -71,6 +72,8 @@ MOTION_TABLE = "constant/motion.dat"  # tabulated6DoFMotion's table of a prescri
 PREMOVE_TABLE = "constant/premove.dat"  # the two-arm rig: the mesh from mid-stroke to theta = 2A and 0
 PREMOVE_CONTROL = "system/controlDict.premove"  # the rig's pre-move (moveDynamicMesh) in pseudo-time
 FARFIELD = "farfield"
+KEPT_CHECKPOINTS = 2  # controlDict purgeWrite of a checkpointed case: the latest two written times
+CHECKPOINTS_PER_CYCLE = 4  # the default checkpoint interval: a quarter cycle (the impulsive run: a quarter of it)
 MAX_CO = 0.9  # [-] controlDict maxCo
 RIG_MAX_SKEWNESS = 3.0  # [-] snappyHexMesh's skewness limit on the two-arm rig's morphing mesh
 
@@ -233,14 +236,15 @@ def block_mesh_dict(lo, hi, cell: float) -> dict:
     return hex_block_dict(corners, n, [(FARFIELD, "patch", "(0 3 2 1) (4 5 6 7) (0 4 7 3) (1 2 6 5) (0 1 5 4) (3 7 6 2)")])
 
 
-def rig_block_mesh_dict(rig: TwoArmRig, amplitude: float, D: float, L: float, cell: float) -> dict:
+def rig_block_mesh_dict(rig: TwoArmRig, amplitude: float, D: float, L: float, cell: float,
+                        towed: bool = False) -> dict:
     """Return blockMeshDict entries of the two-arm rig: one hex block in the body's axes. [m]
 
     Face ``(0 1 5 4)`` is the symmetry plane (patch ``symmetry``); the other five are the far
     field (patch ``farfield``) or, in a tank, its no-slip walls (patch ``tank``, type wall).
     """
     outer, kind = (FARFIELD, "patch") if rig.tank_m is None else (TANK, "wall")
-    return hex_block_dict(block_corners(rig, amplitude, D, L), block_counts(rig, amplitude, D, L, cell),
+    return hex_block_dict(block_corners(rig, amplitude, D, L, towed), block_counts(rig, amplitude, D, L, cell, towed),
                           [(outer, kind, "(0 3 2 1) (4 5 6 7) (0 4 7 3) (1 2 6 5) (3 7 6 2)"),
                            (SYMMETRY, "symmetryPlane", "(0 1 5 4)")])
 
@@ -270,8 +274,12 @@ def surface_feature_dict() -> dict:
     }}
 
 
-def snappy_dict(arm, mesh: Mesh, lo, hi, location, swept=None) -> dict:
+def snappy_dict(arm, mesh: Mesh, lo, hi, location, swept=None, wake_shift=None) -> dict:
     """Return snappyHexMeshDict entries: one wall patch per STL region, prism layers if ``mesh.layers``.
+
+    wake_shift : (m, 3) float or None
+        A towed case (:mod:`dragfit.cfd.towing`): how far the stream carries the water in one
+        cycle [m]; the wake box also covers the arm box moved by each, within the domain less D.
 
     swept : (2, 3) float or None
         The two-arm rig: the bounds of the arm over its whole stroke [m]; the arm box is these
@@ -294,6 +302,12 @@ def snappy_dict(arm, mesh: Mesh, lo, hi, location, swept=None) -> dict:
     else:
         box_lo, box_hi = np.minimum(swept[0] - pad, [-pad, -pad, -D]), np.maximum(swept[1] + pad, [pad, pad, D])
         wake_lo, wake_hi = box_lo - 1.5 * D + pad, box_hi + 1.5 * D - pad
+    if wake_shift is not None:
+        shift = np.asarray(wake_shift, dtype=float)
+        wake_lo = np.minimum(wake_lo, (box_lo + shift).min(axis=0))
+        wake_hi = np.maximum(wake_hi, (box_hi + shift).max(axis=0))
+        if swept is None:  # the isolated arm's box is lo, hi (the rig's block is turned: refinement outside it is void)
+            wake_lo, wake_hi = np.maximum(wake_lo, lo + D), np.minimum(wake_hi, hi - D)
     geometry = {
         "arm.stl": {"type": "triSurfaceMesh", "name": "arm",
                     "regions": {n: {"name": n} for n in names}},
@@ -362,10 +376,15 @@ def layer_controls(names, layers: Layers | None) -> dict:
 
 
 def control_dict(names, end_time: float, delta_t: float, max_delta_t: float, surface_output: bool = False,
-                 max_co: float = MAX_CO) -> dict:
+                 max_co: float = MAX_CO, checkpoint_s: float | None = None) -> dict:
     """Return controlDict entries with one ``forces`` function object per patch. [s]
 
     max_co : the adaptive time step's largest Courant number. [-]
+    checkpoint_s : simulated time between checkpoints [s]: the fields are written every
+        ``checkpoint_s`` (``adjustableRunTime``: the step lands on each write time) and only the
+        last two are kept (``purgeWrite 2``), so ``dragfit cfd run --resume`` can continue from the
+        latest (docs/cfd.md, "Checkpoints and resuming"). ``None``: written once, at the end (the
+        cases of cfd_data/ set up before checkpoints, kept byte for byte).
 
     surface_output : also sample p and the wall shear stress on every wall face, every step
         (:mod:`dragfit.cfd.surface_output`).
@@ -379,7 +398,8 @@ def control_dict(names, end_time: float, delta_t: float, max_delta_t: float, sur
     return {
         "application": "pimpleFoam", "startFrom": "startTime", "startTime": 0, "stopAt": "endTime",
         "endTime": f"{end_time:.9g}", "deltaT": f"{delta_t:.6g}", "writeControl": "adjustableRunTime",
-        "writeInterval": f"{end_time:.9g}", "purgeWrite": 0, "writeFormat": "binary", "writePrecision": 8,
+        "writeInterval": f"{end_time if checkpoint_s is None else checkpoint_s:.9g}",
+        "purgeWrite": 0 if checkpoint_s is None else KEPT_CHECKPOINTS, "writeFormat": "binary", "writePrecision": 8,
         "writeCompression": "off", "timeFormat": "general", "timePrecision": 8, "runTimeModifiable": "false",
         "adjustTimeStep": "yes", "maxCo": max_co, "maxDeltaT": f"{max_delta_t:.6g}", "functions": functions,
     }
@@ -504,23 +524,33 @@ def topo_set_dict(lo, hi) -> dict:
     ]}
 
 
-def field_u(names, motion: str, outer: str = FARFIELD, symmetry: bool = False) -> dict:
+def field_u(names, motion: str, outer: str = FARFIELD, symmetry: bool = False, stream=None) -> dict:
     """Return the U field: still water, walls moving with the arm (mesh rotation) or MRF-corrected. [m/s]
 
     outer : the far field's patch (or the rig's tank walls): U = 0, no slip.
     symmetry : the two-arm rig's symmetry plane (patch ``symmetry``).
+    stream : (3,) float or None, a towed case's free stream u_inf [m/s]: the far field is
+        ``freestreamVelocity`` (fixed where the stream enters, zero gradient where it leaves) and the
+        initial field is the stream.
     """
     wall = ({"type": "movingWallVelocity", "value": "uniform (0 0 0)"} if motion == "mesh-rotation"
             else {"type": "fixedValue", "value": "uniform (0 0 0)"})  # MRF sets omega x r on the walls
-    boundary = {outer: {"type": "fixedValue", "value": "uniform (0 0 0)"}}
+    water = "uniform (0 0 0)" if stream is None else f"uniform {vec(stream)}"
+    boundary = {outer: ({"type": "fixedValue", "value": water} if stream is None
+                        else {"type": "freestreamVelocity", "freestreamValue": water, "value": water})}
     boundary.update({SYMMETRY: {"type": "symmetryPlane"}} if symmetry else {})
     boundary.update({n: dict(wall) for n in names})
-    return {"dimensions": "[0 1 -1 0 0 0 0]", "internalField": "uniform (0 0 0)", "boundaryField": boundary}
+    return {"dimensions": "[0 1 -1 0 0 0 0]", "internalField": water, "boundaryField": boundary}
 
 
-def field_p(names, outer: str = FARFIELD, symmetry: bool = False) -> dict:
-    """Return the kinematic pressure field p: zero gradient everywhere, reference in the far field. [m^2/s^2]"""
-    boundary = {outer: {"type": "zeroGradient"}}
+def field_p(names, outer: str = FARFIELD, symmetry: bool = False, towed: bool = False) -> dict:
+    """Return the kinematic pressure field p: zero gradient everywhere, reference in the far field. [m^2/s^2]
+
+    towed : the far field is ``freestreamPressure`` at 0 (zero gradient where the stream enters,
+        fixed where it leaves), which also fixes the pressure's level.
+    """
+    boundary = {outer: ({"type": "freestreamPressure", "freestreamValue": "uniform 0", "value": "uniform 0"}
+                        if towed else {"type": "zeroGradient"})}
     boundary.update({SYMMETRY: {"type": "symmetryPlane"}} if symmetry else {})
     boundary.update({n: {"type": "zeroGradient"} for n in names})
     return {"dimensions": "[0 2 -2 0 0 0 0]", "internalField": "uniform 0", "boundaryField": boundary}
@@ -606,6 +636,8 @@ class CaseSpec:
     surface_output: bool = False
     max_co: float = MAX_CO  # [-] controlDict maxCo
     rig: TwoArmRig | None = None  # the two-arm rig (one arm beside a symmetry plane), sculling only
+    tow: Tow | None = None  # the towed case's stream (docs/cfd.md, "Towed cases"), sculling only
+    checkpoint_s: float | None = None  # [s] simulated time between checkpoints; None: the end only
 
     @property
     def end_time(self) -> float:
@@ -627,7 +659,8 @@ def make_spec(configuration: str, omega: float, *, params: ArmParameters | None 
               bend: Bend | None = None, resolution="coarse", motion: str | Motion = "mesh-rotation",
               sweep: float = math.pi / 2, domain: Domain | None = None, n_ranks: int = 1,
               name: str = "case", layers: Layers | None = Layers(), surface_output: bool = False,
-              max_co: float = MAX_CO, rig: TwoArmRig | None = None) -> CaseSpec:
+              max_co: float = MAX_CO, rig: TwoArmRig | None = None, tow: Tow | None = None,
+              checkpoint_s="auto") -> CaseSpec:
     """Return a checked :class:`CaseSpec`; bad values raise :class:`InputError` naming the option.
 
     configuration : a configuration name, or the folder of an arm written by ``dragfit mesh import``
@@ -643,6 +676,11 @@ def make_spec(configuration: str, omega: float, *, params: ArmParameters | None 
         records it as ``max_courant`` when it is not the default :data:`MAX_CO`.
     rig : the two-arm rig (:mod:`dragfit.cfd.tethered_rig`): the arm beside the symmetry plane of
         the pair, on a morphing mesh; the sculling motion only.
+    tow : the towed case's stream (:mod:`dragfit.cfd.towing`); the sculling motion only, not in a
+        tank; on the rig its offset must be the rig's.
+    checkpoint_s : simulated time between checkpoints [s] (:func:`control_dict`); ``"auto"``: a
+        quarter cycle (the impulsive run: a quarter of it); ``None``: the fields written at the end
+        only (the cases of cfd_data/ set up before checkpoints).
     """
     arm_dir = None
     if configuration not in CONFIGURATIONS and Path(configuration).is_dir():
@@ -684,16 +722,30 @@ def make_spec(configuration: str, omega: float, *, params: ArmParameters | None 
         if not isinstance(motion, Sculling):
             raise InputError(f"two arms: the rig's arms scull (eq. (3)); expected the sculling motion, got {motion.kind}")
         check_rig(rig, motion.amplitude, params.D, params.L)
+    if tow is not None:
+        check_tow(tow, motion, None if rig is None else rig.tank_m)
+        if rig is not None and tow.offset_deg != rig.offset_deg:
+            raise InputError(f"tow: the offset {tow.offset_deg:g} deg is not the rig's {rig.offset_deg:g} deg")
+    end_time = float(sweep) / reference_rate(motion) if isinstance(motion, Impulsive) else motion.end_time
+    if isinstance(checkpoint_s, str) and checkpoint_s == "auto":
+        checkpoint_s = end_time / (CHECKPOINTS_PER_CYCLE * getattr(motion, "cycles", 1))
+    elif checkpoint_s is not None:
+        if isinstance(checkpoint_s, bool) or not isinstance(checkpoint_s, (int, float)) \
+                or not (math.isfinite(checkpoint_s) and 0 < checkpoint_s <= end_time):
+            raise ParameterError("checkpoint", f"expected a simulated time in (0, {end_time:.6g}] s "
+                                 f"(the end time), got {checkpoint_s!r}")
+        checkpoint_s = float(checkpoint_s)
     return CaseSpec(configuration, reference_rate(motion), params, bend, mesh, motion, float(sweep), domain,
                     int(n_ranks), name, arm_dir=arm_dir, surface_output=bool(surface_output), max_co=float(max_co),
-                    rig=rig)
+                    rig=rig, tow=tow, checkpoint_s=checkpoint_s)
 
 
 def time_steps(spec: CaseSpec, finest: float, tip_radius: float) -> tuple[float, float]:
     """Return ``(deltaT, maxDeltaT)`` [s]: the first step and the cap on adjustTimeStep's steps.
 
     finest : smallest cell [m]; tip_radius : largest distance of the arm from the axis [m].
-    The first step moves the tip 0.2 of the finest cell at the motion's peak tip speed.
+    The first step moves the tip 0.2 of the finest cell at the motion's peak tip speed (plus a
+    towed case's stream, the tip's largest speed through the water).
     Impulsive: maxDeltaT = end time / 50. A prescribed motion also caps it at the time the tip
     takes to move maxCo finest cells at the peak speed (the power stroke's plateau, above
     6 omega, for sculling), so no step taken at a slow phase can carry a Courant number far
@@ -701,7 +753,7 @@ def time_steps(spec: CaseSpec, finest: float, tip_radius: float) -> tuple[float,
     4 steps; adjustTimeStep keeps maxCo within these caps (on the smoke sculling case it takes
     about half the cap in the power stroke, at Courant 0.9, and the cap in the recovery, at 0.25).
     """
-    tip_speed = spec.motion.peak_rate * tip_radius
+    tip_speed = spec.motion.peak_rate * tip_radius + (0.0 if spec.tow is None else spec.tow.speed_m_s)
     delta_t = 0.2 * finest / tip_speed
     max_delta_t = spec.end_time / 50
     if not isinstance(spec.motion, Impulsive):
@@ -779,27 +831,38 @@ def case_files(spec: CaseSpec, arm) -> dict[str, str]:
     cell = spec.mesh.background_D * D
     names = arm.patch_names
     finest = cell / 2 ** max(spec.mesh.tip_level, spec.mesh.surface_level)
-    delta_t, max_delta_t = time_steps(spec, finest, float(np.linalg.norm(arm.mesh.vertices[:, :2], axis=1).max()))
-    rig = spec.rig
+    tip_radius = float(np.linalg.norm(arm.mesh.vertices[:, :2], axis=1).max())
+    delta_t, max_delta_t = time_steps(spec, finest, tip_radius)
+    rig, tow = spec.rig, spec.tow
+    stream = shift = None
+    if tow is not None:
+        A = spec.motion.amplitude
+        stream = tow.stream(A)
+        directions = stroke_directions(tow, A, turns_with_arm=rig is None)
+        shift = wake_shifts(tow, directions, spec.motion.period)
+        if rig is None:
+            (x0, y0, _), (x1, y1, _) = arm.mesh.bounds
+            lo, hi = towed_bounds(lo, hi, [[x0, y0, 0], [x1, y0, 0], [x0, y1, 0], [x1, y1, 0]], directions, D)
     if rig is None:
         location, swept, block = location_in_mesh(lo, hi, D), None, block_mesh_dict(lo, hi, cell)
         pref = hi - 0.37 * cell  # a far-field corner cell
     else:
-        A, L = spec.motion.amplitude, spec.params.L
-        location, swept = location_in_water(rig, A, D, L), swept_bounds(arm, A)
-        block = rig_block_mesh_dict(rig, A, D, L, cell)
-        far = block_corners(rig, A, D, L)[6]
+        A, L, towed = spec.motion.amplitude, spec.params.L, tow is not None
+        location, swept = location_in_water(rig, A, D, L, towed), swept_bounds(arm, A)
+        block = rig_block_mesh_dict(rig, A, D, L, cell, towed)
+        far = block_corners(rig, A, D, L, towed)[6]
         pref = far + 0.37 * cell * (location - far) / np.linalg.norm(location - far)  # a cell near the far corner
     outer = TANK if rig is not None and rig.tank_m is not None else FARFIELD
     files = {
         "system/controlDict": foam_file("controlDict", control_dict(names, spec.end_time, delta_t, max_delta_t,
-                                                                    spec.surface_output, spec.max_co)),
+                                                                    spec.surface_output, spec.max_co,
+                                                                    spec.checkpoint_s)),
         "system/fvSchemes": foam_file("fvSchemes", fv_schemes()),
         "system/fvSolution": foam_file("fvSolution", fv_solution(pref, morphing=rig is not None)),
         "system/blockMeshDict": foam_file("blockMeshDict", block),
         "system/surfaceFeatureExtractDict": foam_file("surfaceFeatureExtractDict", surface_feature_dict()),
         "system/snappyHexMeshDict": foam_file("snappyHexMeshDict", snappy_dict(mesh_arm(spec, arm), spec.mesh, lo, hi,
-                                                                               location, swept)),
+                                                                               location, swept, shift)),
         "system/decomposeParDict": foam_file("decomposeParDict", decompose_dict(spec.n_ranks)),
         "constant/dynamicMeshDict": foam_file("dynamicMeshDict", dynamic_mesh_dict(spec.motion) if rig is None
                                               else morphing_mesh_dict(names), location="constant"),
@@ -807,9 +870,10 @@ def case_files(spec: CaseSpec, arm) -> dict[str, str]:
             "transportModel": "Newtonian", "nu": f"{KINEMATIC_VISCOSITY:g}"}, location="constant"),
         "constant/turbulenceProperties": foam_file("turbulenceProperties", {"simulationType": "laminar"},
                                                    location="constant"),
-        "0.orig/U": foam_file("U", field_u(names, spec.mesh_motion, outer, rig is not None), cls="volVectorField",
+        "0.orig/U": foam_file("U", field_u(names, spec.mesh_motion, outer, rig is not None, stream),
+                              cls="volVectorField", location="0"),
+        "0.orig/p": foam_file("p", field_p(names, outer, rig is not None, tow is not None), cls="volScalarField",
                               location="0"),
-        "0.orig/p": foam_file("p", field_p(names, outer, rig is not None), cls="volScalarField", location="0"),
         "Allrun": ALLRUN % {"topo": "topoSet > log.topoSet 2>&1" if spec.mesh_motion == "mrf" else "",
                             "premove": PREMOVE % {"settle": " ".join(settle_times())} if rig is not None else ""},
     }
@@ -849,6 +913,8 @@ def case_manifest(spec: CaseSpec, arm) -> dict:
         **({"surface_output": surface_manifest(arm.patch_names)} if spec.surface_output else {}),
         **({"max_courant": spec.max_co} if spec.max_co != MAX_CO else {}),
         **({"rig": spec.rig.record(spec.motion.amplitude)} if spec.rig is not None else {}),
+        **({"tow": spec.tow.record(spec.motion.amplitude)} if spec.tow is not None else {}),
+        **({"checkpoint_interval_s": spec.checkpoint_s} if spec.checkpoint_s is not None else {}),
     } | ({"layers": spec.mesh.layers.record() | {"per_segment": layer_estimates(spec, arm)}}
          if spec.mesh.layers else {})
 
@@ -877,6 +943,24 @@ def write_case(spec: CaseSpec, out, force: bool = False) -> Path:
             json.dump(case_manifest(spec, arm), handle, indent=1)
             handle.write("\n")
     return out
+
+
+def spec_from_manifest(manifest: dict, n_ranks: int = 1) -> CaseSpec:
+    """Return the :class:`CaseSpec` that writes the case a manifest describes (the inverse of :func:`case_manifest`).
+
+    A manifest without ``checkpoint_interval_s`` is a case written before checkpoints: its fields
+    are written at the end only, as it was. An imported arm's folder is not in the manifest: refused.
+    """
+    configuration, params, bend = parse_geometry_record(manifest.get("geometry"), f"{MANIFEST}: geometry")
+    if configuration == IMPORTED:
+        raise InputError(f"{MANIFEST}: an imported arm's case; set it up again from the arm's folder")
+    return make_spec(configuration, manifest["omega_rad_s"], params=params, bend=bend,
+                     resolution=manifest["resolution"], motion=manifest["motion"],
+                     sweep=manifest["end_time_s"] * manifest["omega_rad_s"], n_ranks=n_ranks,
+                     name=manifest["case"], layers=layers_from_record(manifest.get("layers")),
+                     surface_output="surface_output" in manifest, max_co=manifest.get("max_courant", MAX_CO),
+                     rig=rig_from_record(manifest.get("rig")), tow=tow_from_record(manifest.get("tow")),
+                     checkpoint_s=manifest.get("checkpoint_interval_s"))
 
 
 def read_manifest(case) -> dict:

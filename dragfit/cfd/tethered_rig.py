@@ -39,6 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dragfit.cfd.towing import DOWNSTREAM_D
 from dragfit.errors import InputError
 
 #: the paper's rig (Section VI): pivots 25 mm apart, tank 40 x 50 x 50 cm [m]
@@ -134,46 +135,50 @@ def body_axes(offset: float, amplitude: float) -> tuple[np.ndarray, np.ndarray]:
             np.array([math.sin(phi), -math.cos(phi), 0.0]))
 
 
-def domain_box(rig: TwoArmRig, amplitude: float, D: float, L: float) -> tuple[np.ndarray, np.ndarray]:
+def domain_box(rig: TwoArmRig, amplitude: float, D: float, L: float,
+               towed: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Return the domain's corners ``(lo, hi)`` in the body's frame (X, Y, z), pivot at the origin. [m]
 
     Open water: X from the swept tip 15 D aft to 15 D ahead of the pivot, Y from the symmetry
-    plane to 15 D beyond the arm's reach, z +-10 D (the isolated arm's clearances). Tank: its
+    plane to 15 D beyond the arm's reach, z +-10 D (the isolated arm's clearances); towed
+    (the stream along -X, :mod:`dragfit.cfd.towing`), X reaches ``DOWNSTREAM_D`` aft of the tip. Tank: its
     interior, the symmetry plane at mid-width, mid-depth, centred along the body's axis on the
     point half an arm length behind the pivots (the middle of an arm laid along the axis).
     """
     half = rig.spacing_m / 2
     if rig.tank_m is None:
-        return (np.array([-(L + CLEARANCE_D * D), -half, -10 * D]),
+        aft = DOWNSTREAM_D if towed else CLEARANCE_D
+        return (np.array([-(L + aft * D), -half, -10 * D]),
                 np.array([CLEARANCE_D * D, L + CLEARANCE_D * D, 10 * D]))
     length, width, height = rig.tank_m
     return (np.array([-L / 2 - length / 2, -half, -height / 2]),
             np.array([-L / 2 + length / 2, -half + width / 2, height / 2]))
 
 
-def block_corners(rig: TwoArmRig, amplitude: float, D: float, L: float) -> np.ndarray:
+def block_corners(rig: TwoArmRig, amplitude: float, D: float, L: float, towed: bool = False) -> np.ndarray:
     """Return the background block's 8 corners in the CFD frame, blockMesh's order, (8, 3) float. [m]
 
     The block's first axis is the body's X, its second the lateral Y (its face ``(0 1 5 4)`` is
     the symmetry plane), its third z.
     """
     forward, lateral = body_axes(rig.offset, amplitude)
-    lo, hi = domain_box(rig, amplitude, D, L)
+    lo, hi = domain_box(rig, amplitude, D, L, towed)
     local = np.array([[lo[0], lo[1], lo[2]], [hi[0], lo[1], lo[2]], [hi[0], hi[1], lo[2]], [lo[0], hi[1], lo[2]],
                       [lo[0], lo[1], hi[2]], [hi[0], lo[1], hi[2]], [hi[0], hi[1], hi[2]], [lo[0], hi[1], hi[2]]])
     return local[:, :1] * forward + local[:, 1:2] * lateral + local[:, 2:] * np.array([0.0, 0.0, 1.0])
 
 
-def block_counts(rig: TwoArmRig, amplitude: float, D: float, L: float, cell: float) -> np.ndarray:
+def block_counts(rig: TwoArmRig, amplitude: float, D: float, L: float, cell: float,
+                 towed: bool = False) -> np.ndarray:
     """Return the background block's cell counts along X, Y, z for cells of about ``cell`` [m], (3,) int."""
-    lo, hi = domain_box(rig, amplitude, D, L)
+    lo, hi = domain_box(rig, amplitude, D, L, towed)
     return np.maximum(1, np.ceil((hi - lo) / cell - 1e-9)).astype(int)
 
 
-def location_in_water(rig: TwoArmRig, amplitude: float, D: float, L: float) -> np.ndarray:
+def location_in_water(rig: TwoArmRig, amplitude: float, D: float, L: float, towed: bool = False) -> np.ndarray:
     """Return snappyHexMesh's locationInMesh: a point ahead of the pivot, off every cell face, (3,) float. [m]"""
     forward, lateral = body_axes(rig.offset, amplitude)
-    lo, hi = domain_box(rig, amplitude, D, L)
+    lo, hi = domain_box(rig, amplitude, D, L, towed)
     # ahead of the body (the arms trail behind it); irrational-looking fractions keep it off the faces
     local = np.array([0.6137 * hi[0], lo[1] + 0.3791 * (hi[1] - lo[1]), lo[2] + 0.4313 * (hi[2] - lo[2])])
     return local[0] * forward + local[1] * lateral + np.array([0.0, 0.0, local[2]])

@@ -9,7 +9,7 @@ from pathlib import Path
 from dragfit.atomic import atomic_write
 from dragfit.cfd.motion import KINDS, PAPER_POWER_RATIO, Oscillation, Sculling, to_record
 from dragfit.cli._common import emit_json, parse_count, parse_float, progress
-from dragfit.cli.units import ANGLE, RATE, RATE_UNIT, quantity, rate_warning
+from dragfit.cli.units import ANGLE, RATE, RATE_UNIT, SPEED, SPEED_UNIT, quantity, rate_warning
 from dragfit.errors import DragfitWarning, InputError
 from dragfit.outputs import check_outputs
 from dragfit.geometry import CONFIGURATIONS, DEFAULT_BENDS, parse_overrides
@@ -81,8 +81,15 @@ def register(sub) -> None:
                         "counter-rotating about parallel axes --spacing apart, computed as one arm beside a "
                         "symmetry plane on a morphing mesh; sculling only (docs/cfd.md)")
     s.add_argument("--spacing", metavar="M", help="--arms 2: distance between the pivots [m]; default 0.025")
-    s.add_argument("--offset", metavar="DEG", help="--arms 2: the sculling offset psi from the body's axis [deg], "
-                                                   "psi >= A, psi + A <= 90")
+    s.add_argument("--offset", metavar="DEG", help="--arms 2, --tow: the sculling offset psi from the body's axis "
+                                                   "[deg]; the rig needs psi >= A, psi + A <= 90")
+    s.add_argument("--tow", metavar="U", help="sculling: tow the arm at U >= 0 [m/s] (or with a unit: 10cm/s): the "
+                                              "water streams at U backward along the body's axis (set by --offset) "
+                                              "past the fixed pivot, a free stream in the far field "
+                                              "(docs/cfd.md, Towed cases); not in a --tank")
+    s.add_argument("--checkpoint", metavar="S", help="simulated time between checkpoints [s] (the last two kept, for "
+                                                     "'dragfit cfd run --resume'); default a quarter cycle, "
+                                                     "'none': the fields at the end only")
     s.add_argument("--tank", metavar="LxWxH", help="--arms 2: no-slip tank walls of interior length (along the "
                                                    "body's axis) x width x height [m], e.g. 0.4x0.5x0.5 (the "
                                                    "paper's); default: open water")
@@ -202,9 +209,9 @@ def _rig(args):
     if arms not in (1, 2):
         raise InputError(f"--arms: expected 1 or 2, got {args.arms!r}")
     if arms == 1:
-        for option in ("spacing", "offset", "tank"):
+        for option in ("spacing", "tank") if args.tow is not None else ("spacing", "offset", "tank"):
             if getattr(args, option) is not None:
-                raise InputError(f"--{option}: applies to --arms 2")
+                raise InputError(f"--{option}: applies to --arms 2" + (" or --tow" if option == "offset" else ""))
         return None
     if args.motion != "sculling":
         raise InputError(f"--arms 2: the rig's arms scull; expected --motion sculling, got {args.motion}")
@@ -218,6 +225,31 @@ def _rig(args):
         tank = tuple(parse_float(v, "--tank") for v in parts)
     spacing = PAPER_SPACING if args.spacing is None else parse_float(args.spacing, "--spacing")
     return TwoArmRig(parse_float(args.offset, "--offset"), spacing, tank)
+
+
+def _tow(args):
+    """Return the towed case's stream of ``--tow U --offset PSI`` (or None), its options checked."""
+    from dragfit.cfd.towing import Tow
+
+    if args.tow is None:
+        return None
+    if args.motion != "sculling":
+        raise InputError(f"--tow: the towed arm sculls; expected --motion sculling, got {args.motion}")
+    if args.offset is None:
+        raise InputError("--offset: missing; --tow needs the sculling offset psi [deg] that fixes the body's axis")
+    speed = quantity(args.tow, "--tow", SPEED, SPEED_UNIT)
+    if speed < 0:
+        raise InputError(f"--tow: expected a towing speed >= 0 m/s (the body moving forward), got {args.tow!r}")
+    return Tow(speed, parse_float(args.offset, "--offset"))
+
+
+def _checkpoint(text):
+    """Return ``--checkpoint`` as make_spec takes it: "auto", None (``none``) or a time [s]."""
+    if text is None:
+        return "auto"
+    if text.strip().lower() == "none":
+        return None
+    return parse_float(text, "--checkpoint")
 
 
 def run_setup(args) -> int:
@@ -242,7 +274,8 @@ def run_setup(args) -> int:
     spec = make_spec(args.configuration, omega, params=params, bend=bend, resolution=args.resolution,
                      motion=motion, sweep=sweep, n_ranks=parse_count(args.np, "--np"), name=out.resolve().name, layers=layers,
                      surface_output=args.surface_output,
-                     max_co=MAX_CO if args.max_co is None else parse_float(args.max_co, "--max-co"), rig=rig)
+                     max_co=MAX_CO if args.max_co is None else parse_float(args.max_co, "--max-co"), rig=rig,
+                     tow=_tow(args), checkpoint_s=_checkpoint(args.checkpoint))
     write_case(spec, out, force=args.force)
     if args.no_layers:
         warnings.warn(NO_LAYERS, DragfitWarning)

@@ -16,7 +16,7 @@ from dragfit.errors import InputError
 
 #: the unit rule, printed by ``dragfit --help`` and quoted in docs/cli.md
 RULE = ("Units: a bare number means the same in every command: angles [deg], angular speeds [rad/s] (every "
-        "--omega), lengths [m], times [s]. The paper's degrees per second take their unit: --omega 40deg/s (Fig. 9); "
+        "--omega), speeds [m/s] (--tow, --towed), lengths [m], times [s]. The paper's degrees per second take their unit: --omega 40deg/s (Fig. 9); "
         "an angle may carry one too: 20deg, 0.35rad. Files and JSON are SI (rad, rad/s), the unit in every name.")
 #: the unit of a bare angular speed, in every command
 RATE_UNIT = "rad/s"
@@ -27,6 +27,10 @@ ANGLE_UNIT = "deg"
 ANGLE = {"deg": math.pi / 180.0, "rad": 1.0}
 #: factor to SI of each unit an angular speed may carry [rad/s per unit]
 RATE = {"deg/s": math.pi / 180.0, "rad/s": 1.0}
+#: the unit of a bare speed, in every command
+SPEED_UNIT = "m/s"
+#: factor to SI of each unit a speed may carry [m/s per unit]
+SPEED = {"m/s": 1.0, "cm/s": 0.01, "mm/s": 0.001}
 
 _SUFFIX = re.compile(r"^(?P<number>.*?)\s*(?P<unit>[a-z]+(?:/s)?)$")
 

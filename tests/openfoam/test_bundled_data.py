@@ -11,7 +11,6 @@ import pytest
 from dragfit.geometry.export import stl_digest
 from dragfit.cfd import ingest, to_arm_frame
 from dragfit.cfd import openfoam_case as oc
-from dragfit.cfd.tethered_rig import rig_from_record
 from dragfit.geometry import parse_geometry_record
 
 DATA = Path(__file__).resolve().parents[2] / "cfd_data"
@@ -73,12 +72,7 @@ def test_bundled_case_is_reproduced_by_setup(case, tmp_path):
     # CPUs; today's writer rounds them, tests/geometry/test_export.py)
     manifest = json.loads((case / "dragfit-case.json").read_text())
     summary = json.loads((case / "run-summary.json").read_text())
-    configuration, params, bend = parse_geometry_record(manifest["geometry"])
-    spec = oc.make_spec(configuration, manifest["omega_rad_s"], params=params, bend=bend,
-                        resolution=manifest["resolution"], motion=manifest["motion"],
-                        sweep=manifest["end_time_s"] * manifest["omega_rad_s"], n_ranks=summary["n_ranks"],
-                        name=manifest["case"], layers=oc.layers_from_record(manifest.get("layers")),
-                        max_co=manifest.get("max_courant", oc.MAX_CO), rig=rig_from_record(manifest.get("rig")))
+    spec = oc.spec_from_manifest(manifest, summary["n_ranks"])
     fresh = oc.write_case(spec, tmp_path / case.name)
     for path in sorted(case.rglob("*")):
         rel = path.relative_to(case)

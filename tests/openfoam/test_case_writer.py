@@ -106,7 +106,8 @@ def test_manifest_follows_the_data_model(case):
     # the key set of docs/data-model.md section 2, exactly ("layers": the default set-up grows prism layers)
     assert set(manifest) == {"schema", "case", "configuration", "omega_rad_s", "frame", "motion", "rotation_axis",
                              "density_kg_m3", "kinematic_viscosity_m2_s", "end_time_s", "resolution", "patches",
-                             "function_objects", "geometry", "dragfit_version", "openfoam", "layers"}
+                             "function_objects", "geometry", "dragfit_version", "openfoam", "layers",
+                             "checkpoint_interval_s"}
     assert set(manifest["layers"]) == {"n", "expansion_ratio", "final_thickness_rel", "per_segment"}
     assert manifest["schema"] == "dragfit.case/1" and manifest["case"] == "convex-2rad"
     assert (manifest["frame"], manifest["motion"]) == ("inertial", "mesh-rotation")
