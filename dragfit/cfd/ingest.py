@@ -325,6 +325,8 @@ def ingest(paths, case: str | None = None, config: str | None = None, omega: flo
         attrs["case_manifest"] = str(manifest_path)
         if "rig" in record:  # the two-arm rig (dragfit.cfd.tethered_rig): offset, spacing, tank
             attrs["rig"] = json.dumps(record["rig"])
+        if "tow" in record:  # a towed case (dragfit.cfd.towing): speed, offset, forward axis, stream
+            attrs["tow"] = json.dumps(record["tow"])
         if isinstance(record.get("resolution"), str):  # the mesh level, e.g. "k-1"
             attrs["resolution"] = record["resolution"]
     complete = completeness(table.index.to_numpy(), record, source, warn=not interrupted)

@@ -144,3 +144,29 @@ def check_tow(tow: Tow, motion, tank) -> None:
     if tank is not None:
         raise InputError("--tow: a tank's no-slip walls cannot carry a stream; tow the rig in open water "
                          "(without --tank)")
+
+
+def stream_from_attrs(attrs, source: str) -> np.ndarray | None:
+    """Return a forces dataset's stream u_inf in the CFD frame, (3,) float [m/s], or None in still water.
+
+    attrs : the dataset's attributes; ``tow`` is the manifest's ``tow`` object as JSON text
+    (docs/data-model.md section 2). Its stream must be three finite numbers in the plane of the
+    rotation, of magnitude its ``speed_m_s``; InputError naming ``source`` otherwise.
+    """
+    import json
+
+    text = attrs.get("tow")
+    if text is None:
+        return None
+    try:
+        record = json.loads(text)
+        stream = np.asarray(record["stream_m_s"], dtype=float)
+        speed = float(record["speed_m_s"])
+    except (TypeError, ValueError, KeyError, json.JSONDecodeError):
+        raise InputError(f"{source}: attribute 'tow': expected the manifest's tow object with stream_m_s "
+                         f"[ux, uy, 0] and speed_m_s") from None
+    if stream.shape != (3,) or not np.isfinite(stream).all() or not math.isfinite(speed) or speed < 0 \
+            or stream[2] != 0 or abs(float(np.linalg.norm(stream)) - speed) > 1e-9 * max(speed, 1.0):
+        raise InputError(f"{source}: attribute 'tow': stream_m_s {stream.tolist()} and speed_m_s {speed!r}; "
+                         "expected a finite in-plane stream [ux, uy, 0] of magnitude speed_m_s >= 0")
+    return stream

@@ -10,7 +10,7 @@ from pathlib import Path
 from dragfit import limits
 from dragfit.atomic import all_or_nothing
 from dragfit.cli._common import emit_json, parse_float, progress, require_finite
-from dragfit.cli.units import ANGLE, RATE, RATE_UNIT, in_unit, quantity, rate_warning
+from dragfit.cli.units import ANGLE, RATE, RATE_UNIT, SPEED, SPEED_UNIT, in_unit, quantity, rate_warning
 from dragfit.errors import DragfitWarning, InputError
 from dragfit.outputs import check_folder_target, check_outputs
 
@@ -87,6 +87,11 @@ def register(sub) -> None:
     p.add_argument("--chi", metavar="DEG",
                    help="undulation phase [deg], or with a unit: 20deg, 0.35rad (--gait undulation; default 0)")
     add_run_options(p)
+    p.add_argument("--towed", metavar="U",
+                   help="hold the body at the constant forward speed U >= 0 [m/s] (or with a unit: 8cm/s), the arms "
+                        "sculling, and report the cycle-mean axial force of the arms, of the body and of the whole "
+                        "[N] (positive forward) under every model the table carries (or --law's); U = 0 is "
+                        "--tethered (docs/model.md, The towed swimmer)")
     p.add_argument("--out", metavar="RUN.nc", help="write the run (time series, cycle means) as NetCDF")
     p.add_argument("--plots", metavar="DIR", help="write the run's figures (velocity, snapshots or force) as PNG")
     p.set_defaults(func=run, parameters={"steps_per_cycle": "--steps"})
@@ -163,6 +168,7 @@ def _run(args) -> int:
     from dragfit.sim.swim import DEFAULT_STEPS, tether
 
     gait = make_gait(args.gait, gait_values(args), args.direction)
+    towed = towed_speed(args)
     warning = check_gait(gait)
     if not args.tethered:  # the whole time series is kept
         limits.check("samples", (args.steps or DEFAULT_STEPS) * args.max_cycles, "--steps x --max-cycles")
@@ -173,6 +179,8 @@ def _run(args) -> int:
     rtol = parse_float(args.rtol, "--rtol")
     if warning:
         warnings.warn(warning, DragfitWarning)  # printed after the run succeeds
+    if towed is not None:
+        return _report_towed(gait, table, args, towed, exponents)
     if args.tethered:
         result = tether(gait, coefficients=table, added_mass=args.added_mass, law=args.law, exponents=exponents,
                         steps_per_cycle=args.steps)
@@ -205,6 +213,46 @@ def _run(args) -> int:
 #: settles in 8 periods, the Fig. 10 grid in 14 (median). Both engines give the same run to 1e-12
 #: with the same period count (tests/sim/test_dynamics.py), so this only decides the start-up.
 QUICK_STEPS = 16 * 140
+
+
+def towed_speed(args) -> float | None:
+    """Return ``--towed`` in m/s (None without it), checked: >= 0, finite, not with the free run's outputs."""
+    if args.towed is None:
+        return None
+    if args.tethered:
+        raise InputError("--towed: not with --tethered (--towed 0 is the tethered run)")
+    speed = quantity(args.towed, "--towed", SPEED, SPEED_UNIT)
+    if speed < 0:
+        raise InputError(f"--towed: expected a towing speed >= 0 m/s (the body moving forward), got {args.towed!r}")
+    for option in ("out", "plots"):
+        if getattr(args, option) is not None:
+            raise InputError(f"--{option}: not with --towed (it reports one cycle-mean force per model)")
+    return speed
+
+
+def _report_towed(gait, table, args, speed: float, exponents) -> int:
+    """Print (and with --json emit) the towed swimmer's cycle-mean axial forces under each model."""
+    from dragfit.coefficients import best_model, table_models
+    from dragfit.sim.swim import tether
+
+    names = [args.law] if args.law else [best_model(table), *(m for m in table_models(table) if m != best_model(table))]
+    if exponents is not None and not args.law:
+        names.append("law_n")
+    rows = {}
+    for name in names:
+        result = tether(gait, coefficients=table, added_mass=args.added_mass, law=name, exponents=exponents,
+                        steps_per_cycle=args.steps, towed=speed)
+        rows[result.law] = {"whole_N": result.mean_force[0], "arms_N": result.mean_axial_parts["arms"],
+                            "body_N": result.mean_axial_parts["body"]}
+        require_finite(rows[result.law], "dragfit simulate --towed")
+    progress(f"dragfit simulate: towed at U = {speed:.6g} m/s, cycle-mean axial force [N] (positive forward), "
+             f"whole = arms + body:")
+    for name, row in rows.items():
+        progress(f"  {name:<24} whole {row['whole_N']: .6g}  arms {row['arms_N']: .6g}  body {row['body_N']: .6g}")
+    if args.json:
+        emit_json({"towed_speed": speed, "period_s": gait.period, "coefficients": str(getattr(table, "name", "table")),
+                   "models": rows})
+    return 0
 
 
 def swim_once(gait, table, args, rtol: float, exponents=None):

@@ -27,6 +27,7 @@ import numpy as np
 import xarray as xr
 
 from dragfit.cfd import to_arm_frame
+from dragfit.cfd.towing import stream_from_attrs
 from dragfit.cfd.motion import Impulsive, Motion, from_record
 from dragfit.errors import InputError
 from dragfit.inputs import loads_json
@@ -76,6 +77,25 @@ def segment_velocities(omega: float, centres, tangents, normals):
     """
     v = rotation_velocity(omega, centres)
     return np.einsum("ia,ia->i", v, normals), np.einsum("ia,ia->i", v, tangents)
+
+
+def stream_velocities(stream, theta, omega, tangents, normals) -> dict:
+    """Return what a towed case's stream adds to each segment's velocity relative to the water.
+
+    stream : (3,) float, the water's velocity u_inf in the CFD frame [m/s];  theta, omega :
+    (n_time,) float [rad, rad/s];  tangents, normals : (n, 3) float at theta = 0 [-].
+
+    In the arm's frame the stream is u(t) = R(-theta) u_inf, so the segment's velocity through the
+    water gains -u . n and -u . t, and their rates in the segment frame gain
+    omega (e_z x u) . n and omega (e_z x u) . t (du/dt = -omega e_z x u: a fixed vector seen from
+    a frame turning at omega). The acceleration of the centre is unchanged: the water moves at a
+    constant velocity, an inertial frame. Returns ``velocity_N, velocity_T`` (time, n) [m/s] and
+    ``dvdt_N, dvdt_T`` (time, n) [m/s^2].
+    """
+    u = np.einsum("kab,b->ka", rotation_about_z(-np.asanyarray(theta, dtype=float)), np.asarray(stream, float))
+    swirl = np.cross(E_Z, u) * np.asanyarray(omega, dtype=float).reshape(-1, 1)  # (n_time, 3) [m/s^2]
+    return {"velocity_N": -u @ np.asarray(normals, float).T, "velocity_T": -u @ np.asarray(tangents, float).T,
+            "dvdt_N": swirl @ np.asarray(normals, float).T, "dvdt_T": swirl @ np.asarray(tangents, float).T}
 
 
 def segment_accelerations(omega, omega_dot, centres, tangents, normals):
@@ -198,7 +218,9 @@ def case_kinematics(ds: xr.Dataset, source: str | None = None) -> xr.Dataset:
     ``dvdt_N, dvdt_T = omega_dot (e_z x r) . n, t : (time, segment)`` [m/s^2] (the acceleration of
     the Morison form), and the centre's acceleration ``accel_N, accel_T : (time, segment)`` [m/s^2]
     (for an impulsive case velocity_N = v_N at every time, dvdt is 0 and the accelerations are
-    the centripetal -omega^2 r . n, r . t), and attributes ``case``,
+    the centripetal -omega^2 r . n, r . t); on a towed case (attribute ``tow``) the velocities
+    and their rates are relative to the water (:func:`stream_velocities`, docs/model.md "The towed
+    arm") and the attributes ``tow`` and ``tow_speed_m_s`` are kept; and attributes ``case``,
     ``configuration``, ``omega_rad_s``, ``motion_kind``, ``stroke_rad`` (the angle turned between
     reversals: 2A of a sculling or oscillation, the whole rotation of an impulsive case; the
     stroke of the wake model, :mod:`dragfit.laws.wake`), ``period_s`` (a periodic motion's period),
@@ -226,6 +248,12 @@ def case_kinematics(ds: xr.Dataset, source: str | None = None) -> xr.Dataset:
     v_N, v_T = segment_velocities(omega, centres, tangents, normals)
     g_N, g_T = segment_velocities(1.0, centres, tangents, normals)  # [m/rad]: v = omega(t) g
     a_N, a_T = segment_accelerations(rate, accel, centres, tangents, normals)
+    rel = {"velocity_N": rate[:, None] * g_N, "velocity_T": rate[:, None] * g_T,
+           "dvdt_N": accel[:, None] * g_N, "dvdt_T": accel[:, None] * g_T}
+    stream = stream_from_attrs(ds.attrs, source)
+    if stream is not None:
+        for name, value in stream_velocities(stream, theta, rate, tangents, normals).items():
+            rel[name] = rel[name] + value
     # the ingest stage's rotation into the arm frame (= the CFD frame at theta = 0)
     force = to_arm_frame(ds).transpose("time", "segment", "component").values  # (n_time, n, 3) [N]
     F_N = np.einsum("kia,ia->ki", force, normals)
@@ -242,12 +270,13 @@ def case_kinematics(ds: xr.Dataset, source: str | None = None) -> xr.Dataset:
          "theta": ("time", theta, {"units": "rad"}),
          "omega": ("time", rate, {"units": "rad/s", "long_name": "rotation rate"}),
          "omega_dot": ("time", accel, {"units": "rad/s^2", "long_name": "angular acceleration"}),
-         "velocity_N": (("time", "segment"), rate[:, None] * g_N, {"units": "m/s", "long_name": "normal centre velocity"}),
-         "velocity_T": (("time", "segment"), rate[:, None] * g_T,
-                        {"units": "m/s", "long_name": "tangential centre velocity"}),
-         "dvdt_N": (("time", "segment"), accel[:, None] * g_N,
+         "velocity_N": (("time", "segment"), rel["velocity_N"],
+                        {"units": "m/s", "long_name": "normal centre velocity relative to the water"}),
+         "velocity_T": (("time", "segment"), rel["velocity_T"],
+                        {"units": "m/s", "long_name": "tangential centre velocity relative to the water"}),
+         "dvdt_N": (("time", "segment"), rel["dvdt_N"],
                     {"units": "m/s^2", "long_name": "rate of change of the normal velocity"}),
-         "dvdt_T": (("time", "segment"), accel[:, None] * g_T,
+         "dvdt_T": (("time", "segment"), rel["dvdt_T"],
                     {"units": "m/s^2", "long_name": "rate of change of the tangential velocity"}),
          "accel_N": (("time", "segment"), a_N, {"units": "m/s^2", "long_name": "normal centre acceleration"}),
          "accel_T": (("time", "segment"), a_T, {"units": "m/s^2", "long_name": "tangential centre acceleration"}),
@@ -260,6 +289,9 @@ def case_kinematics(ds: xr.Dataset, source: str | None = None) -> xr.Dataset:
                "D_m": params.D, "L_m": params.L, "bend_angle_rad": bend.angle, "source": source})
     if hasattr(motion, "period"):
         out.attrs["period_s"] = float(motion.period)
+    if stream is not None:
+        out.attrs["tow"] = ds.attrs["tow"]
+        out.attrs["tow_speed_m_s"] = float(json.loads(ds.attrs["tow"])["speed_m_s"])  # checked by stream_from_attrs
     out.attrs["params"] = json.dumps(params.to_dict())
     if "density_kg_m3" in ds.attrs:
         out.attrs["density_kg_m3"] = float(ds.attrs["density_kg_m3"])

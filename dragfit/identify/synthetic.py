@@ -21,7 +21,7 @@ import numpy as np
 import xarray as xr
 from scipy.signal import lfilter
 
-from dragfit.identify.kinematics import rotation_about_z, segment_velocities
+from dragfit.identify.kinematics import rotation_about_z, segment_velocities, stream_velocities
 from dragfit.water import DENSITY
 from dragfit.laws import AddedMass, FluidModel, PowerLawDrag, QuadraticDrag, formulas
 
@@ -136,12 +136,15 @@ def synthetic_case(lambda_N, lambda_T, configuration: str, omega: float, *, para
     return ds
 
 
-def motion_kinematics(motion, time, *, configuration: str = "straight", params=None, bend=None) -> xr.Dataset:
+def motion_kinematics(motion, time, *, configuration: str = "straight", params=None, bend=None,
+                      stream=None) -> xr.Dataset:
     """Return the kinematics a force law needs of a prescribed rotation (as :func:`~dragfit.identify.case_kinematics`).
 
     ``velocity_N``, ``velocity_T``, ``dvdt_N`` (time, segment) [m/s, m/s^2], ``omega``, ``omega_dot``,
     ``theta`` (time) [rad/s, rad/s^2, rad], ``centre_x/y``, ``tangent_x/y``, ``normal_x/y`` (segment) and the
     attributes ``stroke_rad``, ``period_s`` of ``motion`` (:mod:`dragfit.cfd.motion`) at ``time`` [s].
+    stream : (3,) float or None, a towed case's water velocity u_inf in the CFD frame [m/s]: the
+    velocities are then relative to the water (:func:`~dragfit.identify.kinematics.stream_velocities`).
     """
     from dragfit.geometry import DEFAULT_BENDS, ArmParameters, segment_frames
 
@@ -152,8 +155,11 @@ def motion_kinematics(motion, time, *, configuration: str = "straight", params=N
     centres, tangents, normals = segment_frames(params, bend)
     g_N, g_T = segment_velocities(1.0, centres, tangents, normals)  # [m/rad]
     seg = ("time", "segment")
-    data = {"velocity_N": (seg, rate[:, None] * g_N), "velocity_T": (seg, rate[:, None] * g_T),
-            "dvdt_N": (seg, accel[:, None] * g_N), "omega": ("time", rate), "omega_dot": ("time", accel),
+    rel = {"velocity_N": rate[:, None] * g_N, "velocity_T": rate[:, None] * g_T, "dvdt_N": accel[:, None] * g_N}
+    if stream is not None:
+        added = stream_velocities(stream, theta, rate, tangents, normals)
+        rel = {name: value + added[name] for name, value in rel.items()}
+    data = {**{name: (seg, value) for name, value in rel.items()}, "omega": ("time", rate), "omega_dot": ("time", accel),
             "theta": ("time", theta),
             **{f"{name}_{axis}": ("segment", values[:, k]) for name, values in
                (("centre", centres), ("tangent", tangents), ("normal", normals)) for k, axis in enumerate("xy")}}
@@ -167,7 +173,8 @@ def model_motion_forces(motion, time, model: FluidModel, **geometry) -> np.ndarr
     """Return force : (n_time, n, 3) float [N], the fluid model ``model`` under a prescribed motion, CFD frame.
 
     :meth:`~dragfit.laws.FluidModel.forces` on :func:`motion_kinematics` (``geometry``: its
-    configuration, params, bend), rotated from the segment frames to the CFD frame by theta(t).
+    configuration, params, bend, and a towed case's ``stream``), rotated from the segment frames
+    to the CFD frame by theta(t).
     """
     kin = motion_kinematics(motion, time, **geometry)
     F_N, F_T = model.forces(kin)

@@ -43,7 +43,8 @@ def added_mass_kind(value) -> str:
     raise ParameterError("added_mass", f"expected one of {', '.join(ADDED_MASS)}, got {value!r}")
 
 
-def _body_lambdas(table) -> tuple[float, float]:
+def body_lambdas(table) -> tuple[float, float]:
+    """Return the main body's ``(lambda_N, lambda_T)`` [kg/m]: the table's, else :data:`BODY_LAMBDA` (Section V)."""
     return (float(getattr(table, "body_lambda_N", BODY_LAMBDA)), float(getattr(table, "body_lambda_T", BODY_LAMBDA)))
 
 
@@ -55,7 +56,7 @@ def on_swimmer(params, model: FluidModel, table=None) -> FluidModel:
     n = params.n_segments
     if model.n != n:
         raise InputError(f"coefficients: the table has {model.n} segments, the swimmer's arms have {n}")
-    return model.swimmer(params.n_arms, *_body_lambdas(table))
+    return model.swimmer(params.n_arms, *body_lambdas(table))
 
 
 def drag_from_coefficients(params, lambda_T, lambda_N, body_lambda_T=BODY_LAMBDA,

@@ -283,13 +283,23 @@ TETHER_MAX_CYCLES = 200
 TETHER_ATOL = 1e-12
 
 
+def held_twist(shape: CycleShape, speed=0.0) -> np.ndarray:
+    """Return the body twist (R, 3) of the held swimmer: at rest (tethered) or towed forward at ``speed``.
+
+    speed : float or (R,) float, the body's constant forward speed U through still water [m/s]
+    (0: tethered). The twist is (U, 0, 0) in the body frame: no yaw, no sideslip.
+    """
+    xi = np.zeros((shape.period.shape[0], 3))
+    xi[:, 0] = speed
+    return xi
+
+
 def _tether_rates(U, c, args, dU=None):
     """d(wake state)/dt (R, n_body) of the held swimmer at the fraction c of step n, into ``dU`` if given;
-    args = (shape, n)."""
-    shape, n = args
+    args = (shape, n, twist)."""
+    shape, n, twist = args
     s = int(2.0 * c)
-    zero = np.zeros((U.shape[0], 3))
-    w, _ = body_velocities(zero, shape.rot_centre[n, s], shape.centre_dot[n, s], shape.angle_dot[n, s])
+    w, _ = body_velocities(twist, shape.rot_centre[n, s], shape.centre_dot[n, s], shape.angle_dot[n, s])
     rate = fluid_loads(w, shape.tangent[n, s], shape.rows, U)[2]
     if dU is None:
         return rate
@@ -300,8 +310,10 @@ def _tether_rates(U, c, args, dU=None):
 _tether_step = formulas.rk4(_tether_rates)
 
 
-def tethered_wake(shape: CycleShape) -> np.ndarray:
+def tethered_wake(shape: CycleShape, speed=0.0) -> np.ndarray:
     """Return the wake states (N, 3, R, n_body) [m/s] of the held swimmer's periodic state at the samples.
+
+    speed : the towed swimmer's forward speed [m/s] (:func:`held_twist`); 0: tethered.
 
     From still water, periods are integrated with RK4 until the state at the period's start
     changes by at most :data:`TETHER_ATOL` (or :data:`TETHER_MAX_CYCLES` periods); at the step's
@@ -314,12 +326,13 @@ def tethered_wake(shape: CycleShape) -> np.ndarray:
     if not shape.memory:
         return out
     h = shape.step[:, None]
+    twist = held_twist(shape, speed)
     k, y = np.empty_like(U), np.empty_like(U)
     for _ in range(TETHER_MAX_CYCLES):
         start = U.copy()
         for n in range(N):
-            U1 = _tether_step(U, h, (shape, n), k, y, np.empty_like(U))
-            slope = _tether_rates(U, 0.0, (shape, n)) - _tether_rates(U1, 1.0, (shape, n))
+            U1 = _tether_step(U, h, (shape, n, twist), k, y, np.empty_like(U))
+            slope = _tether_rates(U, 0.0, (shape, n, twist)) - _tether_rates(U1, 1.0, (shape, n, twist))
             out[n, 0], out[n, 1], out[n, 2] = U, 0.5 * (U + U1) + h / 8.0 * slope, U1
             U = U1
         if np.max(np.abs(U - start)) <= TETHER_ATOL:
@@ -327,24 +340,29 @@ def tethered_wake(shape: CycleShape) -> np.ndarray:
     return out
 
 
-def tethered_loads(shape: CycleShape):
+def tethered_loads(shape: CycleShape, speed=0.0):
     """Return the fluid load on the held swimmer at the sample times of one period (its periodic state).
 
-    Returns (F, M): (N, 3, R, 2) float [N] body frame (= world frame, theta = 0) and
-    (N, 3, R) float [N m] about the body centre.
+    speed : float or (R,) float, the towed swimmer's constant forward speed U [m/s] (0: tethered,
+        the body at rest): the body moves at (U, 0) through still water, its arms sculling.
+    Returns (F, M, F_body): (N, 3, R, 2) float [N] body frame (= world frame, theta = 0),
+    (N, 3, R) float [N m] about the body centre, and the main body's own part of F,
+    (N, 3, R, 2) float [N] (the arms' part is F - F_body).
     """
     N = shape.steps_per_cycle
     R = shape.period.shape[0]
     F = np.empty((N, 3, R, 2))
+    F_body = np.empty((N, 3, R, 2))
     M = np.empty((N, 3, R))
-    zero = np.zeros((R, 3))
-    wake = tethered_wake(shape)
+    twist = held_twist(shape, speed)
+    wake = tethered_wake(shape, speed)
     for n in range(N):
         for s in range(3):
-            w, Om = body_velocities(zero, shape.rot_centre[n, s], shape.centre_dot[n, s], shape.angle_dot[n, s])
+            w, Om = body_velocities(twist, shape.rot_centre[n, s], shape.centre_dot[n, s], shape.angle_dot[n, s])
             f, tau, _ = fluid_loads(w, shape.tangent[n, s], shape.rows, wake[n, s])
             F[n, s], M[n, s] = external_load(f, tau, shape.centre[n, s])
-    return F, M
+            F_body[n, s] = f[:, 0]
+    return F, M, F_body
 
 
 def simpson_mean(values, step, period):

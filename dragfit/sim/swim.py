@@ -5,7 +5,9 @@ V_k = (x(kT) - x((k-1)T)) / T along the world x axis (the initial heading) is tr
 |V_k - V_{k-1}| <= rtol |V_k| + atol; V is that V_k, reported with k (the cycle count).
 
 Tethered run: the body is held at rest, so the arms' motion alone sets the flow velocities and
-one period is exactly periodic. The force on the support has the fluid part and the inertial
+one period is exactly periodic. Towed run (``tether(..., towed=U)``): the body is held at a
+constant forward speed U, the arms sculling: the same with every body's velocity through the
+water shifted by U along the body's axis; U = 0 is the tethered run. The force on the support has the fluid part and the inertial
 part -dP/dt; over a period P returns to its start value, impulses at the velocity jumps
 included, so the mean axial force (thrust, positive forward) is the period mean of the fluid
 force on the mechanism, sum of F_x over all bodies, taken with Simpson's rule per step.
@@ -95,6 +97,8 @@ class SwimResult:
     mean_force: tuple[float, float, float] | None = None
     added_mass: str = "none"        # none, strip, table, or model (the model's own, e.g. the wake model's)
     law: str = "law1"
+    towed: float = 0.0              # [m/s] a held run's forward speed: 0 tethered, U > 0 towed
+    mean_axial_parts: dict | None = None  # held runs: {"arms", "body"} cycle-mean axial force [N]
 
     @property
     def V(self) -> float:
@@ -125,8 +129,10 @@ class SwimResult:
                "coefficients": self.coefficients, "law": self.law, "added_mass": self.added_mass,
                **_describe(self.gait)}
         if self.tethered:
-            out.update(mean_axial_force=self.mean_force[0], mean_lateral_force=self.mean_force[1],
-                       mean_yaw_moment=self.mean_force[2])
+            out.update(towed_speed=self.towed, mean_axial_force=self.mean_force[0],
+                       mean_axial_force_arms=self.mean_axial_parts["arms"],
+                       mean_axial_force_body=self.mean_axial_parts["body"],
+                       mean_lateral_force=self.mean_force[1], mean_yaw_moment=self.mean_force[2])
         return out
 
     def to_pandas(self):
@@ -259,19 +265,55 @@ def _drag_power(S, W, shape):
 
 def tether(gait, params: SwimmerParameters | None = None, coefficients="bundled", fluid=None, *,
            added_mass: bool | str = False, law: str | None = None, exponents=None,
-           steps_per_cycle: int | None = None) -> SwimResult:
-    """Return the tethered run of ``gait`` (body held at rest): one period of fluid loads (its periodic state)."""
+           steps_per_cycle: int | None = None, towed: float = 0.0) -> SwimResult:
+    """Return the held run of ``gait``: one period of fluid loads (its periodic state).
+
+    towed : the body's constant forward speed U >= 0 [m/s] (docs/model.md, "The towed swimmer"):
+        0 holds it at rest (tethered); U > 0 tows it forward through still water, its arms
+        sculling, as the towed CFD cases do. The result's ``mean_force`` is the whole swimmer's,
+        ``mean_axial_parts`` the arms' and the main body's cycle-mean axial force, positive forward.
+    """
+    if isinstance(towed, bool) or not isinstance(towed, (int, float)) or not math.isfinite(towed) or towed < 0:
+        raise InputError(f"towed: expected a towing speed >= 0 m/s, got {towed!r}")
     params = params or SwimmerParameters()
     model, name = resolve_fluid(params, coefficients, fluid, added_mass, law, exponents)
     shape = _int.cycle_shape(params, [gait], model, steps_per_cycle)
-    F, M = _int.tethered_loads(shape)
+    F, M, F_body = _int.tethered_loads(shape, float(towed))
     mean = _int.simpson_mean(np.concatenate([F, M[..., None]], axis=-1), shape.step, shape.period)[0]
+    body = float(_int.simpson_mean(F_body[..., 0], shape.step, shape.period)[0])
     N = shape.steps_per_cycle
     loads = np.concatenate([F[:, 0, 0], M[:, 0, 0, None]], axis=-1)
     zeros = np.zeros((N, 3))
-    return SwimResult(gait, params, True, N, name, np.arange(N) * shape.step[0], zeros, zeros, np.zeros((N, 2)),
+    pose = zeros.copy()
+    pose[:, 0] = float(towed) * np.arange(N) * shape.step[0]
+    velocity = zeros.copy()
+    velocity[:, 0] = float(towed)
+    return SwimResult(gait, params, True, N, name, np.arange(N) * shape.step[0], pose, velocity, np.zeros((N, 2)),
                       np.zeros(0), True, force=loads, mean_force=tuple(float(m) for m in mean),
-                      added_mass=_added_mass_label(added_mass, model), law=model.name)
+                      added_mass=_added_mass_label(added_mass, model), law=model.name, towed=float(towed),
+                      mean_axial_parts={"arms": float(mean[0]) - body, "body": body})
+
+
+def towed_forces(gait, speeds, params: SwimmerParameters | None = None, coefficients="bundled", fluid=None, *,
+                 added_mass: bool | str = False, law: str | None = None, exponents=None,
+                 steps_per_cycle: int | None = None) -> dict:
+    """Return the towed swimmer's cycle-mean axial forces at many speeds, integrated together.
+
+    speeds : (k,) float, forward speeds U >= 0 [m/s] (docs/model.md, "The towed swimmer").
+    Returns ``{"speed_m_s": (k,), "whole_N", "arms_N", "body_N": (k,) float, "law": name}``: the
+    cycle-mean axial force (positive forward) of the whole swimmer, of its arms and of its main
+    body, each :func:`tether` with ``towed=U`` (the same numbers, vectorised over the speeds).
+    """
+    speeds = np.asarray(speeds, dtype=float).reshape(-1)
+    if speeds.size == 0 or not np.isfinite(speeds).all() or (speeds < 0).any():
+        raise InputError(f"speeds: expected towing speeds >= 0 m/s, got {speeds.tolist()}")
+    params = params or SwimmerParameters()
+    model, _ = resolve_fluid(params, coefficients, fluid, added_mass, law, exponents)
+    shape = _int.cycle_shape(params, [gait] * speeds.size, model, steps_per_cycle)
+    F, _, F_body = _int.tethered_loads(shape, speeds)
+    whole = _int.simpson_mean(F[..., 0], shape.step, shape.period)
+    body = _int.simpson_mean(F_body[..., 0], shape.step, shape.period)
+    return {"speed_m_s": speeds, "whole_N": whole, "arms_N": whole - body, "body_N": body, "law": model.name}
 
 
 def steady_state_batch(gaits, params: SwimmerParameters | None = None, coefficients="bundled", fluid=None, *,
@@ -306,7 +348,7 @@ def steady_state_batch(gaits, params: SwimmerParameters | None = None, coefficie
         shape = _int.cycle_shape(params, [gaits[i] for i in idx], model, steps_per_cycle)
         out["steps_per_cycle"][idx] = shape.steps_per_cycle
         if tethered:
-            F, M = _int.tethered_loads(shape)
+            F, M, _ = _int.tethered_loads(shape)
             mean = _int.simpson_mean(np.concatenate([F, M[..., None]], axis=-1), shape.step, shape.period)
             out["mean_axial_force"][idx], out["mean_lateral_force"][idx], out["mean_yaw_moment"][idx] = mean.T
         elif compiled:

@@ -38,6 +38,7 @@ beta*, the offset of its maximum over all psi, ``thrust_max_offset_deg``
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -164,7 +165,8 @@ def validate_sculling(ds: xr.Dataset, table, exponents=None, band=None) -> dict:
     unbounded = {key: float(np.degrees(math.atan2(-value[1], -value[0]) - A) % 360.0) for key, value in mean.items()}
     at_peak = int(np.argmax(thrust["cfd"]))
     at_30 = {key: float(axial_thrust(value, A, [math.radians(30.0)])[0]) for key, value in mean.items()}
-    return {
+    towed = _towed(ds, t, arm, mean, motion)
+    return {**({"towed": towed} if towed else {}),
         "case": case, "motion": {"kind": "sculling", "amplitude_deg": motion.amplitude_deg,
                                  "omega_rad_s": motion.omega_rad_s, "cycles": motion.cycles, "ramp_s": motion.ramp_s,
                                  "power_ratio": motion.power_ratio},
@@ -193,6 +195,25 @@ def validate_sculling(ds: xr.Dataset, table, exponents=None, band=None) -> dict:
                           "turned by pi - psi - A, the right arm its mirror image; lateral parts cancel)",
         "limits": "an isolated arm: the experiment's two arms, 25 mm apart, may interact",
     }
+
+
+def _towed(ds, t, arm: dict, mean: dict, motion) -> dict | None:
+    """Return a towed case's axial forces along the tow's forward axis (None in still water). [N]
+
+    ``axial_N``: the cycle-mean arm force . e_fwd of the CFD and every model (the thrust at the
+    tow's offset; the curve over psi of a tethered case does not apply: the stream fixes psi);
+    ``axial_per_cycle_cfd_N``: the CFD's per cycle, the first included (periodicity check).
+    """
+    text = ds.attrs.get("tow")
+    if text is None:
+        return None
+    tow = json.loads(text)
+    e = np.asarray(tow["forward_axis"], dtype=float)[:2]
+    T = motion.period
+    cycles = [float(window_integral(t, arm["cfd"], k * T, (k + 1) * T) @ e / T) for k in range(motion.cycles)]
+    return {"speed_m_s": float(tow["speed_m_s"]), "offset_deg": float(tow["offset_deg"]),
+            "forward_axis": tow["forward_axis"], "axial_N": {key: float(value @ e) for key, value in mean.items()},
+            "axial_per_cycle_cfd_N": cycles}
 
 
 def _finite(value):

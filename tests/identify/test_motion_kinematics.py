@@ -82,3 +82,59 @@ def test_ingest_refuses_omega_for_a_prescribed_motion(tmp_path):
     case = write_motion_case(tmp_path / "osc", MOTIONS["oscillation"], n_time=51)
     with pytest.raises(InputError, match="omega: the case manifest .* prescribes a oscillation motion"):
         ingest([case], omega=1.0)
+
+
+def test_a_towed_case_adds_the_stream_to_every_segments_velocity_exactly(tmp_path):
+    # the towed case through its real files and manifest: law (1) on the kinematics against the
+    # closed form of the straight arm (t_i = e_x, n_i = e_y at theta = 0, centre x_i e_x), where the
+    # arm frame sees the stream as R(-theta) u_inf:
+    #   v_N = omega x_i - (-sin(theta) u_x + cos(theta) u_y),  v_T = -(cos(theta) u_x + sin(theta) u_y)
+    # (the arm's own velocity omega e_z x r is along n only). Both are the same sums of a few
+    # products: rtol 1e-12 covers their rounding on any CPU.
+    from dragfit.cfd.towing import Tow
+    from dragfit.laws import FluidModel, QuadraticDrag
+
+    motion = Sculling(20.0, 1.0, cycles=2)
+    tow = Tow(0.1, 30.0)
+    ds = ingest([write_motion_case(tmp_path / "towed", motion, tow=tow)])
+    kin = case_kinematics(ds)
+    assert json.loads(kin.attrs["tow"]) == tow.record(motion.amplitude) and kin.attrs["tow_speed_m_s"] == 0.1
+    theta, rate, _ = motion.state(kin["time"].values)
+    ux, uy, _ = tow.stream(motion.amplitude)
+    x = kin["centre_x"].values
+    v_N = rate[:, None] * x[None] - (-np.sin(theta) * ux + np.cos(theta) * uy)[:, None]
+    v_T = -(np.cos(theta) * ux + np.sin(theta) * uy)[:, None] * np.ones_like(x)[None]
+    np.testing.assert_allclose(kin["velocity_N"].values, v_N, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(kin["velocity_T"].values, v_T, rtol=1e-12, atol=1e-15)
+    lam_N, lam_T = np.linspace(0.5, 0.1, 10), np.linspace(0.05, 0.01, 10)
+    F_N, F_T = FluidModel("law1", (QuadraticDrag(lam_N, lam_T),)).forces(kin)
+    np.testing.assert_allclose(F_N, -lam_N * v_N * np.abs(v_N), rtol=1e-12, atol=1e-18)
+    np.testing.assert_allclose(F_T, -lam_T * v_T * np.abs(v_T), rtol=1e-12, atol=1e-18)
+    # the rate of v_N in the segment frame, against central differences of the closed form
+    # (error h^2 |v'''| ~ 1e-10 m/s^2 away from the ramps' kinks; 1e-6 m/s^2 covers it)
+    h = 1e-6
+    t = kin["time"].values
+    def closed(tt):
+        th, om, _ = motion.state(tt)
+        return om[:, None] * x[None] - (-np.sin(th) * ux + np.cos(th) * uy)[:, None]
+    numeric = (closed(t + h) - closed(t - h)) / (2 * h)
+    jump = np.abs(np.diff(motion.state(np.stack([t - h, t + h]))[2], axis=0))[0]
+    smooth = (jump < 1e-3 * motion.peak_acceleration) & (t > h)
+    np.testing.assert_allclose(kin["dvdt_N"].values[smooth], numeric[smooth], atol=1e-6)
+    # the tethered case of the same motion: the same without the stream terms
+    still = case_kinematics(ingest([write_motion_case(tmp_path / "still", motion)]))
+    np.testing.assert_allclose(still["velocity_N"].values, rate[:, None] * x[None], rtol=1e-12, atol=1e-15)
+    assert "tow" not in still.attrs
+
+
+def test_a_towed_dataset_with_a_broken_stream_is_refused(tmp_path):
+    from dragfit.cfd.towing import Tow
+
+    motion = Sculling(20.0, 1.0, cycles=2)
+    ds = ingest([write_motion_case(tmp_path / "towed", motion, tow=Tow(0.1, 30.0))])
+    record = json.loads(ds.attrs["tow"])
+    for broken in ({**record, "stream_m_s": [0.1, float("nan"), 0]}, {**record, "speed_m_s": 0.2},
+                   {"speed_m_s": 0.1}, {**record, "stream_m_s": [0.1, 0.0, 0.01]}):
+        ds.attrs["tow"] = json.dumps(broken)
+        with pytest.raises(InputError, match="attribute 'tow'"):
+            case_kinematics(ds)

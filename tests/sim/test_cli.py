@@ -45,7 +45,26 @@ def test_simulate_undulation_and_tethered(capsys, strip):
     assert teth["mean_axial_force"] == pytest.approx(tether(FIG9, coefficients=strip).mean_axial_force, rel=1e-14)
 
 
+def test_simulate_towed_reports_every_model_and_matches_the_api(capsys, strip):
+    got = _json(capsys, ["simulate", *BASE, "--towed", "6cm/s", "--json"])
+    assert got["towed_speed"] == pytest.approx(0.06, rel=1e-15) and list(got["models"]) == ["law1"]
+    ref = tether(FIG9, coefficients=strip, towed=0.06)
+    row = got["models"]["law1"]
+    assert row["whole_N"] == ref.mean_force[0] and row["arms_N"] + row["body_N"] == pytest.approx(row["whole_N"])
+    assert row["body_N"] == pytest.approx(-0.19 * 0.06 ** 2, rel=1e-12)  # the block's drag, -lambda U^2
+    zero = _json(capsys, ["simulate", *BASE, "--towed", "0", "--json"])["models"]["law1"]
+    assert zero["whole_N"] == pytest.approx(tether(FIG9, coefficients=strip).mean_axial_force, rel=1e-12)
+    # the bundled table carries more models: every one is reported, the table's best first
+    bundled = _json(capsys, ["simulate", "--amplitude", "20", "--offset", "30", "--omega", "40deg/s",
+                             "--towed", "0.05", "--json"])
+    assert list(bundled["models"])[0] == "wake" and {"law1", "law1_tangential"} <= set(bundled["models"])
+
+
 @pytest.mark.parametrize("argv, message", [
+    (["simulate", *BASE, "--towed", "-0.1"], "--towed: expected a towing speed >= 0"),
+    (["simulate", *BASE, "--towed", "nan"], "--towed: expected a finite number"),
+    (["simulate", *BASE, "--towed", "1km/s"], "--towed: unknown unit"),
+    (["simulate", *BASE, "--towed", "0.1", "--tethered"], "--towed: not with --tethered"),
     (["simulate", *BASE, "--amplitude", "abc"], "--amplitude"),
     (["simulate", *BASE, "--omega", "-5"], "--omega"),
     (["simulate", *BASE, "--B", "10"], "--B"),
