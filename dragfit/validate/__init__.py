@@ -17,6 +17,7 @@ from dragfit.validate.compare import compare_case, predicted_forces, whole_arm
 from dragfit.validate.loo import leave_one_out
 from dragfit.validate.sculling import validate_sculling
 from dragfit.validate.tangential import tangential_loo
+from dragfit.validate.towed import tow_record, towed_study
 from dragfit.validate.two_arm import far_plane_result, is_far, isolated_reference, pair_result, pair_series, rig_of
 
 
@@ -40,7 +41,10 @@ def validate(datasets, table, *, transient_window: float | None = None, leave_ou
         sculling case of the band's level (``resolution``), the level whose series measured it.
 
     Impulsive cases go to ``cases`` (and the leave-one-out study), sculling cases of an isolated
-    arm to ``sculling`` (:func:`~dragfit.validate.sculling.validate_sculling`), two-arm rig cases
+    arm to ``sculling`` (:func:`~dragfit.validate.sculling.validate_sculling`), towed cases
+    (``dragfit cfd setup --tow``) to ``towed`` (:func:`~dragfit.validate.towed.towed_study`: each
+    model's cycle-mean force vector and axial force against the CFD's, T(U) and the
+    self-propulsion speed per series), two-arm rig cases
     (``dragfit cfd setup --arms 2``) to ``two_arm``: each pair's axial force beside twice the
     isolated arm's of the same motion, if given (the same arm and level preferred, a far-plane rig
     case first), and law (1)'s, the curve over psi per amplitude and level, and the far-plane
@@ -65,8 +69,9 @@ def validate(datasets, table, *, transient_window: float | None = None, leave_ou
     baseline = None if strip is None else (strip.lambda_N, strip.lambda_T)
     cases = [{**compare_case(ds, table.lambda_N, table.lambda_T, transient_window, baseline), "in_sample": True}
              for ds in impulsive]
+    towed = [ds for ds in datasets if tow_record(ds) is not None]
     scull = [(ds, validate_sculling(ds, table, exponents, band_of(ds, cfd_band)))
-             for ds, kind in zip(datasets, kinds) if kind == "sculling"]
+             for ds, kind in zip(datasets, kinds) if kind == "sculling" and tow_record(ds) is None]
     isolated = [(ds, res) for ds, res in scull if is_far(ds)]
     pairs = [pair_result(ds, res, *isolated_reference(ds, res, isolated)) for ds, res in scull
              if rig_of(ds) is not None and not is_far(ds)]
@@ -80,7 +85,8 @@ def validate(datasets, table, *, transient_window: float | None = None, leave_ou
             "leave_one_out": leave_one_out(impulsive, cases, transient_window, baseline) if leave_out else [],
             "tangential_held_out": tangential_loo(impulsive, transient_window, strip) if held_out else [],
             "sculling": [res for ds, res in scull if rig_of(ds) is None],
-            **({"two_arm": {"pairs": pairs, "series": pair_series(pairs), "far_plane": far}} if pairs or far else {})}
+            **({"two_arm": {"pairs": pairs, "series": pair_series(pairs), "far_plane": far}} if pairs or far else {}),
+            **({"towed": towed_study(towed, table)} if towed else {})}
 
 
 __all__ = ["validate", "compare_case", "predicted_forces", "whole_arm", "leave_one_out", "validate_sculling"]

@@ -268,6 +268,102 @@ def pair_markdown(two_arm: dict, figure: str | None) -> list[str]:
     return lines + [""]
 
 
+def plot_towed(study: dict, path) -> Path:
+    """Write a towed series' figure: one arm's thrust T(U) [mN] over the towing speed U [m/s] for the CFD
+    and every model, and the whole swimmer's force n_arms T + F_body with each self-propulsion speed."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.3))
+    U = np.asarray(study["speeds_m_s"])
+    n = study["n_arms"]
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    ax.plot(U, np.asarray(study["thrust_N"]["cfd"]) * 1e3, "ko-", lw=1.8, ms=6, label="CFD (towed runs)", zorder=5)
+    cfd = study["cfd"]
+    bx.plot(U, np.asarray(cfd["whole_N"]) * 1e3, "ko-", lw=1.8, ms=6, label="CFD", zorder=5)
+    for colour, (name, curve) in zip(colours, study["models"].items()):
+        label = MODEL_NAMES.get(name, name)
+        u = np.asarray(curve["speed_m_s"])
+        keep = u <= 1.15 * U.max()
+        ax.plot(u[keep], np.asarray(curve["arms_N"])[keep] / n * 1e3, "-", color=colour, lw=1.1,
+                label=f"{label}: simulator, towed")
+        ax.plot(U, np.asarray(study["thrust_N"][name]) * 1e3, "s", color=colour, ms=5, mfc="none",
+                label=f"{label}: on the CFD's kinematics")
+        bx.plot(u[keep], np.asarray(curve["whole_N"])[keep] * 1e3, "-", color=colour, lw=1.1, label=label)
+        free = curve["free"]["V_m_s"]
+        bx.axvline(free, color=colour, ls=":", lw=1.0)
+    if cfd["crossing"] is not None:
+        bx.axvline(cfd["crossing"]["speed_m_s"], color="k", ls="--", lw=1.2,
+                   label=f"V_CFD = {cfd['crossing']['speed_m_s'] * 1e3:.1f} mm/s")
+    for axis in (ax, bx):
+        axis.axhline(0.0, color="0.5", lw=0.8)
+        axis.set_xlabel("towing speed U [m/s]")
+        axis.grid(alpha=0.3)
+    ax.set_ylabel("one arm's cycle-mean axial force T(U) [mN]")
+    bx.set_ylabel(f"whole swimmer: {n} T(U) − {study['body_lambda_kg_m']:g} U² [mN]")
+    ax.legend(fontsize=6.5, ncol=1)
+    bx.legend(fontsize=7, title="dotted: each model's free-swimming V", title_fontsize=7)
+    fig.suptitle(f"towed sculling arm: A = {study['amplitude_deg']:g}°, ψ = {study['offset_deg']:g}°, "
+                 f"ω = {study['omega_rad_s']:g} rad/s (level {study['resolution'] or 'n/a'})", fontsize=10)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def towed_markdown(study: dict, figure: str | None) -> list[str]:
+    """Return the Markdown lines of one towed series: T(U) of the CFD and every model, the self-propulsion speeds."""
+    models = list(study["models"])
+    names = [MODEL_NAMES.get(m, m) for m in models]
+    lines = [f"## The towed arm: thrust against towing speed (A = {study['amplitude_deg']:g}°, "
+             f"ψ = {study['offset_deg']:g}°, ω = {study['omega_rad_s']:g} rad/s, level {study['resolution'] or 'n/a'})", "",
+             "One arm's cycle-mean axial force T(U) (positive forward; cycles after the first) of the towed CFD runs "
+             "and of every model on each run's own kinematics (the segments' velocities relative to the water), "
+             "with the model over the CFD − 1 in brackets.", ""]
+    rows = []
+    for k, (u, case) in enumerate(zip(study["speeds_m_s"], study["cases"])):
+        cells = [f"{u:g}", case["case"], f"{study['thrust_N']['cfd'][k] * 1e3:.3f}"]
+        for m in models:
+            e = study["errors"][m][k]
+            cells.append(f"{study['thrust_N'][m][k] * 1e3:.3f}" + ("" if e is None else f" ({100 * e:+.0f} %)"))
+        change = case["cycle_change_relative"]
+        cells.append("n/a" if change is None else f"{100 * change:.1f} %")
+        rows.append(cells)
+    lines += pipe_table(["U [m/s]", "case", "CFD T [mN]", *(f"{n} [mN]" for n in names), "last two cycles differ"],
+                        rows)
+    cfd = study["cfd"]["crossing"]
+    body = study["body_lambda_kg_m"]
+    lines += ["", f"The self-propulsion speed: where {study['n_arms']} T(U) − {body:g} U² = 0 (the simulator's body "
+              "law, docs/model.md section 5), linear between the bracketing towed speeds (the quadratic through "
+              "three in brackets).", ""]
+    if cfd is None:
+        lines += ["The CFD's whole force does not change sign over the towed speeds: no self-propulsion speed inside "
+                  "them.", ""]
+    rows = [["CFD", "—", _speed(cfd), "—", "—"]]
+    for m, n in zip(models, names):
+        curve = study["models"][m]
+        own, towed, free = curve["on_cfd_kinematics"]["crossing"], curve["towed_crossing"], curve["free"]
+        error = None if cfd is None or own is None else own["speed_m_s"] / cfd["speed_m_s"] - 1
+        rows.append([n, "n/a" if error is None else f"{100 * error:+.1f} %", _speed(own), _speed(towed),
+                     f"{free['V_m_s']:.4f} (surge {free['surge_min_m_s']:.3f} to {free['surge_max_m_s']:.3f})"])
+    lines += pipe_table(["", "V over V_CFD − 1", "V on the CFD's kinematics [m/s]", "V, simulator towed [m/s]",
+                         "V, free swimmer [m/s]"], rows)
+    lines += ["", "The simulator's towed V differs from the one on the CFD's kinematics by the stroke's rate "
+              "ramps (the CFD's reversals take 5 % of the power stroke, the simulator's are instant) and the "
+              "wake state; the free swimmer's V differs from the towed V by its surge within a cycle (a constant "
+              "speed is what the towed construction assumes)."]
+    if figure:
+        lines += ["", f"![towed arm]({figure})"]
+    return lines + [""]
+
+
+def _speed(crossing: dict | None) -> str:
+    if crossing is None:
+        return "none in range"
+    quadratic = crossing.get("quadratic_m_s")
+    return f"{crossing['speed_m_s']:.4f}" + ("" if quadratic is None else f" ({quadratic:.4f})")
+
+
 def sculling_markdown(result: dict, figure: str) -> list[str]:
     """Return the Markdown lines of one sculling case."""
     mean, models = result["cycle_mean_force_cfd_N"], result["cycle_mean_force_model_N"]
@@ -357,6 +453,8 @@ def markdown(result: dict, figures: dict[str, str]) -> str:
         lines += sculling_markdown(case, figures[case["case"]])
     if "two_arm" in result:
         lines += pair_markdown(result["two_arm"], figures.get("two_arm"))
+    for k, study in enumerate(result.get("towed", [])):
+        lines += towed_markdown(study, figures.get(f"towed_{k}"))
     return "\n".join(lines)
 
 
@@ -389,6 +487,10 @@ def write_report(result: dict, datasets, table, out_dir) -> dict[str, Path]:
     if result.get("two_arm", {}).get("series"):
         written["two_arm"] = plot_pair(result["two_arm"]["series"], out / "two_arm.png")
         figures["two_arm"] = "two_arm.png"
+    for k, study in enumerate(result.get("towed", [])):
+        name = f"towed_{k + 1}.png"
+        written[name] = plot_towed(study, out / name)
+        figures[f"towed_{k}"] = name
     with atomic_write(out / REPORT_FILES[0]) as handle:
         json.dump(result, handle, indent=2, allow_nan=False)
     written["json"] = out / REPORT_FILES[0]

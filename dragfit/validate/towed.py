@@ -62,13 +62,20 @@ def towed_case(ds, table) -> dict:
     case = str(ds.attrs.get("case"))
     if tow_record(ds) is None:
         raise InputError(f"case {case}: not a towed case (no attribute 'tow'); expected a case set up with --tow")
-    towed = validate_sculling(ds, table)["towed"]
+    result = validate_sculling(ds, table)
+    towed = result["towed"]
     motion = dataset_motion(ds.attrs, case)
+    cfd = np.asarray(result["cycle_mean_force_cfd_N"])
     cycles = towed["axial_per_cycle_cfd_N"]
     later = float(np.mean(cycles[1:]))
     return {"case": case, "resolution": ds.attrs.get("resolution"), "amplitude_deg": motion.amplitude_deg,
             "omega_rad_s": motion.omega_rad_s, "power_ratio": motion.power_ratio, "cycles": motion.cycles,
             **towed,
+            "cycle_mean_force_cfd_N": result["cycle_mean_force_cfd_N"],
+            "cycle_mean_force_model_N": result["cycle_mean_force_model_N"],
+            # each model's cycle-mean force vector against the CFD's: |dF| / |F_CFD|
+            "force_error_relative": {m: float(np.linalg.norm(np.asarray(v) - cfd) / np.linalg.norm(cfd))
+                                     for m, v in result["cycle_mean_force_model_N"].items()},
             # the last two cycles' difference over the mean's scale: how periodic the run is
             "cycle_change_N": abs(cycles[-1] - cycles[-2]) if motion.cycles >= 3 else None,
             "cycle_change_relative": (abs(cycles[-1] - cycles[-2]) / abs(later)
@@ -195,7 +202,7 @@ def towed_study(datasets, table, band: dict | None = None, params=None) -> list[
             curve["on_cfd_kinematics"] = self_propulsion(speeds, thrust[name], n_arms, body_lambda)
         studies.append({
             "amplitude_deg": A, "omega_rad_s": omega, "power_ratio": ratio, "offset_deg": psi, "resolution": level,
-            "speeds_m_s": speeds, "cases": [{k: v for k, v in c.items() if k != "validation"} for c in cases],
+            "speeds_m_s": speeds, "cases": cases,
             "thrust_N": thrust,
             # each model's arm thrust against the CFD's: over the CFD's at that speed, and over the
             # tethered CFD thrust (the scale of the curve; T(U) passes near 0 close to the crossing)

@@ -27,6 +27,7 @@ from dragfit.sim.gaits import Sculling
 from dragfit.sim.swim import tether, towed_forces
 from dragfit.validate import towed as tw
 from dragfit.validate import validate
+from dragfit.validate.report import write_report
 from tests.motion_cases import write_motion_case
 
 A, PSI, OMEGA = 20.0, 30.0, 1.0
@@ -114,7 +115,11 @@ def test_the_self_propulsion_speed_of_law_1_data_is_law_1s_crossing(table, tmp_p
     assert max(abs(e) for e in study["errors"]["law1"]) < 1e-9
     # the whole validation carries the towed block on every towed case
     report = validate(data, table, leave_out=False)
-    assert all("towed" in entry for entry in report["sculling"])
+    assert report["sculling"] == [] and len(report["towed"]) == 1  # towed cases are not tethered ones
+    written = write_report(report, data, table, tmp_path / "report")
+    assert written["towed_1.png"].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    text = written["markdown"].read_text()
+    assert "## The towed arm" in text and f"{cfd['speed_m_s']:.4f}" in text
 
 
 def test_the_grid_crossing_is_the_simulators_root(table):
