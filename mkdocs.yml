@@ -19,6 +19,7 @@ nav:
   - CFD with OpenFOAM: cfd.md
   - Prescribed motions: prescribed-motions.md
   - Out of sample: held-out.md
+  - The force model's protocol: force-model-protocol.md
   - Force files: formats.md
   - Coefficient table: coefficients.md
   - Use the table elsewhere: elsewhere.md
