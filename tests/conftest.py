@@ -47,6 +47,15 @@ SLOW = {
     "tests/test_cli_units.py::test_single_run_starts_on_numpy_and_hands_long_runs_to_the_kernel": "numba compilation",
     "tests/identify/test_added_mass.py::test_intervals_cover_on_correlated_noise": "a coverage study",
     "tests/geometry/test_imported.py": "boolean mesh operations on imported surfaces",
+    "tests/laws/test_passivity.py::test_the_free_swimmer_never_gives_work_out[numpy]": "the numpy free swimmer, 4 periods",
+    "tests/laws/test_passivity.py::test_the_held_swimmer_never_gives_work_out": "periodic memory states, numpy RK4",
+    "tests/laws/test_passivity.py::test_mujoco_never_gives_work_out": "MuJoCo runs",
+    "tests/laws/test_passivity.py::test_pyelastica_never_gives_work_out": "a PyElastica rod run",
+    "tests/laws/test_inflow.py::test_the_simulators_tethered_thrust_is_the_validations_under_the_inflow":
+        "a sampled run against the tethered simulator",
+    "tests/laws/test_inflow.py::test_identify_command_carries_the_models_and_simulate_swims_with_the_best":
+        "dragfit identify with the memories' fits and the protocol's choice",
+    "tests/validate/test_held_out.py": "synthetic held-out and towed runs through the protocol's study",
 }
 
 

@@ -76,7 +76,7 @@ class AddedMass(Law):
             object.__setattr__(self, name, np.zeros(m_N.size) if value is None else
                                as_array(f"added mass {name}", value, m_N.size))
 
-    def columns(self, stroke_m) -> dict:
+    def columns(self, stroke_m, radius_m) -> dict:
         return {}
 
     def body_entry(self, body_lambda_N: float, body_lambda_T: float) -> dict:

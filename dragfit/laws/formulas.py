@@ -9,17 +9,20 @@ numba compiles: ufuncs, arithmetic, no array-only methods.
 
 **The general drag of one body.** Its parameter row, :data:`ROW`:
 
-    w   = v_N - u                                       (u: the wake state, 0 without memory)
+    w   = v_N - u                                       (u: the memory state, 0 without memory)
     F_N = -lambda_N sgn(w) |w|^n_N
     F_T = -lambda_T sgn(v_T) |v_T|^n_T + kappa_c w^2
-    du/dt = inv_length |v_N| (alpha v_N - u)
+    du/dt = drive w|w| + entrain |v_N| v_N - (decay_N |v_N| + decay_V |v|) u,   |v| = sqrt(v_N^2 + v_T^2)
 
-Law (1) is the row (lambda_N, lambda_T, 2, 2, 0, 0, 0); the fitted |v|^n law sets n_N, n_T; the
-tangential law lambda_T, n_T, kappa_c (the straight arm's normal-to-tangential coupling, Section
-IV-A); the wake model alpha and inv_length = 1 / (kappa l_stroke). Velocities [m/s], lambda
-[N (s/m)^n] (kg/m at n = 2), kappa_c [kg/m], inv_length [1/m], forces [N]. At n = 2 the signed
-power is x |x| by multiplication, not by pow (whose last bit differs between libms and SIMD
-paths), so law (1) gives the same bytes on every CPU and in every path.
+Law (1) is the row (lambda_N, lambda_T, 2, 2, 0, 0, 0, 0, 0); the fitted |v|^n law sets n_N, n_T;
+the coupling kappa_c (the straight arm's normal-to-tangential coupling, Section IV-A); a memory
+the last four: the dynamic inflow (:mod:`dragfit.laws.inflow`: the water's momentum driven by the
+force, decaying at the speed through the water) drive and decay_V, the present wake memory
+(:mod:`dragfit.laws.wake`: relaxing toward alpha v_N at the normal speed) entrain and decay_N.
+Velocities [m/s] relative to the far-field water, lambda [N (s/m)^n] (kg/m at n = 2), kappa_c
+[kg/m], the state columns [1/m], forces [N]. At n = 2 the signed power is x |x| by multiplication,
+not by pow (whose last bit differs between libms and SIMD paths), so law (1) gives the same bytes
+on every CPU and in every path.
 """
 
 from __future__ import annotations
@@ -27,9 +30,14 @@ from __future__ import annotations
 import numpy as np
 
 #: The columns of a body's drag parameter row, in order (see the module docstring).
-ROW = ("lambda_N", "lambda_T", "n_N", "n_T", "kappa_c", "alpha", "inv_length")
+ROW = ("lambda_N", "lambda_T", "n_N", "n_T", "kappa_c", "drive", "entrain", "decay_N", "decay_V")
+#: The columns of the memory state's rate (:func:`state_rate`), the last of :data:`ROW`. [1/m]
+STATE = ROW[5:]
 #: Law (1)'s row without its two coefficients: exponents 2, no coupling, no memory.
-QUADRATIC_TAIL = (2.0, 2.0, 0.0, 0.0, 0.0)
+QUADRATIC_TAIL = (2.0, 2.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+#: The largest stiffness times sub-step of :func:`state_step` (RK4's per-step error on exp(-z) is
+#: below 1e-5 of the change there; its stability limit on the real axis is 2.79). [-]
+SUBSTEP = 0.25
 
 #: The classic Runge-Kutta scheme's nodes c_s (fractions of the step) and weights b_s.
 RK4_NODES = (0.0, 0.5, 0.5, 1.0)
@@ -49,27 +57,48 @@ def signed_power(x, n):
 def drag_force(v_T, v_N, u, lambda_N, lambda_T, n_N, n_T, kappa_c):
     """Return ``(F_T, F_N)`` [N] of the general drag of one body (or arrays of bodies, broadcast).
 
-    v_T, v_N : velocity of the body's centre along its tangent and normal, still water. [m/s]
-    u : the wake state, the normal velocity of the water the body set moving (0: none). [m/s]
+    v_T, v_N : velocity of the body's centre along its tangent and normal, relative to the far-field water. [m/s]
+    u : the memory state, the normal velocity of the water the body set moving (0: none). [m/s]
     lambda_N, lambda_T [N (s/m)^n], n_N, n_T [-], kappa_c [kg/m]: the row of :data:`ROW`.
     """
     w = v_N - u
     return -lambda_T * signed_power(v_T, n_T) + kappa_c * w * w, -lambda_N * signed_power(w, n_N)
 
 
-def wake_rate(v_N, u, alpha, inv_length):
-    """Return du/dt [m/s^2]: the water relaxing toward alpha v_N over the length 1 / inv_length [m]."""
-    return inv_length * np.abs(v_N) * (alpha * v_N - u)
+def state_rate(v_T, v_N, u, drive, entrain, decay_N, decay_V):
+    """Return du/dt [m/s^2] of the memory state u [m/s] (the row's :data:`STATE` columns [1/m]).
 
-
-def wake_relax(u, v_N, alpha, inv_length, h):
-    """Return u after ``h`` [s] at the constant velocity v_N [m/s]: the exact solution of :func:`wake_rate`.
-
-    u(h) = alpha v_N + (u - alpha v_N) exp(-inv_length |v_N| h); for sampled kinematics (the CFD's
-    time steps), where the relaxation may be much faster than the sampling (any kappa in a fit).
+    drive w|w| (the force's momentum given to the water, w = v_N - u) + entrain |v_N| v_N (the
+    water pulled toward alpha v_N) - (decay_N |v_N| + decay_V |v|) u (the water left behind, at the
+    normal speed or at the speed through the water |v| = sqrt(v_N^2 + v_T^2)); velocities [m/s].
     """
-    target = alpha * v_N
-    return target + (u - target) * np.exp(-inv_length * np.abs(v_N) * h)
+    w = v_N - u
+    speed = np.sqrt(v_N * v_N + v_T * v_T)
+    return drive * (w * np.abs(w)) + entrain * (v_N * np.abs(v_N)) - (decay_N * np.abs(v_N) + decay_V * speed) * u
+
+
+def state_stiffness(v_T, v_N, u, drive, decay_N, decay_V):
+    """Return |d(du/dt)/du| [1/s] of :func:`state_rate` at (v_T, v_N, u): 2 drive |w| + decay_N |v_N| + decay_V |v|."""
+    return 2.0 * drive * np.abs(v_N - u) + decay_N * np.abs(v_N) + decay_V * np.sqrt(v_N * v_N + v_T * v_T)
+
+
+def state_step(u, v_T, v_N, drive, entrain, decay_N, decay_V, h):
+    """Return u after ``h`` [s] at the constant velocity (v_T, v_N) [m/s]: RK4 in equal sub-steps.
+
+    For sampled kinematics (the CFD's time steps, scalars: the sample loop's), where the memory
+    may relax much faster than the sampling (any kappa in a fit): the sub-steps keep
+    :func:`state_stiffness` times the sub-step within :data:`SUBSTEP` at the start of the step
+    (|w| and so the stiffness only fall as u relaxes toward its fixed point at a constant velocity).
+    """
+    m = max(1, int(np.ceil(h * state_stiffness(v_T, v_N, u, drive, decay_N, decay_V) / SUBSTEP)))
+    hs = h / m
+    for _ in range(m):
+        k1 = state_rate(v_T, v_N, u, drive, entrain, decay_N, decay_V)
+        k2 = state_rate(v_T, v_N, u + 0.5 * hs * k1, drive, entrain, decay_N, decay_V)
+        k3 = state_rate(v_T, v_N, u + 0.5 * hs * k2, drive, entrain, decay_N, decay_V)
+        k4 = state_rate(v_T, v_N, u + hs * k3, drive, entrain, decay_N, decay_V)
+        u = u + hs / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    return u
 
 
 def rotation_added_mass_force(m_a, v_N, dvdt_N, omega):

@@ -65,7 +65,7 @@ class PowerLawDrag(Law):
         for name in ("n_N", "n_T"):
             object.__setattr__(self, name, as_array(f"law_n {name}", getattr(self, name), n, positive=True))
 
-    def columns(self, stroke_m) -> dict:
+    def columns(self, stroke_m, radius_m) -> dict:
         return {"lambda_N": self.lambda_N, "lambda_T": self.lambda_T, "n_N": self.n_N, "n_T": self.n_T}
 
     def body_entry(self, body_lambda_N: float, body_lambda_T: float) -> dict:

@@ -39,7 +39,7 @@ class QuadraticDrag(Law):
         object.__setattr__(self, "lambda_N", lam_N)
         object.__setattr__(self, "lambda_T", as_array("law1 lambda_T", self.lambda_T, lam_N.size))
 
-    def columns(self, stroke_m) -> dict:
+    def columns(self, stroke_m, radius_m) -> dict:
         return {"lambda_N": self.lambda_N, "lambda_T": self.lambda_T, "n_N": 2.0, "n_T": 2.0}
 
     def body_entry(self, body_lambda_N: float, body_lambda_T: float) -> dict:

@@ -34,7 +34,7 @@ class TangentialLaw(Law):
     kappa_c: np.ndarray
 
     name = "tangential"
-    replaces = ("T",)
+    replaces = ("lambda_T", "n_T")
     sets = ("lambda_T", "n_T", "kappa_c")
     UNITS = {"lambda_T": "N (s/m)^n_T", "n_T": "1", "kappa_c": "kg/m"}
 
@@ -44,7 +44,7 @@ class TangentialLaw(Law):
         object.__setattr__(self, "n_T", as_array("tangential n_T", self.n_T, n, positive=True))
         object.__setattr__(self, "kappa_c", as_array("tangential kappa_c", self.kappa_c, n, signed=True))
 
-    def columns(self, stroke_m) -> dict:
+    def columns(self, stroke_m, radius_m) -> dict:
         return {"lambda_T": self.lambda_T, "n_T": self.n_T, "kappa_c": self.kappa_c}
 
     def body_entry(self, body_lambda_N: float, body_lambda_T: float) -> dict:

@@ -2,10 +2,10 @@
 
 Same equations, state and RK4 step as :mod:`dragfit.sim.integrate` (the reference numpy path;
 tests/sim checks they agree to rounding): numba compiles the very functions the numpy path
-calls, :func:`dragfit.laws.formulas.drag_force`, :func:`~dragfit.laws.formulas.wake_rate` and the
+calls, :func:`dragfit.laws.formulas.drag_force`, :func:`~dragfit.laws.formulas.state_rate` and the
 step of :func:`~dragfit.laws.formulas.rk4`, so a law is never re-derived here. Every model runs:
 each is a drag row per body (:data:`~dragfit.laws.formulas.ROW`) plus the added mass in the
-locked inertia, and a wake state per body when it has memory. Runs go in parallel threads (numba
+locked inertia, and a memory state per body when it has memory. Runs go in parallel threads (numba
 prange).
 """
 
@@ -51,7 +51,7 @@ def _rates_py(X, c, args, out):
         u = X[6 + b] if memory else 0.0
         ft, fn = _drag(vt, vn, u, rows[b, 0], rows[b, 1], rows[b, 2], rows[b, 3], rows[b, 4])
         if memory:
-            out[6 + b] = _wake(vn, u, rows[b, 5], rows[b, 6])
+            out[6 + b] = _state(vt, vn, u, rows[b, 5], rows[b, 6], rows[b, 7], rows[b, 8])
         fx = ft * tx - fn * ty
         fy = ft * ty + fn * tx
         q0 += fx
@@ -139,7 +139,7 @@ def _record_run_py(c, cd, tg, rows, Minv, g, h, period, rtol, atol, max_cycles, 
 
 
 _drag = formulas.drag_force
-_wake = formulas.wake_rate
+_state = formulas.state_rate
 _step = formulas.rk4(_rates_py, _combine_py)
 
 
@@ -154,7 +154,7 @@ def available() -> bool:
 
 def compiled():
     """Compile (or load from numba's cache) the kernel once; return the free-run driver."""
-    global numba, _drag, _wake, _step, _twist_py, _args
+    global numba, _drag, _state, _step, _twist_py, _args
     if "free" not in _COMPILED:
         import numba as nb
 
@@ -162,7 +162,7 @@ def compiled():
         jit = nb.njit(cache=True)
         # globals of the functions below, resolved when they compile: the laws' own formulas
         laws = compiled_formulas()
-        _drag, _wake = laws["drag_force"], laws["wake_rate"]
+        _drag, _state = laws["drag_force"], laws["state_rate"]
         _twist_py, _args = jit(_twist_py), jit(_args)
         rates = _COMPILED["rates"] = jit(_rates_py)
         _step = jit(formulas.rk4(rates, jit(_combine_py)))

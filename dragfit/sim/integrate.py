@@ -2,7 +2,7 @@
 
 State per run: the body pose (x, y, theta) in the world frame and the total linear momentum
 P and angular momentum H_O of swimmer (plus added fluid impulse) about the world origin O, and,
-for a fluid model with memory, the wake state u of every body (:mod:`dragfit.laws.wake`).
+for a fluid model with memory, the memory state u of every body (:mod:`dragfit.laws.inflow`).
 Their rates are the external fluid forces, dP/dt = sum F_k and dH_O/dt = sum (r_k x F_k + tau_k);
 the body twist is recovered at every stage from the momentum and the prescribed shape through
 the locked inertia (a 3x3 solve). Nothing needs phi_ddot, so the velocity jumps of the sculling
@@ -26,8 +26,8 @@ import numpy as np
 
 from dragfit.errors import InputError, ParameterError
 from dragfit.laws import formulas
-from dragfit.laws.formulas import ROW
-from dragfit.sim.forces import shape_strokes
+from dragfit.laws.formulas import ROW, STATE
+from dragfit.sim.forces import arm_radii, shape_strokes
 from dragfit.sim.model import arm_angles, body_masses, chain_kinematics, momentum_map
 
 #: RK4 sample points inside a step (c = 0, 1/2, 1).
@@ -47,9 +47,9 @@ class CycleShape:
     inv_inertia : (N, 3, R, 3, 3) float  inverse locked inertia [1/kg, ...]
     shape_momentum : (N, 3, R, 3) float  momentum of the shape change, body frame [kg m/s, kg m^2/s]
     period, step : (R,) float  [s]
-    rows : (R, n_body, len(ROW)) float  the fluid model's drag rows per run (the wake's relaxation
-        length depends on each gait's stroke) [units of :data:`~dragfit.laws.formulas.ROW`]
-    memory : bool  the state carries a wake state u per body after the six rigid-body entries
+    rows : (R, n_body, len(ROW)) float  the fluid model's drag rows per run (a memory's relaxation
+        length may depend on each gait's stroke) [units of :data:`~dragfit.laws.formulas.ROW`]
+    memory : bool  the state carries a memory state u per body after the six rigid-body entries
     """
 
     centre: np.ndarray
@@ -70,7 +70,7 @@ class CycleShape:
 
     @property
     def n_state(self) -> int:
-        """Entries of a run's state: 6, plus one wake state per body with memory."""
+        """Entries of a run's state: 6, plus one memory state per body with memory."""
         return 6 + (self.rows.shape[1] if self.memory else 0)
 
     def subset(self, index) -> "CycleShape":
@@ -103,9 +103,9 @@ def cycle_shape(params, gaits, fluid, steps_per_cycle: int | None) -> CycleShape
     """Return the shape samples of one period for every gait of ``gaits`` (a batch of runs).
 
     steps_per_cycle : int, or None for automatic: :data:`AUTO_STEPS`, raised to the next multiple
-    that puts every gait's breakpoints on step boundaries where a wake state needs more steps for
+    that puts every gait's breakpoints on step boundaries where a memory state needs more steps for
     the accuracy of law (1)'s default (:data:`AUTO_RELAXATION_STEP`); a number given is kept, and
-    too few for the wake's stability (:func:`check_relaxation`) raise ParameterError.
+    too few for the memory's stability (:func:`check_relaxation`) raise ParameterError.
     """
     if steps_per_cycle is not None:
         return _cycle_shape(params, gaits, fluid, int(steps_per_cycle), False)
@@ -141,7 +141,8 @@ def _cycle_shape(params, gaits, fluid, steps_per_cycle: int, automatic: bool) ->
     c, cd, tg, ad = chain_kinematics(params, phi, phi_dot)
     matrix, g = momentum_map(c, tg, cd, ad, mass, inertia, aT, aN, aJ)
     strokes = shape_strokes(cd, tg, period[:, None])                         # (R, n_body) [m]
-    rows = np.stack([fluid.rows(stroke) for stroke in strokes])
+    radii = arm_radii(params)
+    rows = np.stack([fluid.rows(stroke, radii) for stroke in strokes])
     shape = CycleShape(c, cd, tg, np.stack([-c[..., 1], c[..., 0]], axis=-1), ad, np.linalg.inv(matrix), g,
                        period, step, rows, fluid.memory)
     if not automatic:
@@ -149,7 +150,7 @@ def _cycle_shape(params, gaits, fluid, steps_per_cycle: int, automatic: bool) ->
     return shape
 
 
-#: The largest relaxation rate times step the wake state may have: RK4's stability limit on the
+#: The largest stiffness times step the memory state may have: RK4's stability limit on the
 #: real axis is 2.79; below 1.5 its per-step error on exp(-z) is under 1.5 %. [-]
 MAX_RELAXATION_STEP = 1.5
 #: The relaxation rate times step the automatic steps keep to: the accuracy of law (1)'s default
@@ -157,29 +158,34 @@ MAX_RELAXATION_STEP = 1.5
 #: (A, psi) grid: V/L against a run at 1,120 steps differs by 7.1e-5 at 140 steps (0.67 per step),
 #: 3.6e-6 at 280, 6.6e-7 at 420 (0.22), 1.9e-7 at 560; 0.2 gives 469 steps. [-]
 AUTO_RELAXATION_STEP = 0.2
-#: The automatic number of steps per period before a wake asks for more (the default of the runs).
+#: The automatic number of steps per period before a memory asks for more (the default of the runs).
 AUTO_STEPS = 140
 
 
 def _relaxation_step(shape: CycleShape) -> float:
-    """Return the largest relaxation rate times step of the shape's wake states, at its own speeds. [-]"""
+    """Return the largest stiffness of the memory times step, at the shape's own speeds. [-]
+
+    The stiffness (:func:`~dragfit.laws.formulas.state_stiffness`) is bounded with |w| <= 2 |v|
+    (the water the body set moving does not outrun it), |v| the largest shape speed of the body.
+    """
     if not shape.memory:
         return 0.0
-    inv_length = shape.rows[..., ROW.index("inv_length")]                          # (R, n_body)
+    state = {c: shape.rows[..., ROW.index(c)] for c in STATE}                        # (R, n_body)
     speed = np.linalg.norm(shape.centre_dot, axis=-1).max(axis=(0, 1))              # (R, n_body)
-    return float(np.max(inv_length * speed * shape.step[:, None]))
+    stiffness = (4.0 * state["drive"] + state["decay_N"] + state["decay_V"]) * speed
+    return float(np.max(stiffness * shape.step[:, None]))
 
 
 def steps_needed(shape: CycleShape, limit: float = MAX_RELAXATION_STEP) -> int:
-    """Return the fewest steps per period that keep every wake's relaxation step within ``limit`` [-]."""
+    """Return the fewest steps per period that keep every memory's stiffness x step within ``limit`` [-]."""
     return int(np.ceil(_relaxation_step(shape) / limit * shape.steps_per_cycle))
 
 
 def check_relaxation(shape: CycleShape) -> None:
-    """Raise ParameterError when a wake relaxes faster than the RK4 step can follow (at the shape's own speeds)."""
+    """Raise ParameterError when a memory relaxes faster than the RK4 step can follow (at the shape's own speeds)."""
     worst = _relaxation_step(shape)
     if worst > MAX_RELAXATION_STEP:
-        raise ParameterError("steps_per_cycle", f"{shape.steps_per_cycle} steps let the wake state relax by "
+        raise ParameterError("steps_per_cycle", f"{shape.steps_per_cycle} steps let the memory state relax by "
                              f"{worst:.3g} times its rate in one step (at most {MAX_RELAXATION_STEP:g}); expected at "
                              f"least {steps_needed(shape)}")
 
@@ -214,17 +220,18 @@ def external_load(f, tau, centre):
 
 
 def fluid_loads(w, tangent, rows, u):
-    """Return each body's fluid force f (R, n_body, 2) [N], moment (R, n_body) [N m] and wake rate [m/s^2].
+    """Return each body's fluid force f (R, n_body, 2) [N], moment (R, n_body) [N m] and memory rate [m/s^2].
 
-    w, tangent : (R, n_body, 2) body velocities [m/s] and unit axes [-];  rows : (R, n_body, len(ROW));
-    u : (R, n_body) wake state [m/s] (zeros without memory).
+    w, tangent : (R, n_body, 2) body velocities through the water [m/s] and unit axes [-];
+    rows : (R, n_body, len(ROW));  u : (R, n_body) memory state [m/s] (zeros without memory).
     """
     tx, ty = tangent[..., 0], tangent[..., 1]
     v_T = w[..., 0] * tx + w[..., 1] * ty
     v_N = w[..., 1] * tx - w[..., 0] * ty          # along n = (-ty, tx)
     p = np.moveaxis(rows, -1, 0)
-    F_T, F_N = formulas.drag_force(v_T, v_N, u, *p[:ROW.index("alpha")])
-    du = formulas.wake_rate(v_N, u, p[ROW.index("alpha")], p[ROW.index("inv_length")])
+    first = ROW.index(STATE[0])
+    F_T, F_N = formulas.drag_force(v_T, v_N, u, *p[:first])
+    du = formulas.state_rate(v_T, v_N, u, *p[first:])
     return np.stack([F_T * tx - F_N * ty, F_T * ty + F_N * tx], axis=-1), np.zeros(v_N.shape), du
 
 
@@ -277,7 +284,7 @@ def initial_state(shape: CycleShape) -> np.ndarray:
     return np.zeros((shape.period.shape[0], shape.n_state))
 
 
-#: Periods a tethered run with memory is integrated at most, and the change of the wake state
+#: Periods a tethered run with memory is integrated at most, and the change of the memory state
 #: over a period [m/s] below which it counts as periodic.
 TETHER_MAX_CYCLES = 200
 TETHER_ATOL = 1e-12
@@ -295,7 +302,7 @@ def held_twist(shape: CycleShape, speed=0.0) -> np.ndarray:
 
 
 def _tether_rates(U, c, args, dU=None):
-    """d(wake state)/dt (R, n_body) of the held swimmer at the fraction c of step n, into ``dU`` if given;
+    """d(memory state)/dt (R, n_body) of the held swimmer at the fraction c of step n, into ``dU`` if given;
     args = (shape, n, twist)."""
     shape, n, twist = args
     s = int(2.0 * c)
@@ -311,7 +318,7 @@ _tether_step = formulas.rk4(_tether_rates)
 
 
 def tethered_wake(shape: CycleShape, speed=0.0) -> np.ndarray:
-    """Return the wake states (N, 3, R, n_body) [m/s] of the held swimmer's periodic state at the samples.
+    """Return the memory states (N, 3, R, n_body) [m/s] of the held swimmer's periodic state at the samples.
 
     speed : the towed swimmer's forward speed [m/s] (:func:`held_twist`); 0: tethered.
 

@@ -8,8 +8,9 @@ for display, and an explicit inertial, mass rho pi d^2 l / 4, planar inertia m (
 (a solid cylinder's, as dragfit's). The hinge axes are -z for the left arm and +z for the right,
 so every joint angle is dragfit's outward-positive phi. Gravity, contacts and MuJoCo's fluid model
 are off; every body's ``user`` data is its row of the model's laws (``USER`` of
-:mod:`dragfit.sim.mujoco_simulate`: the drag row of :data:`dragfit.laws.formulas.ROW`, the wake's
-relaxation fraction kappa and the centre's distance from its arm's base, the added mass), which
+:mod:`dragfit.sim.mujoco_simulate`: the drag columns of :data:`dragfit.laws.formulas.ROW`, the
+memory's state columns times its relaxation length L = a r + b l and the (a, b) that form L from
+the centre's distance r from its arm's base and its stroke l, r itself, the added mass), which
 ``simulate.py`` (copied beside it, with the formulas as ``dragfit_formulas.py`` and the stroke as
 ``dragfit_stroke.py``) applies through ``mjcb_passive`` and its mass matrix. Every model dragfit
 simulates can be exported (each is such a row per body).
@@ -25,7 +26,7 @@ from dragfit.atomic import atomic_write
 from dragfit.errors import InputError
 from dragfit.geometry import ArmParameters
 from dragfit.laws import formulas
-from dragfit.laws.formulas import ROW
+from dragfit.laws.formulas import ROW, STATE
 from dragfit.sim.forces import arm_radii
 from dragfit.sim.gaits import FIG9
 from dragfit.sim.integrate import cycle_shape
@@ -36,18 +37,25 @@ SCRIPT = "simulate.py"
 #: The modules copied beside the script, by the name it imports them under.
 MODULES = {"dragfit_formulas.py": formulas.__file__, "dragfit_stroke.py": Path(__file__).parents[1] / "stroke.py"}
 #: A body's user data, as the script reads it (its ``USER``).
-USER = (*ROW[:6], "kappa", "radius_m", "m_T", "m_N", "J")
+USER = (*ROW[:5], *(f"{c}_L" for c in STATE), "length_radius", "length_stroke", "radius_m", "m_T", "m_N", "J")
 
 
 def body_user(model, params: SwimmerParameters):
     """Return the user data (n_body, len(USER)) of the swimmer's model (a FluidModel on its bodies)."""
-    rows = model.rows(np.zeros(model.n))
-    wake = model.law("wake")
-    kappa = np.zeros(model.n) if wake is None else np.where(np.isfinite(wake.kappa), wake.kappa, 0.0)
+    n = model.n
+    rows = model.rows(np.zeros(n), np.zeros(n))
+    memory = model.memory_law
+    state, fractions = np.zeros((n, len(STATE))), np.zeros((n, 2))
+    if memory is not None:
+        a, b = (np.asarray(x, dtype=float) for x in memory.relaxation())
+        use = np.isfinite(a) & np.isfinite(b) & ((a > 0) | (b > 0))     # the bodies with memory
+        fractions = np.where(use[:, None], np.column_stack([a, b]), 0.0)
+        for column, values in memory.state_coefficients().items():
+            state[:, STATE.index(column)] = np.where(use, values, 0.0)
     radius = arm_radii(params)
     mass = model.added_mass
-    added = np.zeros((model.n, 3)) if mass is None else np.column_stack([mass.m_T, mass.m_N, mass.J])
-    user = np.column_stack([rows[:, :6], kappa, radius, added])
+    added = np.zeros((n, 3)) if mass is None else np.column_stack([mass.m_T, mass.m_N, mass.J])
+    user = np.column_stack([rows[:, :5], state, fractions, radius, added])
     if not np.all(np.isfinite(user)):
         raise InputError(f"model {model.name!r}: a law parameter is not finite; MuJoCo's user data must be")
     return user

@@ -21,10 +21,11 @@ p_b is continuous through the joint rates' jumps at the stroke reversals, where 
 The fluid (``mjcb_passive``): on every body with ``user`` data (the model's drag row, see
 ``USER``), at its centre of mass, with v the centre's velocity and t the body's x axis (a
 segment's base-to-tip axis, the main body's forward axis), n = e_z x t, the force
-F_T t + F_N n of ``dragfit_formulas.drag_force`` with the body's wake state u, whose rate is
-``dragfit_formulas.wake_rate`` (a wake model's relaxation length kappa times the body's stroke
-2A r, r the centre's distance from its arm's base). RK4 (``dragfit_formulas.rk4``) with 140
-steps per period, the reversals on step boundaries, as dragfit's default. ``--builtin-fluid
+F_T t + F_N n of ``dragfit_formulas.drag_force`` with the body's memory state u, whose rate is
+``dragfit_formulas.state_rate`` (its state columns over the memory's relaxation length
+L = a r + b 2A r, r the centre's distance from its arm's base, 2A r its stroke). RK4
+(``dragfit_formulas.rk4``) with dragfit's automatic steps per period for the model on the gait
+(:func:`model_steps`), the reversals on step boundaries, as dragfit's default. ``--builtin-fluid
 inertia|ellipsoid`` instead switches on MuJoCo's own fluid model for comparison (:func:`load_model`).
 
 Steady state: V_k = (x(kT) - x((k-1)T)) / T, from rest (zero momentum, still water) until
@@ -47,19 +48,21 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # the formulas beside 
 import dragfit_formulas as formulas  # noqa: E402
 import dragfit_stroke as stroke  # noqa: E402
 
-STEPS_PER_CYCLE = 140  # without the model's own number (an MJCF of an older export): law (1)'s default
+STEPS_PER_CYCLE = 140  # law (1)'s default
 MAX_CYCLES = 200
 ATOL = 1e-9  # [m/s]
-#: A body's user data: its drag row (dragfit_formulas.ROW without inv_length), the wake's kappa
-#: (0: no memory) and the centre's distance from its arm's base [m], then the added mass.
-USER = (*formulas.ROW[:6], "kappa", "radius_m", "m_T", "m_N", "J")
+#: A body's user data: its drag columns (dragfit_formulas.ROW's first five), its memory's state
+#: columns times the relaxation length L [-], the (a, b) of L = a r + b 2A r (0, 0: no memory),
+#: the centre's distance r from its arm's base [m], then the added mass.
+USER = (*formulas.ROW[:5], *(f"{c}_L" for c in formulas.STATE), "length_radius", "length_stroke", "radius_m",
+        "m_T", "m_N", "J")
 
 
 class Sculling:
     """phi_1(t) of docs/model.md section 6, piecewise linear; angles [rad], rates [rad/s], times [s]."""
 
     def __init__(self, amplitude: float, offset: float, omega: float, power_ratio: float = stroke.PAPER_POWER_RATIO):
-        self.A, self.psi, self.omega = amplitude, offset, omega
+        self.A, self.psi, self.omega, self.ratio = amplitude, offset, omega, power_ratio
         self.period = stroke.sculling_period(amplitude, omega, power_ratio)
         power_s, recovery_s = stroke.stroke_durations(self.period, power_ratio)
         # (duration, start angle, rate) of the power and the recovery stroke
@@ -67,32 +70,34 @@ class Sculling:
 
 
 class Fluid:
-    """The model's per-body laws: drag rows, wake states and their rates, added mass."""
+    """The model's per-body laws: drag rows, memory states and their rates, added mass."""
 
     def __init__(self, model, gait: Sculling, active: bool = True):
         self.model = model
         user = model.body_user[:, :len(USER)] * (1.0 if active else 0.0)
         self.bodies = np.flatnonzero(np.any(user[:, :2] > 0, axis=1))
         col = {name: user[self.bodies, k] for k, name in enumerate(USER)}
-        stroke_m = 2.0 * gait.A * col["radius_m"]
-        memory = (col["kappa"] > 0) & (stroke_m > 0)
-        inv_length = np.where(memory, 1.0 / np.where(memory, col["kappa"] * stroke_m, 1.0), 0.0)
-        self.rows = np.column_stack([user[self.bodies, :6], inv_length])
+        length = col["length_radius"] * col["radius_m"] + col["length_stroke"] * 2.0 * gait.A * col["radius_m"]
+        inv_length = np.where(length > 0, 1.0 / np.where(length > 0, length, 1.0), 0.0)
+        state = user[self.bodies, 5:5 + len(formulas.STATE)] * inv_length[:, None]
+        self.rows = np.column_stack([user[self.bodies, :5], state])
         self.added = np.column_stack([col["m_T"], col["m_N"], col["J"]])
         if not active:  # MuJoCo's own fluid instead: none of the model's bodies, no added mass
             self.bodies, self.rows, self.added = self.bodies[:0], self.rows[:0], self.added[:0]
-        self.u = np.zeros(self.bodies.size)      # wake states [m/s], set by the integrator
+        self.u = np.zeros(self.bodies.size)      # memory states [m/s], set by the integrator
         self.du = np.zeros(self.bodies.size)     # their rates [m/s^2], set by the callback
+        self.power = 0.0                         # the fluid's power on the bodies, sum F . v [W], set by the callback
 
 
 FLUID = None
 
 
 def drag_callback(model, data):
-    """Add the model's drag of every body with user data to ``qfrc_passive``; store the wake rates. [N]"""
+    """Add the model's drag of every body with user data to ``qfrc_passive``; store the memory rates. [N]"""
     if FLUID is None or FLUID.model is not model:  # a model run() has not set up (e.g. mj_forward by hand)
         return
     vel = np.zeros(6)
+    FLUID.power = 0.0
     for k, body in enumerate(FLUID.bodies):
         mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, body, vel, 0)
         v = vel[3:]  # linear velocity of the centre of mass, world axes [m/s]
@@ -101,7 +106,8 @@ def drag_callback(model, data):
         p = FLUID.rows[k]
         v_t, v_n = v @ t, v @ n
         f_t, f_n = formulas.drag_force(v_t, v_n, FLUID.u[k], *p[:5])
-        FLUID.du[k] = formulas.wake_rate(v_n, FLUID.u[k], p[5], p[6])
+        FLUID.du[k] = formulas.state_rate(v_t, v_n, FLUID.u[k], *p[5:])
+        FLUID.power += f_t * v_t + f_n * v_n
         mujoco.mj_applyFT(model, data, f_t * t + f_n * n, np.zeros(3), data.xipos[body], body, data.qfrc_passive)
 
 
@@ -162,10 +168,13 @@ class Swimmer:
         return dxdt
 
 
-def run(model, gait: Sculling, rtol: float = 1e-6, steps: int = STEPS_PER_CYCLE, builtin: bool = False):
+def run(model, gait: Sculling, rtol: float = 1e-6, steps: int = STEPS_PER_CYCLE, builtin: bool = False,
+        trace=None, cycles: int | None = None):
     """Return ``(V [m/s], cycles, converged)`` of the free swimmer from rest (zero momentum, still water).
 
     builtin : MuJoCo's own fluid model is on (:func:`load_model`), the model's laws off.
+    trace : a list, or None: given, each step appends (its start time [s], the fluid's power on the
+        bodies there [W]); cycles : run exactly this many periods (no steady-state test).
     """
     global FLUID
     FLUID = Fluid(model, gait, active=not builtin)
@@ -173,18 +182,22 @@ def run(model, gait: Sculling, rtol: float = 1e-6, steps: int = STEPS_PER_CYCLE,
     step = formulas.rk4(sw.rates)
     x = np.zeros(6 + FLUID.bodies.size)
     k, y = np.zeros(x.size), np.zeros(x.size)
-    x_ends, V = [0.0], []
-    for _ in range(MAX_CYCLES):
+    x_ends, V, t = [0.0], [], 0.0
+    for _ in range(cycles or MAX_CYCLES):
         for duration, start, rate in gait.pieces:
             n = round(steps * duration / gait.period)
             h = duration / n
             for j in range(n):
+                if trace is not None:
+                    sw.rates(x, 0.0, ((start, rate), j * h, h))
+                    trace.append((t + j * h, FLUID.power))
                 x = step(x, h, ((start, rate), j * h, h), k, y, np.zeros(x.size))
+            t += duration
         x_ends.append(x[0])
         V.append((x_ends[-1] - x_ends[-2]) / gait.period)
-        if len(V) >= 2 and abs(V[-1] - V[-2]) <= rtol * abs(V[-1]) + ATOL:
+        if cycles is None and len(V) >= 2 and abs(V[-1] - V[-2]) <= rtol * abs(V[-1]) + ATOL:
             return V[-1], len(V), True
-    return V[-1], len(V), False
+    return V[-1], len(V), cycles is not None
 
 
 WATER = (1000.0, 1.0e-3)  # density [kg/m^3], dynamic viscosity [Pa s]
@@ -254,15 +267,26 @@ def _rate(text: str) -> float:
         if text.strip().endswith(unit):
             return float(text.strip()[:-len(unit)]) * factor
     return float(text)
-def model_steps(model, power_ratio: float = stroke.PAPER_POWER_RATIO) -> int:
-    """Return the RK4 steps per period for ``model``: dragfit's for it on the paper's stroke (its
-    ``steps_per_cycle``), scaled by (r + 1) / 7 where a power ratio r above 6 shortens the step
-    relative to the relaxation (the power stroke's relaxation per step grows as r + 1)."""
-    try:
-        steps = int(model.numeric("steps_per_cycle").data[0])
-    except KeyError:
-        steps = STEPS_PER_CYCLE
-    return math.ceil(steps * max(1.0, (power_ratio + 1.0) / (stroke.PAPER_POWER_RATIO + 1.0)))
+#: dragfit's automatic steps: AUTO_STEPS per period, or more where a memory's stiffness times the step
+#: would exceed AUTO_RELAXATION_STEP (dragfit.sim.integrate), rounded up to a multiple of r + 1.
+AUTO_STEPS, AUTO_RELAXATION_STEP = 140, 0.2
+
+
+def model_steps(model, gait: Sculling) -> int:
+    """Return the RK4 steps per period dragfit takes for ``model`` on ``gait`` (its automatic rule).
+
+    The memory's stiffness is bounded as dragfit bounds it, (4 drive + decay_N + decay_V) |v| with
+    |v| the largest shape speed of the body, power_ratio omega r on a sculling arm (r its distance
+    from the arm's base).
+    """
+    fluid = Fluid(model, gait)
+    col = {name: fluid.rows[:, k] for k, name in enumerate(formulas.ROW)}
+    radius = model.body_user[fluid.bodies, USER.index("radius_m")]
+    speed = gait.ratio * gait.omega * radius
+    stiffness = (4.0 * col["drive"] + col["decay_N"] + col["decay_V"]) * speed
+    need = math.ceil(float(np.max(stiffness, initial=0.0)) * gait.period / AUTO_RELAXATION_STEP)
+    multiple = int(round(gait.ratio + 1.0)) if abs(gait.ratio + 1.0 - round(gait.ratio + 1.0)) < 1e-9 else 1
+    return max(AUTO_STEPS, -(-need // multiple) * multiple)
 
 
 def model_law(path) -> str | None:
@@ -282,8 +306,7 @@ def main(argv=None) -> int:
     p.add_argument("--model", default=str(Path(__file__).with_name("swimmer.xml")), help="the MJCF file")
     p.add_argument("--rtol", type=float, default=1e-6, help="steady-state tolerance on V_k (default 1e-6)")
     p.add_argument("--steps", type=int, metavar="N",
-                   help="RK4 steps per period (default: dragfit's for the exported model, the MJCF's steps_per_cycle, "
-                        "scaled by (r + 1) / 7 for a power ratio r above 6)")
+                   help="RK4 steps per period (default: dragfit's automatic steps for the exported model on this gait)")
     p.add_argument("--builtin-fluid", choices=("inertia", "ellipsoid"),
                    help="MuJoCo's own fluid model instead of the table: inertia (boxes from the bodies' "
                         "inertia, water) or ellipsoid (fitted to the table's lambdas)")
@@ -299,7 +322,7 @@ def main(argv=None) -> int:
         return 2
     model = load_model(args.model, args.builtin_fluid)
     gait = Sculling(math.radians(args.amplitude), math.radians(args.offset), args.omega, args.power_ratio)
-    steps = args.steps or model_steps(model, args.power_ratio)
+    steps = args.steps or model_steps(model, gait)
     V, cycles, converged = run(model, gait, args.rtol, steps, builtin=bool(args.builtin_fluid))
     L = float(model.numeric("arm_length_m").data[0])
     print(json.dumps({"V_over_L": V / L, "V": V, "cycles": cycles, "converged": converged, "period_s": gait.period,

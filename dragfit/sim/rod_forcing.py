@@ -35,8 +35,15 @@ elements explicitly (position Verlet). This module gives it dragfit's fluid forc
     which is exact in the normal direction, and on a straight arm turning about its base also
     gives the tangential +m_a omega v_N of -d/dt (m_a v_N n); beyond that it adds
     -m_a d(v_T t)/dt, an added mass along the arm that slender-body theory does not have (small
-    while v_T is: the arm hardly stretches). dragfit's wake model is not applied (not in this
-    version).
+    while v_T is: the arm hardly stretches).
+
+    ``model=``: any other sum of terms of :mod:`dragfit.laws` (a :class:`~dragfit.laws.FluidModel`
+    over the table's segments, e.g. the table's best): each line's force is then the model's drag
+    row (:func:`dragfit.laws.formulas.drag_force`) in the plane of the motion (normal n = e_z x t,
+    the CFD's), with its memory state per line advanced at every call by
+    :func:`~dragfit.laws.formulas.state_step` over the time since the last call at the current
+    velocity; the part of the velocity out of that plane keeps law (1)'s normal drag. The model's
+    added-mass term is inertia here too: :func:`lump_added_mass` carries it.
 
 :class:`PrescribedBaseRotation` (a ``ConstraintBase``)
     The base node held at its place and the first element turned by theta(t) of a dragfit
@@ -56,6 +63,8 @@ import numpy as np
 
 from dragfit.errors import InputError, SolverNotFoundError
 from dragfit.identify.synthetic import drag_law_forces
+from dragfit.laws import formulas
+from dragfit.laws.base import state_steps
 
 try:  # optional: dragfit[elastica]; the classes below fail on use, with the install command
     import elastica
@@ -159,13 +168,16 @@ class TableForcing(_NoForces):
 
     table : a CoefficientTable (``lambda_N``, ``lambda_T`` [kg/m] and ``segments["l"]`` [m], base to tip)
     velocity : ``"segment"`` (default) or ``"element"``: where the law is evaluated.
+    model : a :class:`~dragfit.laws.FluidModel` over the table's segments (default: law (1) of the
+        table); stroke_rad : the motion's angle between reversals [rad], for a memory whose relaxation
+        is a fraction of the stroke (each segment's stroke is it times the centre's distance from the base).
 
     ``simulator.add_forcing_to(rod).using(TableForcing, table=table)``. After each force
     evaluation, ``segment_forces`` : (3, n) float holds every segment's force [N] (the sum
     over its elements) and ``element_forces`` : (3, n_e) float each element's [N].
     """
 
-    def __init__(self, table, velocity: str = "segment"):
+    def __init__(self, table, velocity: str = "segment", model=None, stroke_rad: float = 0.0):
         require_elastica()
         super().__init__()
         if velocity not in VELOCITIES:
@@ -174,9 +186,15 @@ class TableForcing(_NoForces):
         self.lambda_N = np.asarray(table.lambda_N, dtype=float)
         self.lambda_T = np.asarray(table.lambda_T, dtype=float)
         self.segment_lengths = np.asarray(table.segments["l"], dtype=float)
+        if model is not None and model.n != self.lambda_N.size:
+            raise InputError(f"model {model.name!r}: {model.n} segments; the table has {self.lambda_N.size}")
+        radius = np.cumsum(self.segment_lengths) - 0.5 * self.segment_lengths   # from the base, along the arm
+        self.rows = None if model is None else model.rows(float(stroke_rad) * radius, radius)
         self.ends = None
         self.segment_forces = np.zeros((3, self.lambda_N.size))
         self.element_forces = None
+        self.state = None    # the memory state per line [m/s], and the time it is at [s]
+        self.state_time = 0.0
 
     def _map(self, system):
         """Fix the element-to-segment map from the rod's rest lengths (on the first call)."""
@@ -188,6 +206,9 @@ class TableForcing(_NoForces):
         self.line_lambda = ((self.lambda_N, self.lambda_T) if self.velocity == "segment" else
                             (self.lambda_N[self.segment_of], self.lambda_T[self.segment_of]))
         self.element_forces = np.zeros((3, self.segment_of.size))
+        if self.rows is not None:
+            self.line_rows = self.rows if self.velocity == "segment" else self.rows[self.segment_of]
+            self.state = np.zeros(self.line_rows.shape[0])
 
     def apply_forces(self, system, time: np.float64 = np.float64(0.0)) -> None:
         if self.ends is None:
@@ -197,10 +218,31 @@ class TableForcing(_NoForces):
             velocity, tangent = _segment_lines(x, v, self.ends)
         else:
             velocity, tangent = 0.5 * (v[:, :-1] + v[:, 1:]), np.ascontiguousarray(system.tangents)
-        v_T, speed, unit = _split(velocity, tangent)
-        F_N, F_T = drag_law_forces(*self.line_lambda, speed, v_T)
+        if self.rows is None:
+            v_T, speed, unit = _split(velocity, tangent)
+            F_N, F_T = drag_law_forces(*self.line_lambda, speed, v_T)
+        else:
+            F_N, F_T, unit = self._model_forces(velocity, tangent, float(time))
         _spread(F_N, F_T, tangent, unit, self.line_of, self.weight, self.segment_of, self.element_forces,
                 self.segment_forces, system.external_forces)
+
+    def _model_forces(self, velocity, tangent, time: float):
+        """Return (|F_perp| (k,), F_T (k,), unit (3, k)) of the model on lines of ``velocity``, ``tangent`` (3, k),
+        its memory state first advanced from its time to ``time`` [s] at the current velocity."""
+        normal = np.stack([-tangent[1], tangent[0], np.zeros(tangent.shape[1])])
+        normal /= np.maximum(np.linalg.norm(normal, axis=0), 1e-300)      # e_z x t, in the plane of the motion
+        binormal = np.cross(tangent.T, normal.T).T
+        v_T, v_N, v_B = ((velocity * axis).sum(axis=0) for axis in (tangent, normal, binormal))
+        rows = self.line_rows
+        h = time - self.state_time
+        if h > 0 and np.any(rows[:, 5:] != 0):
+            self.state = state_steps(self.state, v_T, v_N, rows[:, 5:], h)
+        self.state_time = max(self.state_time, time)
+        F_T, F_N = formulas.drag_force(v_T, v_N, self.state, *rows[:, :5].T)
+        F_B = -self.line_lambda[0] * v_B * np.abs(v_B)                       # law (1) out of the plane
+        perp = normal * F_N + binormal * F_B
+        size = np.linalg.norm(perp, axis=0)
+        return size, F_T, np.ascontiguousarray(perp / np.maximum(size, 1e-300))
 
 
 def lump_added_mass(rod, table) -> np.ndarray:

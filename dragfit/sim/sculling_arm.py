@@ -27,6 +27,7 @@ from pathlib import Path
 from dragfit.cfd.motion import Sculling
 from dragfit.coefficients import read_table
 from dragfit.errors import DragfitError
+from dragfit.sim.forces import segment_model
 from dragfit.sim.rod_forcing import VELOCITIES
 from dragfit.sim.soft_arm import MAX_FREQUENCY, arm_rod, run_tethered
 
@@ -49,6 +50,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--velocity", choices=VELOCITIES, default="segment",
                    help="evaluate law (1) at each segment's centre (default) or at every element")
     p.add_argument("--added-mass", action="store_true", help="the table's added_mass_N in the rod's node masses")
+    p.add_argument("--law", default="law1", metavar="NAME",
+                   help="the force model: law1 (default) or any the table carries (e.g. its best, with a memory); "
+                        "its added mass, if any, comes with --added-mass")
     return p
 
 
@@ -59,15 +63,17 @@ def main(argv=None) -> int:
         motion = Sculling(args.amplitude, args.omega, cycles=args.cycles)
         rod = arm_rod(table, args.youngs_modulus, elements_per_segment=args.elements_per_segment,
                       max_frequency=args.max_frequency)
+        model = None if args.law == "law1" else segment_model(table, args.law)
         result = run_tethered(table, motion, rod, offset_deg=args.offset, added_mass=args.added_mass,
-                              velocity=args.velocity)
+                              velocity=args.velocity, model=model)
     except DragfitError as exc:
         print(f"sculling_arm.py: error: {exc}", file=sys.stderr)
         return 2
     if not math.isfinite(result["thrust_N"]):
         print("sculling_arm.py: error: the run gave a non-finite thrust", file=sys.stderr)
         return 1
-    print(json.dumps({"table": table.name, "amplitude_deg": args.amplitude, "omega_rad_s": args.omega, **result}))
+    print(json.dumps({"table": table.name, "law": args.law, "amplitude_deg": args.amplitude, "omega_rad_s": args.omega,
+                      **result}))
     return 0
 
 

@@ -231,13 +231,14 @@ def _kept(cls, store: dict):
 
 
 def run_tethered(table, motion, rod: ArmRod, *, offset_deg: float = 30.0, added_mass: bool = False,
-                 velocity: str = "segment") -> dict:
+                 velocity: str = "segment", model=None) -> dict:
     """Return the tethered run of ``table``'s arm as ``rod`` under ``motion`` (JSON-ready dict, SI units).
 
     motion : a :mod:`dragfit.cfd.motion` motion with ``period`` and ``cycles`` >= 2; the thrust
         mapping needs ``amplitude`` (Sculling). offset_deg : psi of the reported thrust. [deg]
     added_mass : the table's added_mass_N in the node masses (:func:`lump_added_mass`).
-    velocity : where the law is evaluated (:class:`TableForcing`).
+    velocity : where the law is evaluated (:class:`TableForcing`); model : a FluidModel over the table's
+        segments (default law (1); its memory relaxes over the motion's stroke where its law says so).
     Compared over cycles 2..N. NonFiniteError if the run diverges.
     """
     ea = require_elastica()
@@ -258,7 +259,8 @@ def run_tethered(table, motion, rod: ArmRod, *, offset_deg: float = 30.0, added_
     made = {}
     sim.constrain(cosserat).using(_kept(PrescribedBaseRotation, made), constrained_position_idx=(0,),
                                   constrained_director_idx=(0,), motion=motion, time_step=dt, end_time=motion.end_time)
-    sim.add_forcing_to(cosserat).using(_kept(TableForcing, made), table=table, velocity=velocity)
+    sim.add_forcing_to(cosserat).using(_kept(TableForcing, made), table=table, velocity=velocity, model=model,
+                                       stroke_rad=float(getattr(motion, "stroke_rad", 0.0)))
     sim.collect_diagnostics(cosserat).using(_kept(Monitor, made), made, table.n_segments, steps, motion.cycles, dt)
     sim.finalize()
     stepper = ea.PositionVerlet()

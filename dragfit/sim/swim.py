@@ -343,9 +343,8 @@ def steady_state_batch(gaits, params: SwimmerParameters | None = None, coefficie
            "steps_per_cycle": np.zeros(R, dtype=int),
            "mean_axial_force": np.full(R, np.nan), "mean_lateral_force": np.full(R, np.nan),
            "mean_yaw_moment": np.full(R, np.nan)}
-    for start in range(0, R, chunk):
-        idx = np.arange(start, min(R, start + chunk))
-        shape = _int.cycle_shape(params, [gaits[i] for i in idx], model, steps_per_cycle)
+    for idx, steps in _batches(params, gaits, model, steps_per_cycle, chunk):
+        shape = _int.cycle_shape(params, [gaits[i] for i in idx], model, steps)
         out["steps_per_cycle"][idx] = shape.steps_per_cycle
         if tethered:
             F, M, _ = _int.tethered_loads(shape)
@@ -357,6 +356,24 @@ def steady_state_batch(gaits, params: SwimmerParameters | None = None, coefficie
             _free_batch(shape, idx, out, rtol, atol, max_cycles)
     out["V_over_L"] = out["V"] / params.L
     return out
+
+
+def _batches(params, gaits, model, steps_per_cycle, chunk: int):
+    """Yield ``(indices, steps)`` of the runs integrated together: at most ``chunk`` runs of one step count.
+
+    With automatic steps (``steps_per_cycle`` None) each run takes its own gait's count (a memory whose
+    relaxation length is fixed needs more steps at larger amplitudes), never a batch's largest, so a
+    run's numbers do not depend on the runs beside it (Fig. 10b's time-scaling check compares runs
+    to 1e-9).
+    """
+    if steps_per_cycle is not None:
+        counts = np.full(len(gaits), int(steps_per_cycle))
+    else:
+        counts = np.array([_int.cycle_shape(params, [g], model, None).steps_per_cycle for g in gaits])
+    for count in np.unique(counts):
+        runs = np.flatnonzero(counts == count)
+        for start in range(0, runs.size, chunk):
+            yield runs[start:start + chunk], int(count)
 
 
 def _free_batch(shape, idx, out, rtol, atol, max_cycles):

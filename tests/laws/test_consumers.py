@@ -1,8 +1,9 @@
 """Every force law through every consumer: the same force to round-off (issue 20, item 1).
 
 The laws are defined once (:mod:`dragfit.laws`); this drives each model (law (1), law (1) + added
-mass, the fitted |v|^n law, law (1) with the tangential law, the wake model) through every path
-that evaluates a fluid force and checks they agree:
+mass, the fitted |v|^n law, law (1) with the tangential law, law (1) + coupling, the present wake
+model and the dynamic inflow, each a sum of terms) through every path that evaluates a fluid force
+and checks they agree:
 
 - prescribed kinematics (the synthetic data's and the validation's path: ``FluidModel.forces``,
   which ``validate.sculling`` calls for every model, and ``model_motion_forces``) against the
@@ -10,11 +11,11 @@ that evaluates a fluid force and checks they agree:
 - the simulator's numpy rates, its compiled kernel's rates and MuJoCo's passive callback
   (``simulate.py`` of ``dragfit export mujoco``), at the same swimmer state with random wake states.
 
-Round-off here means a few ulps of the force scale: the paths sum the same products in another
-order (numpy over bodies, numba in a loop, MuJoCo through its Jacobians), so equality is to 1e-12
-relative, not bitwise. The wake state's history is a different matter (an exact exponential
-step on sampled kinematics, RK4 in the simulator): the two integrators are compared against each
-other to their own error in tests/laws/test_wake.py.
+Equality is to 1e-12-1e-13 of the force scale, not bitwise: the paths sum the same products in
+another order (numpy over bodies, numba in a loop, MuJoCo through its Jacobians), a few thousand
+ulps of the largest term at most. The memory state's history is a different matter (sub-stepped
+RK4 on sampled kinematics, RK4 with the motion in the simulator): the two integrators are compared
+against each other to their own error in tests/laws/test_inflow.py.
 """
 
 import math
@@ -25,10 +26,11 @@ import pytest
 
 from dragfit.cfd.motion import Sculling as SculledMotion
 from dragfit.identify.synthetic import model_motion_forces, motion_kinematics
-from dragfit.laws import AddedMass, FluidModel, PowerLawDrag, QuadraticDrag, TangentialLaw, WakeDrag, wake_history
-from dragfit.laws.base import kinematic_strokes
+from dragfit.laws import (AddedMass, Coupling, FluidModel, Inflow, PowerLawDrag, QuadraticDrag, TangentialLaw,
+                          WakeDrag, kinematic_radii, kinematic_strokes, state_history)
+from dragfit.laws.formulas import ROW, STATE
 from dragfit.sim import _kernel, integrate
-from dragfit.sim.forces import on_swimmer
+from dragfit.sim.forces import arm_radii, on_swimmer, shape_strokes
 from dragfit.sim.gaits import FIG9
 from dragfit.sim.model import SwimmerParameters
 
@@ -41,36 +43,58 @@ def models(table) -> dict:
     law1 = QuadraticDrag(table.lambda_N, table.lambda_T)
     mass = AddedMass.of_segments(np.linspace(2e-3, 1e-4, N), np.full(N, 0.02))
     tangential = TangentialLaw(1.3 * table.lambda_T, np.linspace(1.4, 1.9, N), np.linspace(0.05, 0.002, N))
+    coupling = Coupling(np.linspace(0.05, -0.002, N))
     wake = WakeDrag(table.lambda_N, np.linspace(-0.3, 0.4, N), np.linspace(0.1, 0.6, N))
+    inflow = Inflow(table.lambda_N, np.linspace(0.05, 0.5, N), np.linspace(0.6, 0.3, N))
     return {"law1": FluidModel("law1", (law1,)),
-            "law1_added_mass": FluidModel("law1_added_mass", (law1, mass)),
+            "law1+added_mass": FluidModel("law1+added_mass", (law1, mass)),
             "law_n": FluidModel("law_n", (PowerLawDrag(table.lambda_N, table.lambda_T, np.linspace(1.6, 2.1, N),
                                                        np.linspace(1.5, 1.8, N)),)),
             "law1_tangential": FluidModel("law1_tangential", (law1, tangential)),
-            "wake": FluidModel("wake", (wake, tangential, mass))}
+            "law1+coupling": FluidModel("law1+coupling", (law1, coupling)),
+            "wake": FluidModel("wake", (wake, tangential, mass)),
+            "inflow": FluidModel("inflow", (inflow, coupling, mass, law1))}
+
+
+NAMES = ["law1", "law1+added_mass", "law_n", "law1_tangential", "law1+coupling", "wake", "inflow"]
 
 
 def by_hand(model, v_T, v_N, u, dvdt_N, omega):
     """Return (F_N, F_T) [N] of ``model``, each law's formula written out here (the independent reference)."""
     F_N = F_T = 0.0
+    w = v_N - (u if model.memory else 0.0)
     for law in model.laws:
-        if isinstance(law, QuadraticDrag):
-            F_N, F_T = F_N - law.lambda_N * v_N * abs(v_N), F_T - law.lambda_T * v_T * abs(v_T)
+        if isinstance(law, QuadraticDrag) and not model.memory:
+            F_N = F_N - law.lambda_N * v_N * abs(v_N)
+        if isinstance(law, QuadraticDrag) and model.law("tangential") is None:
+            F_T = F_T - law.lambda_T * v_T * abs(v_T)
         elif isinstance(law, PowerLawDrag):
             F_N = F_N - law.lambda_N * np.sign(v_N) * abs(v_N) ** law.n_N
             F_T = F_T - law.lambda_T * np.sign(v_T) * abs(v_T) ** law.n_T
-        elif isinstance(law, WakeDrag):
-            w = v_N - u
+        elif isinstance(law, (WakeDrag, Inflow)):
             F_N = F_N - law.lambda_N / (1 - law.alpha) ** 2 * w * abs(w)
         elif isinstance(law, TangentialLaw):
-            w = v_N - (u if model.memory else 0.0)
             F_T = F_T - law.lambda_T * np.sign(v_T) * abs(v_T) ** law.n_T + law.kappa_c * w ** 2
+        elif isinstance(law, Coupling):
+            F_T = F_T + law.kappa_c * w ** 2
         elif isinstance(law, AddedMass):
             F_N, F_T = F_N - law.m_N * dvdt_N, F_T + law.m_N * omega * v_N
-    if model.law("law1") is not None and model.law("tangential") is not None:  # the tangential law replaces law1's F_T
-        law1 = model.law("law1")
-        F_T = F_T + law1.lambda_T * v_T * abs(v_T)
     return F_N, F_T
+
+
+def rate_by_hand(model, v_T, v_N, u, stroke, radius):
+    """Return du/dt [m/s^2] of ``model``'s memory, its formula written out here."""
+    law = model.memory_law
+    w = v_N - u
+    if isinstance(law, WakeDrag):
+        with np.errstate(invalid="ignore"):   # the main body: kappa infinite, stroke 0, no memory
+            length = law.kappa * stroke
+        return np.where(np.isfinite(length) & (length > 0), abs(v_N) * (law.alpha * v_N - u) / length, 0.0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        length = law.kappa * radius
+        speed = np.hypot(v_N, v_T)
+        rate = (law.alpha / (1 - law.alpha) ** 2 * w * abs(w) - speed * u) / length
+    return np.where(np.isfinite(length) & (length > 0), rate, 0.0)
 
 
 @pytest.fixture(scope="module")
@@ -88,14 +112,14 @@ def convex_motion():
     return motion, time, motion_kinematics(motion, time, configuration="convex")
 
 
-@pytest.mark.parametrize("name", ["law1", "law1_added_mass", "law_n", "law1_tangential", "wake"])
+@pytest.mark.parametrize("name", NAMES)
 def test_prescribed_kinematics_paths_equal_the_formulas(table, convex_motion, name):
     motion, time, kin = convex_motion
     model = models(table)[name]
     F_N, F_T = model.forces(kin)
     v_T, v_N = kin["velocity_T"].values, kin["velocity_N"].values
-    rows = model.rows(kinematic_strokes(kin))
-    u = wake_history(time, v_N, rows[:, 5], rows[:, 6]) if model.memory else 0.0
+    rows = model.rows(kinematic_strokes(kin), kinematic_radii(kin))
+    u = state_history(time, v_T, v_N, rows[:, ROW.index(STATE[0]):]) if model.memory else 0.0
     ref_N, ref_T = by_hand(model, v_T, v_N, u, kin["dvdt_N"].values, kin["omega"].values[:, None])
     scale = np.abs(ref_N).max()
     np.testing.assert_allclose(F_N, ref_N, rtol=0, atol=1e-13 * scale)
@@ -117,7 +141,7 @@ def swimmer_state(shape, memory: bool):
 STEP, FRACTION = 37, 0.5   # a step of the recovery (the power stroke is steps 0-19 of 140), its middle
 
 
-@pytest.mark.parametrize("name", ["law1", "law1_added_mass", "law_n", "law1_tangential", "wake"])
+@pytest.mark.parametrize("name", NAMES)
 def test_simulator_numpy_kernel_and_mujoco_give_the_same_loads(table, name, tmp_path):
     params = SwimmerParameters()
     model = on_swimmer(params, models(table)[name], table)
@@ -142,9 +166,9 @@ def test_simulator_numpy_kernel_and_mujoco_give_the_same_loads(table, name, tmp_
                       X[0, 0] * (sn * force[0] + cs * force[1]) - X[0, 1] * (cs * force[0] - sn * force[1]) + moment])
     np.testing.assert_allclose(numpy_rates[3:6], world, rtol=0, atol=1e-13 * scale)
     if model.memory:
-        rows = shape.rows[0]
-        np.testing.assert_allclose(numpy_rates[6:], rows[:, 6] * np.abs(v_N) * (rows[:, 5] * v_N - u), rtol=0,
-                                   atol=1e-13 * np.abs(numpy_rates[6:]).max())
+        stroke = shape_strokes(shape.centre_dot, shape.tangent, shape.period[:, None])[0]
+        expected = rate_by_hand(model, v_T, v_N, u, stroke, arm_radii(params))
+        np.testing.assert_allclose(numpy_rates[6:], expected, rtol=0, atol=1e-12 * np.abs(numpy_rates[6:]).max())
     mujoco_loads(table, model, params, shape, X, numpy_rates, tmp_path)
 
 

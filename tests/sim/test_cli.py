@@ -57,7 +57,7 @@ def test_simulate_towed_reports_every_model_and_matches_the_api(capsys, strip):
     # the bundled table carries more models: every one is reported, the table's best first
     bundled = _json(capsys, ["simulate", "--amplitude", "20", "--offset", "30", "--omega", "40deg/s",
                              "--towed", "0.05", "--json"])
-    assert list(bundled["models"])[0] == "wake" and {"law1", "law1_tangential"} <= set(bundled["models"])
+    assert list(bundled["models"])[0] == "inflow" and {"law1", "law1+coupling"} <= set(bundled["models"])
 
 
 @pytest.mark.parametrize("argv, message", [

@@ -1,7 +1,9 @@
-"""The paper's qualitative findings (docs/model.md section 7) as regression tests on the default model.
+"""The paper's qualitative findings (docs/model.md section 7) as regression tests on the paper's model.
 
 Parametrised over the coefficient tables: the CFD-identified table shipped with the package
-("bundled", from cfd_data/) and the strip-theory estimate ("strip"). The bundled table's numbers
+("bundled", from cfd_data/) and the strip-theory estimate ("strip"), each under law (1), the paper's
+model (the bundled table's best model, the inflow model, moves Fig. 10's optimum offset to 20 deg:
+the demo's findings table reports every finding under it, tests/demo). The bundled table's numbers
 (V/L of Fig. 9 and the rest) are in tests/demo/expected_results.json, checked by the demo test;
 here only the paper's qualitative claims are tested.
 """
@@ -31,7 +33,7 @@ def fig10(table):
     A, omega = FIG10_GRID["amplitude"], FIG10_GRID["omega"]
     psi = np.radians(np.arange(10, 46, 5.0))
     gaits = [Sculling(a, p, o) for a in A for p in psi for o in omega]
-    out = steady_state_batch(gaits, coefficients=table)
+    out = steady_state_batch(gaits, coefficients=table, law="law1")
     assert out["converged"].all()
     return np.degrees(psi), out["V_over_L"].reshape(len(A), len(psi), len(omega))
 

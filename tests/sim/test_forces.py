@@ -57,5 +57,5 @@ def test_bad_coefficients_raise_input_errors(params):
         drag_from_coefficients(params, np.ones(8), np.ones(8))
     with pytest.raises(InputError, match="non-negative"):
         QuadraticDrag(np.full(3, -0.1), np.ones(3))
-    with pytest.raises(InputError, match="F_N is set by"):
+    with pytest.raises(InputError, match="lambda_N is set by"):
         FluidModel("twice", (QuadraticDrag(np.ones(3), np.ones(3)), QuadraticDrag(np.ones(3), np.ones(3))))

@@ -11,6 +11,7 @@ import pytest
 
 from dragfit.cli import main
 from dragfit.laws import FluidModel, PowerLawDrag, QuadraticDrag
+from dragfit.laws.formulas import ROW
 from dragfit.sim import swim
 from dragfit.sim.gaits import FIG9, Sculling
 from dragfit.sim.integrate import fluid_loads
@@ -33,7 +34,7 @@ def test_exponent_two_is_the_quadratic_law():
     lam_T, lam_N = rng.uniform(0, 1, 21), rng.uniform(0, 1, 21)
     power = FluidModel("law_n", (PowerLawDrag(lam_N, lam_T, np.full(21, 2.0), np.full(21, 2.0)),))
     quadratic = FluidModel("law1", (QuadraticDrag(lam_N, lam_T),))
-    rows = [np.broadcast_to(m.rows(np.zeros(21)), (5, 21, 7)) for m in (power, quadratic)]
+    rows = [np.broadcast_to(m.rows(np.zeros(21)), (5, 21, len(ROW))) for m in (power, quadratic)]
     np.testing.assert_array_equal(fluid_loads(w, tangent, rows[0], np.zeros((5, 21)))[0],
                                   fluid_loads(w, tangent, rows[1], np.zeros((5, 21)))[0])
 
