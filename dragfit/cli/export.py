@@ -30,7 +30,7 @@ def register(sub) -> None:
     m.add_argument("--coefficients", required=True, metavar="TABLE",
                    help="a coefficient table file, or 'bundled' / 'strip'")
     m.add_argument("--law", metavar="NAME",
-                   help="the force-law model to export: law1, law1_added_mass or one the table carries (wake); "
+                   help="the force-law model to export: law1, law1+added_mass or one the table carries (inflow, wake, ...); "
                         "default the table's best")
     m.add_argument("--out", required=True, metavar="DIR", help="output folder")
     m.add_argument("--json", action="store_true", help="print one JSON object with the files written")

@@ -52,9 +52,10 @@ def register(sub) -> None:
                    help="also fit the speed exponent n of |F| = lambda_n |v|^n per segment and component over "
                         "the cases (different rates; sculling plateaus) and write it as JSON to PATH")
     p.add_argument("--wake", action="append", default=[], metavar="SCULLING.nc",
-                   help="a sculling case (forces dataset) to fit the wake model on (repeatable): the table then "
-                        "carries it, and the tangential law, in its laws field, the wake model as its best "
-                        "(docs/model.md section 4); sculling cases given here stay out of the added-mass fit")
+                   help="a sculling case (forces dataset) to fit the memories on (repeatable): the table then "
+                        "carries the models of docs/force-model-protocol.md in its laws field, its best by that "
+                        "protocol's rule (two cases: the inflow model if it passes, else law (1) + coupling + "
+                        "added mass); sculling cases given here stay out of the added-mass fit")
     p.add_argument("--json", action="store_true", help="print one JSON object: the table path and its segments")
     p.set_defaults(func=run)
 
@@ -122,7 +123,7 @@ def _run(args) -> int:
                       tangential_threshold=threshold, ratio_estimator=args.ratio_estimator,
                       discretisation=discretisation_errors(args.convergence))
     if args.wake:
-        result = _with_wake(result, args.wake)
+        result = _with_wake(result, args.wake, datasets)
     written = {"coefficients": str(write_table(result.table, args.out))}
     if args.csv:
         written["csv"] = str(write_csv(result.table, args.csv))
@@ -145,21 +146,23 @@ def _run(args) -> int:
     return 0
 
 
-def _with_wake(result, paths):
-    """Return the identification with its table carrying the wake model of the sculling cases ``paths``."""
+def _with_wake(result, paths, cases):
+    """Return the identification with its table carrying the protocol's models, their memories fitted on the
+    sculling cases ``paths``, and its best by the protocol's rule on ``cases`` (docs/force-model-protocol.md)."""
     import dataclasses
 
     from dragfit.atomic import sha256_file
     from dragfit.cfd import read_forces
-    from dragfit.identify.wake import carry_models
+    from dragfit.identify.bundle import carry_and_choose
 
     sculling = [read_forces(Path(path)) for path in paths]
     inputs = [{"path": str(path), "sha256": sha256_file(path), "case": str(ds.attrs.get("case"))}
               for path, ds in zip(paths, sculling)]
-    table = carry_models(result.table, sculling, inputs)
-    fit = table.laws["fits"]["wake"]["segments"]
-    progress("dragfit identify: wake model on " + ", ".join(i["case"] for i in inputs) + ": alpha = "
-             + ", ".join(f"{r['alpha']:.2f}" for r in fit) + "; kappa = " + ", ".join(f"{r['kappa']:.3g}" for r in fit))
+    table = carry_and_choose(result.table, cases, sculling, inputs)
+    fit = table.laws["fits"]["inflow"]["segments"]
+    progress("dragfit identify: inflow memory on " + ", ".join(i["case"] for i in inputs) + ": alpha = "
+             + ", ".join(f"{r['alpha']:.2f}" for r in fit) + "; kappa = " + ", ".join(f"{r['kappa']:.3g}" for r in fit)
+             + f"; the table's best model: {table.laws['best']}")
     return dataclasses.replace(result, table=table)
 
 

@@ -43,10 +43,11 @@ def add_run_options(p) -> None:
                         "the paper's model, default), strip (strip theory, C_a = 1; also --added-mass alone) or "
                         "table (added_mass_N of the coefficient table, identified from a sculling or oscillation case)")
     p.add_argument("--law", metavar="NAME",
-                   help="the force-law model: law1 (eq. 1), law1_added_mass (with the table's added mass), "
-                        "law_n (with --exponent), or one the table carries (the bundled table: law1_tangential, "
-                        "wake); default the table's best (wake for the bundled table, law1 for one that carries "
-                        "no laws). --added-mass strip|table puts that added mass in place of the model's own")
+                   help="the force-law model: law1 (eq. 1), law1+added_mass (with the table's added mass), "
+                        "law_n (with --exponent), or one the table carries (the bundled table: the sums of terms of "
+                        "docs/force-model-protocol.md, e.g. law1+coupling+added_mass, inflow, wake); default the "
+                        "table's best (its laws.best; law1 for one that carries no laws). --added-mass strip|table "
+                        "puts that added mass in place of the model's own")
     p.add_argument("--exponent", metavar="FILE",
                    help="drag law with the fitted speed exponents of FILE (dragfit.exponent/1, written by "
                         "dragfit identify --exponent): |F| = lambda_n |v|^n per segment; segments not fitted "

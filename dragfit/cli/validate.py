@@ -88,7 +88,7 @@ def _run(args) -> int:
                  f"NRMSE {entry['nrmse_held_out']:.3f}, skill vs strip {_skill(entry['skill_vs_strip'])}"
                  + (" (fallback: no coupling kappa)" if entry.get("fallback") else ""))
     for case in result["sculling"]:
-        names = {"cfd": "CFD", "law1": "law 1", "law1_added_mass": "law 1 + added mass", "law_n": "fitted |v|^n law"}
+        names = {"cfd": "CFD", "law1": "law 1", "law1+added_mass": "law 1 + added mass", "law_n": "fitted |v|^n law"}
         where = ", ".join(f"{peak_cell(case['thrust_peak_offset_deg'][k], case['thrust_offsets_deg'], 'deg')} ({name})"
                           for k, name in names.items() if k in case["thrust_peak_offset_deg"])
         progress(f"dragfit validate: {case['case']} (sculling): thrust largest at psi = {where}")

@@ -1,9 +1,10 @@
 """The force-law models a coefficient table gives (docs/coefficients.md, "The laws a table carries").
 
 Every table gives law (1) (``law1``: its lambda_N, lambda_T) and, where it carries an added mass,
-``law1_added_mass``. A table may also carry fitted laws in the optional top-level field
-``laws`` (``{"models": [FluidModel JSON...], "best": name}``, :mod:`dragfit.laws`), which a v1
-reader ignores: e.g. the wake model with its tangential law and the added mass. ``best`` is the
+``law1+added_mass``. A table may also carry fitted models in the optional top-level field
+``laws`` (``{"models": [FluidModel JSON...], "best": name, "fits": ..., "choice": ..., "band": ...}``,
+:mod:`dragfit.laws`, :mod:`dragfit.identify.wake`), which a v1 reader ignores: the sums of terms of
+docs/force-model-protocol.md (law (1), the coupling, the added mass, a memory). ``best`` is the
 model the simulator uses by default (``law1`` when the table says nothing).
 """
 
@@ -19,13 +20,13 @@ DEFAULT_MODEL = "law1"
 
 
 def table_models(table) -> dict:
-    """Return ``{name: FluidModel}`` over the table's segments: law1, law1_added_mass, and its carried laws."""
+    """Return ``{name: FluidModel}`` over the table's segments: law1, law1+added_mass, and its carried models."""
     law1 = QuadraticDrag.from_table(table)
     models = {"law1": FluidModel("law1", (law1,))}
     mass = getattr(table, "added_mass_N", None)
     if mass is not None and np.all(np.isfinite(mass)):
         l = np.asarray(table.segments["l"], dtype=float)
-        models["law1_added_mass"] = FluidModel("law1_added_mass", (law1, AddedMass.of_segments(mass, l)))
+        models["law1+added_mass"] = FluidModel("law1+added_mass", (law1, AddedMass.of_segments(mass, l)))
     carried = (getattr(table, "laws", None) or {}).get("models", [])
     name = getattr(table, "name", "table")
     for k, doc in enumerate(carried):
@@ -36,11 +37,11 @@ def table_models(table) -> dict:
         if model.n != table.n_segments:
             raise FormatError(f"table {name!r}: field 'laws.models[{k}]': {model.n} segments; the table has "
                               f"{table.n_segments}")
-        wake = model.law("wake")
-        if wake is not None and not np.allclose(wake.lambda_N, table.lambda_N, rtol=1e-12, atol=0.0):
-            raise FormatError(f"table {name!r}: field 'laws.models[{k}]': the wake's steady lambda_N is not the "
-                              "table's lambda_N (the laws were fitted with other coefficients); expected them "
-                              "refitted with the table (dragfit identify's wake fit)")
+        memory = model.memory_law
+        if memory is not None and not np.allclose(memory.lambda_N, table.lambda_N, rtol=1e-12, atol=0.0):
+            raise FormatError(f"table {name!r}: field 'laws.models[{k}]': the {memory.name} memory's steady lambda_N "
+                              "is not the table's lambda_N (the laws were fitted with other coefficients); expected "
+                              "them refitted with the table (dragfit identify's memory fit)")
         models[model.name] = model
     return models
 

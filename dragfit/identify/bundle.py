@@ -9,9 +9,11 @@ geometry and patch map from the manifest), and all cases are identified together
 transient window and the paper's tangential segments: the impulsive cases give law (1)'s
 coefficients, an oscillation case the added mass; sculling cases are validation data (``dragfit
 validate``) and stay out of law (1)'s identification, so its sculling validation is out of
-sample; the two bundled sculling runs (:data:`WAKE_TRAINING`) then fit the wake model the table
-carries (``laws``, :mod:`dragfit.identify.wake`; every other sculling run stays held out for it,
-docs/held-out.md). The same as running those two commands on the cases of the table,
+sample; the two bundled sculling runs (:data:`WAKE_TRAINING`) then fit the memories of the models
+the table carries (``laws``, :mod:`dragfit.identify.wake`; every other sculling run stays held out
+for them, docs/force-model-protocol.md), refitted for the model-form band on each alone and on the
+sculling series' other levels (:data:`SCULLING_LEVELS`), and the protocol's rule picks the best
+(:mod:`dragfit.validate.choice`). The same as running those two commands on the cases of the table,
 without the intermediate NetCDF files; the table's provenance lists every force file (path
 relative to CFD_DATA's parent, sha256, case), and its uncertainty budget the mesh errors of the
 level the cases were run at (the ``shipped`` block of the convergence series, when there is one).
@@ -34,6 +36,7 @@ from dragfit.identify.kinematics import motion_kind
 from dragfit.identify.pipeline import DEFAULT_WINDOW, identify
 from dragfit.identify.wake import carry_models
 from dragfit.identify.uncertainty import discretisation_errors
+from dragfit.validate.choice import choose
 
 MANIFEST = "dragfit-case.json"
 
@@ -46,6 +49,9 @@ WAKE_TRAINING = ("sculling-A10", "sculling-A20")
 
 #: The convergence series beside the cases, relative to CFD_DATA.
 CONVERGENCE = Path("convergence") / "convergence.json"
+#: The sculling series' other levels (the training run sculling-A10 is its k = -1), relative to
+#: CFD_DATA: the memories refitted on each give the model-form band (docs/force-model-protocol.md section 4).
+SCULLING_LEVELS = ("convergence/sculling/sculling-A10-k-3", "convergence/sculling/sculling-A10-k-2")
 
 
 def case_folders(root) -> list[Path]:
@@ -111,7 +117,31 @@ def identify_cases(root, *, transient_window: float | None = None, name: str = "
     if disc is not None:
         disc["source"] = _relative(disc["source"], root.parent)
     result = identify(datasets, transient_window=window, name=name, inputs=inputs, discretisation=disc, n_boot=n_boot)
-    return dataclasses.replace(result, table=carry_models(result.table, sculling, sculling_inputs))
+    return dataclasses.replace(result, table=carry_and_choose(result.table, datasets, sculling, sculling_inputs,
+                                                              level_cases(root)))
+
+
+def level_cases(root) -> list:
+    """Return the forces datasets of the sculling series' other levels under ``root`` (:data:`SCULLING_LEVELS`; those present)."""
+    out = []
+    for name in SCULLING_LEVELS:
+        folder = Path(root) / name
+        if (folder / MANIFEST).is_file():
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # the base patch is kept apart on purpose
+                out.append(ingest([folder]))
+    return out
+
+
+def carry_and_choose(table, cases, sculling, inputs=(), levels=()):
+    """Return ``table`` carrying the protocol's models fitted on ``sculling`` and its best by the protocol's rule.
+
+    cases : the table's own cases (its impulsive ones are the rule's check); levels : the sculling
+    series' other levels, for the model-form band.
+    """
+    carried = carry_models(table, sculling, inputs, levels=levels)
+    impulsive = [ds for ds in cases if motion_kind(ds) == "impulsive"]
+    return choose(carried, impulsive, sculling) if len(sculling) == 2 else carried
 
 
 def make_bundled(root="cfd_data", out=None, plots=None) -> Path:

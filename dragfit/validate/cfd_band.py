@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 
+from dragfit.cfd.openfoam_case import resolution_mesh, resolution_name
 from dragfit.errors import InputError
 from dragfit.inputs import read_json_object
 
@@ -48,7 +49,40 @@ def sculling_band(analysis: dict, source: str) -> dict:
                          "a dragfit.convergence/1 sculling analysis") from None
     if not all(math.isfinite(band[key]) and band[key] >= 0 for key in (*RELATIVE, *ANGLES)):
         raise InputError(f"{source}: a band is negative or not finite; expected bounds >= 0")
-    return band
+    return {**band, "force_vector": force_vector_band(band)}
+
+
+def force_vector_band(band: dict) -> float:
+    """Return the band of the cycle-mean force vector, relative [-]: its magnitude's and its direction's
+    (in radians, a small turn of a vector being that fraction of it) added in quadrature."""
+    return math.hypot(band["force_magnitude_N"], math.radians(band["force_direction_deg"]))
+
+
+def level_bands(analysis: dict, source: str) -> dict:
+    """Return ``{resolution: band}`` for every level of a sculling series: the shipped level's
+    :func:`sculling_band`, and each other level's error bounds of the analysis' ``goal`` block.
+
+    The keys are the resolutions a forces dataset records (``k-2``, ``smoke`` for k = -3), so a
+    run finds the band of its own mesh level.
+    """
+    shipped = sculling_band(analysis, source)
+    out = {_name(shipped["level"]): shipped}
+    try:
+        levels = {level for key in (*RELATIVE, *ANGLES) for level in analysis["goal"][key]["levels"]}
+        for level in sorted(levels - {shipped["level"]}):
+            band = {"level": level, "source": source}
+            for key in (*RELATIVE, *ANGLES):
+                band[key] = float(analysis["goal"][key]["levels"][level]["error_bound"])
+            out[_name(level)] = {**band, "force_vector": force_vector_band(band)}
+    except (KeyError, TypeError, ValueError) as exc:
+        raise InputError(f"{source}: {exc} missing or not a number; expected the goal block of a "
+                         "dragfit.convergence/1 sculling analysis") from None
+    return out
+
+
+def _name(level: str) -> str:
+    """Return the resolution name a dataset records for the level ``k-2`` of a series (``smoke`` for k-3)."""
+    return resolution_name(resolution_mesh(level))
 
 
 def ratio_interval(ratio: float, band: float) -> list[float] | None:
@@ -66,8 +100,9 @@ def describe(band: dict | None) -> str:
     if band is None:
         return "not measured"
     parts = [f"{name} ±{100 * band[key]:.1f} %" for key, name in
-             (("thrust_30deg_N", "thrust at 30°"), ("power_impulse_N_s", "power impulse"),
-              ("recovery_impulse_N_s", "recovery impulse"), ("force_magnitude_N", "|mean force|"))]
+             (("force_vector", "mean force vector"), ("thrust_30deg_N", "thrust at 30°"),
+              ("power_impulse_N_s", "power impulse"), ("recovery_impulse_N_s", "recovery impulse"),
+              ("force_magnitude_N", "|mean force|")) if key in band]
     return ", ".join(parts) + f", direction ±{band['force_direction_deg']:.1f}° (level {band['level']}, {band['source']})"
 
 

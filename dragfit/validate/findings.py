@@ -179,7 +179,7 @@ def sculling_findings(sculling) -> list[dict]:
                                if "thrust_max_offset_deg" in case else "")
                             + "; " + ", ".join(f"{name} {describe_maximum(offsets, thrust[key], 'deg', 'psi')}"
                                                for key, name in (("law1", "law (1)"),
-                                                                 ("law1_added_mass", "law (1) + added mass"))),
+                                                                 ("law1+added_mass", "law (1) + added mass"))),
                             "a CFD peak inside the grid, within 5 deg of 30 deg",
                             edge is None and abs(peak - 30.0) <= 5.0 + 1e-9))
     return out

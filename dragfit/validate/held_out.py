@@ -1,12 +1,22 @@
-"""Out of sample: the sculling runs each model predicts without having seen them (docs/held-out.md).
+"""Out of sample: every model on the runs no fit has seen, judged on the whole force (docs/force-model-protocol.md).
 
-For one sculling case and every model of the validation (law (1), law (1) + added mass, the wake
-model a table carries, ...), :func:`prediction` compares with the CFD, over the complete cycles
-after the first: the cycle-mean force vector, its magnitude and direction, the isolated arm's
-thrust at psi = 30 deg, the power and recovery impulse vectors and the per-segment NRMSE of F_N;
-errors relative to the CFD (an impulse's as the vector difference over the CFD impulse's
-magnitude), and whether the protocol's goals are met. :func:`held_out_study` runs the protocol's
-directions: the models of each direction fitted on its training runs only.
+For one run and every model a table carries (the protocol's sums of terms, :mod:`dragfit.identify.wake`),
+:func:`prediction` compares with the CFD over the complete cycles after the first (the first starts
+from still water):
+
+- the cycle-mean force vector's error |F_model - F_CFD| / |F_CFD|, and its magnitude and direction;
+- the isolated arm's axial thrust T(psi) over psi = 0-90 deg (the mean force projected,
+  :func:`~dragfit.validate.sculling.axial_thrust`): its worst relative error where |T_CFD| is at
+  least :data:`THRUST_FLOOR` of its largest value (near a zero a ratio measures nothing), its
+  largest error over the CFD's peak thrust, the peak (the largest T and where it is) and psi = 30
+  deg; a towed run's axial force at its own psi instead (the stream fixes psi);
+- each stroke's impulse error |J_model - J_CFD| / |J_CFD|;
+
+and whether the protocol's goals are met (:data:`GOALS`). :func:`held_out_study` runs the protocol's
+list of runs (:data:`PROTOCOL_RUNS`), reporting those that do not exist as not run yet, each with
+the model-form band (the range over the table's band refits, :func:`dragfit.identify.wake.band_tables`)
+and the CFD's own band at the run's level; the towed series' self-propulsion speeds come from
+:mod:`dragfit.validate.towed`.
 """
 
 from __future__ import annotations
@@ -17,20 +27,30 @@ import math
 import numpy as np
 
 from dragfit.coefficients import table_models
-from dragfit.identify import identify
-from dragfit.identify.bundle import bundled_arm
-from dragfit.identify.kinematics import motion_kind
-from dragfit.identify.wake import NAME, carry_models, with_models
-from dragfit.laws import AddedMass, FluidModel, TangentialLaw, WakeDrag
+from dragfit.identify.wake import MEMORIES, band_tables, protocol_models, table_added_mass, with_models
 from dragfit.laws.added_mass import potential_added_mass
 from dragfit.markdown import pipe_table
 from dragfit.validate.cfd_band import describe
 from dragfit.validate.report import MODEL_NAMES
-from dragfit.validate.sculling import validate_sculling
+from dragfit.validate.sculling import axial_thrust, validate_sculling
+from dragfit.validate.towed import tow_record, towed_series
 from dragfit.water import DENSITY
 
-#: The protocol's goals for the new model on every held-out run (docs/held-out.md section 6).
-GOALS = {"thrust_30deg_relative": 0.10, "direction_deg": 5.0, "impulse_relative": 0.15}
+#: The protocol's held-out runs (docs/force-model-protocol.md section 5), by folder of cfd_data/.
+PROTOCOL_RUNS = {"towed": ("towed-A20-psi30-U0.00", "towed-A20-psi30-U0.05", "towed-A20-psi30-U0.10",
+                           "towed-A20-psi30-U0.15", "towed-A20-psi30-U0.10-k-3"),
+                 "held-out": ("sculling-A15-w2", "sculling-A10-r4", "sculling-A25-w0.7"),
+                 "plain-arm": ("plain-sculling-A20",)}
+#: The folders of which only the listed runs are held out (the plain arm's other variants are another study's).
+LISTED_ONLY = ("plain-arm",)
+#: The protocol's goals on every held-out run (section 6), relative [-].
+GOALS = {"force_relative": 0.10, "impulse_relative": 0.15, "speed_relative": 0.10}
+#: The thrust curve's offsets [deg], and the share of its largest |T_CFD| below which a ratio is not taken. [-]
+THRUST_OFFSETS_DEG = np.arange(0.0, 90.5, 0.5)
+THRUST_FLOOR = 0.2
+#: The measures of a prediction that carry a model-form band.
+BANDED = ("force_relative", "impulse_power_relative", "impulse_recovery_relative", "thrust_worst_relative",
+          "thrust_peak_relative", "thrust_30deg_relative")
 
 
 def _relative(model, cfd) -> float:
@@ -44,75 +64,89 @@ def _angle(a, b) -> float:
     return (d + 180.0) % 360.0 - 180.0
 
 
-def inside_band(errors: dict, band: dict | None) -> dict | None:
-    """Return per quantity whether a model's error lies inside the CFD's own band (then it is no
-    evidence against the model), None without a band (:func:`dragfit.validate.cfd_band.sculling_band`)."""
-    if band is None:
-        return None
-    return {"thrust": abs(errors["thrust_30deg_relative"]) <= band["thrust_30deg_N"],
-            "direction": abs(errors["direction_deg"]) <= band["force_direction_deg"],
-            "impulse_power": errors["impulse_power_relative"] <= band["power_impulse_N_s"],
-            "impulse_recovery": errors["impulse_recovery_relative"] <= band["recovery_impulse_N_s"]}
+def thrust_errors(model_mean, cfd_mean, amplitude: float) -> dict:
+    """Return the thrust curve's errors over psi = 0-90 deg (:data:`THRUST_OFFSETS_DEG`).
 
-
-def prediction(result: dict, band: dict | None = None) -> dict:
-    """Return the held-out quantities and errors of one :func:`~dragfit.validate.sculling.validate_sculling` result.
-
-    band : the sculling CFD's band (:func:`dragfit.validate.cfd_band.sculling_band`), carried to this
-    run where its result has none (measured on one stroke of the same level: an assumption).
+    model_mean, cfd_mean : (2,) cycle-mean CFD-frame forces [N];  amplitude : A [rad].
+    ``worst_relative``: max |T_m / T_CFD - 1| where |T_CFD| >= :data:`THRUST_FLOOR` max |T_CFD|;
+    ``sup_over_peak``: max |T_m - T_CFD| / max |T_CFD|; ``peak_relative``: max T_m / max T_CFD - 1;
+    ``peak_offset_deg``: where each is largest; ``at_30deg_relative``.
     """
+    psi = np.radians(THRUST_OFFSETS_DEG)
+    tm, tc = axial_thrust(model_mean, amplitude, psi), axial_thrust(cfd_mean, amplitude, psi)
+    scale = np.abs(tc).max()
+    big = np.abs(tc) >= THRUST_FLOOR * scale
+    at_30 = int(np.argmin(np.abs(THRUST_OFFSETS_DEG - 30.0)))
+    return {"worst_relative": float(np.max(np.abs(tm[big] / tc[big] - 1.0))),
+            "worst_offset_deg": float(THRUST_OFFSETS_DEG[big][np.argmax(np.abs(tm[big] / tc[big] - 1.0))]),
+            "sup_over_peak": float(np.max(np.abs(tm - tc)) / scale),
+            "peak_relative": float(tm.max() / tc.max() - 1.0),
+            "peak_offset_deg": {"model": float(THRUST_OFFSETS_DEG[np.argmax(tm)]),
+                                "cfd": float(THRUST_OFFSETS_DEG[np.argmax(tc)])},
+            "at_30deg_relative": float(tm[at_30] / tc[at_30] - 1.0)}
+
+
+def prediction(result: dict) -> dict:
+    """Return the held-out quantities and errors of one :func:`~dragfit.validate.sculling.validate_sculling` result."""
     cfd_mean = result["cycle_mean_force_cfd_N"]
     impulse = result["impulse_per_stroke_N_s"]
-    thrust = result["thrust_at_30deg_N"]
-    band = result["mesh_band"] if result["mesh_band"] is not None else band
-    out = {"case": result["case"], "motion": result["motion"], "mesh_band": band,
+    towed = result.get("towed")
+    A = math.radians(result["motion"]["amplitude_deg"])
+    out = {"case": result["case"], "motion": result["motion"],
            "cfd": {"cycle_mean_force_N": cfd_mean, "cycle_mean_magnitude_N": float(np.hypot(*cfd_mean)),
-                   "direction_deg": result["cycle_mean_direction_deg"]["cfd"], "thrust_30deg_N": thrust["cfd"],
-                   "impulse_power_N_s": impulse["power"]["cfd"], "impulse_recovery_N_s": impulse["recovery"]["cfd"]},
+                   "direction_deg": result["cycle_mean_direction_deg"]["cfd"],
+                   "impulse_power_N_s": impulse["power"]["cfd"], "impulse_recovery_N_s": impulse["recovery"]["cfd"],
+                   **({"towed_axial_N": towed["axial_N"]["cfd"]} if towed else {})},
            "models": {}}
     for name, mean in result["cycle_mean_force_model_N"].items():
-        nrmse = [s["F_N"][f"nrmse_{name}"] for s in result["segments"]]
-        errors = {"thrust_30deg_relative": thrust[name] / thrust["cfd"] - 1.0,
-                  "direction_deg": _angle(mean, cfd_mean),
+        thrust = thrust_errors(mean, cfd_mean, A)
+        errors = {"force_relative": _relative(mean, cfd_mean),
                   "magnitude_relative": float(np.hypot(*mean) / np.hypot(*cfd_mean) - 1.0),
+                  "direction_deg": _angle(mean, cfd_mean),
                   "impulse_power_relative": _relative(impulse["power"][name], impulse["power"]["cfd"]),
-                  "impulse_recovery_relative": _relative(impulse["recovery"][name], impulse["recovery"]["cfd"])}
-        met = {"thrust": abs(errors["thrust_30deg_relative"]) <= GOALS["thrust_30deg_relative"],
-               "direction": abs(errors["direction_deg"]) <= GOALS["direction_deg"],
+                  "impulse_recovery_relative": _relative(impulse["recovery"][name], impulse["recovery"]["cfd"]),
+                  "thrust_worst_relative": thrust["worst_relative"], "thrust_peak_relative": thrust["peak_relative"],
+                  "thrust_30deg_relative": thrust["at_30deg_relative"]}
+        if towed:
+            errors["towed_axial_relative"] = towed["axial_N"][name] / towed["axial_N"]["cfd"] - 1.0
+        met = {"force": errors["force_relative"] <= GOALS["force_relative"],
                "impulses": max(errors["impulse_power_relative"], errors["impulse_recovery_relative"])
                <= GOALS["impulse_relative"]}
-        out["models"][name] = {
-            "cycle_mean_force_N": mean, "cycle_mean_magnitude_N": float(np.hypot(*mean)),
-            "direction_deg": result["cycle_mean_direction_deg"][name], "thrust_30deg_N": thrust[name],
-            "impulse_power_N_s": impulse["power"][name], "impulse_recovery_N_s": impulse["recovery"][name],
-            "nrmse_F_N": nrmse, "median_nrmse_F_N": float(np.median([v for v in nrmse if v is not None])),
-            "errors": errors, "goals_met": {**met, "all": all(met.values())},
-            "inside_cfd_band": inside_band(errors, band)}
+        nrmse = [s["F_N"][f"nrmse_{name}"] for s in result["segments"]]
+        out["models"][name] = {"cycle_mean_force_N": mean, "impulse_power_N_s": impulse["power"][name],
+                               "impulse_recovery_N_s": impulse["recovery"][name], "thrust": thrust,
+                               "median_nrmse_F_N": float(np.median([v for v in nrmse if v is not None])),
+                               "errors": errors, "goals_met": {**met, "all": all(met.values())}}
     return out
 
 
-def held_out_study(directions: list[dict], band: dict | None = None) -> list[dict]:
-    """Return the predictions of every direction of the protocol.
-
-    directions : list of ``{"name", "trained_on": [case names], "table": a table carrying its models,
-        "predict": [forces datasets]}``; each predicted case is compared with every model the table
-        gives (its wake model fitted on ``trained_on`` only).
-    band : the sculling CFD's band, for every prediction (:func:`prediction`).
-    """
-    return [{"direction": d["name"], "trained_on": list(d["trained_on"]),
-             **({"arm_cases": d["arm_cases"]} if "arm_cases" in d else {}),
-             "predictions": [prediction(validate_sculling(ds, d["table"]), band) for ds in d["predict"]]}
-            for d in directions]
+def band_of_predictions(nominal: dict, refits: list[dict]) -> dict:
+    """Return per model and :data:`BANDED` measure the range [low, high] over the nominal and the refits' predictions."""
+    out = {}
+    for name, entry in nominal["models"].items():
+        values = [entry["errors"]] + [p["models"][name]["errors"] for p in refits if name in p["models"]]
+        out[name] = {k: [float(min(v[k] for v in values)), float(max(v[k] for v in values))]
+                     for k in BANDED if k in entry["errors"]}
+    return out
 
 
-def other_arm_table(identification, table, fit_source):
-    """Return the table of another arm carrying the wake model transferred from ``fit_source``.
+def predict_run(ds, table, refit_tables: dict, cfd_band: dict | None = None) -> dict:
+    """Return the :func:`prediction` of one run under ``table``, with the model-form band over ``refit_tables``
+    (``{label: table}``) and the CFD's band at the run's level (``cfd_band``, carried as given)."""
+    nominal = prediction(validate_sculling(ds, table))
+    refits = [prediction(validate_sculling(ds, t)) for t in refit_tables.values()]
+    return {**nominal, "level": ds.attrs.get("resolution"), "cfd_band": cfd_band,
+            "model_form_band": band_of_predictions(nominal, refits), "band_refits": list(refit_tables)}
+
+
+def other_arm_table(identification, table):
+    """Return another arm's table carrying the protocol's models with the bundled arm's memories and C_a.
 
     identification : the :class:`~dragfit.identify.Identification` of the other arm's impulsive cases
-    (its law (1) and coupling); table : the bundled arm's table, whose C_a,N per segment gives the
-    other arm its added mass on its own segments (rho pi d^2 l / 4 times C_a: no oscillation of that
-    arm was run); fit_source : the bundled arm's table carrying its wake model, whose alpha, kappa
-    the other arm takes (docs/held-out.md section 5: does the wake transfer between geometries?).
+    (its law (1) and coupling); table : the bundled arm's table carrying its models, whose C_a,N per
+    segment gives the other arm its added mass on its own segments (no oscillation of that arm was
+    run) and whose alpha, kappa the other arm takes (the geometry transfer, docs/force-model-protocol.md
+    section 5). The band refits' alpha, kappa are carried over the same way.
     """
     own = identification.table
     segments = own.segments.copy()
@@ -120,88 +154,123 @@ def other_arm_table(identification, table, fit_source):
     segments["added_mass_N"] = C_a * potential_added_mass(segments["d"], segments["l"], DENSITY)
     segments["C_a_N"] = C_a
     own = dataclasses.replace(own, segments=segments)
-    wake = table_models(fit_source)[NAME].law(NAME)
-    mass = AddedMass.of_segments(own.added_mass_N, own.segments["l"].values)
-    model = FluidModel(NAME, (WakeDrag(own.lambda_N, wake.alpha, wake.kappa), TangentialLaw.from_table(own), mass))
-    return with_models(own, [model])
+    models = table_models(table)
+    memories = {k: MEMORIES[k](own.lambda_N, law.alpha, law.kappa) for k in MEMORIES
+                if (law := next((m.law(k) for m in models.values() if m.law(k) is not None), None)) is not None}
+    mass, _ = table_added_mass(own)
+    carried = [m for m in protocol_models(own, memories, mass) if m.name != "law1"]
+    laws = table.laws or {}
+    return with_models(own, carried, best=laws.get("best"), band=laws.get("band"), choice=laws.get("choice"))
 
 
-#: The direction of the runs no fit and no choice of the model's form has seen (docs/held-out.md section 5).
-UNSEEN = "both -> unseen"
+def held_out_study(runs: dict, table, *, other_arm=None, cfd_bands=None) -> dict:
+    """Return the protocol's held-out study (JSON-ready): every run of :data:`PROTOCOL_RUNS`, predicted or not run yet.
 
-
-def protocol_directions(identification, datasets, training) -> list[dict]:
-    """Return the protocol's directions (docs/held-out.md section 5) for the sculling cases among ``datasets``.
-
-    identification : the bundled arm's identification (its table, law (1) and added mass);
-    datasets : forces datasets: the training runs and any held-out ones (``cfd_data/held-out/``);
-    training : the two sculling case names the wake is trained on (A = 10 and 20 deg). Directions:
-    each of the two predicts the other; both predict every other sculling case of the bundled arm
-    (:data:`UNSEEN`, absent without such a case); another arm's sculling cases are predicted with
-    its own impulsive cases' law (1) and the bundled arm's C_a and wake parameters (:func:`other_arm_table`).
+    runs : ``{"group/folder": forces dataset}`` of the runs that exist (``cfd_data/`` names): every one of
+        the protocol's folders is predicted (of :data:`LISTED_ONLY`, the listed runs only);
+    table : the bundled arm's table carrying its models and band refits (``laws.band``);
+    other_arm : the other arm's table (:func:`other_arm_table`) for the plain-arm runs, or None;
+    cfd_bands : ``{level: band}`` (:func:`dragfit.validate.cfd_band.sculling_band` per level), optional.
+    Returns ``runs`` (one entry per protocol run: ``status`` "predicted" or "not run yet"), ``towed``
+    (the towed series, :func:`dragfit.validate.towed.towed_study`, with each model's speed error and
+    band), ``goals`` and ``models`` (the names, in the protocol's order).
     """
-    base = identification.table
-    sculling = {ds.attrs["case"]: ds for ds in datasets if motion_kind(ds) == "sculling" and bundled_arm(ds)}
-    first, second = training
-    out = []
-    for train, predict in ((first, second), (second, first)):
-        if train in sculling and predict in sculling:
-            out.append({"name": f"{train} -> {predict}", "trained_on": [train],
-                        "table": carry_models(base, [sculling[train]]), "predict": [sculling[predict]]})
-    both = carry_models(base, [sculling[c] for c in training if c in sculling])
-    unseen = [ds for case, ds in sorted(sculling.items()) if case not in training]
-    if unseen:
-        out.append({"name": UNSEEN, "trained_on": [c for c in training if c in sculling], "table": both,
-                    "predict": unseen})
-    others = [ds for ds in datasets if not bundled_arm(ds)]
-    impulsive = [ds for ds in others if motion_kind(ds) == "impulsive"]
-    moving = [ds for ds in others if motion_kind(ds) == "sculling"]
-    if impulsive and moving:
-        own = identify(impulsive, transient_window=float(base.method.get("transient_window_s", 0.2)))
-        out.append({"name": "both -> another arm", "trained_on": [c for c in training if c in sculling],
-                    "table": other_arm_table(own, base, both), "predict": moving,
-                    "arm_cases": [ds.attrs["case"] for ds in impulsive]})
-    return out
+    bands = cfd_bands or {}
+    refits = {"bundled": band_tables(table), "other": band_tables(other_arm) if other_arm is not None else {}}
+    entries, towed = [], []
+    for group, names in PROTOCOL_RUNS.items():
+        extra = [] if group in LISTED_ONLY else sorted(f.split("/", 1)[1] for f in runs
+                                                      if f.split("/", 1)[0] == group and f.split("/", 1)[1] not in names)
+        for name in (*names, *extra):
+            folder = f"{group}/{name}"
+            ds = runs.get(folder)
+            if ds is None or (group == "plain-arm" and other_arm is None):
+                entries.append({"folder": folder, "status": "not run yet" if ds is None else
+                                "no impulsive run of that arm"})
+                continue
+            arm = other_arm if group == "plain-arm" else table
+            entry = predict_run(ds, arm, refits["other" if group == "plain-arm" else "bundled"],
+                                bands.get(str(ds.attrs.get("resolution"))))
+            entries.append({"folder": folder, "status": "predicted", **entry})
+            if tow_record(ds) is not None:
+                towed.append(ds)
+    series = towed_series(towed, table, refits["bundled"], GOALS["speed_relative"]) if towed else []
+    return {"protocol": "docs/force-model-protocol.md", "runs": entries, "towed": series, "goals": GOALS,
+            "models": [m for m in table_models(table)]}
 
 
-#: The models of the held-out table, in order (the report's names, :data:`dragfit.validate.report.MODEL_NAMES`).
-SHOWN = ("law1", "law1_added_mass", "law1_tangential", "wake")
+def _pct(value) -> str:
+    return "n/a" if value is None else f"{100 * value:.0f} %"
 
 
-def markdown(study: list[dict]) -> list[str]:
-    """Return the held-out study as Markdown lines: one table per predicted run, every model a row."""
-    lines = []
-    if not any(d["direction"] == UNSEEN for d in study):
-        lines += ["", "The runs no fit has seen (`cfd_data/held-out/`, docs/held-out.md section 5) are absent from "
-                  "these data: only the directions between the two training amplitudes are reported."]
-    for direction in study:
-        for p in direction["predictions"]:
-            cfd = p["cfd"]
-            band = describe(p["mesh_band"])
-            lines += ["", f"**{p['case']}** predicted by `{direction['direction']}` (trained on "
-                      f"{', '.join(direction['trained_on'])}); the CFD's mesh band: {band}. Errors relative to the "
-                      "CFD's (an impulse's: the vector difference over the CFD impulse's magnitude).", ""]
-            mean = cfd["cycle_mean_force_N"]
-            rows = [["CFD", f"{mean[0] * 1e3:.2f}, {mean[1] * 1e3:.2f}", f"{cfd['thrust_30deg_N'] * 1e3:.2f}",
-                     f"{cfd['direction_deg']:.1f}°", "", "", "", "", ""]]
-            for name in (n for n in SHOWN if n in p["models"]):
-                m = p["models"][name]
-                e = m["errors"]
-                met = "all" if m["goals_met"]["all"] else ", ".join(k for k, v in m["goals_met"].items()
+def _banded(entry: dict, name: str, key: str, signed: bool = False) -> str:
+    value = entry["models"][name]["errors"][key]
+    low, high = entry["model_form_band"][name][key]
+    text = f"{100 * value:+.0f} %" if signed else f"{100 * value:.0f} %"
+    if high - low < 0.005:
+        return text
+    return text + (f" [{100 * low:+.0f}, {100 * high:+.0f}]" if signed else f" [{100 * low:.0f}–{100 * high:.0f}]")
+
+
+def markdown(study: dict) -> list[str]:
+    """Return the held-out study as Markdown lines: a summary over the runs, then one table per run."""
+    models = [m for m in study["models"] if any(m in e.get("models", {}) for e in study["runs"])]
+    lines = ["", "Every model on every held-out run of docs/force-model-protocol.md section 5, over the cycles "
+             "after the first; errors relative to the CFD's (an impulse's and the mean force's: the vector "
+             "difference over the CFD's magnitude). In brackets, the model-form band: the range over the refits of "
+             "the memories on each training run alone and on each other level of the sculling series. Goals: the "
+             f"mean force within {_pct(GOALS['force_relative'])}, both impulses within "
+             f"{_pct(GOALS['impulse_relative'])}, the towed self-propulsion speed within {_pct(GOALS['speed_relative'])}.",
+             ""]
+    predicted = [e for e in study["runs"] if e["status"] == "predicted"]
+    rows = [[MODEL_NAMES.get(m, m), *(" / ".join(_pct(e["models"][m]["errors"][k]) for k in
+                                                  ("force_relative", "impulse_power_relative",
+                                                   "impulse_recovery_relative")) if m in e["models"] else "n/a"
+                                      for e in predicted)] for m in models]
+    if predicted:
+        lines += ["Mean force / power impulse / recovery impulse errors:", ""]
+        lines += pipe_table(["model", *(e["folder"] for e in predicted)], rows)
+    missing = [e["folder"] for e in study["runs"] if e["status"] != "predicted"]
+    if missing:
+        lines += ["", "Not run yet (or not predictable here): " + ", ".join(f"`{m}`" for m in missing) + "."]
+    for e in predicted:
+        lines += ["", f"**{e['folder']}** ({e['case']}, level {e['level']}; the CFD's own band at this level: "
+                  f"{describe(e['cfd_band'])}).", ""]
+        towed = "towed_axial_relative" in next(iter(e["models"].values()))["errors"]
+        head = ["model", "mean force", "power impulse", "recovery impulse",
+                *(["axial force at the tow's ψ"] if towed else ["T(ψ) worst, 0–90°", "T peak", "T at 30°"]),
+                "median NRMSE F_N", "goals met"]
+        rows = []
+        for m in models:
+            if m not in e["models"]:
+                continue
+            entry = e["models"][m]
+            met = "all" if entry["goals_met"]["all"] else ", ".join(k for k, v in entry["goals_met"].items()
                                                                     if v and k != "all") or "none"
-                rows.append([MODEL_NAMES[name], f"{m['cycle_mean_force_N'][0] * 1e3:.2f}, "
-                             f"{m['cycle_mean_force_N'][1] * 1e3:.2f}",
-                             f"{m['thrust_30deg_N'] * 1e3:.2f} ({e['thrust_30deg_relative']:+.1%})",
-                             f"{m['direction_deg']:.1f}° ({e['direction_deg']:+.1f}°)",
-                             f"{e['impulse_power_relative']:.1%}", f"{e['impulse_recovery_relative']:.1%}",
-                             f"{m['median_nrmse_F_N']:.3f}", met, _inside(m["inside_cfd_band"])])
-            lines += pipe_table(["model", "F_x, F_y [mN]", "thrust at ψ = 30° [mN]", "direction",
-                                 "power impulse error", "recovery impulse error", "median NRMSE F_N", "goals met",
-                                 "errors inside the CFD's band"], rows)
+            thrust = ([f"{100 * entry['errors']['towed_axial_relative']:+.0f} %"] if towed else
+                      [_banded(e, m, "thrust_worst_relative"), _banded(e, m, "thrust_peak_relative", True) +
+                       f" at {entry['thrust']['peak_offset_deg']['model']:g}° (CFD "
+                       f"{entry['thrust']['peak_offset_deg']['cfd']:g}°)", _banded(e, m, "thrust_30deg_relative", True)])
+            rows.append([MODEL_NAMES.get(m, m), _banded(e, m, "force_relative"), _banded(e, m, "impulse_power_relative"),
+                         _banded(e, m, "impulse_recovery_relative"), *thrust, f"{entry['median_nrmse_F_N']:.3f}", met])
+        lines += pipe_table(head, rows)
+    for s in study["towed"]:
+        lines += ["", f"**Towed series** (A = {s['amplitude_deg']:g}°, ψ = {s['offset_deg']:g}°, level "
+                  f"{s['resolution']}, U = {', '.join(f'{u:g}' for u in s['speeds_m_s'])} m/s): the self-propulsion "
+                  f"speed V_CFD = {_speed(s['cfd']['crossing'])} m/s.", ""]
+        rows = [[MODEL_NAMES.get(m, m), _speed(v["on_cfd_kinematics"]), _pct_signed(v["error"]),
+                 "n/a" if v["band"] is None else f"[{v['band'][0]:.4f}, {v['band'][1]:.4f}]",
+                 "yes" if v["met"] else "no"] for m, v in s["speed"].items()]
+        lines += pipe_table(["model", "V on the CFD's kinematics [m/s]", "over V_CFD", "model-form band [m/s]",
+                             "within the goal"], rows)
     return lines
 
 
-def _inside(flags: dict | None) -> str:
-    if flags is None:
-        return "n/a"
-    return ", ".join(k.replace("_", " ") for k, v in flags.items() if v) or "none"
+def _speed(value) -> str:
+    if isinstance(value, dict):
+        value = value.get("speed_m_s")
+    return "none in range" if value is None else f"{value:.4f}"
+
+
+def _pct_signed(value) -> str:
+    return "n/a" if value is None else f"{100 * value:+.1f} %"

@@ -12,8 +12,6 @@ from dragfit.atomic import atomic_write
 from dragfit.coefficients import table_models
 from dragfit.figstyle import save
 from dragfit.identify import case_kinematics
-from dragfit.laws import kinematic_strokes, wake_history
-from dragfit.laws.formulas import ROW
 from dragfit.markdown import pipe_table
 from dragfit.validate.compare import case_series
 from dragfit.validate.metrics import grid_maximum, peak_cell
@@ -84,13 +82,15 @@ def plot_errors(result: dict, path) -> Path:
 
 
 #: Column headings of the sculling table's models.
-MODEL_NAMES = {"law1": "law (1)", "law1_added_mass": "law (1) + added mass", "law_n": "fitted |v|^n law",
-               "law1_tangential": "law (1) + coupling", "wake": "wake model"}
+MODEL_NAMES = {"law1": "law (1)", "law1+coupling": "law (1) + coupling", "law1+added_mass": "law (1) + added mass",
+               "law1+coupling+added_mass": "law (1) + coupling + added mass", "law1+memory": "law (1) + memory",
+               "wake": "wake model (present)", "law1+inflow": "law (1) + inflow", "inflow": "inflow model",
+               "law_n": "fitted |v|^n law"}
 #: The tangential laws held out (dragfit.validate.tangential), as the report names them.
 TANGENTIAL_NAMES = {"law1": "law (1)", "law1_coupling": "law (1) + coupling", "blasius_coupling": "|v_T|^1.5 + coupling",
                     "fitted_n_coupling": "fitted n_T + coupling"}
 #: Line style and label of the fitted-exponent model in the sculling figure.
-FITTED_STYLE = {"law_n": ("tab:green", "-.", MODEL_NAMES["law_n"])}
+FITTED_STYLE = {"law_n": ("tab:olive", "-.", MODEL_NAMES["law_n"])}
 
 
 def _peak_label(offsets, thrust) -> str:
@@ -104,14 +104,15 @@ def plot_water_velocity(datasets, table, path) -> Path:
     the table's added-mass force, over the cycles after the first (ramps left out), in units of the
     recovery's speed omega r against time as a fraction of the period: runs at different amplitudes
     collapse when time is measured in strokes (docs/model.md section 4). The lines: the same
-    velocity from the force of the table's ``wake`` model (state u_w), v_N - (v_N - u_w) / (1 - alpha).
+    velocity from the force of the table's best model's memory (state u_w), v_N - (v_N - u_w) / (1 - alpha).
     """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    model = table_models(table).get("wake")
+    model = table_models(table).get(table.laws.get("best")) if table.laws else None
+    model = model if model is not None and model.memory else None
     fig, axes = plt.subplots(1, len(datasets), figsize=(6.5 * len(datasets), 4.4), squeeze=False)
     mass = np.zeros(table.n_segments) if table.added_mass_N is None else np.nan_to_num(table.added_mass_N)
     for ax, ds in zip(axes[0], datasets):
@@ -123,17 +124,18 @@ def plot_water_velocity(datasets, table, path) -> Path:
         u = v + np.sign(F) * np.sqrt(np.abs(F) / table.lambda_N)
         scale = float(kin.attrs["omega_rad_s"]) * np.hypot(kin["centre_x"].values, kin["centre_y"].values)
         colours = plt.get_cmap("viridis")(np.linspace(0, 0.9, 3))
+        state = model.state(kin) if model is not None else None
         for segment, colour in zip((3, 6, 9), colours):
             k = segment - 1
             ax.plot((t[keep] - T) / T % 1.0, u[keep, k] / scale[k], ".", ms=1.5, color=colour, label=f"CFD, seg {segment}")
             if model is not None:
-                alpha, inv_length = model.rows(kinematic_strokes(kin))[k, [ROW.index("alpha"), ROW.index("inv_length")]]
-                wake = wake_history(t, v[:, k:k + 1], alpha, inv_length)[:, 0]
+                alpha = float(model.memory_law.alpha[k])
+                wake = state[:, k]
                 # the model's force as law (1) would need it: the same u as the points (0 in a steady rotation)
                 needed = v[:, k] - (v[:, k] - wake) / (1.0 - alpha)
                 order = np.argsort((t[keep] - T) / T % 1.0)
                 ax.plot(((t[keep] - T) / T % 1.0)[order], (needed[keep] / scale[k])[order], "-", lw=0.8,
-                        color=colour, label=f"wake model, seg {segment}")
+                        color=colour, label=f"{MODEL_NAMES.get(model.name, model.name)}, seg {segment}")
         ax.set_xlabel("time in the cycle, t / T [-]")
         ax.set_ylabel("water velocity u / (ω r) [-]")
         ax.set_title(f"{kin.attrs['case']}: the water law (1) needs")
@@ -156,7 +158,8 @@ def plot_sculling(result: dict, ds, table, path) -> Path:
     from dragfit.validate.sculling import sculling_models
 
     styles = {"cfd": ("k", "-", "CFD"), "law1": ("tab:blue", "--", "law (1)"),
-              "law1_added_mass": ("tab:red", ":", "law (1) + added mass"), "wake": ("tab:purple", "-", "wake model")}
+              "law1+coupling+added_mass": ("tab:red", ":", "law (1) + coupling + added mass"),
+              "wake": ("tab:purple", "-", "wake model (present)"), "inflow": ("tab:green", "-", "inflow model")}
     fig, (ax, bx, cx) = plt.subplots(1, 3, figsize=(15, 4.4))
     for key, (colour, ls, label) in {**styles, **FITTED_STYLE}.items():
         if key not in result["thrust_N"]:
@@ -198,7 +201,7 @@ def plot_sculling(result: dict, ds, table, path) -> Path:
     spike = np.abs(series["cfd"][inside][:, columns]).max() * 1e3
     bx.set_ylim(-1.6 * drag, 1.6 * drag)
     bx.text(0.98, 0.03, f"spikes up to {spike:.0f} mN clipped", transform=bx.transAxes, ha="right", fontsize=7)
-    bx.legend(fontsize=7, title="solid CFD, dashed law (1), dotted + added mass", title_fontsize=7)
+    bx.legend(fontsize=7, title="black CFD, dashed law (1), dotted + coupling + added mass", title_fontsize=7)
     fig.suptitle(f"sculling case {result['case']}: A = {result['motion']['amplitude_deg']:g}°, "
                  f"ω = {result['motion']['omega_rad_s']:g} rad/s, added mass: {result['added_mass_source']}")
     fig.tight_layout()
@@ -555,10 +558,11 @@ CAPTIONS = (
     (r"wake_water_velocity", "Wake", "the water velocity law (1) needs on the sculling runs",
      "The velocity u of the water each segment meets, u = v_N + sgn(F) √(|F| / λ_N), from the CFD's normal "
      "force less the added mass, over the cycles after the first (points, segments 3, 6, 9), in units of the "
-     "recovery's speed ω r, against the time within the cycle; lines: the same velocity from the wake model's force. Right after "
+     "recovery's speed ω r, against the time within the cycle; lines: the same velocity from the force of the table's best model's memory. Right after "
      "the reversal (t/T = 1/7) the water moves at 2–4.5 ω r in the power stroke's direction and dies out over "
-     "about a third of the recovery; the two amplitudes collapse in t/T, which is what makes the model's "
-     "relaxation a fraction of the stroke."),
+     "about a third of the recovery. The two amplitudes collapse in t/T (the present memory's relaxation is a "
+     "fraction of the stroke); the inflow model's is a fixed length per segment, κ r, which the impulsive starts "
+     "call for (docs/force-model-protocol.md section 1)."),
 )
 
 

@@ -53,7 +53,7 @@ from dragfit.water import DENSITY
 from dragfit.validate import metrics
 from dragfit.validate.cfd_band import ratio_interval
 
-MODELS = ("law1", "law1_added_mass")
+MODELS = ("law1", "law1+added_mass")
 #: The model with the fitted speed exponents (``validate_sculling(..., exponents=...)``).
 FITTED = "law_n"
 OFFSETS_DEG = np.arange(0.0, 60.5, 0.5)  # [deg] the thrust curve's offsets psi
@@ -65,16 +65,16 @@ END_TOLERANCE = 1e-6
 def sculling_models(table, kin: xr.Dataset, exponents=None) -> tuple[dict, str]:
     """Return ``({name: FluidModel}, added_mass_source)``: every model a sculling case is compared with.
 
-    ``law1``; ``law1_added_mass`` with the table's added mass, or strip theory's rho pi d^2 l / 4
+    ``law1``; ``law1+added_mass`` with the table's added mass, or strip theory's rho pi d^2 l / 4
     where it has none; ``law_n`` given a ``dragfit.exponent/1`` document ``exponents``; and every
     model the table carries (:func:`dragfit.coefficients.table_models`, e.g. ``wake``).
     """
     models = table_models(table)
     source = "table (identified)"
-    if "law1_added_mass" not in models:
+    if "law1+added_mass" not in models:
         rho = float(kin.attrs.get("density_kg_m3", DENSITY))
         strip = AddedMass.strip(kin["d"].values, kin["l"].values, rho)
-        models["law1_added_mass"] = models["law1"].with_laws("law1_added_mass", strip)
+        models["law1+added_mass"] = models["law1"].with_laws("law1+added_mass", strip)
         source = "strip theory (C_a = 1)"
     if exponents is not None:
         models[FITTED] = FluidModel(FITTED, (PowerLawDrag.from_exponents(table, exponents, "exponent"),))
@@ -140,7 +140,7 @@ def validate_sculling(ds: xr.Dataset, table, exponents=None, band=None) -> dict:
     fluid, source = sculling_models(table, kin, exponents)
     forces = {"cfd": (kin["F_N"].values, kin["F_T"].values), **{k: m.forces(kin) for k, m in fluid.items()}}
     models = tuple(fluid)
-    mass = fluid["law1_added_mass"].added_mass.m_N
+    mass = fluid["law1+added_mass"].added_mass.m_N
     later = (t >= T) & (t <= motion.end_time * (1 + 1e-12))
     segments = []
     for k, segment in enumerate(kin["segment"].values):

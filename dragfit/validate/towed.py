@@ -157,7 +157,7 @@ def model_curves(gait, table, names, params=None) -> dict:
     return out
 
 
-def towed_study(datasets, table, band: dict | None = None, params=None) -> list[dict]:
+def towed_study(datasets, table, band: dict | None = None, params=None, simulate=None) -> list[dict]:
     """Return one study per towed series: the same stroke and level at several speeds (JSON-ready).
 
     datasets : forces datasets; those with a ``tow`` attribute are used, grouped by motion,
@@ -167,7 +167,8 @@ def towed_study(datasets, table, band: dict | None = None, params=None) -> list[
     Each study: ``cases`` (:func:`towed_case`, by speed), ``thrust_N`` per model and the CFD (per
     arm, at the towed speeds), ``errors`` (model over CFD - 1 per speed), ``cfd``
     (:func:`self_propulsion`), ``models`` (:func:`model_curves` and each model's crossing on the
-    CFD's own kinematics), ``body_lambda_kg_m``, ``n_arms``.
+    CFD's own kinematics), ``body_lambda_kg_m``, ``n_arms``. simulate : the models whose simulator
+    curves are computed (default every model of the table).
     """
     from dragfit.coefficients import table_models
     from dragfit.sim.forces import body_lambdas
@@ -197,7 +198,8 @@ def towed_study(datasets, table, band: dict | None = None, params=None) -> list[
                     for s in (-1, 1)]
             cfd["band_m_s"] = sorted(e["speed_m_s"] for e in ends if e is not None)
         gait = Sculling(math.radians(A), math.radians(psi), omega, params.n_segments, ratio)
-        curves = model_curves(gait, table, [m for m in names if m in thrust], params)
+        chosen = names if simulate is None else [m for m in names if m in simulate]
+        curves = model_curves(gait, table, [m for m in chosen if m in thrust], params)
         for name, curve in curves.items():
             curve["on_cfd_kinematics"] = self_propulsion(speeds, thrust[name], n_arms, body_lambda)
         studies.append({
@@ -217,3 +219,41 @@ def towed_study(datasets, table, band: dict | None = None, params=None) -> list[
 
 def _relative(model: float, cfd: float) -> float | None:
     return None if cfd == 0 else float(model / cfd - 1.0)
+
+
+def towed_series(datasets, table, refit_tables: dict, goal: float, simulate=None) -> list[dict]:
+    """Return :func:`towed_study` of the towed runs ``datasets`` with each model's self-propulsion speed judged.
+
+    refit_tables : ``{label: table}``, the model-form band's refits (:func:`dragfit.identify.wake.band_tables`);
+    goal : the relative error the protocol allows the speed (docs/force-model-protocol.md section 6);
+    simulate : the models whose simulator curves are computed (default the table's best, law (1) and
+    law (1) + coupling). Each study gains ``speed``: per model its crossing on the CFD's kinematics,
+    ``error`` (over V_CFD - 1), ``band`` (the range of the crossing over the nominal and the refits)
+    and ``met`` (|error| <= goal; False without a crossing).
+    """
+    from dragfit.coefficients import best_model
+
+    simulate = simulate or ("law1", "law1+coupling", best_model(table))
+    studies = towed_study(datasets, table, simulate=simulate)
+    refit_studies = {label: {_key(s): s for s in towed_study(datasets, t, simulate=())} for label, t in refit_tables.items()}
+    for study in studies:
+        cfd = study["cfd"]["crossing"]
+        speed = {}
+        for name in study["errors"]:
+            own = self_propulsion(study["speeds_m_s"], study["thrust_N"][name], study["n_arms"],
+                                  study["body_lambda_kg_m"])["crossing"]
+            values = [own] + [self_propulsion(r["speeds_m_s"], r["thrust_N"][name], r["n_arms"], r["body_lambda_kg_m"])
+                              ["crossing"] for r in (refits.get(_key(study)) for refits in refit_studies.values())
+                              if r is not None and name in r["thrust_N"]]
+            found = [v["speed_m_s"] for v in values if v is not None]
+            error = None if cfd is None or own is None else own["speed_m_s"] / cfd["speed_m_s"] - 1.0
+            speed[name] = {"on_cfd_kinematics": own, "error": error,
+                           "band": [min(found), max(found)] if len(found) == len(values) and found else None,
+                           "met": error is not None and abs(error) <= goal}
+        study["speed"] = speed
+    return studies
+
+
+def _key(study: dict) -> tuple:
+    return (study["amplitude_deg"], study["omega_rad_s"], study["power_ratio"], study["offset_deg"], study["resolution"])
+

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import pytest
@@ -25,7 +26,11 @@ def test_the_band_is_the_larger_of_the_shipped_bound_and_the_gci():
     assert band["force_direction_deg"] == pytest.approx(
         totals["force_direction_deg"]["gci_fine"] * abs(totals["force_direction_deg"]["reference"]), rel=1e-12)
     assert band["level"] == "k-1" and band["source"].endswith("sculling.json")
-    assert describe(band).startswith("thrust at 30° ±3.6 %, power impulse ±4.7 %, recovery impulse ±8.4 %")
+    assert describe(band).startswith("mean force vector ±15.5 %, thrust at 30° ±3.6 %, power impulse ±4.7 %, "
+                                     "recovery impulse ±8.4 %")
+    # the mean force vector's band: its magnitude's and its direction's (in radians) in quadrature
+    assert band["force_vector"] == pytest.approx(math.hypot(band["force_magnitude_N"],
+                                                            math.radians(band["force_direction_deg"])), rel=1e-12)
     assert describe(None) == "not measured"
 
 

@@ -54,7 +54,7 @@ def test_the_cfd_thrust_peak_is_a_data_check_within_5_deg_of_30(peak, reproduced
 
     psi = np.arange(0.0, 60.5, 0.5)
     case = {"case": "sculling-A20", "motion": {"amplitude_deg": 20.0}, "thrust_offsets_deg": psi.tolist(),
-            "thrust_N": {"cfd": (-(psi - peak) ** 2).tolist(), "law1": psi.tolist(), "law1_added_mass": psi.tolist()}}
+            "thrust_N": {"cfd": (-(psi - peak) ** 2).tolist(), "law1": psi.tolist(), "law1+added_mass": psi.tolist()}}
     (f,) = sculling_findings([case])
     assert f["id"] == "fig14-cfd-A20" and f["kind"] == "data" and f["reproduced"] is reproduced
     assert "law (1) largest at the grid's upper edge, psi 60 deg" in f["measured"]  # rising: no peak, said so

@@ -61,15 +61,15 @@ def test_validation_returns_the_generating_laws_numbers(morison_case):
     r = validate_sculling(morison_case, known_table())
     assert r["added_mass_source"] == "table (identified)" and r["cycles_compared"] == [2, 3]
     for s in r["segments"]:  # (the straight arm's F_T is the added mass's m_a omega v_N alone)
-        assert s["F_N"]["nrmse_law1_added_mass"] < 1e-12 and s["F_T"]["nrmse_law1_added_mass"] < 1e-12
+        assert s["F_N"]["nrmse_law1+added_mass"] < 1e-12 and s["F_T"]["nrmse_law1+added_mass"] < 1e-12
         assert s["F_N"]["nrmse_law1"] > 1e-3 and s["F_T"]["nrmse_law1"] == pytest.approx(1.0, rel=1e-12)
-    np.testing.assert_allclose(r["cycle_mean_force_model_N"]["law1_added_mass"], r["cycle_mean_force_cfd_N"],
+    np.testing.assert_allclose(r["cycle_mean_force_model_N"]["law1+added_mass"], r["cycle_mean_force_cfd_N"],
                                rtol=1e-12)
     for stroke in ("power", "recovery"):
-        np.testing.assert_allclose(r["impulse_per_stroke_N_s"][stroke]["law1_added_mass"],
+        np.testing.assert_allclose(r["impulse_per_stroke_N_s"][stroke]["law1+added_mass"],
                                    r["impulse_per_stroke_N_s"][stroke]["cfd"], rtol=1e-12, atol=1e-15)
-    assert r["thrust_peak_offset_deg"]["cfd"] == r["thrust_peak_offset_deg"]["law1_added_mass"]
-    np.testing.assert_allclose(r["thrust_N"]["law1_added_mass"], r["thrust_N"]["cfd"], rtol=1e-12, atol=1e-15)
+    assert r["thrust_peak_offset_deg"]["cfd"] == r["thrust_peak_offset_deg"]["law1+added_mass"]
+    np.testing.assert_allclose(r["thrust_N"]["law1+added_mass"], r["thrust_N"]["cfd"], rtol=1e-12, atol=1e-15)
     # the stroke impulses add up to the cycle-mean force times the period (a second integration path)
     total = np.add(r["impulse_per_stroke_N_s"]["power"]["cfd"], r["impulse_per_stroke_N_s"]["recovery"]["cfd"])
     np.testing.assert_allclose(total, np.asarray(r["cycle_mean_force_cfd_N"]) * r["period_s"], rtol=1e-12)
@@ -85,10 +85,10 @@ def test_added_mass_leaves_the_cycle_mean_force_unchanged(morison_case):
     r = validate_sculling(morison_case, known_table())
     mean = r["cycle_mean_force_model_N"]
     scale = np.linalg.norm(mean["law1"])
-    np.testing.assert_allclose(mean["law1_added_mass"], mean["law1"], atol=1e-2 * scale)
+    np.testing.assert_allclose(mean["law1+added_mass"], mean["law1"], atol=1e-2 * scale)
     for stroke in ("power", "recovery"):
         impulse = r["impulse_per_stroke_N_s"][stroke]
-        np.testing.assert_allclose(impulse["law1_added_mass"], impulse["law1"], atol=1e-2 * scale * r["period_s"])
+        np.testing.assert_allclose(impulse["law1+added_mass"], impulse["law1"], atol=1e-2 * scale * r["period_s"])
     assert all(s["F_N"]["nrmse_law1"] > 0.1 for s in r["segments"][3:])  # the history is another
 
 
