@@ -22,18 +22,19 @@ from dragfit import cfd_data
 from dragfit.atomic import atomic_folder, atomic_write
 from dragfit.cfd import UnmappedZoneWarning, ingest, write_forces
 from dragfit.cfd.case_manifest import MANIFEST, read_case_manifest
-from dragfit.coefficients import best_model, strip_theory_table
+from dragfit.coefficients import best_model, strip_theory_table, table_models
 from dragfit.errors import ParameterError
 from dragfit.markdown import pipe_table
 from dragfit.outputs import check_folder_target, check_replace_folder
-from dragfit.identify.bundle import CONVERGENCE, WAKE_TRAINING, bundled_arm, motion_kind, table_cases, wake_cases
+from dragfit.identify.bundle import (CONVERGENCE, SCULLING_LEVELS, bundled_arm, carry_and_choose, motion_kind,
+                                     table_cases, wake_cases)
 from dragfit.identify.figures import figure_facts
 from dragfit.identify.uncertainty import discretisation_errors
-from dragfit.identify.wake import carry_models
+from dragfit.identify.wake import band_tables
 from dragfit.validate import like_for_like
-from dragfit.validate.cfd_band import describe, read_sculling_band
+from dragfit.validate.cfd_band import describe, level_bands, read_sculling_band
 from dragfit.validate.findings import score
-from dragfit.validate.held_out import held_out_study, protocol_directions
+from dragfit.validate.held_out import PROTOCOL_RUNS, held_out_study, other_arm_table
 from dragfit.validate.held_out import markdown as held_out_markdown
 from dragfit.validate.metrics import peak_cell
 from dragfit.validate.report import MODEL_NAMES, TANGENTIAL_NAMES, caption, pair_markdown, plot_water_velocity
@@ -48,16 +49,19 @@ RATES = "rates"
 HIGH_KC = "high-kc"
 #: The two-arm rig (cfd setup --arms 2): validated beside the isolated sculling cases, not in the table.
 TWO_ARM = "two-arm"
-#: Runs no fit has seen (docs/held-out.md section 5): predicted by the wake model trained on the top
+#: Runs no fit has seen (docs/force-model-protocol.md section 5): predicted by the models trained on the top
 #: level's sculling runs, beside law (1) and law (1) + added mass; in no table and no validation.
 HELD_OUT = "held-out"
 #: Other variants of the arm (no suckers, a mesh without prism layers), each with its own impulsive
 #: run: law (1) against the sculling CFD like for like (:mod:`dragfit.validate.like_for_like`).
 PLAIN_ARM = "plain-arm"
+#: The towed runs (the arm sculling in a stream, docs/cfd.md "Towed cases"): held out for every
+#: model (docs/force-model-protocol.md section 5), their self-propulsion speed the goal.
+TOWED = "towed"
 #: The folders of cases the demo reads: the top level (the table's cases and the sculling runs), then
-#: :data:`RATES`, :data:`HIGH_KC`, :data:`TWO_ARM`, :data:`HELD_OUT` and :data:`PLAIN_ARM` (optional: a
-#: folder without cases is none).
-GROUPS = ("", RATES, HIGH_KC, TWO_ARM, HELD_OUT, PLAIN_ARM)
+#: :data:`RATES`, :data:`HIGH_KC`, :data:`TWO_ARM`, :data:`HELD_OUT`, :data:`PLAIN_ARM` and :data:`TOWED`
+#: (optional: a folder without cases is none).
+GROUPS = ("", RATES, HIGH_KC, TWO_ARM, HELD_OUT, PLAIN_ARM, TOWED)
 
 
 def find_cases(cfd_dir) -> list[Path]:
@@ -76,6 +80,20 @@ def load_manifests(cfd_dir, group: str) -> list[dict]:
     if cfd_dir is None:
         return [cfd_data.manifest(name) for name in cfd_data.names(group)]
     return [read_case_manifest(f / MANIFEST) for f in _group_folders(Path(cfd_dir), group)]
+
+
+def group_names(cfd_dir, group: str) -> list[str]:
+    """Return the folder names of one folder of :data:`GROUPS`, in the order :func:`load_cases` gives its cases."""
+    if cfd_dir is None:
+        return [name.rsplit("/", 1)[-1] for name in cfd_data.names(group)]
+    return [f.name for f in _group_folders(Path(cfd_dir), group)]
+
+
+def load_levels(cfd_dir=None, note=print) -> list:
+    """Return the forces datasets of the sculling series' other levels (:data:`SCULLING_LEVELS`; those present)."""
+    if cfd_dir is None:
+        return [cfd_data.load(name) for name in SCULLING_LEVELS if name in cfd_data.names()]
+    return [_ingest(Path(cfd_dir) / name, note) for name in SCULLING_LEVELS if (Path(cfd_dir) / name / MANIFEST).is_file()]
 
 
 def _group_folders(root: Path, group: str) -> list[Path]:
@@ -117,6 +135,15 @@ def load_sculling_band(cfd_dir=None) -> dict | None:
     return read_sculling_band(path, f"cfd_data/{SCULLING_SERIES}")
 
 
+def load_level_bands(cfd_dir=None) -> dict:
+    """Return the sculling CFD's band at every level of its series (:func:`~dragfit.validate.cfd_band.level_bands`),
+    keyed by the resolution a run records; empty where the series has not been run."""
+    path = cfd_data.ROOT / SCULLING_SERIES if cfd_dir is None else Path(cfd_dir) / SCULLING_SERIES
+    if not path.is_file():
+        return {}
+    return level_bands(json.loads(path.read_text(encoding="utf-8")), f"cfd_data/{SCULLING_SERIES}")
+
+
 def _ingest(folder: Path, note):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", UnmappedZoneWarning)
@@ -138,6 +165,9 @@ def run_demo(out_dir, cfd_dir=None, progress=print) -> dict:
     step = _stepper(progress, start)
     groups, discretisation = load_cases(cfd_dir, step)
     band = load_sculling_band(cfd_dir)
+    held = {"runs": {f"{group}/{name}": ds for group in PROTOCOL_RUNS
+                     for name, ds in zip(group_names(cfd_dir, group), groups[group])},
+            "levels": load_levels(cfd_dir, step), "bands": load_level_bands(cfd_dir)}
     counts = ", ".join(f"{len(groups[g])} in {g or 'the top level'}" for g in GROUPS)
     step(f"CFD cases: {counts} ({'bundled' if cfd_dir is None else f'ingested from {cfd_dir}'})")
     # the report is built in a sibling folder and moved into place at the end: a failed run
@@ -145,7 +175,7 @@ def run_demo(out_dir, cfd_dir=None, progress=print) -> dict:
     with atomic_folder(final, "out_dir", DEMO, inputs) as out:
         variants = [(ds, m) for group in ("", PLAIN_ARM)
                     for ds, m in zip(groups[group], load_manifests(cfd_dir, group))]
-        summary = _run(out, groups, discretisation, start, step, band, variants)
+        summary = _run(out, groups, discretisation, start, step, band, variants, held)
     step(f"done -> {final / 'report.md'}")
     return summary
 
@@ -164,7 +194,7 @@ def check_demo_target(out_dir: Path, inputs) -> None:
     check_replace_folder("out_dir", out_dir, inputs, DEMO)
 
 
-def _run(out: Path, groups: dict, discretisation, start: float, step, band=None, variants=()) -> dict:
+def _run(out: Path, groups: dict, discretisation, start: float, step, band=None, variants=(), held=None) -> dict:
     from dragfit.coefficients import write_csv, write_netcdf, write_table
     from dragfit.geometry import CONFIGURATIONS, build_arm
     from dragfit.geometry.export import export_arm
@@ -194,11 +224,14 @@ def _run(out: Path, groups: dict, discretisation, start: float, step, band=None,
          + "; the sculling cases validate)")
     ident = identify(identified, inputs=[{"path": str(p), "sha256": s, "case": c} for p, s, c in _inputs(identified)],
                      discretisation=discretisation)
-    # the two bundled sculling runs fit the wake model the table carries; every other one is held out
+    # the two bundled sculling runs fit the memories of the models the table carries; every other one is held out
+    held = held or {"runs": {}, "levels": [], "bands": {}}
     training = wake_cases(datasets)
-    step(f"wake model ({', '.join(ds.attrs['case'] for ds in training) or 'no sculling case'})")
-    ident = dataclasses.replace(ident, table=carry_models(ident.table, training, [
-        {"path": str(p), "sha256": s, "case": c} for p, s, c in _inputs(training)]))
+    step(f"the models' memories ({', '.join(ds.attrs['case'] for ds in training) or 'no sculling case'}; the band's "
+         f"refits: each alone and {len(held['levels'])} other levels) and the protocol's choice")
+    ident = dataclasses.replace(ident, table=carry_and_choose(
+        ident.table, identified, training, [{"path": str(p), "sha256": s, "case": c} for p, s, c in _inputs(training)],
+        held["levels"]))
     table = ident.table
     coefficients = {"json": write_table(table, out / "coefficients" / "coefficients.json"),
                     "csv": write_csv(table, out / "coefficients" / "coefficients.csv"),
@@ -219,11 +252,13 @@ def _run(out: Path, groups: dict, discretisation, start: float, step, band=None,
     pair_figures = [plot_pair(pairs, figures / "fig14_two_arm_cfd.png")] if pairs else []
     write_report(validation, checked, table, out / "validation")
 
-    step("out of sample: the protocol of docs/held-out.md")
-    # another geometry the wake model has not seen: the plain arm on the layered mesh, with its own impulsive run
-    other_arm = [ds for ds, m in variants if not bundled_arm(ds) and like_for_like.variant(m)["layers"]]
-    held_out = held_out_study(protocol_directions(ident, datasets + groups[HELD_OUT] + other_arm, WAKE_TRAINING),
-                              band)
+    step("out of sample: the protocol of docs/force-model-protocol.md")
+    # another geometry no fit has seen: the plain arm on the layered mesh, its law (1) from its own impulsive run
+    plain = [ds for ds, m in variants if not bundled_arm(ds) and like_for_like.variant(m)["layers"]
+             and motion_kind(ds) == "impulsive"]
+    other = (other_arm_table(identify(plain, transient_window=float(table.method.get("transient_window_s", 0.2))),
+                             table) if plain else None)
+    held_out = held_out_study(held["runs"], table, other_arm=other, cfd_bands=held["bands"])
 
     step("like for like: each arm variant's sculling CFD against law (1) with its own lambda_N")
     variant_study = like_for_like.study(variants)
@@ -237,7 +272,8 @@ def _run(out: Path, groups: dict, discretisation, start: float, step, band=None,
         exponents["fig9_V_over_L"] = swim(FIG9, coefficients=table, exponents=fitted).V_over_L
 
     findings = (identification_findings(ident)
-                + swimming_findings(**{k: v for k, v in swimming.items() if k not in ("speed", "strip_speed", "law1")})
+                + swimming_findings(**{k: v for k, v in swimming.items()
+                                     if k not in ("speed", "strip_speed", "law1", "band")})
                 + sculling_findings(validation["sculling"]) + two_arm_findings(pairs))
     summary = _summary(datasets, ident, validation, swimming, findings, time.perf_counter() - start)
     if "two_arm" in validation:
@@ -245,7 +281,7 @@ def _run(out: Path, groups: dict, discretisation, start: float, step, band=None,
     summary["beyond_quasi_steady"] = _beyond(ident, validation["sculling"], exponents,
                                              [ds for ds in identified if motion_kind(ds) == "oscillation"],
                                              groups[HIGH_KC])
-    summary["wake"] = _wake_summary(table, held_out, validation, swimming)
+    summary["models"] = _models_summary(table, held_out, validation, swimming)
     summary["like_for_like"] = variant_study
     figure_list = [*identification_figures, *simulation_figures.values(), *pair_figures]
     with atomic_write(out / "summary.json") as handle:
@@ -396,9 +432,12 @@ def _simulate(table, figures: Path):
     law1 = {"run9": swim(FIG9, coefficients=table, law="law1"),
             "fig10": run_sweep(FIG10_GRID, "sculling", coefficients=table, law="law1"),
             "speed": speed_interval(table, FIG9, law="law1")}
+    # the model-form band: the best model with each refit of its memory (docs/force-model-protocol.md section 4)
+    refits = band_tables(table) if table_models(table)[best].memory else {}
+    band = {label: {"fig9": swim(FIG9, coefficients=t, law=best).V_over_L,
+                    "fig10": run_sweep(FIG10_GRID, "sculling", coefficients=t, law=best)["V_over_L"].values}
+            for label, t in refits.items()}
     strip_speed = speed_interval(strip_theory_table(), FIG9)["V_over_L"]
-    # Fig. 10's psi grid ends at 30 deg, where the paper puts V's maximum: a wider one (at one omega, since
-    # V is proportional to omega for this law, the Fig. 10b check) shows whether it is a peak
     fig10_offsets = run_sweep({**FIG10_GRID, "offset": np.radians(np.arange(10, 61, 5.0)),
                                "omega": FIG10_GRID["omega"][:1]}, "sculling", coefficients=table)
     fig11 = run_sweep(FIG11_GRID, "undulation", coefficients=table)
@@ -416,25 +455,35 @@ def _simulate(table, figures: Path):
              "fig14": simfig.plot_tethered_offset(tethered, figures / "fig14_tethered_force.png")}
     return {"run9": run9, "fig10": fig10, "fig11": fig11, "sculling_fig11": sculling, "tethered": tethered,
             "fig10_full": fig10_full, "fig10_offsets": fig10_offsets, "speed": speed, "strip_speed": strip_speed,
-            "law1": law1}, paths
+            "law1": law1, "band": band}, paths
 
 
-def _wake_summary(table, held_out, validation, swimming) -> dict:
-    """Return the wake model's parameters, the held-out study, the tangential law held out and the speed changes."""
-    fit = (table.laws.get("fits") or {}).get("wake")
+def _models_summary(table, held_out, validation, swimming) -> dict:
+    """Return the models' fits, the protocol's choice, the held-out study, the tangential law held out and the
+    swimming under the best model beside law (1), with the model-form band (JSON-ready)."""
+    laws = table.laws or {}
     law1 = swimming["law1"]
     V, V1 = swimming["fig10"]["V_over_L"].values, law1["fig10"]["V_over_L"].values
     change = V / V1 - 1.0
+    band = swimming["band"]
+    fig9_band = [min([swimming["run9"].V_over_L, *(b["fig9"] for b in band.values())]),
+                 max([swimming["run9"].V_over_L, *(b["fig9"] for b in band.values())])] if band else None
+    grid = np.stack([V, *(b["fig10"] for b in band.values())]).reshape(len(band) + 1, -1) if band else None
     return {
-        "best": table.laws.get("best"), "fit": fit,
+        "best": laws.get("best"), "fits": laws.get("fits"), "choice": laws.get("choice"),
+        "band_refits": {label: refit["cases"] for label, refit in (laws.get("band") or {}).items()},
         "held_out": held_out,
         "tangential_held_out": validation.get("tangential_held_out", []),
         "fig9": {"law": swimming["run9"].law, "V_over_L": swimming["run9"].V_over_L, "V_over_L_ci": swimming["speed"]["ci"],
+                 "V_over_L_band": fig9_band,
                  "law1_V_over_L": law1["run9"].V_over_L, "law1_V_over_L_ci": law1["speed"]["ci"],
                  "change": swimming["run9"].V_over_L / law1["run9"].V_over_L - 1.0},
         "fig10": {"change_min": float(change.min()), "change_median": float(np.median(change)),
                   "change_max": float(change.max()), "V_over_L_max": float(V.max()),
-                  "law1_V_over_L_max": float(V1.max()), "omega_axis": swimming["fig10"].attrs["omega_axis"]},
+                  "law1_V_over_L_max": float(V1.max()), "omega_axis": swimming["fig10"].attrs["omega_axis"],
+                  # the model-form band over the grid: its widest relative spread and the band of the fastest gait
+                  "band_relative_max": None if grid is None else float(np.max((grid.max(0) - grid.min(0)) / grid[0])),
+                  "V_over_L_max_band": None if grid is None else [float(grid.max(1).min()), float(grid.max(1).max())]},
     }
 
 
@@ -573,10 +622,10 @@ def _report(summary: dict, ident, out: Path, figures) -> str:
     lines += _beyond_lines(summary.get("beyond_quasi_steady") or {})
     if "two_arm" in summary:
         lines += ["", *pair_markdown(summary["two_arm"], None)]
-    lines += _wake_lines(summary.get("wake") or {})
+    lines += _models_lines(summary.get("models") or {})
     lines += _like_for_like_lines(summary.get("like_for_like") or {})
     lines += ["", "## Figures", "", "Numbered as the paper's figures they regenerate; the one that is no "
-              "paper's, behind the wake model, is named Wake.", ""]
+              "paper's, behind the memory, is named Wake.", ""]
     facts = figure_facts(ident)
     for (_, figure, title, text), rel in sorted((caption(Path(p).stem, facts.get(Path(p).stem)), Path(p).relative_to(out))
                                                 for p in figures):
@@ -632,37 +681,66 @@ def _beyond_lines(beyond: dict) -> list[str]:
     return lines
 
 
-def _wake_lines(wake: dict) -> list[str]:
-    """Return the report's section on the wake model, the runs it has not seen and the tangential law."""
-    if not wake.get("fit"):
-        return []
-    rows = wake["fit"]["segments"]
-    lines = ["", "## The wake model: memory of the water each segment set moving", "",
-             "Fitted on " + ", ".join(wake["fit"]["cases"]) + " (docs/model.md section 4; the protocol of "
-             "docs/held-out.md). Per segment: the entrained fraction α and the relaxation length κ as a fraction "
-             "of the stroke, with 95 % intervals.", ""]
-    lines += pipe_table(["segment", "α", "95 %", "κ", "95 %", "weighted NRMSE law (1) + added mass", "wake"],
-                        [[r["segment"], f"{r['alpha']:.3f}", f"[{r['alpha_ci'][0]:.3f}, {r['alpha_ci'][1]:.3f}]",
-                          f"{r['kappa']:.3g}", f"[{r['kappa_ci'][0]:.3g}, {r['kappa_ci'][1]:.3g}]",
-                          f"{r['nrmse_law1_added_mass']:.3f}", f"{r['nrmse_wake']:.3f}"] for r in rows])
-    lines += ["", "### Out of sample", "", "Goals for the wake model on every run it has not seen: thrust at "
-              "ψ = 30° within 10 %, direction of the cycle-mean force within 5°, each stroke impulse within 15 % "
-              "(vector error over the CFD impulse's magnitude)."]
-    lines += held_out_markdown(wake["held_out"])
-    if wake.get("tangential_held_out"):
+def _models_lines(models: dict) -> list[str]:
+    """Return the report's section on the force models: the memories' fits, the choice, the runs no fit has seen."""
+    fits = models.get("fits") or {}
+    lines = ["", "## The force models: sums of terms, judged on the whole force", "",
+             "Each model is a sum of terms of `dragfit.laws` (law (1), the coupling, the added mass, a memory), fixed "
+             "with its training runs, the held-out runs and the goals in docs/force-model-protocol.md before any fit; "
+             "the memories are fitted on " + ", ".join((fits.get("inflow") or {}).get("cases", ["no sculling run"]))
+             + " (docs/model.md section 4)."]
+    inflow = fits.get("inflow")
+    if inflow:
+        lines += ["", "The dynamic inflow per segment: the entrained fraction α and the relaxation length κ over the "
+                  "segment's distance from the base, with 95 % intervals (residual block bootstrap, "
+                  f"{inflow['n_boot']} replicas); the weighted NRMSE of F_N of law (1) + added mass and of the memory:",
+                  ""]
+        lines += pipe_table(["segment", "α", "95 %", "κ", "95 %", "law (1) + added mass", "inflow"],
+                            [[r["segment"], f"{r['alpha']:.3f}", _pair(r["alpha_ci"], ".3f"), f"{r['kappa']:.3g}",
+                              _pair(r["kappa_ci"], ".3g"), f"{r['nrmse_law1_added_mass']:.3f}", f"{r['nrmse_model']:.3f}"]
+                             for r in inflow["segments"]])
+        outside = [r["segment"] for r in inflow["segments"] for key in ("alpha", "kappa")
+                   if r[f"{key}_ci"] is not None and not r[f"{key}_ci"][0] <= r[key] <= r[f"{key}_ci"][1]]
+        if outside:
+            lines += ["", "On segments " + ", ".join(str(k) for k in sorted(set(outside))) + " the estimate lies "
+                      "outside its own bootstrap interval: the residuals there are the model's error, which repeats "
+                      "every cycle, not the CFD's scatter the bootstrap resamples; the model-form band below is the "
+                      "uncertainty to read."]
+    choice = models.get("choice") or {}
+    criteria = choice.get("criteria")
+    if criteria:
+        lines += ["", f"The protocol's rule (section 7) picks **{MODEL_NAMES.get(choice['best'], choice['best'])}**: "
+                  f"passive by construction {'yes' if criteria['passive']['passes'] else 'no'} (α ≥ "
+                  f"{criteria['passive']['alpha_min']:.3f}, the coupling's bound met {criteria['passive']['margin']:.3g} "
+                  "times over); on the impulsive starts the median NRMSE of F_N after the transient window "
+                  + ", ".join(f"{c['case']} {c['median_nrmse_model']:.3f} (law (1) {c['median_nrmse_law1']:.3f})"
+                              for c in criteria["impulsive"])
+                  + "; the training directions' mean whole-force error "
+                  + ", ".join(f"{MODEL_NAMES.get(k, k)} {v:.3f}" for k, v in criteria["mean_whole_force_error"].items())
+                  + "."]
+    lines += ["", "### The runs no fit has seen"]
+    lines += held_out_markdown(models["held_out"]) if models.get("held_out") else ["", "No held-out study."]
+    if models.get("tangential_held_out"):
         lines += ["", "### The tangential law held out", "", "F_T skill against strip theory, each impulsive case "
                   "predicted from the others:", ""]
         lines += pipe_table(["held out", *TANGENTIAL_NAMES.values()],
                             [[e["case"], *(_num(e["skill_F_T"].get(k)) for k in TANGENTIAL_NAMES)]
-                             for e in wake["tangential_held_out"]])
-    f9, f10 = wake["fig9"], wake["fig10"]
-    lines += ["", "### What the wake model changes in the swimming", "",
-              f"Fig. 9 gait: V/L = {f9['V_over_L']:.4f} 1/s under the {f9['law']} model (95 % "
-              f"{_interval(f9['V_over_L_ci'])}) against {f9['law1_V_over_L']:.4f} 1/s under law (1) (95 % "
+                             for e in models["tangential_held_out"]])
+    f9, f10 = models["fig9"], models["fig10"]
+    band = "" if f9["V_over_L_band"] is None else (f"; model-form band {_interval(f9['V_over_L_band'])}")
+    lines += ["", "### What the best model changes in the swimming", "",
+              f"Fig. 9 gait: V/L = {f9['V_over_L']:.4f} 1/s under {MODEL_NAMES.get(f9['law'], f9['law'])} (95 % "
+              f"{_interval(f9['V_over_L_ci'])}{band}) against {f9['law1_V_over_L']:.4f} 1/s under law (1) (95 % "
               f"{_interval(f9['law1_V_over_L_ci'])}): {f9['change']:+.1%}. Over the Fig. 10 grid the change is "
-              f"{f10['change_min']:+.1%} to {f10['change_max']:+.1%} (median {f10['change_median']:+.1%}); the "
-              f"omega axis: {f10['omega_axis']}."]
+              f"{f10['change_min']:+.1%} to {f10['change_max']:+.1%} (median {f10['change_median']:+.1%})"
+              + ("" if f10["band_relative_max"] is None else
+                 f"; the model-form band spans up to {f10['band_relative_max']:.1%} of V/L, the fastest gait "
+                 f"{_interval(f10['V_over_L_max_band'])}") + f"; the omega axis: {f10['omega_axis']}."]
     return lines
+
+
+def _pair(ci, spec: str) -> str:
+    return "n/a" if ci is None else f"[{format(ci[0], spec)}, {format(ci[1], spec)}]"
 
 
 def _interval(ci) -> str:

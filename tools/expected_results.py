@@ -21,7 +21,6 @@ from pathlib import Path
 from dragfit.atomic import atomic_write
 from dragfit.demo import run_demo
 from dragfit.markdown import pipe_table
-from dragfit.validate.held_out import UNSEEN
 from dragfit.validate.report import MODEL_NAMES
 from dragfit.validate.sculling import OFFSETS_DEG
 
@@ -66,7 +65,7 @@ def expected_results(summary: dict) -> dict:
                      "structural": summary["structural_checks_passed"],
                      "not_reproduced": [f["id"] for f in summary["findings"] if not f["reproduced"]]},
         "beyond_quasi_steady": _beyond_expected(summary.get("beyond_quasi_steady") or {}),
-        "wake": _wake_expected(summary.get("wake") or {}),
+        "models": _models_expected(summary.get("models") or {}),
         "like_for_like": _like_for_like_expected(summary.get("like_for_like") or {}),
         "shipped_level": None if shipped is None else {
             "level": shipped["level"], "reference": sorted(set(shipped["reference"])),
@@ -106,22 +105,47 @@ def _beyond_expected(beyond: dict) -> dict:
     }
 
 
-def _wake_expected(wake: dict) -> dict:
-    """Return the wake model's numbers the README quotes: parameters, held-out errors, tangential skills, speeds."""
-    if not wake.get("fit"):
+#: The models the README quotes on every held-out run: law (1), law (1) + coupling (the issue's point:
+#: never left out), the quasi-steady sum, the present wake model and the inflow model.
+QUOTED = ("law1", "law1+coupling", "law1+coupling+added_mass", "wake", "inflow")
+#: The whole-force errors quoted (docs/force-model-protocol.md section 6).
+MEASURES = ("force_relative", "impulse_power_relative", "impulse_recovery_relative", "thrust_worst_relative",
+            "thrust_peak_relative", "thrust_30deg_relative")
+
+
+def _models_expected(models: dict) -> dict:
+    """Return the force models' numbers the README quotes: the fits, the choice, the held-out errors, the speeds."""
+    fits = models.get("fits") or {}
+    if not fits:
         return {}
-    rows = wake["fit"]["segments"]
-    held = [{"direction": d["direction"], "case": p["case"],
-             "band": p["mesh_band"],
-             "models": {name: {**m["errors"], "goals_met": m["goals_met"], "inside_cfd_band": m.get("inside_cfd_band")}
-                        for name, m in p["models"].items()
-                        if name in ("law1", "law1_added_mass", "law1_tangential", "wake")}}
-            for d in wake["held_out"] for p in d["predictions"]]
-    return {"cases": wake["fit"]["cases"], "alpha": [r["alpha"] for r in rows], "alpha_ci": [r["alpha_ci"] for r in rows],
-            "kappa": [r["kappa"] for r in rows], "kappa_ci": [r["kappa_ci"] for r in rows],
-            "held_out": held,
-            "tangential_skill": {e["case"]: e["skill_F_T"] for e in wake.get("tangential_held_out", [])},
-            "fig9": wake["fig9"], "fig10": {k: v for k, v in wake["fig10"].items() if k != "omega_axis"}}
+    inflow, wake = fits["inflow"]["segments"], fits["wake"]["segments"]
+    choice = models.get("choice") or {}
+    criteria = choice.get("criteria") or {}
+    held = models.get("held_out") or {"runs": [], "towed": []}
+    runs = []
+    for entry in held["runs"]:
+        row = {"folder": entry["folder"], "status": entry["status"]}
+        if entry["status"] == "predicted":
+            row.update(case=entry["case"], level=entry["level"],
+                       models={name: {**{k: entry["models"][name]["errors"][k] for k in MEASURES},
+                                      "goals_met": entry["models"][name]["goals_met"],
+                                      "band": entry["model_form_band"][name]}
+                               for name in QUOTED if name in entry["models"]})
+        runs.append(row)
+    return {"best": models["best"], "cases": fits["inflow"]["cases"], "n_boot": fits["inflow"]["n_boot"],
+            "alpha": [r["alpha"] for r in inflow], "alpha_ci": [r["alpha_ci"] for r in inflow],
+            "kappa": [r["kappa"] for r in inflow], "kappa_ci": [r["kappa_ci"] for r in inflow],
+            "wake_alpha": [r["alpha"] for r in wake], "wake_kappa": [r["kappa"] for r in wake],
+            "band_refits": models.get("band_refits"),
+            "choice": {"best": choice.get("best"), "passive": criteria.get("passive"),
+                       "impulsive": criteria.get("impulsive"),
+                       "mean_whole_force_error": criteria.get("mean_whole_force_error")},
+            "held_out": runs,
+            "towed": [{"speeds_m_s": s["speeds_m_s"], "resolution": s["resolution"], "cfd": s["cfd"]["crossing"],
+                       "speed": {m: {k: v[k] for k in ("error", "band", "met")} | {"V": (v["on_cfd_kinematics"] or {}).get(
+                           "speed_m_s")} for m, v in s["speed"].items() if m in QUOTED}} for s in held["towed"]],
+            "tangential_skill": {e["case"]: e["skill_F_T"] for e in models.get("tangential_held_out", [])},
+            "fig9": models["fig9"], "fig10": {k: v for k, v in models["fig10"].items() if k != "omega_axis"}}
 
 
 def _bound(x) -> str:
@@ -195,9 +219,9 @@ def readme_section(expected: dict) -> str:
                  + (f", r {_bound(shipped['r_rel_error'])}" if shipped["r_rel_error"] is not None else "")
                  + " (the goal is 5 %; `cfd_data/README.md`)."]
     # the fitted exponents change law (1)'s quadratic speed law: compared with law (1)'s own speed
-    text += _beyond_section(e.get("beyond_quasi_steady") or {}, (e.get("wake") or {}).get("fig9", f9)
+    text += _beyond_section(e.get("beyond_quasi_steady") or {}, (e.get("models") or {}).get("fig9", f9)
                             .get("law1_V_over_L", f9["V_over_L"]))
-    text += _wake_section(e.get("wake") or {})
+    text += _models_section(e.get("models") or {})
     text += _like_for_like_section(e.get("like_for_like") or {})
     text += ["", "`tests/demo/test_demo.py` checks every number here against `tests/demo/expected_results.json`; "
              f"after a method change `{COMMAND}` rewrites both (after new CFD data, `python3 -m "
@@ -224,8 +248,11 @@ def _beyond_section(b: dict, v9: float) -> list[str]:
         peak, at = case["thrust_peak_offset_deg"], case["thrust_at_30deg_N"]
         over = case["thrust_at_30deg_over_cfd"]
         models = ", ".join(f"{name} {at[k] * 1e3:.3g} mN ({_over(over[k])}), {_peak_words(peak[k])}"
-                           for k, name in (("law1", "law (1)"), ("law1_added_mass", "with added mass"),
-                                           ("law_n", "the fitted |v|^n law"), ("wake", "the wake model (fitted on these runs)")) if k in at)
+                           for k, name in (("law1", "law (1)"), ("law1+coupling", "law (1) + coupling"),
+                                           ("law1+coupling+added_mass", "law (1) + coupling + added mass"),
+                                           ("law_n", "the fitted |v|^n law"),
+                                           ("wake", "the present wake model (fitted on these runs)"),
+                                           ("inflow", "the inflow model (fitted on these runs)")) if k in at)
         band = case["mesh_band"]
         text += ["", f"Sculling CFD {case['case']} (A = {case['amplitude_deg']:g}°, ω = 1 rad/s; validation only, "
                  f"not in the table): one arm's tethered thrust at ψ = 30° is {at['cfd'] * 1e3:.3g} mN in the CFD, "
@@ -287,42 +314,69 @@ def _like_for_like_section(study: dict) -> list[str]:
             + (f". Between the variants, {moved}." if moved else ".")]
 
 
-def _wake_section(w: dict) -> list[str]:
-    """Return the README paragraphs on the wake model, the runs it has not seen and the tangential law."""
-    if not w:
+def _pct(x) -> str:
+    return f"{100 * x:.0f} %"
+
+
+def _models_section(m: dict) -> list[str]:
+    """Return the README paragraphs on the force models, every held-out run and the swimming under the best."""
+    if not m:
         return []
-    text = ["", f"The wake model (docs/model.md section 4), fitted on {', '.join(w['cases'])}: the entrained "
-            "fraction α = " + ", ".join(f"{v:.2f}" for v in w["alpha"]) + " and the relaxation length κ = "
-            + ", ".join(f"{v:.3g}" for v in w["kappa"]) + " of the stroke, segments 1 to 10."]
-    if not any(h["direction"] == UNSEEN for h in w["held_out"]):
-        text += ["", "The runs no fit has seen (`cfd_data/held-out/`, docs/held-out.md section 5) are not in these "
-                 "data yet: held out below are only the two training amplitudes, each predicted from the other."]
-    for h in w["held_out"]:
+    names = {"law1": "law (1)", "law1+coupling": "law (1) + coupling",
+             "law1+coupling+added_mass": "law (1) + coupling + added mass", "wake": "the present wake model",
+             "inflow": "the inflow model"}
+    c = m["choice"]
+    text = ["", f"The force models are sums of terms (docs/model.md section 4) fixed with their runs and goals in "
+            f"docs/force-model-protocol.md before any fit. The dynamic inflow, fitted on {', '.join(m['cases'])}: "
+            "the entrained fraction α = " + ", ".join(f"{v:.2f}" for v in m["alpha"]) + " and the relaxation length "
+            "κ = " + ", ".join(f"{v:.3g}" for v in m["kappa"]) + " of each segment's distance from the base, segments "
+            "1 to 10 (their bootstrap intervals, which see the CFD's scatter and not the model's error, are in "
+            "`dragfit demo`'s report)."]
+    if c.get("passive"):
+        text += ["", f"The protocol's rule picks {names.get(c['best'], c['best'])} as the table's best: passive by "
+                 f"construction (α ≥ {c['passive']['alpha_min']:.2f}, the coupling's bound met "
+                 f"{c['passive']['margin']:.1f} times over); on the impulsive starts the median NRMSE of F_N "
+                 + ", ".join(f"{i['case']} {i['median_nrmse_model']:.3f} (law (1) {i['median_nrmse_law1']:.3f})"
+                             for i in c["impulsive"])
+                 + "; on the training directions the mean whole-force error "
+                 + ", ".join(f"{names.get(k, k)} {v:.2f}" for k, v in c["mean_whole_force_error"].items()) + "."]
+    missing = [r["folder"] for r in m["held_out"] if r["status"] != "predicted"]
+    for r in (r for r in m["held_out"] if r["status"] == "predicted"):
         parts = []
-        for name, label in (("law1", "law (1)"), ("law1_added_mass", "with added mass"), ("wake", "the wake model")):
-            if name in h["models"]:
-                e = h["models"][name]
-                parts.append(f"{label} thrust {e['thrust_30deg_relative']:+.1%}, direction {e['direction_deg']:+.1f}°, "
-                             f"impulses {e['impulse_power_relative']:.0%} / {e['impulse_recovery_relative']:.0%}")
-        wake = h["models"]["wake"]
-        goals = "met" if wake["goals_met"]["all"] else "not all met: " + ", ".join(
-            k for k, v in wake["goals_met"].items() if not v and k != "all")
-        inside = [k.replace("_", " ") for k, v in (wake.get("inside_cfd_band") or {}).items() if v]
-        band = "" if h.get("band") is None else (
-            f"; inside the CFD's own band (`{h['band']['source']}`, level {h['band']['level']}): "
-            + (", ".join(inside) or "none"))
-        text += ["", f"Held out, {h['case']} ({h['direction']}): " + "; ".join(parts)
-                 + f" (power / recovery; the wake model's goals {goals}{band})."]
-    if w.get("tangential_skill"):
+        for name in QUOTED:
+            if name in r["models"]:
+                e = r["models"][name]
+                band = e["band"]["force_relative"]
+                spread = "" if band[1] - band[0] < 0.005 else f" [{_pct(band[0])}–{_pct(band[1])}]"
+                parts.append(f"{names[name]} {_pct(e['force_relative'])}{spread} / {_pct(e['impulse_power_relative'])} / "
+                             f"{_pct(e['impulse_recovery_relative'])}")
+        met = [names[n] for n in QUOTED if n in r["models"] and r["models"][n]["goals_met"]["all"]]
+        text += ["", f"Held out, {r['folder']} (level {r['level']}), mean force / power impulse / recovery impulse "
+                 "errors (the model-form band in brackets): " + "; ".join(parts)
+                 + f"; every goal met by {', '.join(met) or 'none of them'}."]
+    for s in m["towed"]:
+        parts = [f"{names[n]} {'none' if v['V'] is None else format(v['V'], '.4f')}"
+                 + ("" if v["error"] is None else f" ({100 * v['error']:+.0f} %)") for n, v in s["speed"].items()]
+        text += ["", f"Towed ({s['resolution']}, U = {', '.join(f'{u:g}' for u in s['speeds_m_s'])} m/s): the CFD's "
+                 f"self-propulsion speed {'none in range' if s['cfd'] is None else format(s['cfd']['speed_m_s'], '.4f')} "
+                 "m/s; each model's on the CFD's kinematics: " + "; ".join(parts) + "."]
+    if missing:
+        text += ["", "Not run yet: " + ", ".join(f"`{f}`" for f in missing) + " (predicted by the same code when they "
+                 "appear in `cfd_data/`)."]
+    if m.get("tangential_skill"):
         text += ["", "The tangential law held out (F_T skill against strip theory): " + "; ".join(
             f"{case} law (1) {_skill(s.get('law1'))}, with the coupling {_skill(s.get('law1_coupling'))}"
-            for case, s in w["tangential_skill"].items()) + "."]
-    f9, f10 = w["fig9"], w["fig10"]
-    text += ["", f"Under the wake model the Fig. 9 gait swims at V/L = {f9['V_over_L']:.3f} 1/s (95 % "
-             f"{f9['V_over_L_ci'][0]:.3f} – {f9['V_over_L_ci'][1]:.3f}), {f9['change']:+.0%} against law (1)'s "
-             f"{f9['law1_V_over_L']:.3f} (95 % {f9['law1_V_over_L_ci'][0]:.3f} – {f9['law1_V_over_L_ci'][1]:.3f}); "
+            for case, s in m["tangential_skill"].items()) + "."]
+    f9, f10 = m["fig9"], m["fig10"]
+    band = "" if f9["V_over_L_band"] is None else (
+        f", model-form band {f9['V_over_L_band'][0]:.3f} – {f9['V_over_L_band'][1]:.3f}")
+    text += ["", f"Under {names.get(f9['law'], f9['law'])} the Fig. 9 gait swims at V/L = {f9['V_over_L']:.3f} 1/s "
+             f"(95 % {f9['V_over_L_ci'][0]:.3f} – {f9['V_over_L_ci'][1]:.3f}{band}), {f9['change']:+.0%} against law "
+             f"(1)'s {f9['law1_V_over_L']:.3f} (95 % {f9['law1_V_over_L_ci'][0]:.3f} – {f9['law1_V_over_L_ci'][1]:.3f}); "
              f"over the Fig. 10 grid the predicted speeds change by {f10['change_min']:+.0%} to "
-             f"{f10['change_max']:+.0%} (median {f10['change_median']:+.0%})."]
+             f"{f10['change_max']:+.0%} (median {f10['change_median']:+.0%})"
+             + ("" if f10.get("band_relative_max") is None else
+                f", and the model-form band spans up to {f10['band_relative_max']:.0%} of V/L") + "."]
     return text
 
 

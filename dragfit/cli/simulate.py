@@ -189,10 +189,11 @@ def _run(args) -> int:
         result = swim_once(gait, table, args, rtol, exponents)
     summary = result.summary()
     require_finite(summary, "dragfit simulate")
+    model = f"model {result.law}" + ("" if args.law else " (the table's best)")
     if args.tethered:
-        progress(f"dragfit simulate: tethered, mean axial force {result.mean_axial_force:.6g} N")
+        progress(f"dragfit simulate: tethered, mean axial force {result.mean_axial_force:.6g} N ({model})")
     else:
-        progress(f"dragfit simulate: V/L = {result.V_over_L:.6g} 1/s after {result.cycles} periods"
+        progress(f"dragfit simulate: V/L = {result.V_over_L:.6g} 1/s after {result.cycles} periods ({model})"
                  + ("" if result.converged else " (NOT converged)"))
     for key in [k for k in summary if k.endswith("_rad") or k.endswith("_rad_s")]:
         summary[key.replace("_rad", "_deg")] = in_unit(summary[key], ANGLE, "deg")

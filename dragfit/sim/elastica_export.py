@@ -90,9 +90,10 @@ pyelastica 1.0).
 The force on element e of segment i is l_e / l_i times law (1) of segment i, -λ_T v_T |v_T| along
 the tangent and -λ_N |v_⊥| v_⊥ against the velocity's part across the arm, v_⊥, at the
 segment's centre velocity (the rigid chain the coefficients were identified on; `--velocity
-element` evaluates it at every element instead). What it does not include: the coefficients come
-from CFD of a rigid arm turning about its base, so the flow around a bending arm (its own wake,
-the recovery stroke's, which `dragfit validate` measures) is not in them; added mass enters as
+element` evaluates it at every element instead). `--law NAME` runs another model the table carries
+instead (e.g. its best, with a memory of the water each segment set moving; docs/elsewhere.md).
+What it does not include: the coefficients come from CFD of a rigid arm turning about its base, so
+the flow around a bending arm is not in them beyond what a model's memory carries; added mass enters as
 mass of the rod (`--added-mass`), exact across the arm, not as a force (explicit added-mass forces
 are unstable once they exceed the rod's mass); no internal damping of the rod. See the dragfit
 documentation, docs/elsewhere.md.

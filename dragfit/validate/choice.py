@@ -27,7 +27,7 @@ from dragfit.identify.wake import CANDIDATE, FALLBACK, band_tables
 from dragfit.laws.formulas import ROW
 from dragfit.laws.protocol import provenance
 from dragfit.validate import metrics
-from dragfit.validate.held_out import prediction
+from dragfit.validate.whole_force import prediction
 from dragfit.validate.sculling import validate_sculling
 
 #: The impulsive check's allowance on the median NRMSE of F_N over law (1)'s [-]: within the mesh

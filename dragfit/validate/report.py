@@ -15,6 +15,7 @@ from dragfit.identify import case_kinematics
 from dragfit.markdown import pipe_table
 from dragfit.validate.compare import case_series
 from dragfit.validate.metrics import grid_maximum, peak_cell
+from dragfit.validate.whole_force import prediction
 
 
 def _slug(text: str) -> str:
@@ -382,6 +383,13 @@ def sculling_markdown(result: dict, figure: str) -> list[str]:
     rows += [[f"{stroke} stroke impulse J_x, J_y [mN s]", *(f"{values[k][0] * 1e3:.4g}, {values[k][1] * 1e3:.4g}"
                                                             for k in keys)]
              for stroke, values in result["impulse_per_stroke_N_s"].items()]
+    # the whole force, model against CFD (docs/force-model-protocol.md section 6): each term's increment reads down a column
+    errors = {k: v["errors"] for k, v in prediction(result)["models"].items()}
+    rows += [[label, "–", *(f"{100 * errors[k][key]:.0f} %" for k in models)]
+             for label, key in (("mean force error |ΔF| / |F_CFD|", "force_relative"),
+                                ("power impulse error", "impulse_power_relative"),
+                                ("recovery impulse error", "impulse_recovery_relative"),
+                                ("thrust T(ψ) worst error, ψ = 0–90°", "thrust_worst_relative"))]
     lines += pipe_table(["", "CFD", *(MODEL_NAMES.get(k, k) for k in models)], rows)
     lines += ["", f"Axial thrust: {result['thrust_mapping']}.", ""]
     lines += pipe_table(["segment", *(f"NRMSE {c} {MODEL_NAMES.get(k, k)}" for c in ("F_N", "F_T") for k in models)],

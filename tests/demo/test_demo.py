@@ -99,14 +99,16 @@ def test_demo_on_the_bundled_data(bundled_demo):
             datasets.append(ingest([case]))
         assert "unmapped_force" in datasets[-1]  # and it is still kept
     # the table comes from the impulsive cases and the oscillation; the sculling cases validate it
-    from dragfit.identify.bundle import motion_kind, table_cases, wake_cases
+    from dragfit.identify.bundle import carry_and_choose, level_cases, motion_kind, table_cases, wake_cases
     from dragfit.identify.pipeline import identify_added_mass
-    from dragfit.identify.wake import carry_models
     from dragfit.validate.sculling import validate_sculling
 
-    # and the wake model it carries is fitted on the two sculling runs alone (a second path)
-    direct = carry_models(identify(table_cases(datasets)).table, wake_cases(datasets))
-    assert not any(motion_kind(ds) == "sculling" for ds in table_cases(datasets))
+    # and the models it carries are fitted on the two sculling runs alone, their band on the series' other
+    # levels, their best chosen on the training runs (a second path: the raw folders, ingested here)
+    identified = table_cases(datasets)
+    direct = carry_and_choose(identify(identified).table, identified, wake_cases(datasets), (),
+                              level_cases(REPO / "cfd_data"))
+    assert not any(motion_kind(ds) == "sculling" for ds in identified)
     oscillations = [ds for ds in datasets if motion_kind(ds) == "oscillation"]
     beyond = summary["beyond_quasi_steady"]
     if oscillations:  # the table's added mass is the oscillation's Morison fit alone (a second path)
@@ -119,11 +121,14 @@ def test_demo_on_the_bundled_data(bundled_demo):
     np.testing.assert_allclose(summary["coefficients"]["lambda_N"], direct.lambda_N, rtol=1e-12)
     np.testing.assert_allclose(summary["coefficients"]["lambda_T"], direct.lambda_T, rtol=1e-12)
     assert summary["fig9"]["V_over_L"] == pytest.approx(swim(FIG9, coefficients=direct).V_over_L, rel=1e-12)
-    assert summary["wake"]["fig9"]["law"] == "wake" and summary["wake"]["fig9"]["law1_V_over_L"] == pytest.approx(
-        swim(FIG9, coefficients=direct, law="law1").V_over_L, rel=1e-12)
-    for key in ("alpha", "kappa"):
-        np.testing.assert_allclose([r[key] for r in summary["wake"]["fit"]["segments"]],
-                                   [r[key] for r in direct.laws["fits"]["wake"]["segments"]], rtol=1e-12)
+    models = summary["models"]
+    assert models["fig9"]["law"] == direct.laws["best"] == models["best"]
+    assert models["fig9"]["law1_V_over_L"] == pytest.approx(swim(FIG9, coefficients=direct, law="law1").V_over_L,
+                                                             rel=1e-12)
+    for key in ("alpha", "kappa", "alpha_ci", "kappa_ci"):
+        assert [r[key] for r in models["fits"]["inflow"]["segments"]] == \
+            [r[key] for r in direct.laws["fits"]["inflow"]["segments"]]
+    assert models["choice"]["best"] == direct.laws["choice"]["best"]
     assert all(isinstance(f["reproduced"], bool) for f in summary["findings"])
     assert summary["fig9"]["V_over_L_ci"][0] < summary["fig9"]["V_over_L"] < summary["fig9"]["V_over_L_ci"][1]
 

@@ -19,7 +19,8 @@ from dragfit.cfd.towing import Tow
 from dragfit.coefficients import load_table
 from dragfit.identify.synthetic import model_motion_forces
 from dragfit.identify.wake import carry_models
-from dragfit.validate.held_out import GOALS, PROTOCOL_RUNS, held_out_study, markdown, prediction, thrust_errors
+from dragfit.validate.held_out import PROTOCOL_RUNS, held_out_study, markdown
+from dragfit.validate.whole_force import GOALS, prediction, thrust_errors
 from dragfit.validate.sculling import axial_thrust, validate_sculling
 
 from tests.laws.test_inflow import truth
