@@ -1,7 +1,7 @@
 """Issue 4 target: the Fig. 10 grid (A 5..25 step 5, psi 10..30 step 5, omega 40..75 step 5:
 200 free runs to steady state) in under 5 s on a 2-core machine, at a step where halving it
 changes V/L by < 1e-6; plus the time of one Fig. 9 run. Issue 20: under the table's best model
-(the wake model of the bundled table) the grid costs at most 10x law (1)'s."""
+(the inflow model of the bundled table) the grid costs at most 10x law (1)'s."""
 
 from __future__ import annotations
 
@@ -33,7 +33,7 @@ def main() -> dict:
     gaits = [Sculling(a, p, o) for a in g["amplitude"] for p in g["offset"] for o in g["omega"]]
     first, _ = _timed(lambda: steady_state_batch(gaits[:2], coefficients=table))   # numba compile / cache load
     grid_s, out = _timed(lambda: steady_state_batch(gaits, coefficients=table), repeat=3)
-    steps = int(out["steps_per_cycle"].max())   # the automatic steps: 140 for law (1), more for a wake
+    steps = int(out["steps_per_cycle"].max())   # the automatic steps: 140 for law (1), more for a memory
     fine = steady_state_batch(gaits, coefficients=table, steps_per_cycle=2 * steps)
     numpy_s, ref = _timed(lambda: steady_state_batch(gaits, coefficients=table, engine="numpy"))
     fig9_kernel_s, _ = _timed(lambda: steady_state_batch([FIG9], coefficients=table), repeat=3)

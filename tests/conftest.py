@@ -56,6 +56,11 @@ SLOW = {
     "tests/laws/test_inflow.py::test_identify_command_carries_the_models_and_simulate_swims_with_the_best":
         "dragfit identify with the memories' fits and the protocol's choice",
     "tests/validate/test_held_out.py": "synthetic held-out and towed runs through the protocol's study",
+    "tests/laws/test_inflow.py::test_the_bootstrap_intervals_cover_on_correlated_noise": "a coverage study of refits",
+    "tests/sim/test_cli.py::test_simulate_towed_reports_every_model_and_matches_the_api":
+        "every model of the bundled table towed, as processes",
+    "tests/fuzz/test_inputs.py::test_a_field_of_the_wrong_type_is_one_line_never_an_internal_error[coefficient table]":
+        "twelve simulate runs of the bundled table's best model (a memory)",
 }
 
 

@@ -4,8 +4,9 @@
     python3 -m tools.bundle_cfd_data --check  # write nothing; exit 1 if the compact data are out of date
 
 Run from the root of the source tree. When a case the demo reads changed (the folders of
-:data:`dragfit.demo.GROUPS`: the top level, ``rates/``, ``high-kc/``, ``two-arm/``, ``held-out/``, ``plain-arm/``;
-and ``convergence/convergence.json``), the demo is rerun on the new data and
+:data:`dragfit.demo.GROUPS`: the top level, ``rates/``, ``high-kc/``, ``two-arm/``, ``held-out/``, ``plain-arm/``,
+``towed/``; the sculling series' other levels of the model-form band; ``convergence/convergence.json`` and
+``convergence/sculling.json``), the demo is rerun on the new data and
 its expected numbers rewritten (``tests/demo/expected_results.json`` and README.md's section,
 :mod:`tools.expected_results`; ``--no-expected`` skips that): one command after a new run.
 
@@ -39,9 +40,9 @@ from dragfit import cfd_data
 from dragfit.atomic import atomic_write
 from dragfit.cfd import UnmappedZoneWarning, ingest
 from dragfit.cfd.case_manifest import COLLECTED_SUMMARY, MANIFEST
-from dragfit.demo import GROUPS
+from dragfit.demo import GROUPS, SCULLING_SERIES
 from dragfit.errors import DragfitError
-from dragfit.identify.bundle import CONVERGENCE
+from dragfit.identify.bundle import CONVERGENCE, SCULLING_LEVELS
 from tools.expected_results import write_expected
 
 REPO = Path(__file__).resolve().parents[1]
@@ -130,9 +131,9 @@ def _copy(source: Path, dest: Path, relative: str) -> list[tuple[str, str, bytes
 def demo_reads(relative: str) -> bool:
     """Return True if the compact file ``relative`` is one ``dragfit demo`` reads (its cases or mesh errors)."""
     case, _, name = relative.rpartition("/")
-    if name not in (cfd_data.FORCES, MANIFEST, COLLECTED_SUMMARY):  # an analysis: the demo reads one
-        return relative == CONVERGENCE.as_posix()
-    return case.rpartition("/")[0] in GROUPS
+    if name not in (cfd_data.FORCES, MANIFEST, COLLECTED_SUMMARY):  # an analysis: the demo reads two
+        return relative in (CONVERGENCE.as_posix(), SCULLING_SERIES)
+    return case.rpartition("/")[0] in GROUPS or case in SCULLING_LEVELS
 
 
 def apply(todo, out: Path = cfd_data.ROOT) -> None:

@@ -31,8 +31,8 @@ def add_run_options(p) -> None:
     p.add_argument("--tethered", action="store_true",
                    help="hold the body fixed and report the period-mean axial force [N] (positive forward)")
     p.add_argument("--steps", type=int, metavar="N",
-                   help=f"RK4 steps per gait period [-], a multiple of 7 (default {DEFAULT_STEPS}, more where the wake "
-                        "model's relaxation needs it)")
+                   help=f"RK4 steps per gait period [-], a multiple of 7 (default {DEFAULT_STEPS}, more where a "
+                        "memory's relaxation needs it)")
     p.add_argument("--rtol", default=str(DEFAULT_RTOL), metavar="TOL",
                    help=f"steady state when |V_k - V_(k-1)| <= TOL |V_k| + 1e-9 m/s, TOL [-] "
                         f"(default {DEFAULT_RTOL:g})")

@@ -43,7 +43,7 @@ MANIFEST = "dragfit-case.json"
 #: The motions whose cases identify the table; sculling cases validate it.
 TABLE_MOTIONS = ("impulsive", "oscillation")
 
-#: The sculling runs the bundled table's wake model is fitted on (docs/held-out.md section 5): the
+#: The sculling runs the bundled table's memories are fitted on (docs/force-model-protocol.md section 4): the
 #: two of the bundled arm at A = 10 and 20 deg, 1 rad/s; any other sculling run is held out.
 WAKE_TRAINING = ("sculling-A10", "sculling-A20")
 
@@ -72,7 +72,7 @@ def table_cases(datasets) -> list:
 
 
 def wake_cases(datasets) -> list:
-    """Return the sculling datasets the bundled wake model is fitted on (:data:`WAKE_TRAINING`), in order."""
+    """Return the sculling datasets the bundled memories are fitted on (:data:`WAKE_TRAINING`), in order."""
     return [ds for ds in datasets
             if motion_kind(ds) == "sculling" and ds.attrs.get("case") in WAKE_TRAINING and bundled_arm(ds)]
 
@@ -86,7 +86,8 @@ def _relative(path: str, base: Path) -> str:
 
 def identify_cases(root, *, transient_window: float | None = None, name: str = "bundled-cfd_data", n_boot: int = 200):
     """Return the :class:`~dragfit.identify.Identification` of every case under ``root``, its table
-    carrying the wake model of the :data:`WAKE_TRAINING` runs (:func:`~dragfit.identify.wake.carry_models`).
+    carrying the protocol's models fitted on the :data:`WAKE_TRAINING` runs, its best by the protocol's rule
+    (:func:`carry_and_choose`).
 
     The discretisation component comes from ``root/convergence/convergence.json`` when that file
     exists (not assessed otherwise).

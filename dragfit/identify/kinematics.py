@@ -223,7 +223,7 @@ def case_kinematics(ds: xr.Dataset, source: str | None = None) -> xr.Dataset:
     arm") and the attributes ``tow`` and ``tow_speed_m_s`` are kept; and attributes ``case``,
     ``configuration``, ``omega_rad_s``, ``motion_kind``, ``stroke_rad`` (the angle turned between
     reversals: 2A of a sculling or oscillation, the whole rotation of an impulsive case; the
-    stroke of the wake model, :mod:`dragfit.laws.wake`), ``period_s`` (a periodic motion's period),
+    stroke of the present memory, :mod:`dragfit.laws.wake`), ``period_s`` (a periodic motion's period),
     ``D_m``, ``L_m``.
     """
     from dragfit.geometry import aspect_factor, geometry_from_attrs

@@ -112,7 +112,7 @@ def cycle_shape(params, gaits, fluid, steps_per_cycle: int | None) -> CycleShape
     multiple = math.lcm(*(_multiple(g) for g in gaits))
     shape = _cycle_shape(params, gaits, fluid, AUTO_STEPS, True)
     for _ in range(3):  # the finer sampling may meet a faster instant: check again
-        need = steps_needed(shape, AUTO_RELAXATION_STEP)
+        need = steps_needed(shape, AUTO_RELAXATION_STEP, relative=1.0)
         if need <= shape.steps_per_cycle:
             return shape
         shape = _cycle_shape(params, gaits, fluid, -(-need // multiple) * multiple, True)
@@ -153,32 +153,36 @@ def _cycle_shape(params, gaits, fluid, steps_per_cycle: int, automatic: bool) ->
 #: The largest stiffness times step the memory state may have: RK4's stability limit on the
 #: real axis is 2.79; below 1.5 its per-step error on exp(-z) is under 1.5 %. [-]
 MAX_RELAXATION_STEP = 1.5
-#: The relaxation rate times step the automatic steps keep to: the accuracy of law (1)'s default
-#: (halving the step changes V/L by under 1e-6). Measured on the bundled wake over the Fig. 10
-#: (A, psi) grid: V/L against a run at 1,120 steps differs by 7.1e-5 at 140 steps (0.67 per step),
-#: 3.6e-6 at 280, 6.6e-7 at 420 (0.22), 1.9e-7 at 560; 0.2 gives 469 steps. [-]
+#: The stiffness times step the automatic steps keep to (|w| bounded by |v|, :func:`_relaxation_step`):
+#: the accuracy of law (1)'s default (halving the step changes V/L by under 1e-6). Measured on the
+#: present wake over the Fig. 10 (A, psi) grid: V/L against a run at 1,120 steps differs by 7.1e-5 at
+#: 140 steps (0.67 per step), 3.6e-6 at 280, 6.6e-7 at 420 (0.22), 1.9e-7 at 560; 0.2 gives 469 steps.
+#: The bundled inflow: 532 steps on the Fig. 9 gait, 658 at A = 25 deg, V/L within 1.6e-8 of 2,800. [-]
 AUTO_RELAXATION_STEP = 0.2
 #: The automatic number of steps per period before a memory asks for more (the default of the runs).
 AUTO_STEPS = 140
 
 
-def _relaxation_step(shape: CycleShape) -> float:
+def _relaxation_step(shape: CycleShape, relative: float = 2.0) -> float:
     """Return the largest stiffness of the memory times step, at the shape's own speeds. [-]
 
-    The stiffness (:func:`~dragfit.laws.formulas.state_stiffness`) is bounded with |w| <= 2 |v|
-    (the water the body set moving does not outrun it), |v| the largest shape speed of the body.
+    The stiffness (:func:`~dragfit.laws.formulas.state_stiffness`) is bounded with |w| <= relative |v|,
+    |v| the largest shape speed of the body: 2 for stability (the water the body set moving does not
+    outrun it), 1 for the automatic steps' accuracy (|w| reaches about 1.1 |v| at the power stroke's
+    start, briefly; the steps so chosen keep V/L within 1e-8 of a run at three times as many).
     """
     if not shape.memory:
         return 0.0
     state = {c: shape.rows[..., ROW.index(c)] for c in STATE}                        # (R, n_body)
     speed = np.linalg.norm(shape.centre_dot, axis=-1).max(axis=(0, 1))              # (R, n_body)
-    stiffness = (4.0 * state["drive"] + state["decay_N"] + state["decay_V"]) * speed
+    stiffness = (2.0 * relative * state["drive"] + state["decay_N"] + state["decay_V"]) * speed
     return float(np.max(stiffness * shape.step[:, None]))
 
 
-def steps_needed(shape: CycleShape, limit: float = MAX_RELAXATION_STEP) -> int:
-    """Return the fewest steps per period that keep every memory's stiffness x step within ``limit`` [-]."""
-    return int(np.ceil(_relaxation_step(shape) / limit * shape.steps_per_cycle))
+def steps_needed(shape: CycleShape, limit: float = MAX_RELAXATION_STEP, relative: float = 2.0) -> int:
+    """Return the fewest steps per period that keep every memory's stiffness x step within ``limit`` [-]
+    (its |w| bounded by ``relative`` |v|, :func:`_relaxation_step`)."""
+    return int(np.ceil(_relaxation_step(shape, relative) / limit * shape.steps_per_cycle))
 
 
 def check_relaxation(shape: CycleShape) -> None:

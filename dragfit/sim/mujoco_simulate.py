@@ -275,15 +275,15 @@ AUTO_STEPS, AUTO_RELAXATION_STEP = 140, 0.2
 def model_steps(model, gait: Sculling) -> int:
     """Return the RK4 steps per period dragfit takes for ``model`` on ``gait`` (its automatic rule).
 
-    The memory's stiffness is bounded as dragfit bounds it, (4 drive + decay_N + decay_V) |v| with
-    |v| the largest shape speed of the body, power_ratio omega r on a sculling arm (r its distance
-    from the arm's base).
+    The memory's stiffness is bounded as dragfit bounds it for its automatic steps, (2 drive + decay_N
+    + decay_V) |v| with |v| the largest shape speed of the body, power_ratio omega r on a sculling arm
+    (r its distance from the arm's base).
     """
     fluid = Fluid(model, gait)
     col = {name: fluid.rows[:, k] for k, name in enumerate(formulas.ROW)}
     radius = model.body_user[fluid.bodies, USER.index("radius_m")]
     speed = gait.ratio * gait.omega * radius
-    stiffness = (4.0 * col["drive"] + col["decay_N"] + col["decay_V"]) * speed
+    stiffness = (2.0 * col["drive"] + col["decay_N"] + col["decay_V"]) * speed
     need = math.ceil(float(np.max(stiffness, initial=0.0)) * gait.period / AUTO_RELAXATION_STEP)
     multiple = int(round(gait.ratio + 1.0)) if abs(gait.ratio + 1.0 - round(gait.ratio + 1.0)) < 1e-9 else 1
     return max(AUTO_STEPS, -(-need // multiple) * multiple)

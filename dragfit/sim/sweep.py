@@ -96,7 +96,7 @@ def run_sweep(grid: dict, gait: str = "sculling", params=None, coefficients="bun
     scale_omega : bool or None
         Use the omega-axis invariance (:func:`omega_scaled`): one run per point of the other axes, at
         the grid's largest omega, rescaled to every omega. None (default): whenever the fluid model
-        is homogeneous in the rates (``model.homogeneous``: law (1), the wake model; not a fitted
+        is homogeneous in the rates (``model.homogeneous``: law (1), the memories; not a fitted
         exponent other than 2); False: run every point.
     """
     from dragfit.sim.model import SwimmerParameters
@@ -148,7 +148,7 @@ def omega_scalable(model, grid) -> bool:
     Quadratic drag plus inertia is invariant under a rescaling of time: the gait at omega s is the
     gait at omega with time divided by s, so V scales with s and every mean force with s^2 (the
     integrator's steps per cycle scale with the period, so even the discretisation is the same).
-    The wake model keeps it (its relaxation is over a length, its time scale length / speed); a
+    A memory keeps it (its relaxation is over a length, its time scale length / speed); a
     fitted exponent other than 2 breaks it, and the sweep then runs every omega.
     """
     omega = np.asarray(grid["omega"], dtype=float)

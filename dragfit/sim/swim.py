@@ -29,8 +29,8 @@ from dragfit.sim.model import SwimmerParameters, arm_angles, chain_kinematics
 #: Default RK4 steps per period: a multiple of 7 (stroke reversals on step boundaries) at which
 #: halving the step changes V/L by at most 3.3e-8 relative over the Fig. 10 grid and 2.2e-7 for
 #: the Fig. 12 undulation (tests/sim/test_dynamics.py, benchmarks/bench_sim.py), law (1). The runs'
-#: default (``steps_per_cycle=None``) is this, or more where a wake model's relaxation needs them
-#: for the same accuracy (:func:`dragfit.sim.integrate.cycle_shape`: 469 for the bundled wake).
+#: default (``steps_per_cycle=None``) is this, or more where a memory's relaxation needs them for the
+#: same accuracy (:func:`dragfit.sim.integrate.cycle_shape`: 532 for the bundled inflow on the Fig. 9 gait).
 DEFAULT_STEPS = _int.AUTO_STEPS
 DEFAULT_RTOL = 1e-6
 DEFAULT_ATOL = 1e-9        # [m/s]
@@ -95,7 +95,7 @@ class SwimResult:
     atol: float = DEFAULT_ATOL
     force: np.ndarray | None = None
     mean_force: tuple[float, float, float] | None = None
-    added_mass: str = "none"        # none, strip, table, or model (the model's own, e.g. the wake model's)
+    added_mass: str = "none"        # none, strip, table, or model (the model's own, e.g. the inflow model's)
     law: str = "law1"
     towed: float = 0.0              # [m/s] a held run's forward speed: 0 tethered, U > 0 towed
     mean_axial_parts: dict | None = None  # held runs: {"arms", "body"} cycle-mean axial force [N]

@@ -159,12 +159,14 @@ def test_the_tool_adds_a_new_run_and_drops_a_removed_one(tmp_path):
 
 
 def test_the_demo_is_rerun_only_for_what_it_reads():
-    # the cases of dragfit.demo.GROUPS and the mesh errors; a new convergence or MRF run is not its input
+    # the cases of dragfit.demo.GROUPS, the mesh errors, the sculling series (its band and the levels the
+    # memories are refitted on for the model-form band); another convergence or MRF run is not its input
     assert all(map(demo_reads, ["sculling-A20/forces.nc", "rates/straight-2rad/dragfit-case.json",
                                 "high-kc/oscillation-20/run-summary.json", "convergence/convergence.json",
-                                "held-out/sculling-A15-w2/forces.nc"]))
+                                "held-out/sculling-A15-w2/forces.nc", "towed/towed-A20-psi30-U0.05/forces.nc",
+                                "convergence/sculling.json", "convergence/sculling/sculling-A10-k-3/forces.nc"]))
     assert not any(map(demo_reads, ["convergence/no-layers.json", "convergence/straight-k-2/forces.nc",
-                                    "convergence/sculling/sculling-A10-k-3/forces.nc", "mrf/straight-k-2-mrf/forces.nc"]))
+                                    "mrf/straight-k-2-mrf/forces.nc"]))
 
 
 def test_unknown_names_list_the_known_ones():

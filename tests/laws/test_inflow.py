@@ -228,3 +228,19 @@ def motion_kinematics_of(t, v_N, v_T):
     return xr.Dataset({"velocity_N": (("time", "segment"), v_N), "velocity_T": (("time", "segment"), v_T),
                        "centre_x": ("segment", [0.1]), "centre_y": ("segment", [0.0])},
                       coords={"time": t}, attrs={"stroke_rad": 1.0})
+
+
+def test_the_bootstrap_intervals_cover_on_correlated_noise(table):
+    # the residual block bootstrap's nominal 95 % intervals (99 replicas here, 199 in the table) on
+    # synthetic training runs (A = 10 and 20 deg, 3 cycles, CFD-like sampling) of the known inflow with
+    # AR(1) noise in time (0.3 of each stroke's RMS force, correlated over 20 ms, as the real fits'
+    # residuals): 8 seeds, segments 5 and 9, 16 intervals per parameter, at least 13 must cover (for a
+    # true coverage of 0.95 fewer than 13 happens with probability 0.7 %). The proof over 40 seeds,
+    # three segments and two noise levels is benchmarks/bench_memory_coverage.py. Fixed seeds.
+    from dragfit.laws.coverage import coverage_study
+
+    result = coverage_study(range(8), law=Inflow, lambda_N=table.lambda_N, alpha=ALPHA, kappa=KAPPA,
+                            added_mass_N=table.added_mass_N, segments=[5, 9], noise=0.3, correlation_s=0.02,
+                            n_boot=99)
+    assert result["intervals"] == 16
+    assert min(result["covered_fraction"].values()) >= 13 / 16
