@@ -54,10 +54,13 @@ HELD_OUT = "held-out"
 #: Other variants of the arm (no suckers, a mesh without prism layers), each with its own impulsive
 #: run: law (1) against the sculling CFD like for like (:mod:`dragfit.validate.like_for_like`).
 PLAIN_ARM = "plain-arm"
+#: The sculling arm towed through the water (cfd setup --tow): T(U) and the self-propulsion speed
+#: against every model (:mod:`dragfit.validate.towed`); in no table and no fit.
+TOWED = "towed"
 #: The folders of cases the demo reads: the top level (the table's cases and the sculling runs), then
-#: :data:`RATES`, :data:`HIGH_KC`, :data:`TWO_ARM`, :data:`HELD_OUT` and :data:`PLAIN_ARM` (optional: a
-#: folder without cases is none).
-GROUPS = ("", RATES, HIGH_KC, TWO_ARM, HELD_OUT, PLAIN_ARM)
+#: :data:`RATES`, :data:`HIGH_KC`, :data:`TWO_ARM`, :data:`HELD_OUT`, :data:`PLAIN_ARM` and :data:`TOWED`
+#: (optional: a folder without cases is none).
+GROUPS = ("", RATES, HIGH_KC, TWO_ARM, HELD_OUT, PLAIN_ARM, TOWED)
 
 
 def find_cases(cfd_dir) -> list[Path]:
@@ -174,7 +177,7 @@ def _run(out: Path, groups: dict, discretisation, start: float, step, band=None,
     from dragfit.validate.findings import (identification_findings, sculling_findings, swimming_findings,
                                            two_arm_findings)
     from dragfit.validate.html import write_html
-    from dragfit.validate.report import plot_pair, write_report
+    from dragfit.validate.report import plot_pair, plot_towed, write_report
 
     figures = out / "figures"
 
@@ -211,13 +214,18 @@ def _run(out: Path, groups: dict, discretisation, start: float, step, band=None,
     exponents, fitted = _exponents(datasets + groups[RATES], table)
 
     step("validate")
-    checked = [ds for ds in datasets if motion_kind(ds) != "oscillation" and bundled_arm(ds)] + groups[TWO_ARM]
+    # the towed runs of one level only (a second level is their mesh check, cfd_data/towed/README.md)
+    towed_runs = [ds for ds in groups[TOWED] if ds.attrs.get("resolution") == TOWED_LEVEL]
+    checked = [ds for ds in datasets if motion_kind(ds) != "oscillation" and bundled_arm(ds)] + groups[TWO_ARM] \
+        + towed_runs
     validation = validate(checked, table, table_name=str(coefficients["json"].relative_to(out)), exponents=fitted,
                           cfd_band=band)
     pairs = validation.get("two_arm", {}).get("series", [])
     # the two-arm CFD beside the isolated arm and law (1), in the layout of Fig. 14
     pair_figures = [plot_pair(pairs, figures / "fig14_two_arm_cfd.png")] if pairs else []
     write_report(validation, checked, table, out / "validation")
+    towed_figures = [plot_towed(study, figures / f"towed_thrust_{k + 1}.png")
+                     for k, study in enumerate(validation.get("towed", []))]
 
     step("out of sample: the protocol of docs/held-out.md")
     # another geometry the wake model has not seen: the plain arm on the layered mesh, with its own impulsive run
@@ -247,7 +255,9 @@ def _run(out: Path, groups: dict, discretisation, start: float, step, band=None,
                                              groups[HIGH_KC])
     summary["wake"] = _wake_summary(table, held_out, validation, swimming)
     summary["like_for_like"] = variant_study
-    figure_list = [*identification_figures, *simulation_figures.values(), *pair_figures]
+    if validation.get("towed"):
+        summary["towed"] = _towed_summary(validation["towed"], table, groups[TOWED])
+    figure_list = [*identification_figures, *simulation_figures.values(), *pair_figures, *towed_figures]
     with atomic_write(out / "summary.json") as handle:
         json.dump(summary, handle, indent=2)
     with atomic_write(out / "report.md") as handle:
@@ -419,6 +429,96 @@ def _simulate(table, figures: Path):
             "law1": law1}, paths
 
 
+#: The level of the towed series the demo reports (the sculling series' choice, docs/cfd.md "Sculling runs").
+TOWED_LEVEL = "k-2"
+
+
+def _towed_summary(studies, table, runs) -> list[dict]:
+    """Return per towed series the CFD's self-propulsion speed, each model's error there, and Fig. 9's V/L.
+
+    Each model's error at the self-propulsion point is its speed on the CFD's own kinematics over
+    V_CFD - 1 (the same construction, the same stroke); Fig. 9's V/L (the free swimmer at 40 deg/s)
+    is given under the same model beside it. ``mesh_check``: a towed run of the same stroke at another
+    level and speed, against the series' run at that speed (the arm's axial force).
+    """
+    from dragfit.sim.gaits import FIG9
+    from dragfit.sim.swim import swim
+    from dragfit.validate.towed import towed_case
+
+    out = []
+    for study in studies:
+        V = (study["cfd"]["crossing"] or {}).get("speed_m_s")
+        models = {}
+        for name, curve in study["models"].items():
+            own = curve["on_cfd_kinematics"]["crossing"]
+            towed = curve["towed_crossing"]
+            models[name] = {"V_on_cfd_kinematics_m_s": None if own is None else own["speed_m_s"],
+                            "V_error_at_self_propulsion": None if own is None or V is None else own["speed_m_s"] / V - 1,
+                            "V_towed_simulator_m_s": None if towed is None else towed["speed_m_s"],
+                            "V_free_m_s": curve["free"]["V_m_s"],
+                            "thrust_errors": study["errors"][name],
+                            "force_error_relative": [c["force_error_relative"][name] for c in study["cases"]],
+                            "fig9_V_over_L": swim(FIG9, coefficients=table, law=name).V_over_L}
+        checks = []
+        by_speed = dict(zip(study["speeds_m_s"], study["thrust_N"]["cfd"]))
+        for ds in runs:
+            if ds.attrs.get("resolution") != study["resolution"]:
+                other = towed_case(ds, table)
+                if other["speed_m_s"] in by_speed and other["offset_deg"] == study["offset_deg"]:
+                    checks.append({"case": other["case"], "resolution": other["resolution"],
+                                   "speed_m_s": other["speed_m_s"], "axial_N": other["axial_N"]["cfd"],
+                                   "series_axial_N": by_speed[other["speed_m_s"]],
+                                   "difference_over_tethered": (other["axial_N"]["cfd"] - by_speed[other["speed_m_s"]])
+                                   / abs(study["thrust_N"]["cfd"][0]) if study["speeds_m_s"][0] == 0 else None})
+        out.append({"amplitude_deg": study["amplitude_deg"], "offset_deg": study["offset_deg"],
+                    "omega_rad_s": study["omega_rad_s"], "resolution": study["resolution"], "L_m": study["L_m"],
+                    "speeds_m_s": study["speeds_m_s"], "cases": [c["case"] for c in study["cases"]],
+                    "thrust_cfd_N": study["thrust_N"]["cfd"], "V_cfd_m_s": V, "cfd_crossing": study["cfd"]["crossing"],
+                    "cycle_change_relative": [c["cycle_change_relative"] for c in study["cases"]],
+                    "models": models, "mesh_check": checks})
+    return out
+
+
+def _towed_lines(towed: list[dict]) -> list[str]:
+    """Return the report's section on the towed arm: V_CFD, each model's error there, Fig. 9 under each model."""
+    lines = []
+    for t in towed:
+        V = t["V_cfd_m_s"]
+        lines += ["", "## Swimming you can check: the sculling arm towed through the CFD", "",
+                  f"The Fig. 9 stroke (A = {t['amplitude_deg']:g}°, ψ = {t['offset_deg']:g}°) at ω = "
+                  f"{t['omega_rad_s']:g} rad/s, towed at U = {', '.join(f'{u:g}' for u in t['speeds_m_s'])} m/s "
+                  f"({t['resolution']}; cases {', '.join(t['cases'])}): one arm's thrust "
+                  + ", ".join(f"{v * 1e3:.2f}" for v in t["thrust_cfd_N"]) + " mN. "
+                  + (f"The CFD's self-propulsion speed (2 T(U) equal to the body's drag 0.19 U²): V_CFD = "
+                     f"{V:.4f} m/s (V/L = {V / t['L_m']:.3f} 1/s at this rate)." if V is not None else
+                     "The whole force does not change sign over the towed speeds: V_CFD is outside them."), ""]
+        rows = []
+        for name, m in t["models"].items():
+            err = m["V_error_at_self_propulsion"]
+            worst = max((abs(e) for e in m["thrust_errors"] if e is not None), default=None)
+            rows.append([MODEL_NAMES.get(name, name), _opt(m["V_on_cfd_kinematics_m_s"], ".4f"),
+                         "n/a" if err is None else f"{100 * err:+.1f} %",
+                         "n/a" if worst is None else f"{100 * worst:.0f} %",
+                         f"{100 * max(m['force_error_relative']):.0f} %",
+                         _opt(m["V_towed_simulator_m_s"], ".4f"), f"{m['V_free_m_s']:.4f}", f"{m['fig9_V_over_L']:.4f}"])
+        lines += pipe_table(["model", "V on the CFD's kinematics [m/s]", "over V_CFD", "worst T(U) error",
+                             "worst |ΔF|/|F|", "V towed, simulator [m/s]", "V free [m/s]", "Fig. 9 V/L [1/s]"], rows)
+        lines += ["", "Fig. 9's speed under each model (last column, 40°/s) carries that model's error at the "
+                  "self-propulsion point (third column; the same stroke at 1 rad/s, where every law here scales as "
+                  "ω). The towed construction holds the swimmer at a constant speed, without its body's flow: "
+                  "docs/model.md, "The towed swimmer"."]
+        for check in t["mesh_check"]:
+            lines += ["", f"Mesh check: {check['case']} ({check['resolution']}) at U = {check['speed_m_s']:g} m/s gives "
+                      f"{check['axial_N'] * 1e3:.3f} mN against {check['series_axial_N'] * 1e3:.3f} mN"
+                      + ("" if check["difference_over_tethered"] is None else
+                         f" ({100 * check['difference_over_tethered']:+.1f} % of the tethered thrust)") + "."]
+    return lines
+
+
+def _opt(value, fmt: str) -> str:
+    return "n/a" if value is None else format(value, fmt)
+
+
 def _wake_summary(table, held_out, validation, swimming) -> dict:
     """Return the wake model's parameters, the held-out study, the tangential law held out and the speed changes."""
     fit = (table.laws.get("fits") or {}).get("wake")
@@ -575,6 +675,7 @@ def _report(summary: dict, ident, out: Path, figures) -> str:
         lines += ["", *pair_markdown(summary["two_arm"], None)]
     lines += _wake_lines(summary.get("wake") or {})
     lines += _like_for_like_lines(summary.get("like_for_like") or {})
+    lines += _towed_lines(summary.get("towed") or [])
     lines += ["", "## Figures", "", "Numbered as the paper's figures they regenerate; the one that is no "
               "paper's, behind the wake model, is named Wake.", ""]
     facts = figure_facts(ident)

@@ -552,6 +552,13 @@ CAPTIONS = (
      "Cycle-mean axial force [mN] (positive forward) on the mechanism held in place, against the offset ψ "
      "[deg], for two amplitudes. The paper's peak at ψ = 30° is not reproduced: with rigid straight arms "
      "under law (1) the thrust grows as sin ψ over this range (see the findings table)."),
+    (r"towed_thrust_(?P<n>\d+)", "Towed", "the sculling arm towed through the water",
+     "Left: one arm's cycle-mean axial force T(U) [mN] (positive forward) against the towing speed U [m/s]: the "
+     "towed CFD runs (black), each model on the runs' own kinematics (open squares) and in the simulator's "
+     "towed mode (lines: its periodic state, the stroke's reversals instant). Right: the whole swimmer's force, "
+     "two arms' thrust less the body's drag 0.19 U²; where a curve crosses zero is that model's (or the "
+     "CFD's, dashed) self-propulsion speed; dotted: each model's free-swimming speed, below the towed balance by "
+     "the surge within a cycle."),
     (r"wake_water_velocity", "Wake", "the water velocity law (1) needs on the sculling runs",
      "The velocity u of the water each segment meets, u = v_N + sgn(F) √(|F| / λ_N), from the CFD's normal "
      "force less the added mass, over the cycles after the first (points, segments 3, 6, 9), in units of the "

@@ -211,7 +211,8 @@ def towed_study(datasets, table, band: dict | None = None, params=None) -> list[
             "errors_over_tethered": ({m: [(v - c) / abs(thrust["cfd"][0]) for v, c in zip(values, thrust["cfd"])]
                                       for m, values in thrust.items() if m != "cfd"}
                                      if speeds[0] == 0 and thrust["cfd"][0] != 0 else None),
-            "body_lambda_kg_m": body_lambda, "n_arms": n_arms, "band": band, "cfd": cfd, "models": curves})
+            "body_lambda_kg_m": body_lambda, "n_arms": n_arms, "L_m": params.L, "band": band, "cfd": cfd,
+            "models": curves})
     return studies
 
 
