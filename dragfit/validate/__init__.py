@@ -85,7 +85,7 @@ def validate(datasets, table, *, transient_window: float | None = None, leave_ou
             "leave_one_out": leave_one_out(impulsive, cases, transient_window, baseline) if leave_out else [],
             "tangential_held_out": tangential_loo(impulsive, transient_window, strip) if held_out else [],
             "sculling": [res for ds, res in scull if rig_of(ds) is None],
-            **({"two_arm": {"pairs": pairs, "series": pair_series(pairs), "far_plane": far}} if pairs or far else {}),
+            **({"two_arm": {"pairs": pairs, "series": pair_series(pairs, cfd_band), "far_plane": far}} if pairs or far else {}),
             **({"towed": towed_study(towed, table)} if towed else {})}
 
 

@@ -43,6 +43,11 @@ def sculling_band(analysis: dict, source: str) -> dict:
         for key in ANGLES:
             gci_deg = float(totals[key]["gci_fine"]) * abs(float(totals[key]["reference"]))
             band[key] = max(float(shipped[key]["error_bound"]), gci_deg)
+        # every level's own error bound (the goal block of the analysis): the band of a coarser level
+        goal = analysis.get("goal", {})
+        band["levels"] = {level: {key: float(goal[key]["levels"][level]["error_bound"]) for key in RELATIVE
+                                  if level in goal.get(key, {}).get("levels", {})}
+                          for level in goal.get("thrust_30deg_N", {}).get("levels", {})}
     except (KeyError, TypeError, ValueError) as exc:
         raise InputError(f"{source}: {exc} missing or not a number; expected the shipped and totals blocks of "
                          "a dragfit.convergence/1 sculling analysis") from None
@@ -69,6 +74,17 @@ def describe(band: dict | None) -> str:
              (("thrust_30deg_N", "thrust at 30°"), ("power_impulse_N_s", "power impulse"),
               ("recovery_impulse_N_s", "recovery impulse"), ("force_magnitude_N", "|mean force|"))]
     return ", ".join(parts) + f", direction ±{band['force_direction_deg']:.1f}° (level {band['level']}, {band['source']})"
+
+
+def level_band(band: dict | None, level, quantity: str = "thrust_30deg_N") -> float | None:
+    """Return the relative error bound of ``quantity`` at mesh level ``level`` from a series' band, or None.
+
+    The level's own bound against the series' reference (its ``levels`` block), measured on the
+    series' stroke and arm and carried to other runs of that level as an assumption.
+    """
+    if band is None:
+        return None
+    return band.get("levels", {}).get(str(level), {}).get(quantity)
 
 
 def band_of(ds, band: dict | None) -> dict | None:

@@ -186,12 +186,15 @@ def sculling_findings(sculling) -> list[dict]:
 
 
 def two_arm_findings(series) -> list[dict]:
-    """Return the Fig. 14 check on the two-arm CFD (issue 21): where the pair's mean axial force peaks.
+    """Return the Fig. 14 check on the two-arm CFD: where the pair's mean axial force peaks.
 
     series : the ``two_arm["series"]`` of :func:`dragfit.validate.validate` (open water, per amplitude).
     A data check, one finding for both amplitudes, as the paper states it: reproduced if, at every
-    amplitude computed, the pair's CFD force is largest at psi = 30 deg with offsets on both sides
-    of it (a largest value at the edge of the offsets computed locates no peak).
+    amplitude computed, the pair's CFD force has an interior maximum (offsets on both sides of its
+    largest value) whose located peak (:func:`dragfit.validate.two_arm.located_peak`, the vertex
+    of the parabola through the largest value and its neighbours) lies within its band of psi = 30
+    deg, or within half the grid's spacing of it where the level has no band. A largest value at
+    the edge of the offsets computed locates no peak.
     """
     if not series:
         return []
@@ -205,14 +208,26 @@ def two_arm_findings(series) -> list[dict]:
     series = [curve for _, curve in sorted(best.values(), key=lambda rc: rc[1]["amplitude_deg"])]
     parts, ok = [], []
     for curve in series:
-        edge = curve["peak_at_edge"]
-        parts.append(f"A = {curve['amplitude_deg']:g} deg ({curve.get('resolution')}): largest at psi = "
-                     f"{curve['peak_offset_deg']:g} deg of "
-                     f"{', '.join(f'{v:g}' for v in curve['offsets_deg'])}" + (" (at the grid's edge)" if edge else ""))
-        ok.append(not edge and abs(curve["peak_offset_deg"] - 30.0) < 1e-6)
+        peak = curve.get("peak")
+        text = (f"A = {curve['amplitude_deg']:g} deg ({curve.get('resolution')}): largest at psi = "
+                f"{curve['peak_offset_deg']:g} deg of {', '.join(f'{v:g}' for v in curve['offsets_deg'])}")
+        if peak is None:
+            parts.append(text + " (grid edge: no peak)")
+            ok.append(False)
+            continue
+        band = peak.get("band_deg")
+        if band is None:
+            spacing = float(np.min(np.diff(curve["offsets_deg"])))
+            band = [peak["offset_deg"] - spacing / 2, peak["offset_deg"] + spacing / 2]
+            how = f"+-{spacing / 2:g} deg, half the grid's spacing: no mesh band at this level"
+        else:
+            how = f"the level's thrust band +-{100 * curve['thrust_band']:.1f} % on each offset"
+        parts.append(text + f"; peak located at {peak['offset_deg']:.1f} deg, {band[0]:.1f}-{band[1]:.1f} deg ({how})")
+        ok.append(band[0] <= 30.0 <= band[1])
     both = {c["amplitude_deg"] for c in series} >= {10.0, 20.0}
     return [_finding("fig14-two-arm-cfd", "Fig. 14",
                      "the mean force peaks at psi = 30 deg for both amplitudes (A = 10, 20 deg; two arms 25 mm apart)",
                      "two-arm CFD: " + "; ".join(parts) + ("" if both else " (not both amplitudes computed)"),
-                     "at A = 10 and 20 deg, an interior maximum of the pair's CFD force at psi = 30 deg",
+                     "at A = 10 and 20 deg, an interior maximum of the pair's CFD force whose located peak's band "
+                     "holds psi = 30 deg",
                      both and all(ok))]

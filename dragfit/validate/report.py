@@ -220,9 +220,10 @@ def plot_pair(series: list[dict], path) -> Path:
         isolated = [np.nan if v is None else v * 1e3 for v in curve["twice_isolated_cfd_N"]]
         ax.plot(psi, isolated, "s--", color="tab:orange", lw=1.2, label="2 × isolated arm, CFD")
         ax.plot(psi, np.asarray(curve["twice_law1_N"]) * 1e3, "^:", color="tab:blue", lw=1.2, label="2 × law (1)")
-        where = "at the grid's edge" if curve["peak_at_edge"] else "interior"
-        ax.set_title(f"A = {curve['amplitude_deg']:g}° ({curve['resolution']}): CFD largest at ψ = "
-                     f"{curve['peak_offset_deg']:g}° ({where})", fontsize=9)
+        ax.set_title(f"A = {curve['amplitude_deg']:g}° ({curve['resolution']}): {peak_words(curve)}", fontsize=9)
+        peak = curve.get("peak")
+        if peak is not None and peak.get("band_deg"):
+            ax.axvspan(*peak["band_deg"], color="0.85", zorder=0, label="the CFD peak's band")
         ax.set_xlabel("offset ψ [deg]")
         ax.grid(alpha=0.3)
     axes[0][0].set_ylabel("mean axial force of the pair [mN]")
@@ -259,10 +260,16 @@ def pair_markdown(two_arm: dict, figure: str | None) -> list[str]:
                   + ("" if iso is None else f", the isolated arm's ({far['isolated_case']}) {iso * 1e3:.3f} mN "
                      f"({100 * (far['arm_axial_force_cfd_N'] / iso - 1):+.1f} %)") + "."]
     for curve in two_arm["series"]:
-        lines += ["", f"A = {curve['amplitude_deg']:g}° ({curve['resolution']}): over ψ = {', '.join(f'{v:g}' for v in curve['offsets_deg'])}° "
-                  f"the pair's CFD force is largest at ψ = {curve['peak_offset_deg']:g}°"
-                  + (" (at the edge of the offsets computed: a maximum of the grid, not a located peak)."
-                     if curve["peak_at_edge"] else " (an interior maximum).")]
+        lines += ["", f"A = {curve['amplitude_deg']:g}° ({curve['resolution']}): over ψ = "
+                  f"{', '.join(f'{v:g}' for v in curve['offsets_deg'])}° the pair's CFD force is largest at ψ = "
+                  f"{curve['peak_offset_deg']:g}°: {peak_words(curve)}."]
+        factors = [(o, f, like) for o, f, like in zip(curve["offsets_deg"], curve.get("interaction", []),
+                                                      curve.get("isolated_like_for_like", [])) if f is not None]
+        if factors:
+            lines += ["", "Interaction factor (the pair over twice the isolated arm"
+                      + (", like for like: the same arm and level" if all(like for _, _, like in factors)
+                         else "; not like for like where marked *") + "): "
+                      + ", ".join(f"ψ = {o:g}° {f:.3f}{'' if like else '*'}" for o, f, like in factors) + "."]
     if figure:
         lines += ["", f"![two-arm rig]({figure})"]
     return lines + [""]
@@ -362,6 +369,17 @@ def _speed(crossing: dict | None) -> str:
         return "none in range"
     quadratic = crossing.get("quadratic_m_s")
     return f"{crossing['speed_m_s']:.4f}" + ("" if quadratic is None else f" ({quadratic:.4f})")
+
+
+def peak_words(curve: dict) -> str:
+    """Return where a two-arm curve peaks, in words: the located peak and its band, or the grid's edge."""
+    peak = curve.get("peak")
+    if peak is None:
+        return f"largest at ψ = {curve['peak_offset_deg']:g}°, the grid's edge: no peak"
+    band = peak.get("band_deg")
+    return (f"peak at ψ = {peak['offset_deg']:.1f}°"
+            + ("" if band is None else f" ({band[0]:.1f}–{band[1]:.1f}° with the level's ±"
+                                       f"{100 * curve['thrust_band']:.1f} % thrust band)"))
 
 
 def sculling_markdown(result: dict, figure: str) -> list[str]:

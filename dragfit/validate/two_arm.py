@@ -129,14 +129,45 @@ def pair_result(ds, result: dict, isolated: dict | None, isolated_ds=None, like_
     return out
 
 
-def pair_series(pairs: list[dict]) -> list[dict]:
+def located_peak(offsets, values, band: float | None = None) -> dict | None:
+    """Return the peak of a curve sampled at ``offsets`` [deg]: the vertex of the parabola through its largest
+    sample and the two beside it, and the range of vertices the band allows; None at the grid's edge.
+
+    values : (k,) float;  band : relative error of each value [-] (None: no band). The band's range
+    scales each of the three values by 1 -+ band independently (8 combinations; a common scale
+    moves no peak, so this is the conservative side) and keeps vertices inside the three offsets.
+    """
+    x, y = np.asarray(offsets, dtype=float), np.asarray(values, dtype=float)
+    b = int(np.argmax(y))
+    if x.size < 3 or b in (0, x.size - 1):
+        return None
+
+    def vertex(yy):
+        c = np.polyfit(x[b - 1:b + 2], yy, 2)
+        return float(np.clip(-c[1] / (2 * c[0]), x[b - 1], x[b + 1])) if c[0] < 0 else float(x[b - 1:b + 2][np.argmax(yy)])
+
+    peak = vertex(y[b - 1:b + 2])
+    out = {"offset_deg": peak, "band_deg": None}
+    if band:
+        ends = [vertex(y[b - 1:b + 2] * (1 + np.array(signs) * band))
+                for signs in np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).T.reshape(-1, 3)]
+        out["band_deg"] = [min(ends), max(ends)]
+    return out
+
+
+def pair_series(pairs: list[dict], band: dict | None = None) -> list[dict]:
     """Return the pair's thrust over psi per amplitude and mesh level (open water only): the curve, its peak.
 
     Each entry: ``amplitude_deg``, ``resolution``, ``offsets_deg`` (sorted), the pair's CFD force,
-    twice the isolated arm's and law (1)'s at those offsets, ``peak_offset_deg`` (the CFD's
+    twice the isolated arm's and law (1)'s at those offsets, the interaction factor (the pair over
+    twice the isolated arm, where one of the same motion exists), ``peak_offset_deg`` (the CFD's
     largest) and ``peak_at_edge`` (the largest at the smallest or largest offset computed, or
-    fewer than 3 offsets: a maximum of the grid, not a located peak).
+    fewer than 3 offsets: a maximum of the grid, not a located peak), ``peak`` (:func:`located_peak`
+    with the level's thrust band ``thrust_band``, from the sculling series ``band``'s levels, an
+    assumption carried from the series' arm to the rig's).
     """
+    from dragfit.validate.cfd_band import level_band
+
     out = []
     groups = sorted({(p["amplitude_deg"], str(p.get("resolution"))) for p in pairs if p["tank_m"] is None})
     for A, level in groups:
@@ -145,11 +176,15 @@ def pair_series(pairs: list[dict]) -> list[dict]:
         offsets = [p["offset_deg"] for p in rows]
         cfd = [p["pair_axial_force_cfd_N"] for p in rows]
         best = int(np.argmax(cfd))
+        thrust_band = level_band(band, level)
         out.append({"amplitude_deg": A, "resolution": level, "offsets_deg": offsets, "pair_cfd_N": cfd,
                     "twice_isolated_cfd_N": [p["twice_isolated_axial_force_cfd_N"] for p in rows],
                     "twice_law1_N": [p["pair_axial_force_law1_N"] for p in rows],
+                    "interaction": [p.get("pair_over_twice_isolated") for p in rows],
+                    "isolated_like_for_like": [p.get("isolated_like_for_like", False) for p in rows],
                     "cases": [p["case"] for p in rows], "peak_offset_deg": offsets[best],
-                    "peak_at_edge": len(rows) < 3 or best in (0, len(rows) - 1)})
+                    "peak_at_edge": len(rows) < 3 or best in (0, len(rows) - 1),
+                    "thrust_band": thrust_band, "peak": located_peak(offsets, cfd, thrust_band)})
     return out
 
 

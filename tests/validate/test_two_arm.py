@@ -15,7 +15,8 @@ from dragfit.coefficients import load_table
 from dragfit.validate import validate
 from dragfit.validate.findings import two_arm_findings
 from dragfit.validate.sculling import axial_thrust
-from dragfit.validate.two_arm import pair_series
+from dragfit.validate.cfd_band import level_band, read_sculling_band
+from dragfit.validate.two_arm import located_peak, pair_series
 
 CFD_DATA = Path(__file__).resolve().parents[2] / "cfd_data"
 
@@ -56,7 +57,7 @@ def test_the_series_sorts_the_offsets_and_says_when_the_largest_is_at_an_edge():
 @pytest.mark.parametrize("second, reproduced", [
     (([20, 30, 35], [0.02, 0.03, 0.025]), True),   # both interior at 30
     (([20, 30, 35], [0.02, 0.03, 0.04]), False),   # A = 20 largest at the edge
-    (([20, 25, 35], [0.02, 0.03, 0.025]), False),  # interior, at 25
+    (([20, 25, 35], [0.02, 0.03, 0.012]), False),  # interior, located at 26.4 (+-2.5 without a band)
     (None, False),                                 # one amplitude only
 ])
 def test_the_fig14_finding_needs_an_interior_peak_at_30_for_both_amplitudes(second, reproduced):
@@ -141,3 +142,25 @@ def test_the_report_has_the_pair_table_and_the_fig14_layout_figure(bundled_a10, 
     assert "## The two-arm rig" in text
     assert "| as-pair-30 | k-1 | 10 | 30 | open water | 26.122 | 26.122 | sculling-A10 (same arm, level) | 1.000 |" in text
     assert "at the edge of the offsets computed" in text
+
+
+def test_the_located_peak_is_the_parabolas_vertex_and_its_band_holds_it():
+    # samples of y = 1 - (psi - 31.7)^2 / 400 at 5 deg: the parabola through three of them is the
+    # curve itself, so its vertex is 31.7 to rounding (1e-9 deg: a quotient of sums of ~1e2)
+    offsets = [20, 25, 30, 35, 45]
+    values = [1 - (p - 31.7) ** 2 / 400 for p in offsets]
+    peak = located_peak(offsets, values)
+    assert peak["offset_deg"] == pytest.approx(31.7, abs=1e-9) and peak["band_deg"] is None
+    banded = located_peak(offsets, values, 0.02)
+    lo, hi = banded["band_deg"]
+    assert lo < 31.7 < hi and 25 <= lo and hi <= 35  # inside the three offsets it was fitted on
+    assert located_peak(offsets, values, 0.04)["band_deg"][1] - located_peak(offsets, values, 0.04)["band_deg"][0] > hi - lo
+    assert located_peak(offsets, sorted(values)) is None  # largest at the edge: no peak
+
+
+def test_each_level_of_the_sculling_series_has_its_own_thrust_band():
+    band = read_sculling_band(CFD_DATA / "convergence" / "sculling.json")
+    analysis = json.loads((CFD_DATA / "convergence" / "sculling.json").read_text())
+    for level in ("k-3", "k-2", "k-1"):
+        assert level_band(band, level) == analysis["goal"]["thrust_30deg_N"]["levels"][level]["error_bound"]
+    assert level_band(band, "k-7") is None and level_band(None, "k-3") is None
