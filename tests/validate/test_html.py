@@ -98,10 +98,10 @@ def test_a_missing_figure_is_an_error_not_a_broken_page(tmp_path):
 def test_every_demo_figure_name_has_a_caption_in_paper_order():
     names = ["fig5_forces_straight-1rad", "fig6_lambda_N_convex-2rad", "fig7_lambda_N_norm", "fig8_lambda_T_norm",
              "fig09a_snapshots", "fig09b_velocity", "fig10_sculling_sweep", "fig11_undulation_sweep",
-             "fig12_snapshots", "fig14_two_arm_cfd", "fig14_tethered_force", "wake_water_velocity"]
+             "fig12_snapshots", "fig14_two_arm_cfd", "fig14_tethered_force", "towed_thrust_1", "wake_water_velocity"]
     got = [caption(n) for n in names]
     assert [g[1] for g in got] == ["Fig. 5", "Fig. 6", "Fig. 7", "Fig. 8", "Fig. 9a", "Fig. 9b", "Fig. 10",
-                                   "Fig. 11", "Fig. 12", "Fig. 14", "Fig. 14", "Wake"]
+                                   "Fig. 11", "Fig. 12", "Fig. 14", "Fig. 14", "Towed", "Wake"]
     assert [g[0] for g in got] == sorted(g[0] for g in got) and len(CAPTIONS) == len(names)
     assert "straight-1rad" in got[0][3] and "{case}" not in got[1][3]
     assert caption("something_else") is None

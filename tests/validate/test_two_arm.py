@@ -141,7 +141,8 @@ def test_the_report_has_the_pair_table_and_the_fig14_layout_figure(bundled_a10, 
     text = written["markdown"].read_text()
     assert "## The two-arm rig" in text
     assert "| as-pair-30 | k-1 | 10 | 30 | open water | 26.122 | 26.122 | sculling-A10 (same arm, level) | 1.000 |" in text
-    assert "at the edge of the offsets computed" in text
+    assert "the grid's edge: no peak" in text
+    assert "ψ = 20° 1.000, ψ = 30° 1.000, ψ = 55° 1.000" in text  # the interaction factor: the same run
 
 
 def test_the_located_peak_is_the_parabolas_vertex_and_its_band_holds_it():
