@@ -256,7 +256,7 @@ def _run(out: Path, groups: dict, discretisation, start: float, step, band=None,
     summary["wake"] = _wake_summary(table, held_out, validation, swimming)
     summary["like_for_like"] = variant_study
     if validation.get("towed"):
-        summary["towed"] = _towed_summary(validation["towed"], table, groups[TOWED])
+        summary["towed"] = _towed_summary(validation["towed"], table, groups[TOWED], band)
     figure_list = [*identification_figures, *simulation_figures.values(), *pair_figures, *towed_figures]
     with atomic_write(out / "summary.json") as handle:
         json.dump(summary, handle, indent=2)
@@ -433,17 +433,22 @@ def _simulate(table, figures: Path):
 TOWED_LEVEL = "k-2"
 
 
-def _towed_summary(studies, table, runs) -> list[dict]:
+def _towed_summary(studies, table, runs, band=None) -> list[dict]:
     """Return per towed series the CFD's self-propulsion speed, each model's error there, and Fig. 9's V/L.
 
     Each model's error at the self-propulsion point is its speed on the CFD's own kinematics over
     V_CFD - 1 (the same construction, the same stroke); Fig. 9's V/L (the free swimmer at 40 deg/s)
     is given under the same model beside it. ``mesh_check``: a towed run of the same stroke at another
-    level and speed, against the series' run at that speed (the arm's axial force).
+    level and speed, against the series' run at that speed (the arm's axial force). The band on
+    V_CFD (:func:`~dragfit.validate.towed.self_propulsion_band`) puts on one arm's T(U) at every speed
+    the larger of the sculling series' thrust band at the level times the tethered thrust (``band``:
+    docs/cfd.md "Sculling runs") and the mesh check's difference (the coarser level's distance from
+    this one bounds this one's error where the series converges monotonically at a ratio r^p > 2).
     """
     from dragfit.sim.gaits import FIG9
     from dragfit.sim.swim import swim
-    from dragfit.validate.towed import towed_case
+    from dragfit.validate.cfd_band import level_band
+    from dragfit.validate.towed import self_propulsion_band, towed_case
 
     out = []
     for study in studies:
@@ -470,7 +475,19 @@ def _towed_summary(studies, table, runs) -> list[dict]:
                                    "series_axial_N": by_speed[other["speed_m_s"]],
                                    "difference_over_tethered": (other["axial_N"]["cfd"] - by_speed[other["speed_m_s"]])
                                    / abs(study["thrust_N"]["cfd"][0]) if study["speeds_m_s"][0] == 0 else None})
-        out.append({"amplitude_deg": study["amplitude_deg"], "offset_deg": study["offset_deg"],
+        thrust0 = abs(study["thrust_N"]["cfd"][0]) if study["speeds_m_s"][0] == 0 else None
+        relative = level_band(band, study["resolution"])
+        parts = [abs(c["axial_N"] - c["series_axial_N"]) for c in checks]
+        if relative is not None and thrust0 is not None:
+            parts.append(relative * thrust0)
+        band_N = max(parts) if parts else None
+        out.append({"band_N": band_N, "band_sources": {"series_thrust_band": relative, "tethered_thrust_N": thrust0,
+                                                       "mesh_check_N": [abs(c["axial_N"] - c["series_axial_N"])
+                                                                        for c in checks]},
+                    "V_cfd_band_m_s": None if band_N is None else self_propulsion_band(
+                        study["speeds_m_s"], study["thrust_N"]["cfd"], study["n_arms"], study["body_lambda_kg_m"],
+                        band_N),
+                    "amplitude_deg": study["amplitude_deg"], "offset_deg": study["offset_deg"],
                     "omega_rad_s": study["omega_rad_s"], "resolution": study["resolution"], "L_m": study["L_m"],
                     "speeds_m_s": study["speeds_m_s"], "cases": [c["case"] for c in study["cases"]],
                     "thrust_cfd_N": study["thrust_N"]["cfd"], "V_cfd_m_s": V, "cfd_crossing": study["cfd"]["crossing"],
@@ -490,7 +507,11 @@ def _towed_lines(towed: list[dict]) -> list[str]:
                   f"({t['resolution']}; cases {', '.join(t['cases'])}): one arm's thrust "
                   + ", ".join(f"{v * 1e3:.2f}" for v in t["thrust_cfd_N"]) + " mN. "
                   + (f"The CFD's self-propulsion speed (2 T(U) equal to the body's drag 0.19 U²): V_CFD = "
-                     f"{V:.4f} m/s (V/L = {V / t['L_m']:.3f} 1/s at this rate)." if V is not None else
+                     f"{V:.4f} m/s (V/L = {V / t['L_m']:.3f} 1/s at this rate)"
+                     + ("" if t["V_cfd_band_m_s"] is None else
+                        f", {t['V_cfd_band_m_s'][0]:.4f}-{t['V_cfd_band_m_s'][1]:.4f} m/s with the CFD's band "
+                        f"(±{t['band_N'] * 1e3:.2f} mN on each arm's thrust at every speed)") + "."
+                     if V is not None else
                      "The whole force does not change sign over the towed speeds: V_CFD is outside them."), ""]
         rows = []
         for name, m in t["models"].items():

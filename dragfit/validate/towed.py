@@ -123,6 +123,20 @@ def self_propulsion(speeds, arm_thrust, n_arms: int, body_lambda: float) -> dict
     return {"whole_N": whole.tolist(), "crossing": crossing(U, whole)}
 
 
+def self_propulsion_band(speeds, arm_thrust, n_arms: int, body_lambda: float, band_N: float) -> list[float] | None:
+    """Return the self-propulsion speeds [m/s] at the ends of a band on one arm's thrust, or None.
+
+    band_N : the absolute uncertainty of one arm's T(U) at every speed [N] (the CFD's mesh band): the
+    crossings of n_arms (T -+ band_N) + F_body, the lower and the higher. None if either end leaves
+    the towed speeds without a crossing.
+    """
+    ends = [self_propulsion(speeds, np.asarray(arm_thrust, dtype=float) + sign * band_N, n_arms,
+                            body_lambda)["crossing"] for sign in (-1.0, 1.0)]
+    if any(e is None for e in ends):
+        return None
+    return sorted(e["speed_m_s"] for e in ends)
+
+
 def free_swimmer(gait, table, law: str, params) -> dict:
     """Return the free swimmer's V [m/s] and its within-cycle surge (last cycle, body-axis speed) under ``law``."""
     from dragfit.sim.swim import swim
@@ -157,13 +171,11 @@ def model_curves(gait, table, names, params=None) -> dict:
     return out
 
 
-def towed_study(datasets, table, band: dict | None = None, params=None) -> list[dict]:
+def towed_study(datasets, table, params=None) -> list[dict]:
     """Return one study per towed series: the same stroke and level at several speeds (JSON-ready).
 
     datasets : forces datasets; those with a ``tow`` attribute are used, grouped by motion,
-    offset, resolution and arm. band : the relative mesh band of the arm's axial force at the
-    series' level (a fraction, e.g. from a towed run at a second level), optional: carried to
-    V_CFD as the speeds where n_arms T (1 +- band) + F_body vanishes.
+    offset, resolution and arm (a band on V_CFD from the CFD's mesh band: :func:`self_propulsion_band`).
     Each study: ``cases`` (:func:`towed_case`, by speed), ``thrust_N`` per model and the CFD (per
     arm, at the towed speeds), ``errors`` (model over CFD - 1 per speed), ``cfd``
     (:func:`self_propulsion`), ``models`` (:func:`model_curves` and each model's crossing on the
@@ -192,10 +204,6 @@ def towed_study(datasets, table, band: dict | None = None, params=None) -> list[
         speeds = [c["speed_m_s"] for c in cases]
         thrust = {key: [c["axial_N"][key] for c in cases] for key in cases[0]["axial_N"]}
         cfd = self_propulsion(speeds, thrust["cfd"], n_arms, body_lambda)
-        if band is not None and cfd["crossing"] is not None:
-            ends = [self_propulsion(speeds, np.asarray(thrust["cfd"]) * (1 + s * band), n_arms, body_lambda)["crossing"]
-                    for s in (-1, 1)]
-            cfd["band_m_s"] = sorted(e["speed_m_s"] for e in ends if e is not None)
         gait = Sculling(math.radians(A), math.radians(psi), omega, params.n_segments, ratio)
         curves = model_curves(gait, table, [m for m in names if m in thrust], params)
         for name, curve in curves.items():
@@ -211,7 +219,7 @@ def towed_study(datasets, table, band: dict | None = None, params=None) -> list[
             "errors_over_tethered": ({m: [(v - c) / abs(thrust["cfd"][0]) for v, c in zip(values, thrust["cfd"])]
                                       for m, values in thrust.items() if m != "cfd"}
                                      if speeds[0] == 0 and thrust["cfd"][0] != 0 else None),
-            "body_lambda_kg_m": body_lambda, "n_arms": n_arms, "L_m": params.L, "band": band, "cfd": cfd,
+            "body_lambda_kg_m": body_lambda, "n_arms": n_arms, "L_m": params.L, "cfd": cfd,
             "models": curves})
     return studies
 
