@@ -527,7 +527,7 @@ def _towed_lines(towed: list[dict]) -> list[str]:
         lines += ["", "Fig. 9's speed under each model (last column, 40°/s) carries that model's error at the "
                   "self-propulsion point (third column; the same stroke at 1 rad/s, where every law here scales as "
                   "ω). The towed construction holds the swimmer at a constant speed, without its body's flow: "
-                  "docs/model.md, "The towed swimmer"."]
+                  "docs/model.md, 'The towed swimmer'."]
         for check in t["mesh_check"]:
             lines += ["", f"Mesh check: {check['case']} ({check['resolution']}) at U = {check['speed_m_s']:g} m/s gives "
                       f"{check['axial_N'] * 1e3:.3f} mN against {check['series_axial_N'] * 1e3:.3f} mN"
