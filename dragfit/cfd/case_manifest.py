@@ -60,6 +60,8 @@ RUN_FIELDS = {
     "peak_rss_mb": Field("number", "MB", low=0.0),
     "layers": Field("object"),
     "written": Field("array"),
+    "attempts": Field("array"),
+    "n_ranks": Field("integer", "-", low=1),
 }
 
 

@@ -2,8 +2,9 @@
 
     dragfit cfd collect /work/runs/straight-1rad --out cfd_data/straight-1rad
 
-Kept: the force files exactly as OpenFOAM wrote them (postProcessing/*/0/force.dat and
-moment.dat), the case dictionaries (system/, constant/ dictionaries, 0.orig/ fields as set up,
+Kept: the force files exactly as OpenFOAM wrote them (postProcessing/*/<start>/force.dat and
+moment.dat: ``0``, and a resumed run's restart times), the case dictionaries (system/,
+constant/ dictionaries, 0.orig/ fields as set up,
 Allrun), the manifest dragfit-case.json and a logs summary run-summary.json (cells, checkMesh
 verdict, steps, wall times, OpenFOAM build, SHA-256 of the STL and of its geometry, the digest
 that `dragfit cfd setup` reproduces on any CPU: dragfit.geometry.export.stl_digest). Not kept: the mesh, the STL and the result fields (rerun to get them). The copy is
@@ -19,10 +20,11 @@ from pathlib import Path
 
 from dragfit.atomic import atomic_folder, atomic_write, sha256_file
 from dragfit.cfd.case_manifest import COLLECTED_SUMMARY, RUN_SUMMARY, load_run_summary
+from dragfit.cfd.checkpoints import solver_logs
 from dragfit.errors import InputError, ParameterError
 from dragfit.geometry.export import stl_digest
 from dragfit.inputs import read_bytes
-from dragfit.outputs import is_inside, check_folder_target, check_replace_folder
+from dragfit.outputs import is_inside, is_time_name, check_folder_target, check_replace_folder
 
 #: The command named in the marker of a collected copy: only its own earlier copy is replaced.
 COLLECT = "dragfit cfd collect"
@@ -34,9 +36,14 @@ def _read(path: Path) -> str:
 
 
 def log_facts(case: Path) -> dict:
-    """Return facts read from the solver and mesher logs (build, execution time, mesh sizes)."""
+    """Return facts read from the solver and mesher logs (build, execution time, mesh sizes).
+
+    A resumed run has a solver log per attempt (``log.pimpleFoam``, ``log.pimpleFoam.1``, ...): the
+    time steps are those of all of them, the build and execution time the last one's.
+    """
     facts = {}
-    solver = _read(case / "log.pimpleFoam")
+    logs = solver_logs(case) or [case / "log.pimpleFoam"]
+    solver = "\n".join(_read(log) for log in logs)
     if m := re.search(r"^Build\s*:\s*(.+)$", solver, re.M):
         facts["openfoam_build"] = m.group(1).strip()
     if m := re.search(r"^nProcs\s*:\s*(\d+)", solver, re.M):
@@ -67,12 +74,15 @@ def _copy_kept(case: Path, dest: Path, summary: dict) -> None:
     for name in ("Allrun", "dragfit-case.json"):
         shutil.copy2(case / name, dest / name)
     for fo in sorted((case / "postProcessing").iterdir()):
-        (dest / "postProcessing" / fo.name / "0").mkdir(parents=True)
-        for kind in ("force.dat", "moment.dat"):
-            source = fo / "0" / kind
-            if not source.is_file():
-                raise InputError(f"{source}: missing; expected every forces function object's {kind}")
-            shutil.copy2(source, dest / "postProcessing" / fo.name / "0" / kind)
+        # a resumed run's restarts: postProcessing/<object>/<start time>/, each kept (ingest merges them)
+        starts = sorted((p.name for p in fo.iterdir() if p.is_dir() and is_time_name(p.name)), key=float)
+        for start in starts or ["0"]:
+            (dest / "postProcessing" / fo.name / start).mkdir(parents=True)
+            for kind in ("force.dat", "moment.dat"):
+                source = fo / start / kind
+                if not source.is_file():
+                    raise InputError(f"{source}: missing; expected every forces function object's {kind}")
+                shutil.copy2(source, dest / "postProcessing" / fo.name / start / kind)
     stl = case / "constant" / "triSurface" / "arm.stl"
     summary = {**summary, **log_facts(case), "stl_sha256": sha256_file(stl), "stl_geometry_sha256": stl_digest(stl)}
     with atomic_write(dest / COLLECTED_SUMMARY) as handle:

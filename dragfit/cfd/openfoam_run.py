@@ -10,6 +10,13 @@ Ctrl-C (SIGINT), SIGTERM or SIGHUP stop the running tool and, for ``mpirun``, ev
 runs in a process group of its own, which gets SIGINT, then SIGTERM, then SIGKILL. What the solver wrote
 stays; the summary says ``"complete": false`` and where it stopped; :class:`RunInterrupted`
 (a KeyboardInterrupt, exit code 130 at the command line) says "interrupted at t = ... of ...".
+Every tool also gets SIGTERM from Linux if dragfit itself dies (PR_SET_PDEATHSIG), so not even a
+SIGKILL of dragfit leaves a solver running.
+
+``run_case(..., resume=True)`` (``dragfit cfd run --resume``) continues a stopped run from its
+latest whole checkpoint (:mod:`dragfit.cfd.checkpoints`) without meshing again; the summary's
+``attempts`` lists every run of the solver, each with its own log (docs/cfd.md, "Checkpoints and
+resuming").
 
 ``WM_PROJECT_DIR`` is set to ``/usr/share/openfoam`` (the Debian package) unless the
 environment already has one; the package's ``etc/bashrc`` is not needed.
@@ -18,6 +25,7 @@ environment already has one; the package's ``etc/bashrc`` is not needed.
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import json
 import os
 import re
@@ -33,6 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from dragfit.atomic import atomic_write, set_aside
+from dragfit.cfd import checkpoints
 from dragfit.cfd.case_manifest import MANIFEST, RUN_SUMMARY, load_run_summary
 from dragfit.cfd.foam_dict import foam_file
 from dragfit.cfd.openfoam_case import decompose_dict, read_manifest
@@ -93,6 +102,7 @@ class SolverProgress:
     courant_mean: float = float("nan")
     courant_max: float = float("nan")
     delta_t: float = float("nan")
+    first_step: int = 0  # [-] the time index the run started from (a resume continues it)
     _last: float = field(default=0.0, repr=False)
     _start: tuple | None = field(default=None, repr=False)  # (wall clock [s], simulated time [s]) of step 1
 
@@ -124,7 +134,7 @@ class SolverProgress:
         pct = 100.0 * self.time / self.end_time if self.end_time else float("nan")
         eta = self.eta()
         return (f"pimpleFoam: t = {self.time:.5g} s of {self.end_time:.5g} s ({pct:.0f}%), "
-                f"step {self.steps}, Courant max {self.courant_max:.3g}, deltaT {self.delta_t:.3g} s"
+                f"step {self.first_step + self.steps}, Courant max {self.courant_max:.3g}, deltaT {self.delta_t:.3g} s"
                 + ("" if eta is None else f", ETA {duration(eta)}"))
 
 
@@ -198,8 +208,10 @@ def run_tool(case: Path, argv: list[str], log: str, env: dict, on_line=None) -> 
     with open(case / log, "w", encoding="utf-8") as handle:
         # a process group of its own: Ctrl-C reaches dragfit alone, which then stops the whole
         # group (mpirun and its ranks) and knows that the tool did not fail but was stopped
+        # and SIGTERM from Linux when this thread ends (dragfit killed, even by SIGKILL): no tool outlives it
         proc = subprocess.Popen(argv, cwd=case, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                text=True, errors="replace", bufsize=1, start_new_session=True)
+                                text=True, errors="replace", bufsize=1, start_new_session=True,
+                                preexec_fn=die_with_parent)
         try:
             for line in proc.stdout:
                 handle.write(line)
@@ -212,6 +224,15 @@ def run_tool(case: Path, argv: list[str], log: str, env: dict, on_line=None) -> 
     if code != 0:
         raise SolverRunError(f"{argv[0]} failed (exit {code}): {fatal_message(case / log)} (see {case / log})")
     return time.monotonic() - start
+
+
+def die_with_parent() -> None:
+    """In a child before exec: ask Linux for SIGTERM when the thread that started it ends (elsewhere: nothing)."""
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG = 1
+    except (OSError, AttributeError):
+        pass
 
 
 def stop_group(proc: subprocess.Popen, grace: float = 5.0) -> None:
@@ -336,27 +357,48 @@ def set_up_ranks(case: Path) -> int:
     return int(found.group(1)) if found else 1
 
 
-def run_case(case, n_ranks: int | None = None, report=None, mesh_only: bool = False) -> dict:
-    """Mesh and run a case; return (and write as ``CASE/dragfit-run.json``) the run summary.
+def run_case(case, n_ranks: int | None = None, report=None, mesh_only: bool = False, resume: bool = False) -> dict:
+    """Mesh and run a case, or resume a stopped run; return (and write as ``CASE/dragfit-run.json``) the run summary.
 
     case : path
         A folder written by ``dragfit cfd setup`` (it holds ``dragfit-case.json``).
     n_ranks : int, optional
-        MPI ranks for pimpleFoam (default: the ranks the case was set up for, :func:`set_up_ranks`);
-        above 1 the case is decomposed (hierarchical) and run with
+        MPI ranks for pimpleFoam (default: the ranks the case was set up for, :func:`set_up_ranks`;
+        on resume, the ranks it ran on); above 1 the case is decomposed (hierarchical) and run with
         ``mpirun --allow-run-as-root --oversubscribe -np N``.
     report : callable(str), optional
         Receives progress lines (the CLI prints them on stderr).
+    resume : bool
+        Continue a stopped run from its latest whole checkpoint
+        (:func:`dragfit.cfd.checkpoints.resume_point`) without meshing again: the solver starts
+        from that time (``startFrom latestTime``) with a log of its own (``log.pimpleFoam.<k>``),
+        its forces in a new ``postProcessing/<object>/<time>/`` folder; the summary's
+        ``attempts`` lists every solver run. A finished run is returned as it is.
+        :class:`dragfit.cfd.checkpoints.NoCheckpointError` when the case cannot resume.
     """
     case = Path(case).resolve()
     if not case.is_dir():
         raise InputError(f"CASE {case}: no such folder")
+    if resume and mesh_only:
+        raise ParameterError("resume", "a resume runs the solver; not with mesh_only", also=("mesh_only",))
     manifest = read_manifest(case)
-    n_ranks = set_up_ranks(case) if n_ranks is None else n_ranks
+    summary_path = case / RUN_SUMMARY
+    previous = load_run_summary(summary_path) if resume and summary_path.exists() else None
+    if n_ranks is None:
+        n_ranks = int(previous.get("n_ranks", 1)) if previous else set_up_ranks(case)
     if int(n_ranks) != n_ranks or n_ranks < 1:
         raise ParameterError("n_ranks", f"expected a whole number >= 1, got {n_ranks!r}")
     say = report or _quiet
     env = openfoam_env()
+    if resume:
+        if previous is not None and previous.get("complete") is True:
+            say(f"dragfit cfd run: {case.name}: already complete (t = {previous.get('end_time_s', 0):.5g} s); "
+                "nothing to resume")
+            return previous
+        point = checkpoints.resume_point(case, manifest, int(n_ranks))
+        require_tools(["pimpleFoam"] + (["mpirun"] if n_ranks > 1 else []), env)
+        with signals_as_interrupt():
+            return _resume(case, manifest, int(n_ranks), say, env, point, previous)
     tools = list(MESH_TOOLS) + (["topoSet"] if manifest["motion"] == "mrf" else []) + ["pimpleFoam"]
     if "rig" in manifest:
         tools.append("moveDynamicMesh")
@@ -413,31 +455,135 @@ def _mesh_and_solve(case: Path, manifest: dict, n_ranks: int, say, env: dict, me
                 f"mostly that of the snapped cells (log.snappyHexMesh)")
     if "rig" in manifest:
         summary["check_mesh_extremes"] = premove(case, env, say, wall)
-    if not mesh_only:
-        shutil.copytree(case / "0.orig", case / "0", dirs_exist_ok=True)  # the rig's 0/polyMesh stays
-        progress = SolverProgress(float(manifest["end_time_s"]), say)
-        if n_ranks > 1:
-            with atomic_write(case / "system" / "decomposeParDict") as handle:
-                handle.write(foam_file("decomposeParDict", decompose_dict(int(n_ranks))))
-            wall["decomposePar"] = run_tool(case, ["decomposePar", "-force"], "log.decomposePar", env)
-            argv = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-np", str(int(n_ranks)),
-                    "pimpleFoam", "-parallel"]
-        else:
-            argv = ["pimpleFoam"]
-        say(f"pimpleFoam: running on {n_ranks} rank(s) to t = {progress.end_time:.5g} s (log.pimpleFoam)")
-        solver_start = time.monotonic()
-        try:
-            wall["pimpleFoam"] = run_tool(case, argv, "log.pimpleFoam", env, progress.feed)
-        except KeyboardInterrupt:
-            wall["pimpleFoam"] = time.monotonic() - solver_start
-            summary.update(_solver_fields(progress), complete=False, interrupted_at_s=progress.time)
-            _write_summary(case, summary, wall, started)
-            raise RunInterrupted(f"{case.name}: interrupted at t = {progress.time:.5g} s of "
-                                 f"{progress.end_time:.5g} s (step {progress.steps}); the case is kept as "
-                                 f"written and marked incomplete in {case / RUN_SUMMARY}") from None
-        say(progress.line() + f"; done in {wall['pimpleFoam']:.0f} s")
-        summary.update(_solver_fields(progress), complete=True)
-    return _write_summary(case, summary, wall, started)
+    if mesh_only:
+        return _write_summary(case, summary, wall, started)
+    shutil.copytree(case / "0.orig", case / "0", dirs_exist_ok=True)  # the rig's 0/polyMesh stays
+    if n_ranks > 1:
+        with atomic_write(case / "system" / "decomposeParDict") as handle:
+            handle.write(foam_file("decomposeParDict", decompose_dict(int(n_ranks))))
+        wall["decomposePar"] = run_tool(case, ["decomposePar", "-force"], "log.decomposePar", env)
+    summary.update(complete=False, attempts=[])
+    checkpoints.set_start_from(case, "startTime")  # a case resumed before, run again from the start
+    return _solve(case, manifest, n_ranks, say, env, summary, wall, started, None, None)
+
+
+def _resume(case: Path, manifest: dict, n_ranks: int, say, env: dict, point, previous: dict | None) -> dict:
+    """Run the solver from ``point`` on the mesh that stands; the earlier attempts' record kept."""
+    started = time.monotonic()
+    summary = dict(previous) if previous else _summary_from_logs(case, manifest, n_ranks)
+    recorded = summary.get("attempts") or []
+    attempts = [_settled(case, a) for a in recorded]
+    attempts += _unrecorded_attempts(case, attempts)
+    lost_cpu = sum(a["cpu_s"] for a in attempts[len(recorded):]) + sum(
+        a["cpu_s"] for a, r in zip(attempts, recorded) if r.get("outcome") == "running")
+    summary["attempts"] = attempts
+    base = {"cpu_s": summary.get("cpu_s", 0.0) + lost_cpu, "wall_total_s": summary.get("wall_total_s", 0.0)}
+    for key in ("interrupted_at_s", "error"):
+        summary.pop(key, None)
+    for name, why in point.skipped:
+        say(f"dragfit cfd run: {name} is incomplete ({why}); resuming from the time before")
+    removed = checkpoints.prune_for_resume(case, manifest, point, n_ranks)
+    if removed:
+        say(f"dragfit cfd run: superseded by the resume, removed: {', '.join(removed)}")
+    checkpoints.set_start_from(case, "latestTime")
+    try:
+        return _solve(case, manifest, n_ranks, say, env, summary, dict(summary.get("wall_s") or {}), started, point,
+                      base)
+    finally:
+        checkpoints.set_start_from(case, "startTime")  # the dictionary as set up (collect's provenance)
+
+
+def _solve(case: Path, manifest: dict, n_ranks: int, say, env: dict, summary: dict, wall: dict, started: float,
+           point, base: dict | None) -> dict:
+    """Run pimpleFoam from the start (``point`` None) or from a checkpoint; record the attempt in ``summary``.
+
+    base : the CPU and wall seconds of the earlier attempts (a resume), added to this one's. [s]
+    """
+    start_t, start_step = (0.0, 0) if point is None else (point.time_s, point.step)
+    progress = SolverProgress(float(manifest["end_time_s"]), say, time=start_t, first_step=start_step)
+    log = checkpoints.next_solver_log(case)
+    argv = ["pimpleFoam"] if n_ranks == 1 else ["mpirun", "--allow-run-as-root", "--oversubscribe", "-np",
+                                                str(int(n_ranks)), "pimpleFoam", "-parallel"]
+    attempt = {"log": log, "start_time_s": start_t, "start_step": start_step, "outcome": "running"}
+    summary["attempts"] = [*summary.get("attempts", []), attempt]
+    summary["n_ranks"] = int(n_ranks)
+    _write_summary(case, summary, wall, started, base)  # a record of the attempt even if it is killed
+    say(f"pimpleFoam: running on {n_ranks} rank(s) " + (f"from t = {start_t:.5g} s (step {start_step}) " if point
+                                                        else "") + f"to t = {progress.end_time:.5g} s ({log})")
+    solver_start, cpu_start = time.monotonic(), _children_cpu()
+    outcome, error = "complete", None
+    try:
+        run_tool(case, argv, log, env, progress.feed)
+    except KeyboardInterrupt:
+        outcome = "interrupted"
+    except SolverRunError as exc:
+        outcome, error = "failed", str(exc)
+        raise
+    finally:
+        elapsed = time.monotonic() - solver_start
+        wall["pimpleFoam"] = round(wall.get("pimpleFoam", 0.0) + elapsed, 2) if point is not None else elapsed
+        attempt.update(outcome=outcome, steps=progress.steps, end_time_s=progress.time, wall_s=round(elapsed, 2),
+                       cpu_s=round(_children_cpu() - cpu_start, 2), **({"error": error} if error else {}))
+        summary.update(_solver_fields(progress), complete=outcome == "complete",
+                       **({"error": error} if error else {}))
+        if outcome == "interrupted":
+            summary["interrupted_at_s"] = progress.time
+        _write_summary(case, summary, wall, started, base)
+    if outcome == "interrupted":
+        raise RunInterrupted(f"{case.name}: interrupted at t = {progress.time:.5g} s of {progress.end_time:.5g} s "
+                             f"(step {start_step + progress.steps}); the case is kept as written and marked "
+                             f"incomplete in {case / RUN_SUMMARY}" + ("" if manifest.get("checkpoint_interval_s") is None
+                                                                      else "; it resumes from its latest checkpoint"))
+    say(progress.line() + f"; done in {attempt['wall_s']:.0f} s")
+    return summary
+
+
+def _children_cpu() -> float:
+    """Return the CPU time of every child process this process waited for (tools, ranks). [s]"""
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return children.ru_utime + children.ru_stime
+
+
+def log_progress(path: Path, end_time: float) -> SolverProgress:
+    """Return the progress a solver log records (steps, last simulated time), read after the fact."""
+    progress = SolverProgress(end_time)
+    for line in read_text(path, "a pimpleFoam log", error=InputError).splitlines():
+        progress.feed(line)
+    return progress
+
+
+_EXECUTION = re.compile(r"^ExecutionTime = (\S+) s", re.M)
+
+
+def _settled(case: Path, attempt: dict) -> dict:
+    """Return an attempt record; one still ``running`` (its process killed, e.g. SIGKILL) becomes ``lost``,
+    its steps, last time and CPU seconds read from its log."""
+    if attempt.get("outcome") != "running":
+        return attempt
+    return attempt | _lost(case / attempt["log"], attempt.get("start_time_s", 0.0))
+
+
+def _lost(log: Path, start_t: float) -> dict:
+    progress = log_progress(log, 0.0) if log.is_file() else SolverProgress(0.0)
+    cpu = _EXECUTION.findall(read_text(log, "a pimpleFoam log", error=InputError)) if log.is_file() else []
+    return {"outcome": "lost", "steps": progress.steps, "end_time_s": progress.time if progress.steps else start_t,
+            "cpu_s": float(cpu[-1]) if cpu else 0.0, "error": "the solver's process was killed (no record of its end)"}
+
+
+def _unrecorded_attempts(case: Path, attempts: list[dict]) -> list[dict]:
+    """Return ``lost`` records of the solver logs no attempt names (a run killed before its summary)."""
+    named = {a.get("log") for a in attempts}
+    return [{"log": log.name, "start_time_s": 0.0, "start_step": 0} | _lost(log, 0.0)
+            for log in checkpoints.solver_logs(case) if log.name not in named]
+
+
+def _summary_from_logs(case: Path, manifest: dict, n_ranks: int) -> dict:
+    """Return the run summary of a case whose run left none (killed by SIGKILL): the mesh's from log.checkMesh."""
+    check = parse_check_mesh(read_text(case / "log.checkMesh", "checkMesh's log", error=InputError)) \
+        if (case / "log.checkMesh").is_file() else {"cells": None, "ok": None}
+    return {"schema": "dragfit.run/1", "case": manifest.get("case"), "resolution": manifest.get("resolution"),
+            "motion": manifest.get("motion"), "n_ranks": int(n_ranks), "cells": check["cells"],
+            "check_mesh": check, "complete": False, "attempts": []}
 
 
 #: checkMesh's verdict of every step of moveDynamicMesh (it checks the mesh after each move)
@@ -531,19 +677,27 @@ def ascii_points(path: Path) -> np.ndarray:
 
 def _solver_fields(progress: SolverProgress) -> dict:
     courant = progress.courant_max
-    return {"steps": progress.steps, "end_time_s": progress.time, "target_end_time_s": progress.end_time,
+    return {"steps": progress.first_step + progress.steps, "end_time_s": progress.time,
+            "target_end_time_s": progress.end_time,
             "courant_max_last": courant if courant == courant else None}  # NaN (no step yet) is no JSON
 
 
-def _write_summary(case: Path, summary: dict, wall: dict, started: float) -> dict:
-    """Complete ``summary`` with wall times and logs, write it as ``CASE/dragfit-run.json``; return it."""
+def _write_summary(case: Path, summary: dict, wall: dict, started: float, base: dict | None = None) -> dict:
+    """Complete ``summary`` with wall times and logs, write it as ``CASE/dragfit-run.json``; return it.
+
+    base : the ``cpu_s`` and ``wall_total_s`` of the earlier attempts of a resumed run [s], to which
+        this process's are added; None for a run from the start.
+    """
     children = resource.getrusage(resource.RUSAGE_CHILDREN)  # every tool and rank this process waited for
+    base = base or {}
     summary.update({"wall_s": {k: round(v, 2) for k, v in wall.items()},
-                    "wall_total_s": round(time.monotonic() - started, 2),
-                    "cpu_s": round(children.ru_utime + children.ru_stime, 2),
-                    "peak_rss_mb": round(children.ru_maxrss / 1024.0, 1),
+                    "wall_total_s": round(base.get("wall_total_s", 0.0) + time.monotonic() - started, 2),
+                    "cpu_s": round(base.get("cpu_s", 0.0) + children.ru_utime + children.ru_stime, 2),
+                    "peak_rss_mb": round(max(children.ru_maxrss / 1024.0, summary.get("peak_rss_mb", 0.0)), 1),
                     "logs": sorted(p.name for p in case.glob("log.*")),
                     "written": sorted({*run_products(case), RUN_SUMMARY})})  # what a later run may set aside
+    if summary.get("attempts"):
+        summary["solver_steps_run"] = sum(a.get("steps", 0) for a in summary["attempts"])
     with atomic_write(case / RUN_SUMMARY) as handle:
         json.dump(summary, handle, indent=1, allow_nan=False)
         handle.write("\n")
