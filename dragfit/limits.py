@@ -64,6 +64,9 @@ LIMITS = {limit.name: limit for limit in (
     Limit("line_bytes", 1024 ** 2, "bytes", "length of one line in a force file"),
     Limit("json_bytes", 64 * 1024 ** 2, "bytes", "size of a JSON file (table, manifest)"),
     Limit("json_depth", 64, "levels", "nesting depth of a JSON document"),
+    Limit("ranks", 4096, "ranks", "MPI ranks of one campaign case (np): each is a solver process and a core its "
+                                  "batch job books"),
+    Limit("campaign_bytes", 1024 ** 2, "bytes", "size of a campaign file (TOML), read whole"),
     Limit("motion_rows", 1_000_000, "rows", "rows of a prescribed motion's table, about 52 bytes each, which OpenFOAM "
                                            "reads whole: the cycles times the rows of a cycle, more of them for a "
                                            "shorter ramp"),

@@ -1,53 +1,57 @@
-"""A campaign of CFD cases: a set of set-ups, each run once, resumable, on a Dask cluster.
+"""A campaign of CFD cases: the campaign file, each case's state on disk and its attempts (docs/cfd.md, "Campaigns").
 
-A campaign file (TOML) names the cases and the ``dragfit cfd setup`` arguments of each
-(docs/cfd.md, "Campaigns")::
+A campaign file (TOML) names the cases, the ``dragfit cfd setup`` arguments of each and the
+resources of its batch job::
 
     [defaults]
-    np = 1                                  # MPI ranks of each case (inside its worker)
+    np = 1                     # MPI ranks of each case (inside its worker) [-]
+    walltime = "02:00:00"      # slurm, pbs: each job's wall-time limit (HH:MM:SS or D-HH:MM:SS)
+    memory = "4GB"             # slurm, pbs: each job's memory
+    [cluster]
+    prologue = ["module load openfoam/v1912"]   # slurm, pbs: shell lines before the worker starts
+    directives = ["--qos=normal"]               # slurm, pbs: extra scheduler directives
+    max_attempts = 3                            # attempts without progress before a case fails
     [[case]]
     name = "A10-psi30"
-    setup = "straight --arms 2 --offset 30 --motion sculling --amplitude 10 --omega 1 --cycles 2 --resolution=-2"
+    setup = "straight --arms 2 --offset 30 --motion sculling --amplitude 10 --omega 1 --cycles 2"
+    np = 2                     # the case's own np, walltime, memory override the defaults
 
-:func:`run_campaign` sets up every case not yet set up into ``OUT/<name>`` and runs every case
-not yet finished, one case per Dask worker (a worker of one thread, so a case's MPI ranks run
-inside it), and reports progress (cases done, each running case's simulated time) through a
-callback. A case is done when its ``dragfit-run.json`` says ``"complete": true``; a campaign
-stopped at any point and started again runs the rest (a case stopped mid-run is run again
-from its start: the solver restarts from the case's initial state). Each case folder keeps the
-arguments it was set up with (``campaign-case.json``); a campaign file whose arguments for a
-case changed is refused for that case rather than mixing two set-ups.
-
-Clusters (:func:`make_cluster`): ``local`` (a ``LocalCluster`` on this machine, the default),
-``slurm`` and ``pbs`` (``dask_jobqueue``'s ``SLURMCluster`` / ``PBSCluster``: one batch job per
-worker, ``cores`` = the cases' ranks, so a job holds one case and its ranks).
+Everything a case is is in its folder ``OUT/<name>``: the arguments it was set up with
+(``campaign-case.json``), the run summary of ``dragfit cfd run`` (``dragfit-run.json``), and the
+campaign's attempts (``campaign-attempts.json``: one record per attempt, each with its own log
+``campaign-run.<k>.log``). :func:`case_status` reads them into one row of ``--status``.
 """
 
 from __future__ import annotations
 
-import ctypes
 import json
+import os
 import re
 import shlex
-import signal
-import subprocess
-import sys
+import socket
 import time
 import tomllib
-import uuid
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from dragfit.atomic import atomic_write
-from dragfit.cfd import openfoam_run
-from dragfit.cfd.case_manifest import RUN_SUMMARY
-from dragfit.cfd.collect import collect
+from dragfit.cfd import checkpoints
+from dragfit.cfd.case_manifest import MANIFEST, RUN_SUMMARY, load_run_summary, read_case_manifest
 from dragfit.errors import InputError
+from dragfit.inputs import read_json_object, read_text
+from dragfit.limits import check
 
 CASE_RECORD = "campaign-case.json"
-CLUSTERS = ("local", "slurm", "pbs")
-_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
-_SIM_TIME = re.compile(r"^Time = (\S+)\s*$", re.M)
+ATTEMPTS = "campaign-attempts.json"
+#: attempts in a row that may end without the case's latest checkpoint moving on, before it fails
+DEFAULT_MAX_ATTEMPTS = 3
+_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
+_WALLTIME = re.compile(r"(?:(\d+)-)?(\d{1,3}):([0-5]\d):([0-5]\d)")
+_MEMORY = re.compile(r"(\d+(?:\.\d+)?)\s*([KMGT]i?B)", re.I)
+_CONTROL = re.compile(r"[\x00-\x1f\x7f]")
+#: arguments a case's setup may not hold: the campaign sets them, or they would not set up a case
+_RESERVED = ("--out", "--np", "--force")
+_NOT_SETUP = ("-h", "--help", "--json")
 
 
 @dataclass(frozen=True)
@@ -57,224 +61,335 @@ class CampaignCase:
     name : str               Folder name under the campaign's output folder.
     setup : tuple of str     ``dragfit cfd setup`` arguments, without ``--out`` and ``--np``.
     n_ranks : int            MPI ranks of the case's solver, inside its worker. [-]
+    walltime : str or None   The wall-time limit of its batch job (``HH:MM:SS``); None: the campaign's.
+    memory : str or None     The memory of its batch job (``8GB``); None: 2 GB a rank.
     """
 
     name: str
     setup: tuple[str, ...]
     n_ranks: int = 1
+    walltime: str | None = None
+    memory: str | None = None
 
     def record(self) -> dict:
-        """Return the ``campaign-case.json`` record of the case."""
+        """Return the ``campaign-case.json`` record of the case (what it was set up with; not its job's limits)."""
         return {"name": self.name, "setup": list(self.setup), "np": self.n_ranks}
 
+    @property
+    def resources(self) -> tuple[int, str | None, str | None]:
+        """Return ``(ranks, walltime, memory)``: the cases of one campaign that share a batch job's shape."""
+        return self.n_ranks, self.walltime, self.memory
 
-def read_campaign(path) -> list[CampaignCase]:
-    """Return the cases of a campaign file; :class:`InputError` naming the file and the field if malformed."""
+
+@dataclass(frozen=True)
+class Campaign:
+    """A campaign file: its cases and what its batch jobs run before the worker.
+
+    prologue : tuple of str     Shell lines of each job before its worker starts (``module load ...``).
+    directives : tuple of str   Extra scheduler directives of each job (``--qos=normal``: ``#SBATCH --qos=normal``).
+    max_attempts : int          Attempts in a row without progress before a case fails. [-]
+    """
+
+    cases: tuple[CampaignCase, ...]
+    prologue: tuple[str, ...] = ()
+    directives: tuple[str, ...] = ()
+    max_attempts: int = DEFAULT_MAX_ATTEMPTS
+
+
+def plain(value, where: str) -> str:
+    """Return ``value`` if it is a string without control characters (a newline would add lines to a job script)."""
+    if not isinstance(value, str) or not value.strip():
+        raise InputError(f"{where}: expected a non-empty string, got {value!r}")
+    if _CONTROL.search(value):
+        raise InputError(f"{where}: {value!r} holds a control character (a newline would add lines to the job "
+                         "script); expected one line of text")
+    return value
+
+
+def walltime_seconds(text: str, where: str) -> int:
+    """Return a wall-time limit ``HH:MM:SS`` or ``D-HH:MM:SS`` in seconds (> 0). [s]"""
+    found = _WALLTIME.fullmatch(plain(text, where))
+    if found is None:
+        raise InputError(f"{where}: {text!r}; expected a wall time HH:MM:SS or D-HH:MM:SS, e.g. 04:00:00")
+    days, hours, minutes, seconds = (int(v or 0) for v in found.groups())
+    total = ((days * 24 + hours) * 60 + minutes) * 60 + seconds
+    if total <= 0:
+        raise InputError(f"{where}: {text!r}; expected a wall time > 0")
+    return total
+
+
+def memory_bytes(text: str, where: str) -> int:
+    """Return a job's memory ``8GB``, ``512MiB`` in bytes (> 0). [B]"""
+    found = _MEMORY.fullmatch(plain(text, where).strip())
+    if found is None or float(found.group(1)) <= 0:
+        raise InputError(f"{where}: {text!r}; expected a memory size such as 8GB or 512MiB")
+    unit = found.group(2).upper()
+    power = "KMGT".index(unit[0]) + 1
+    return int(float(found.group(1)) * (1024 if "I" in unit else 1000) ** power)
+
+
+def read_campaign(path) -> Campaign:
+    """Return the campaign of a campaign file; :class:`InputError` naming the file and the field if malformed."""
     path = Path(path)
+    if not path.exists():
+        raise InputError(f"{path}: no such campaign file")
+    text = read_text(path, "a campaign file (TOML)", "campaign_bytes", error=InputError)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such campaign file") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{path}: not a TOML campaign file ({exc})") from None
-    unknown = set(data) - {"defaults", "case"}
+    unknown = set(data) - {"defaults", "cluster", "case"}
     if unknown:
-        raise InputError(f"{path}: unknown tables {sorted(unknown)}; expected [defaults] and [[case]]")
-    defaults = data.get("defaults", {})
-    if not isinstance(defaults, dict) or set(defaults) - {"np"}:
-        raise InputError(f"{path}: [defaults]: expected only 'np', got {sorted(defaults) if isinstance(defaults, dict) else defaults!r}")
+        raise InputError(f"{path}: unknown tables {sorted(unknown)}; expected [defaults], [cluster] and [[case]]")
+    defaults = _table(data, "defaults", {"np", "walltime", "memory"}, path)
+    cluster = _table(data, "cluster", {"prologue", "directives", "max_attempts"}, path)
     entries = data.get("case", [])
     if not isinstance(entries, list) or not entries:
         raise InputError(f"{path}: no [[case]] entries; expected one per set-up")
     cases, seen = [], set()
     for i, entry in enumerate(entries, 1):
-        where = f"{path}: case {i}"
-        if not isinstance(entry, dict) or set(entry) - {"name", "setup", "np"} or not {"name", "setup"} <= set(entry):
-            raise InputError(f"{where}: expected the fields name, setup and optionally np, got "
-                             f"{sorted(entry) if isinstance(entry, dict) else entry!r}")
-        name, setup = entry["name"], entry["setup"]
-        if not isinstance(name, str) or not _NAME.match(name):
-            raise InputError(f"{where}: name {name!r}; expected a folder name of letters, digits, '.', '_', '-'")
-        if name in seen:
-            raise InputError(f"{where}: name {name!r} appears twice; expected one case per name")
-        seen.add(name)
-        if not isinstance(setup, str) or not setup.strip():
-            raise InputError(f"{where} ({name}): setup: expected the 'dragfit cfd setup' arguments as a string")
-        args = tuple(shlex.split(setup))
-        if any(a == flag or a.startswith(flag + "=") for a in args for flag in ("--out", "--np", "--force")):
-            raise InputError(f"{where} ({name}): setup: leave out --out, --np and --force; the campaign sets them")
-        ranks = entry.get("np", defaults.get("np", 1))
-        if isinstance(ranks, bool) or not isinstance(ranks, int) or ranks < 1:
-            raise InputError(f"{where} ({name}): np {ranks!r}; expected a whole number >= 1")
-        cases.append(CampaignCase(name, args, ranks))
-    return cases
+        case = _case(entry, defaults, f"{path}: case {i}")
+        if case.name in seen:
+            raise InputError(f"{path}: case {i}: name {case.name!r} appears twice; expected one case per name")
+        seen.add(case.name)
+        cases.append(case)
+    lines = {key: tuple(plain(v, f"{path}: [cluster] {key}") for v in _strings(cluster.get(key, []), f"{path}: [cluster] {key}"))
+             for key in ("prologue", "directives")}
+    attempts = cluster.get("max_attempts", DEFAULT_MAX_ATTEMPTS)
+    if isinstance(attempts, bool) or not isinstance(attempts, int) or not 1 <= attempts <= 100:
+        raise InputError(f"{path}: [cluster] max_attempts {attempts!r}; expected a whole number in [1, 100]")
+    return Campaign(tuple(cases), lines["prologue"], lines["directives"], attempts)
 
+
+def _table(data: dict, name: str, allowed: set, path: Path) -> dict:
+    table = data.get(name, {})
+    if not isinstance(table, dict) or set(table) - allowed:
+        found = sorted(table) if isinstance(table, dict) else table
+        raise InputError(f"{path}: [{name}]: expected only {', '.join(sorted(allowed))}, got {found!r}")
+    return table
+
+
+def _strings(value, where: str) -> list:
+    if not isinstance(value, list):
+        raise InputError(f"{where}: expected a list of strings, got {value!r}")
+    return value
+
+
+def _case(entry, defaults: dict, where: str) -> CampaignCase:
+    """Return one ``[[case]]`` entry checked: its name, set-up arguments, ranks, wall time and memory."""
+    fields = {"name", "setup", "np", "walltime", "memory"}
+    if not isinstance(entry, dict) or set(entry) - fields or not {"name", "setup"} <= set(entry):
+        raise InputError(f"{where}: expected the fields name, setup and optionally np, walltime, memory, got "
+                         f"{sorted(entry) if isinstance(entry, dict) else entry!r}")
+    name, setup = entry["name"], entry["setup"]
+    if not isinstance(name, str) or not _NAME.fullmatch(name):
+        raise InputError(f"{where}: name {name!r}; expected a folder name of letters, digits, '.', '_', '-'")
+    where = f"{where} ({name})"
+    if not isinstance(setup, str) or not setup.strip():
+        raise InputError(f"{where}: setup: expected the 'dragfit cfd setup' arguments as a string")
+    try:
+        args = tuple(shlex.split(setup))
+    except ValueError as exc:  # an unclosed quote
+        raise InputError(f"{where}: setup: {exc}; expected arguments as a shell would split them") from None
+    if any(a == flag or a.startswith(flag + "=") for a in args for flag in _RESERVED):
+        raise InputError(f"{where}: setup: leave out --out, --np and --force; the campaign sets them")
+    if any(a in _NOT_SETUP for a in args):
+        raise InputError(f"{where}: setup: {', '.join(a for a in args if a in _NOT_SETUP)} sets up no case; expected "
+                         "the arguments of a set-up")
+    ranks = entry.get("np", defaults.get("np", 1))
+    if isinstance(ranks, bool) or not isinstance(ranks, int) or ranks < 1:
+        raise InputError(f"{where}: np {ranks!r}; expected a whole number >= 1")
+    check("ranks", ranks, f"{where}: np")
+    walltime, memory = entry.get("walltime", defaults.get("walltime")), entry.get("memory", defaults.get("memory"))
+    if walltime is not None:
+        walltime_seconds(walltime, f"{where}: walltime")
+    if memory is not None:
+        memory_bytes(memory, f"{where}: memory")
+    return CampaignCase(name, args, ranks, walltime, memory)
+
+
+def with_defaults(campaign: Campaign, walltime: str | None, memory: str | None) -> Campaign:
+    """Return the campaign with ``walltime`` / ``memory`` for the cases whose file gives none (the command line's)."""
+    cases = tuple(replace(c, walltime=c.walltime or walltime, memory=c.memory or memory) for c in campaign.cases)
+    return replace(campaign, cases=cases)
+
+
+# --- a case on disk ---------------------------------------------------------------------------
 
 def case_state(folder: Path, case: CampaignCase) -> str:
     """Return ``"done"``, ``"set-up"`` (set up, not finished) or ``"new"`` for a case's folder.
 
-    Raises :class:`InputError` if the folder was set up with other arguments than ``case``'s.
+    Raises :class:`InputError` if the folder was set up with other arguments than ``case``'s
+    (the whole campaign is refused: it would mix two set-ups under one name).
     """
+    folder = Path(folder)
     record = folder / CASE_RECORD
-    if not record.is_file():
+    if not record.exists():
         if folder.exists() and any(folder.iterdir()):
             raise InputError(f"{folder}: not empty and not a campaign case (no {CASE_RECORD}); expected a new "
                              f"or a campaign's folder")
         return "new"
-    found = json.loads(record.read_text(encoding="utf-8"))
+    found = read_json_object(record, "the record of a campaign case")
     if found != case.record():
-        raise InputError(f"{record}: set up as {found['setup']} with np {found.get('np')}; the campaign now asks "
+        raise InputError(f"{record}: set up as {found.get('setup')} with np {found.get('np')}; the campaign now asks "
                          f"for {list(case.setup)} with np {case.n_ranks}; expected the same (or a new name)")
     summary = folder / RUN_SUMMARY
-    if summary.is_file() and json.loads(summary.read_text(encoding="utf-8")).get("complete") is True:
+    if summary.exists() and load_run_summary(summary).get("complete") is True:
         return "done"
     return "set-up"
 
 
-def execute(case: CampaignCase, folder: str, setup, collect_to: str | None = None, runner=None) -> dict:
-    """Set up (if needed) and run one case in ``folder``; return its run summary (runs in a worker).
+def write_record(folder: Path, case: CampaignCase) -> None:
+    """Write ``campaign-case.json``, the arguments the case was set up with."""
+    with atomic_write(Path(folder) / CASE_RECORD) as handle:
+        json.dump(case.record(), handle, indent=1)
+        handle.write("\n")
 
-    setup : callable(case, folder) that writes the case (the CLI's ``dragfit cfd setup``).
-    collect_to : a folder to :func:`dragfit.cfd.collect.collect` the finished run into, or None.
-    runner : callable(folder, n_ranks=...) -> run summary; default :func:`run_in_process_group`
-        (``dragfit cfd run`` in a process of its own).
-    """
+
+def read_attempts(folder: Path) -> list[dict]:
+    """Return the campaign's attempts of a case (``campaign-attempts.json``), oldest first; [] before the first."""
+    path = Path(folder) / ATTEMPTS
+    if not path.exists():
+        return []
+    doc = read_json_object(path, "the attempts of a campaign case")
+    attempts = doc.get("attempts")
+    if not isinstance(attempts, list) or not all(isinstance(a, dict) for a in attempts):
+        raise InputError(f"{path}: field 'attempts': expected a list of attempt records")
+    return attempts
+
+
+def write_attempts(folder: Path, attempts: list[dict]) -> None:
+    """Write ``campaign-attempts.json`` atomically (a Ctrl-C mid-write leaves the previous record)."""
+    with atomic_write(Path(folder) / ATTEMPTS) as handle:
+        json.dump({"schema": "dragfit.campaign-attempts/1", "attempts": attempts}, handle, indent=1)
+        handle.write("\n")
+
+
+def attempt_log(number: int) -> str:
+    """Return the log name of a case's campaign attempt ``number`` (1, 2, ...): ``campaign-run.<k>.log``."""
+    return f"campaign-run.{number}.log"
+
+
+def progress_s(folder: Path) -> float:
+    """Return how far a case is: the time of its latest whole checkpoint, its end time when done, else 0. [s]"""
     folder = Path(folder)
-    run_case = runner or run_in_process_group
-    if case_state(folder, case) == "new":
-        setup(case, folder)
-        with atomic_write(folder / CASE_RECORD) as handle:
-            json.dump(case.record(), handle, indent=1)
-            handle.write("\n")
-    summary = run_case(folder, n_ranks=case.n_ranks)
-    if collect_to is not None:
-        collect(folder, Path(collect_to) / case.name)
-    return summary
-
-
-RUN_LOG = "campaign-run.log"  # a case's `dragfit cfd run` progress, in its folder
-
-
-def run_in_process_group(folder, n_ranks: int = 1) -> dict:
-    """Run ``dragfit cfd run FOLDER --np N`` as a process of its own; return its run summary.
-
-    A process of its own, not :func:`dragfit.cfd.openfoam_run.run_case` in the worker's thread:
-    there it gets the signal handling of a main thread (SIGTERM stops the solver's ranks and marks
-    the case incomplete), and on Linux it is sent SIGTERM when the worker dies (prctl
-    PR_SET_PDEATHSIG), so a stopped campaign leaves no solver running. Its progress goes to
-    ``FOLDER/campaign-run.log``. Raises :class:`openfoam_run.SolverRunError` with the log's last
-    line if it fails.
-    """
-    folder = Path(folder)
-    argv = [sys.executable, "-m", "dragfit", "cfd", "run", str(folder), "--np", str(int(n_ranks))]
-    with open(folder / RUN_LOG, "w", encoding="utf-8") as log:
-        code = subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=log, preexec_fn=_die_with_parent,
-                              check=False).returncode
-    if code != 0:
-        lines = (folder / RUN_LOG).read_text(encoding="utf-8", errors="replace").strip().splitlines()
-        raise openfoam_run.SolverRunError(f"{folder.name}: dragfit cfd run exited {code}: "
-                                          f"{lines[-1] if lines else 'no output'} (see {folder / RUN_LOG})")
-    return json.loads((folder / RUN_SUMMARY).read_text(encoding="utf-8"))
-
-
-def _die_with_parent() -> None:
-    """In the child before exec: ask Linux for SIGTERM when the parent thread dies (elsewhere: nothing)."""
+    manifest_path = folder / MANIFEST
+    if not manifest_path.exists():
+        return 0.0
+    manifest = read_case_manifest(manifest_path)
+    summary_path = folder / RUN_SUMMARY
+    summary = load_run_summary(summary_path) if summary_path.exists() else {}
+    if summary.get("complete") is True:
+        return float(manifest["end_time_s"])
     try:
-        libc = ctypes.CDLL(None, use_errno=True)
-        libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG = 1
-    except (OSError, AttributeError):
-        pass
+        return checkpoints.resume_point(folder, manifest, int(summary.get("n_ranks", 1))).time_s
+    except InputError:
+        return 0.0
+
+
+def stalled(attempts: list[dict]) -> int:
+    """Return how many of the latest finished attempts in a row ended without progress. [-]"""
+    count = 0
+    for attempt in reversed(attempts):
+        if attempt.get("outcome") in ("running", None):
+            continue
+        if attempt.get("progress_to_s", 0.0) > attempt.get("progress_from_s", 0.0):
+            break
+        count += 1
+    return count
+
+
+def settle(folder: Path, attempts: list[dict]) -> list[dict]:
+    """Return the attempts with every one still ``running`` (its worker killed: no record of its end) as ``lost``."""
+    now = progress_s(folder)
+    return [a | {"outcome": "lost", "progress_to_s": now,
+                 "error": a.get("error") or "its worker or job ended before the case did (a wall time, a lost node, "
+                                            "a killed worker)"}
+            if a.get("outcome") == "running" else a for a in attempts]
+
+
+def begin_attempt(folder: Path, resume: bool) -> tuple[list[dict], dict]:
+    """Record a new attempt of a case (settling stale ones); return ``(attempts, the new attempt)``."""
+    attempts = settle(folder, read_attempts(folder))
+    attempt = {"attempt": len(attempts) + 1, "log": attempt_log(len(attempts) + 1), "host": socket.gethostname(),
+               "pid": os.getpid(), "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "resume": resume,
+               "progress_from_s": progress_s(folder), "outcome": "running"}
+    attempts.append(attempt)
+    write_attempts(folder, attempts)
+    return attempts, attempt
+
+
+def end_attempt(folder: Path, attempts: list[dict], attempt: dict, outcome: str, error: str | None = None) -> None:
+    """Record how an attempt ended (``complete``, ``interrupted``, ``failed``) and how far the case got."""
+    attempt.update(outcome=outcome, ended=time.strftime("%Y-%m-%dT%H:%M:%S%z"), progress_to_s=progress_s(folder))
+    if error:
+        attempt["error"] = error
+    write_attempts(folder, attempts)
+
+
+# --- the status table ---------------------------------------------------------------------------
+
+STATUS_COLUMNS = ("case", "state", "t [s]", "done", "CPU [s]", "attempts", "last error")
+
+
+def case_status(folder: Path, case: CampaignCase, max_attempts: int = DEFAULT_MAX_ATTEMPTS) -> dict:
+    """Return a case's row of ``--status``: state, simulated time [s], fraction done [-], CPU [s], attempts, last error.
+
+    state : ``new`` (no folder), ``set-up`` (never run), ``running`` (an attempt under way, or whose
+    worker was lost without a trace), ``stopped`` (interrupted, will resume), ``failed`` (its last
+    attempt failed), ``stalled`` (``max_attempts`` attempts in a row without progress: the campaign
+    gives up on it), ``done``.
+    """
+    folder = Path(folder)
+    state = case_state(folder, case)
+    row = {"case": case.name, "state": state, "time_s": None, "fraction": None, "cpu_s": None, "attempts": 0,
+           "last_error": None}
+    if state == "new":
+        return row
+    attempts = read_attempts(folder)
+    manifest = read_case_manifest(folder / MANIFEST) if (folder / MANIFEST).exists() else {}
+    summary = load_run_summary(folder / RUN_SUMMARY) if (folder / RUN_SUMMARY).exists() else {}
+    t = summary.get("end_time_s")
+    live = simulated_time(folder)
+    if attempts and attempts[-1].get("outcome") == "running" and live is not None:
+        t = live
+    end = manifest.get("end_time_s")
+    errors = [a["error"] for a in attempts if a.get("error")]
+    row.update(time_s=t, fraction=(t / end if t is not None and end else None), cpu_s=summary.get("cpu_s"),
+               attempts=len(attempts), last_error=errors[-1] if errors else None)
+    if state == "done":
+        return row
+    last = attempts[-1].get("outcome") if attempts else None
+    if stalled(attempts) >= max_attempts:
+        row["state"] = "stalled"
+    elif last is not None:
+        row["state"] = {"running": "running", "interrupted": "stopped", "lost": "stopped",
+                        "failed": "failed"}.get(last, "set-up")
+    return row
+
+
+def status_table(rows: list[dict]) -> str:
+    """Return the rows of :func:`case_status` as one aligned text table (a header line, a line per case)."""
+    def cell(row: dict) -> list[str]:
+        return [row["case"], row["state"], "-" if row["time_s"] is None else f"{row['time_s']:.5g}",
+                "-" if row["fraction"] is None else f"{100 * row['fraction']:.0f} %",
+                "-" if row["cpu_s"] is None else f"{row['cpu_s']:.0f}", str(row["attempts"]),
+                " ".join((row["last_error"] or "-").split())]
+    lines = [list(STATUS_COLUMNS)] + [cell(r) for r in rows]
+    widths = [max(len(line[i]) for line in lines) for i in range(len(STATUS_COLUMNS) - 1)]
+    return "\n".join("  ".join(v.ljust(w) for v, w in zip(line, widths)) + "  " + line[-1] for line in lines) + "\n"
+
+
+_SIM_TIME = re.compile(r"^Time = (\S+)\s*$", re.M)
 
 
 def simulated_time(folder: Path) -> float | None:
-    """Return the last simulated time in a case's solver log, or None before the solver starts. [s]"""
-    log = folder / "log.pimpleFoam"
-    if not log.is_file():
+    """Return the last simulated time in a case's latest solver log, or None before the solver starts. [s]"""
+    logs = checkpoints.solver_logs(Path(folder))
+    if not logs:
         return None
-    with open(log, "rb") as handle:  # the tail is enough: the log grows by a few lines a step
+    with open(logs[-1], "rb") as handle:  # the tail is enough: the log grows by a few lines a step
         handle.seek(0, 2)
         handle.seek(max(handle.tell() - 20000, 0))
         times = _SIM_TIME.findall(handle.read().decode(errors="replace"))
     return float(times[-1]) if times else None
-
-
-def run_campaign(cases, out, client, setup, report=None, collect_to=None, poll: float = 30.0,
-                 runner=None) -> dict:
-    """Run every case of a campaign not yet done on ``client``; return ``{name: state or summary}``.
-
-    cases : list of :class:`CampaignCase`;  out : the folder of the case folders.
-    client : a ``dask.distributed.Client`` (one case per worker: workers of one thread).
-    setup : callable(case, folder), picklable (a module-level function), that writes a case.
-    report : callable(str) for progress lines (the CLI prints them on stderr).
-    poll : seconds between progress reports of the running cases. [s]
-    runner : the solver run of :func:`execute` (default OpenFOAM's).
-    Raises the first case's error after the others have finished (a failed case stops only itself).
-    """
-    from dask.distributed import as_completed  # noqa: PLC0415 - dask is an optional dependency
-
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    say = report or (lambda message: None)
-    states = {case.name: case_state(out / case.name, case) for case in cases}
-    todo = [case for case in cases if states[case.name] != "done"]
-    say(f"campaign: {len(cases)} cases, {len(cases) - len(todo)} done already, {len(todo)} to run")
-    # a fresh key per submission: the scheduler would hand back an earlier, failed run of the same key
-    futures = {client.submit(execute, case, str(out / case.name), setup, collect_to, runner,
-                             key=f"case-{case.name}-{uuid.uuid4().hex[:8]}"): case for case in todo}
-    started, results, failures = time.monotonic(), dict(states), []
-    pending = as_completed(futures)
-    while not pending.is_empty():
-        batch = pending.next_batch(block=False) if pending.has_ready() else []
-        for future in batch:
-            case = futures[future]
-            try:
-                summary = future.result()
-            except Exception as exc:  # noqa: BLE001 - reported per case, re-raised at the end
-                failures.append((case.name, exc))
-                results[case.name] = f"failed: {exc}"
-                say(f"campaign: {case.name} failed: {exc}")
-                continue
-            results[case.name] = summary
-            done = sum(1 for v in results.values() if v == "done" or isinstance(v, dict))
-            say(f"campaign: {case.name} done ({summary.get('cells')} cells, {summary.get('steps')} steps, "
-                f"{summary.get('cpu_s', 0):.0f} s CPU, {summary.get('wall_total_s', 0):.0f} s wall); "
-                f"{done} of {len(cases)} done, {time.monotonic() - started:.0f} s since the start")
-        if batch:
-            continue
-        running = [(futures[f].name, simulated_time(out / futures[f].name)) for f in futures if f.status == "pending"]
-        active = [f"{name} t = {t:.4g} s" for name, t in running if t is not None]
-        if active:
-            say("campaign: running " + ", ".join(active))
-        time.sleep(poll)
-    if failures:
-        name, exc = failures[0]
-        raise exc.__class__(f"campaign: {len(failures)} of {len(todo)} cases failed; first {name}: {exc}") from exc
-    return results
-
-
-def make_cluster(kind: str = "local", workers: int = 1, cores: int = 1, **options):
-    """Return a Dask cluster of ``workers`` one-case workers: ``local``, ``slurm`` or ``pbs``.
-
-    cores : CPU cores a worker holds (the cases' MPI ranks). [-]
-    options : for ``slurm`` / ``pbs``, passed to ``dask_jobqueue`` (``queue``, ``account``,
-        ``walltime``, ``memory``, ``job_extra_directives``, ``job_script_prologue``, ...); the
-        worker is one process of one thread (one case at a time), ``cores`` cores reserved for
-        its ranks. The cluster is not scaled: the caller scales it (``cluster.scale(jobs=N)``).
-    """
-    if kind not in CLUSTERS:
-        raise InputError(f"cluster: expected one of {', '.join(CLUSTERS)}, got {kind!r}")
-    if kind == "local":
-        from dask.distributed import LocalCluster  # noqa: PLC0415 - optional dependency
-
-        # one thread per worker: one case at a time; the case's ranks are processes of their own
-        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, **options)
-    try:
-        import dask_jobqueue  # noqa: PLC0415 - optional dependency
-    except ImportError:
-        raise InputError(f"cluster {kind}: needs dask-jobqueue (pip install 'dragfit[cluster]')") from None
-    memory = options.pop("memory", f"{2 * cores}GB")
-    # a job holds one worker of one thread (one case at a time) and reserves `cores` cores for its ranks
-    if kind == "slurm":
-        return dask_jobqueue.SLURMCluster(cores=1, processes=1, memory=memory, job_cpu=cores, **options)
-    return dask_jobqueue.PBSCluster(cores=1, processes=1, memory=memory,
-                                    resource_spec=f"select=1:ncpus={cores}:mem={memory}", **options)

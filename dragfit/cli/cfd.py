@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import warnings
 from pathlib import Path
@@ -106,8 +107,11 @@ def register(sub) -> None:
     r.add_argument("--np", metavar="N", help="MPI ranks for the solver [-]; default: the ranks the case was set up "
                                              "for (cfd setup --np, 1 by default)")
     r.add_argument("--mesh-only", action="store_true", help="stop after checkMesh")
+    r.add_argument("--resume", action="store_true",
+                   help="continue a stopped run from its latest whole checkpoint, without meshing again "
+                        "(docs/cfd.md, 'Checkpoints and resuming'); a finished run is left as it is")
     r.add_argument("--json", action="store_true", help="print the run summary as one JSON object")
-    r.set_defaults(func=run_run, parameters={"n_ranks": "--np"})
+    r.set_defaults(func=run_run, parameters={"n_ranks": "--np", "resume": "--resume", "mesh_only": "--mesh-only"})
 
     c = actions.add_parser("convergence", help="mesh convergence of the identified coefficients or of a sculling series",
                            description="Impulsive series: identify every level of a mesh series (straight cases, "
@@ -142,25 +146,41 @@ def register(sub) -> None:
 
     m = actions.add_parser("campaign", help="set up and run many cases on a Dask cluster, resumably",
                            description="Set up and run every case of a campaign file (TOML: [[case]] name, setup = "
-                                       "the 'dragfit cfd setup' arguments, np) into OUT/<name>, one case per Dask "
-                                       "worker; cases already finished are skipped, so a stopped campaign started "
-                                       "again runs the rest. Progress on stderr (docs/cfd.md, 'Campaigns').")
+                                       "the 'dragfit cfd setup' arguments, np, walltime, memory; [cluster] prologue, "
+                                       "directives, max_attempts) into OUT/<name>, one case per Dask worker. Cases "
+                                       "already finished are skipped and stopped ones resume from their latest "
+                                       "checkpoint, so a campaign stopped at any point finishes on its next run; a job "
+                                       "lost to its wall time is replaced. Progress on stderr (docs/cfd.md, "
+                                       "'Campaigns'). Exit 0: every case done; 2: a case failed or bad input; "
+                                       "130: Ctrl-C.")
     m.add_argument("campaign", metavar="FILE.toml", help="the campaign file")
     m.add_argument("--out", required=True, metavar="DIR", help="folder of the case folders")
     m.add_argument("--workers", default="1", metavar="N",
-                   help="workers, i.e. cases at a time [-]; default 1 (each holds its case's --np ranks)")
+                   help="workers, i.e. cases at a time [-] (slurm, pbs: jobs at a time for each job shape of np, "
+                        "walltime and memory); default 1 (each holds its case's np ranks)")
     m.add_argument("--cluster", default="local", choices=("local", "slurm", "pbs"),
                    help="local: a LocalCluster on this machine (default); slurm, pbs: one batch job per worker "
                         "through dask-jobqueue (pip install 'dragfit[cluster]')")
     m.add_argument("--queue", metavar="NAME", help="slurm, pbs: the partition or queue")
     m.add_argument("--account", metavar="NAME", help="slurm, pbs: the account to charge")
-    m.add_argument("--walltime", metavar="HH:MM:SS", help="slurm, pbs: each job's wall-time limit")
-    m.add_argument("--memory", metavar="SIZE", help="slurm, pbs: each job's memory, e.g. 8GB; default 2GB a rank")
-    m.add_argument("--collect", metavar="DIR", help="also 'dragfit cfd collect' each finished case into DIR/<name>")
-    m.add_argument("--poll", default="30", metavar="S", help="seconds between progress reports [s]; default 30")
+    m.add_argument("--walltime", metavar="HH:MM:SS",
+                   help="slurm, pbs: each job's wall-time limit, for the cases whose campaign file gives none; default "
+                        "01:00:00 (a case longer than that resumes in a new job from its latest checkpoint)")
+    m.add_argument("--memory", metavar="SIZE", help="slurm, pbs: each job's memory, e.g. 8GB, for the cases whose "
+                                                    "campaign file gives none; default 2GB a rank")
+    m.add_argument("--collect", metavar="DIR", help="also 'dragfit cfd collect' each finished case into DIR/<name> "
+                                                    "(the cases finished before too)")
+    m.add_argument("--poll", default="30", metavar="S", help="seconds between progress reports [s], in [0.05, 3600]; "
+                                                             "default 30")
+    m.add_argument("--status", action="store_true",
+                   help="print the table of the cases (state, simulated time and %% done, CPU seconds, attempts, "
+                        "last error) and stop")
+    m.add_argument("--dry-run", action="store_true",
+                   help="print the table of what a run would do with each case (set up, resume from t, skip) and "
+                        "its job, and stop: nothing is set up, run or queued")
     m.add_argument("--job-script", action="store_true",
-                   help="slurm, pbs: print the batch job script a worker would be submitted with (its scheduler "
-                        "address a loopback placeholder), and stop")
+                   help="slurm, pbs: print the batch job script of each job shape (its scheduler address a loopback "
+                        "placeholder), and stop")
     m.set_defaults(func=run_campaign)
 
 
@@ -299,7 +319,7 @@ def run_run(args) -> int:
     from dragfit.cfd.openfoam_run import run_case
 
     ranks = None if args.np is None else parse_count(args.np, "--np")
-    summary = run_case(args.case, n_ranks=ranks, report=progress, mesh_only=args.mesh_only)
+    summary = run_case(args.case, n_ranks=ranks, report=progress, mesh_only=args.mesh_only, resume=args.resume)
     progress(f"dragfit cfd run: {args.case}: {summary['cells']} cells, "
              + (f"{summary['steps']} steps, " if "steps" in summary else "")
              + f"{summary['wall_total_s']:.0f} s wall; forces in {Path(args.case) / 'postProcessing'}")
@@ -381,6 +401,9 @@ def _setup_args(case, folder):
         return build_parser(("cfd",)).parse_args(argv)
     except InputError as exc:
         raise InputError(f"campaign case {case.name}: setup: {exc}") from None
+    except SystemExit:  # an argument that prints and exits (--help, --version) sets up no case
+        raise InputError(f"campaign case {case.name}: setup: {' '.join(case.setup)!r} sets up no case; expected the "
+                         "arguments of a set-up") from None
 
 
 def campaign_setup(case, folder) -> None:
@@ -388,36 +411,121 @@ def campaign_setup(case, folder) -> None:
     run_setup(_setup_args(case, folder))
 
 
-def run_campaign(args) -> int:
-    from dragfit.cfd import campaign
+def _campaign_options(args, campaign):
+    """Return the campaign's job options from the command line, checked (one line naming the option if bad)."""
+    from dragfit.cfd.campaign import memory_bytes, plain, walltime_seconds
 
-    cases = campaign.read_campaign(args.campaign)
-    workers = parse_count(args.workers, "--workers")
-    poll = parse_float(args.poll, "--poll")
     options = {key: value for key in ("queue", "account", "walltime", "memory")
                if (value := getattr(args, key)) is not None}
     if options and args.cluster == "local":
         raise InputError(f"--{next(iter(options))}: applies to --cluster slurm or pbs")
     if args.job_script and args.cluster == "local":
         raise InputError("--job-script: applies to --cluster slurm or pbs")
-    for case in cases:  # a typo fails here, before any case runs
+    for key in ("queue", "account"):
+        if key in options and any(c.isspace() for c in plain(options[key], f"--{key}")):
+            raise InputError(f"--{key}: {options[key]!r} holds white space; expected one name")
+    if "walltime" in options:
+        walltime_seconds(options["walltime"], "--walltime")
+    if "memory" in options:
+        memory_bytes(options["memory"], "--memory")
+    if sum((args.status, args.dry_run, args.job_script)) > 1:
+        raise InputError("--status, --dry-run, --job-script: one at a time")
+    return options
+
+
+def _parse_poll(text) -> float:
+    poll = parse_float(text, "--poll")
+    if not 0.05 <= poll <= 3600:
+        raise InputError(f"--poll: expected seconds in [0.05, 3600], got {text!r}")
+    return poll
+
+
+def run_campaign(args) -> int:
+    from dragfit.cfd import batch_cluster, campaign, campaign_run
+
+    plan = campaign.read_campaign(args.campaign)
+    workers = parse_count(args.workers, "--workers")
+    poll = _parse_poll(args.poll)
+    options = _campaign_options(args, plan)
+    plan = campaign.with_defaults(plan, options.pop("walltime", None), options.pop("memory", None))
+    for case in plan.cases:  # a typo fails here, before any case runs
         _setup_args(case, Path(args.out) / case.name)
-    cores = max(case.n_ranks for case in cases)
+    if args.status or args.dry_run:
+        rows = [campaign.case_status(Path(args.out) / c.name, c, plan.max_attempts) for c in plan.cases]
+        if args.dry_run:
+            rows = [_planned(row, Path(args.out) / c.name, c, args.cluster) for row, c in zip(rows, plan.cases)]
+        print(campaign.status_table(rows), end="")
+        return 0
+    if args.cluster != "local" and not args.job_script:
+        batch_cluster.check_submit(args.cluster)
     try:
+        import dask
         from dask.distributed import Client
     except ImportError:
         raise InputError("dragfit cfd campaign: needs dask[distributed] (pip install 'dragfit[dask]')") from None
+    if args.cluster != "local":
+        batch_cluster.import_jobqueue()  # before the clusters: keep this process's Ctrl-C
     if args.job_script:  # nothing connects to a printed script's scheduler: keep it on the loopback
         options["scheduler_options"] = {"host": "127.0.0.1"}
-    cluster = campaign.make_cluster(args.cluster, workers, cores, **options)
-    with cluster, Client(cluster) as client:
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}), contextlib.ExitStack() as stack:
+        # a lost worker is the campaign's to count (campaign-attempts.json), not retried unseen by Dask
+        clients = _clients(args, plan, workers, options, stack, Client)
         if args.job_script:
-            print(cluster.job_script(), end="")
             return 0
-        if args.cluster != "local":
-            cluster.scale(jobs=workers)
-        results = campaign.run_campaign(cases, args.out, client, campaign_setup, report=progress,
-                                        collect_to=args.collect, poll=poll)
-    done = sum(1 for v in results.values() if v == "done" or isinstance(v, dict))
-    progress(f"dragfit cfd campaign: {done} of {len(cases)} cases done in {args.out}")
+        if args.cluster == "local":
+            progress(f"dragfit cfd campaign: {len(plan.cases)} cases on a local cluster of {workers} worker(s)")
+        results = campaign_run.run_campaign(list(plan.cases), args.out, clients, campaign_setup, report=progress,
+                                            collect_to=args.collect, poll=poll, max_attempts=plan.max_attempts)
+    progress(f"dragfit cfd campaign: {len(results)} of {len(plan.cases)} cases done in {args.out}")
     return 0
+
+
+def _clients(args, plan, workers: int, options: dict, stack, Client):
+    """Return the campaign's Dask client(s): one LocalCluster, or a batch cluster per job shape (adapted)."""
+    from dragfit.cfd import batch_cluster, campaign
+
+    if args.cluster == "local":
+        cluster = stack.enter_context(batch_cluster.make_cluster("local", workers))
+        return stack.enter_context(Client(cluster))
+    clients, todo = {}, {}
+    for case in plan.cases:
+        if args.job_script or campaign.case_state(Path(args.out) / case.name, case) != "done":
+            todo.setdefault(case.resources, []).append(case)
+    for shape, cases in todo.items():
+        n_ranks, walltime, memory = shape
+        cluster = stack.enter_context(batch_cluster.job_cluster(
+            args.cluster, n_ranks, walltime, memory, prologue=plan.prologue, directives=plan.directives, **options))
+        if args.job_script:
+            print(f"# {', '.join(c.name for c in cases)}: np {n_ranks}, walltime "
+                  f"{walltime or batch_cluster.DEFAULT_WALLTIME}")
+            print(cluster.job_script(), end="")
+            continue
+        jobs = min(workers, len(cases))
+        # adapt, not scale: a job that ends (its wall time) is replaced while cases are left
+        cluster.adapt(minimum_jobs=jobs, maximum_jobs=jobs)
+        progress(f"dragfit cfd campaign: {len(cases)} case(s) of np {n_ranks}: {jobs} {args.cluster} job(s) at a time, "
+                 f"walltime {walltime or batch_cluster.DEFAULT_WALLTIME}"
+                 + ("" if walltime else " (the default)") + f", memory {memory or f'{2 * n_ranks}GB'}")
+        clients[shape] = stack.enter_context(Client(cluster))
+    return clients
+
+
+def _planned(row: dict, folder: Path, case, cluster: str) -> dict:
+    """Return a ``--status`` row with what a run would do with the case as its state (``--dry-run``)."""
+    from dragfit.cfd import batch_cluster, campaign_run
+    from dragfit.cfd.campaign import progress_s
+
+    if row["state"] == "done":
+        action = "done: skip"
+    elif row["state"] == "stalled":
+        action = "stalled: fail"
+    elif row["state"] == "new":
+        action = "set up, run"
+    elif campaign_run.resumable(folder):
+        action = f"resume from {progress_s(folder):.5g} s"
+    else:
+        action = "run from the start"
+    if cluster != "local":
+        action += (f" (np {case.n_ranks}, {case.walltime or batch_cluster.DEFAULT_WALLTIME}, "
+                   f"{case.memory or f'{2 * case.n_ranks}GB'})")
+    return row | {"state": action}
