@@ -10,6 +10,11 @@ A file is whole when it is a regular, non-empty file whose OpenFOAM header (``Fo
 NAME; }``) names it and which ends with OpenFOAM's closing rule line: the solver writes that line
 last, so a file cut off mid-write lacks it, in ASCII and in binary alike.
 
+A resumed solver finds its pressure reference cell anew, at ``pRefPoint`` in the mesh as it stands at
+the resume time; the whole mesh of a rotating or sculling case has turned about the axis by then
+(a far-field corner point may lie outside it). :func:`turned_reference` turns the point with the
+mesh, so the resumed run keeps the reference cell of the first attempt.
+
 Also here: the solver's per-attempt logs (``log.pimpleFoam``, then ``log.pimpleFoam.1``, ... for the
 first, second, ... resume) and the controlDict switch between ``startFrom startTime`` (a fresh run)
 and ``latestTime`` (a resume).
@@ -17,12 +22,15 @@ and ``latestTime`` (a resume).
 
 from __future__ import annotations
 
+import math
 import os
 import re
 import shutil
 from dataclasses import dataclass
 from pathlib import Path
 from stat import S_ISREG
+
+import numpy as np
 
 from dragfit.atomic import atomic_write
 from dragfit.errors import InputError
@@ -36,6 +44,7 @@ _HEAD_BYTES = 4096  # the FoamFile header sits in the first ~1 KB of every file
 _OBJECT = re.compile(rb"FoamFile\s*\{[^}]*?\bobject\s+\"?([^\s;\"]+)\"?\s*;", re.S)
 _START_FROM = re.compile(r"^startFrom\s+\S+;", re.M)
 _LOG = re.compile(r"^log\.pimpleFoam(?:\.(\d+))?$")
+_REF_POINT = re.compile(r"^(\s*pRefPoint\s+)\(([^)]*)\)\s*;", re.M)
 
 
 class NoCheckpointError(InputError):
@@ -223,3 +232,62 @@ def prune_for_resume(case: Path, manifest: dict, point: ResumePoint, n_ranks: in
                 shutil.rmtree(post / surfaces / folder)
                 removed.append(f"postProcessing/{surfaces}/{folder}")
     return removed
+
+
+def read_points(path: Path) -> np.ndarray:
+    """Return the points of an OpenFOAM ``pointField`` file, ASCII or binary (64-bit scalars), (n, 3) float. [m]"""
+    data = Path(path).read_bytes()
+    header = data.index(b"}", data.index(b"FoamFile"))
+    found = re.compile(rb"\s(\d+)\s*\(").search(data, header)
+    if found is None:
+        raise InputError(f"{path}: no point list after the header; expected an OpenFOAM pointField")
+    n, start = int(found.group(1)), found.end()
+    if b"format      binary" in data[:header] or re.search(rb"format\s+binary", data[:header]):
+        return np.frombuffer(data, dtype="<f8", count=3 * n, offset=start).reshape(n, 3)
+    body = data[start:data.rindex(b")")].replace(b"(", b" ").replace(b")", b" ")
+    return np.array(body.split(), dtype=float).reshape(-1, 3)
+
+
+def turn_about_z(before: np.ndarray, after: np.ndarray) -> float:
+    """Return the angle [rad] of the rotation about +z that best maps ``before`` onto ``after``, both (n, 3) [m].
+
+    The least-squares angle atan2(sum(x0 y1 - y0 x1), sum(x0 x1 + y0 y1)): exact for a rigid turn.
+    """
+    x0, y0, x1, y1 = before[:, 0], before[:, 1], after[:, 0], after[:, 1]
+    return float(np.arctan2(np.sum(x0 * y1 - y0 * x1), np.sum(x0 * x1 + y0 * y1)))
+
+
+def reference_point(case: Path) -> tuple[float, float, float]:
+    """Return ``pRefPoint`` of a case's ``system/fvSolution``. [m]"""
+    path = Path(case) / "system" / "fvSolution"
+    found = _REF_POINT.search(read_text(path, "the case's fvSolution", error=InputError))
+    if found is None:
+        raise InputError(f"{path}: no 'pRefPoint (x y z);' entry; expected the fvSolution of `dragfit cfd setup`")
+    return tuple(float(v) for v in found.group(2).split())
+
+
+def set_reference_point(case: Path, point) -> None:
+    """Rewrite ``pRefPoint`` in ``system/fvSolution`` (atomically); the other bytes as they are."""
+    path = Path(case) / "system" / "fvSolution"
+    text = read_text(path, "the case's fvSolution", error=InputError)
+    new = _REF_POINT.sub(lambda m: f"{m.group(1)}({' '.join(f'{v:.17g}' for v in point)});", text, count=1)
+    if new != text:
+        with atomic_write(path) as handle:
+            handle.write(new)
+
+
+def turned_reference(case: Path, manifest: dict, point: ResumePoint, n_ranks: int = 1):
+    """Return ``pRefPoint`` turned with a rotating or sculling case's mesh to the resume time, or None.
+
+    None where the mesh does not turn as a whole (MRF, the rig's morphing mesh, whose far field
+    stays) or at the start. The turn is measured from the points themselves (the generated mesh in
+    ``constant/polyMesh`` against the resume time's ``polyMesh/points``), whatever the motion. [m]
+    """
+    if manifest.get("motion") == "mrf" or "rig" in manifest or point.time_s == 0:
+        return None
+    root = time_roots(case, n_ranks)[0]
+    angle = turn_about_z(read_points(root / "constant" / "polyMesh" / "points"),
+                         read_points(root / point.name / "polyMesh" / "points"))
+    x, y, z = reference_point(case)
+    c, s = math.cos(angle), math.sin(angle)
+    return (c * x - s * y, s * x + c * y, z)

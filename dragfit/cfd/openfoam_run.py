@@ -485,12 +485,19 @@ def _resume(case: Path, manifest: dict, n_ranks: int, say, env: dict, point, pre
     removed = checkpoints.prune_for_resume(case, manifest, point, n_ranks)
     if removed:
         say(f"dragfit cfd run: superseded by the resume, removed: {', '.join(removed)}")
+    fv_solution = read_text(case / "system" / "fvSolution", "the case's fvSolution", error=InputError)
+    turned = checkpoints.turned_reference(case, manifest, point, n_ranks)
     checkpoints.set_start_from(case, "latestTime")
     try:
+        if turned is not None:  # the reference cell of the first attempt, where the mesh has turned it
+            checkpoints.set_reference_point(case, turned)
         return _solve(case, manifest, n_ranks, say, env, summary, dict(summary.get("wall_s") or {}), started, point,
                       base)
-    finally:
-        checkpoints.set_start_from(case, "startTime")  # the dictionary as set up (collect's provenance)
+    finally:  # the dictionaries as set up (collect's provenance)
+        checkpoints.set_start_from(case, "startTime")
+        if turned is not None:
+            with atomic_write(case / "system" / "fvSolution") as handle:
+                handle.write(fv_solution)
 
 
 def _solve(case: Path, manifest: dict, n_ranks: int, say, env: dict, summary: dict, wall: dict, started: float,

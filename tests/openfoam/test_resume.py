@@ -96,9 +96,10 @@ def test_a_stopped_run_resumes_to_the_forces_of_an_uninterrupted_one(tmp_path):
     scale = np.abs(fa).max()
     difference = np.abs(fa - fb).max() / scale
     print(f"resumed vs uninterrupted: max |dF| / max |F| = {difference:.3g}")
-    # Tolerance: the fields are written in binary (full double precision), U_0 and Uf_0 with them, so the
-    # restart starts from the state the straight run had; what may differ is what the linear solvers leave
-    # unconverged (fvSolution: p to 1e-6, relTol 0.01 before the final corrector) if any state is not written. 1e-4 of the largest force is a thousand times that of a changed time step or mesh
-    # (a few % per level, docs/cfd.md), so a resume that restarted from the wrong time, dropped the old-time
-    # fields (Euler's first step) or lost rows fails it.
-    assert difference < 1e-4
+    # Measured 3.3e-7 (and the times within 1e-9 s): the fields are written in binary at full precision, U_0 and
+    # Uf_0 with them, but not every old-time state (phi's, the mesh fluxes' before the last step), so the steps
+    # after the restart start from a state a rounding away and the linear solvers (p to 1e-6, relTol 0.01 before
+    # the final corrector) take it from there. 1e-5 is 30 times the measured difference and a thousand times
+    # below what a mesh level moves (a few %, docs/cfd.md): a resume from the wrong time, without the old-time
+    # fields (an Euler first step) or with rows lost or doubled fails it.
+    assert difference < 1e-5
