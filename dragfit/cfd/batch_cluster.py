@@ -26,6 +26,8 @@ DEFAULT_WALLTIME = "01:00:00"
 #: the submit command each batch cluster needs on PATH
 SUBMIT = {"slurm": "sbatch", "pbs": "qsub"}
 MEMORY_PER_RANK = 2 * 1000 ** 3  # [B] a job's memory when none is given: 2 GB a rank
+#: the folder, in the campaign's output folder, of the batch jobs' own output (no case name starts with '.')
+JOB_LOGS = ".dragfit-jobs"
 
 
 def worker_lifetime(walltime_s: int) -> int:

@@ -11,6 +11,7 @@ resources of its batch job::
     prologue = ["module load openfoam/v1912"]   # slurm, pbs: shell lines before the worker starts
     directives = ["--qos=normal"]               # slurm, pbs: extra scheduler directives
     max_attempts = 3                            # attempts without progress before a case fails
+    interface = "ib0"                           # slurm, pbs: the network interface of the scheduler and workers
     [[case]]
     name = "A10-psi30"
     setup = "straight --arms 2 --offset 30 --motion sculling --amplitude 10 --omega 1 --cycles 2"
@@ -88,12 +89,14 @@ class Campaign:
     prologue : tuple of str     Shell lines of each job before its worker starts (``module load ...``).
     directives : tuple of str   Extra scheduler directives of each job (``--qos=normal``: ``#SBATCH --qos=normal``).
     max_attempts : int          Attempts in a row without progress before a case fails. [-]
+    interface : str or None     The network interface the scheduler and the workers talk on (``ib0``, ``lo``).
     """
 
     cases: tuple[CampaignCase, ...]
     prologue: tuple[str, ...] = ()
     directives: tuple[str, ...] = ()
     max_attempts: int = DEFAULT_MAX_ATTEMPTS
+    interface: str | None = None
 
 
 def plain(value, where: str) -> str:
@@ -142,7 +145,7 @@ def read_campaign(path) -> Campaign:
     if unknown:
         raise InputError(f"{path}: unknown tables {sorted(unknown)}; expected [defaults], [cluster] and [[case]]")
     defaults = _table(data, "defaults", {"np", "walltime", "memory"}, path)
-    cluster = _table(data, "cluster", {"prologue", "directives", "max_attempts"}, path)
+    cluster = _table(data, "cluster", {"prologue", "directives", "max_attempts", "interface"}, path)
     entries = data.get("case", [])
     if not isinstance(entries, list) or not entries:
         raise InputError(f"{path}: no [[case]] entries; expected one per set-up")
@@ -158,7 +161,10 @@ def read_campaign(path) -> Campaign:
     attempts = cluster.get("max_attempts", DEFAULT_MAX_ATTEMPTS)
     if isinstance(attempts, bool) or not isinstance(attempts, int) or not 1 <= attempts <= 100:
         raise InputError(f"{path}: [cluster] max_attempts {attempts!r}; expected a whole number in [1, 100]")
-    return Campaign(tuple(cases), lines["prologue"], lines["directives"], attempts)
+    interface = cluster.get("interface")
+    if interface is not None and any(c.isspace() for c in plain(interface, f"{path}: [cluster] interface")):
+        raise InputError(f"{path}: [cluster] interface {interface!r}; expected one interface name, e.g. ib0")
+    return Campaign(tuple(cases), lines["prologue"], lines["directives"], attempts, interface)
 
 
 def _table(data: dict, name: str, allowed: set, path: Path) -> dict:

@@ -144,8 +144,9 @@ def run_in_process_group(folder, n_ranks: int = 1, resume: bool = False, log=Non
                               check=False).returncode
     if code != 0:
         lines = read_text(log, "a campaign attempt's log", error=InputError).strip().splitlines()
-        raise CaseStopped(f"{folder.name}: dragfit cfd run exited {code}: {lines[-1] if lines else 'no output'} "
-                          f"(see {log})", code)
+        last = lines[-1] if lines else "no output"
+        raise CaseStopped(f"{folder.name}: dragfit cfd run exited {code}: {last}"
+                          + ("" if "(see " in last else f" (see {log})"), code)
     return load_run_summary(folder / RUN_SUMMARY)
 
 

@@ -494,7 +494,9 @@ def _clients(args, plan, workers: int, options: dict, stack, Client):
     for shape, cases in todo.items():
         n_ranks, walltime, memory = shape
         cluster = stack.enter_context(batch_cluster.job_cluster(
-            args.cluster, n_ranks, walltime, memory, prologue=plan.prologue, directives=plan.directives, **options))
+            args.cluster, n_ranks, walltime, memory, prologue=plan.prologue, directives=plan.directives,
+            **({"interface": plan.interface} if plan.interface else {}),
+            **({} if args.job_script else {"log_directory": str(Path(args.out) / batch_cluster.JOB_LOGS)}), **options))
         if args.job_script:
             print(f"# {', '.join(c.name for c in cases)}: np {n_ranks}, walltime "
                   f"{walltime or batch_cluster.DEFAULT_WALLTIME}")
