@@ -395,6 +395,10 @@ def run_case(case, n_ranks: int | None = None, report=None, mesh_only: bool = Fa
             say(f"dragfit cfd run: {case.name}: already complete (t = {previous.get('end_time_s', 0):.5g} s); "
                 "nothing to resume")
             return previous
+        ran_on = int(previous.get("n_ranks", n_ranks)) if previous and previous.get("attempts") else n_ranks
+        if ran_on != n_ranks:  # its checkpoints are in the folders of the ranks it ran on
+            raise ParameterError("n_ranks", f"the case's solver ran on {ran_on} rank(s); resume it on the same, "
+                                 f"got {n_ranks}")
         point = checkpoints.resume_point(case, manifest, int(n_ranks))
         require_tools(["pimpleFoam"] + (["mpirun"] if n_ranks > 1 else []), env)
         with signals_as_interrupt():
@@ -423,7 +427,7 @@ def _run(case: Path, manifest: dict, n_ranks: int, say, env: dict, mesh_only: bo
 
 def _mesh_and_solve(case: Path, manifest: dict, n_ranks: int, say, env: dict, mesh_only: bool, discard) -> dict:
     wall = {}
-    started = time.monotonic()
+    started = (time.monotonic(), _children_cpu())  # this run's clock and its children's CPU so far
     for argv in (["blockMesh"], ["surfaceFeatureExtract"], ["snappyHexMesh", "-overwrite"]):
         say(f"{argv[0]}: running (log.{argv[0]})")
         wall[argv[0]] = run_tool(case, argv, f"log.{argv[0]}", env)
@@ -469,7 +473,7 @@ def _mesh_and_solve(case: Path, manifest: dict, n_ranks: int, say, env: dict, me
 
 def _resume(case: Path, manifest: dict, n_ranks: int, say, env: dict, point, previous: dict | None) -> dict:
     """Run the solver from ``point`` on the mesh that stands; the earlier attempts' record kept."""
-    started = time.monotonic()
+    started = (time.monotonic(), _children_cpu())  # this run's clock and its children's CPU so far
     summary = dict(previous) if previous else _summary_from_logs(case, manifest, n_ranks)
     recorded = summary.get("attempts") or []
     attempts = [_settled(case, a) for a in recorded]
@@ -500,7 +504,7 @@ def _resume(case: Path, manifest: dict, n_ranks: int, say, env: dict, point, pre
                 handle.write(fv_solution)
 
 
-def _solve(case: Path, manifest: dict, n_ranks: int, say, env: dict, summary: dict, wall: dict, started: float,
+def _solve(case: Path, manifest: dict, n_ranks: int, say, env: dict, summary: dict, wall: dict, started: tuple,
            point, base: dict | None) -> dict:
     """Run pimpleFoam from the start (``point`` None) or from a checkpoint; record the attempt in ``summary``.
 
@@ -540,7 +544,7 @@ def _solve(case: Path, manifest: dict, n_ranks: int, say, env: dict, summary: di
         raise RunInterrupted(f"{case.name}: interrupted at t = {progress.time:.5g} s of {progress.end_time:.5g} s "
                              f"(step {start_step + progress.steps}); the case is kept as written and marked "
                              f"incomplete in {case / RUN_SUMMARY}" + ("" if manifest.get("checkpoint_interval_s") is None
-                                                                      else "; it resumes from its latest checkpoint"))
+                                                                      else "; resumable from its latest checkpoint"))
     say(progress.line() + f"; done in {attempt['wall_s']:.0f} s")
     return summary
 
@@ -689,17 +693,19 @@ def _solver_fields(progress: SolverProgress) -> dict:
             "courant_max_last": courant if courant == courant else None}  # NaN (no step yet) is no JSON
 
 
-def _write_summary(case: Path, summary: dict, wall: dict, started: float, base: dict | None = None) -> dict:
+def _write_summary(case: Path, summary: dict, wall: dict, started: tuple, base: dict | None = None) -> dict:
     """Complete ``summary`` with wall times and logs, write it as ``CASE/dragfit-run.json``; return it.
 
+    started : ``(monotonic clock [s], children's CPU [s])`` when this run began: its CPU is that of
+        the tools and ranks it waited for since, not of earlier children of the same process.
     base : the ``cpu_s`` and ``wall_total_s`` of the earlier attempts of a resumed run [s], to which
         this process's are added; None for a run from the start.
     """
     children = resource.getrusage(resource.RUSAGE_CHILDREN)  # every tool and rank this process waited for
     base = base or {}
     summary.update({"wall_s": {k: round(v, 2) for k, v in wall.items()},
-                    "wall_total_s": round(base.get("wall_total_s", 0.0) + time.monotonic() - started, 2),
-                    "cpu_s": round(base.get("cpu_s", 0.0) + children.ru_utime + children.ru_stime, 2),
+                    "wall_total_s": round(base.get("wall_total_s", 0.0) + time.monotonic() - started[0], 2),
+                    "cpu_s": round(base.get("cpu_s", 0.0) + _children_cpu() - started[1], 2),
                     "peak_rss_mb": round(max(children.ru_maxrss / 1024.0, summary.get("peak_rss_mb", 0.0)), 1),
                     "logs": sorted(p.name for p in case.glob("log.*")),
                     "written": sorted({*run_products(case), RUN_SUMMARY})})  # what a later run may set aside

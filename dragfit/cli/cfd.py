@@ -316,10 +316,15 @@ NO_LAYERS = ("--no-layers: no prism layers on the arm. Measured at k = -1 (cfd_d
 
 
 def run_run(args) -> int:
-    from dragfit.cfd.openfoam_run import run_case
+    from dragfit.cfd.openfoam_run import RunInterrupted, run_case
 
     ranks = None if args.np is None else parse_count(args.np, "--np")
-    summary = run_case(args.case, n_ranks=ranks, report=progress, mesh_only=args.mesh_only, resume=args.resume)
+    try:
+        summary = run_case(args.case, n_ranks=ranks, report=progress, mesh_only=args.mesh_only, resume=args.resume)
+    except RunInterrupted as exc:
+        if "resumable" not in str(exc):
+            raise
+        raise RunInterrupted(f"{exc}: dragfit cfd run {args.case} --resume") from None
     progress(f"dragfit cfd run: {args.case}: {summary['cells']} cells, "
              + (f"{summary['steps']} steps, " if "steps" in summary else "")
              + f"{summary['wall_total_s']:.0f} s wall; forces in {Path(args.case) / 'postProcessing'}")
@@ -411,7 +416,7 @@ def campaign_setup(case, folder) -> None:
     run_setup(_setup_args(case, folder))
 
 
-def _campaign_options(args, campaign):
+def _campaign_options(args):
     """Return the campaign's job options from the command line, checked (one line naming the option if bad)."""
     from dragfit.cfd.campaign import memory_bytes, plain, walltime_seconds
 
@@ -446,7 +451,7 @@ def run_campaign(args) -> int:
     plan = campaign.read_campaign(args.campaign)
     workers = parse_count(args.workers, "--workers")
     poll = _parse_poll(args.poll)
-    options = _campaign_options(args, plan)
+    options = _campaign_options(args)
     plan = campaign.with_defaults(plan, options.pop("walltime", None), options.pop("memory", None))
     for case in plan.cases:  # a typo fails here, before any case runs
         _setup_args(case, Path(args.out) / case.name)

@@ -26,7 +26,7 @@ from dragfit.cfd import openfoam_run
 from dragfit.cli import main
 from dragfit.errors import InputError
 from dragfit.outputs import is_time_name
-from tests.cfd.test_checkpoints import foam_file, write_time
+from tests.cfd.test_checkpoints import write_time
 from tests.signals import default_signals
 
 SMOKE = "straight --set n_sucker_pairs=0 --resolution smoke --no-layers --sweep 5 --omega 1"
@@ -356,20 +356,26 @@ def processes_in(folder: Path) -> list[int]:
 
 @pytest.mark.openfoam
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux's")
-def test_a_campaign_killed_by_sigkill_leaves_no_tool_running(tmp_path):
-    """SIGKILL of the campaign while its case meshes: the worker dies with it, its `dragfit cfd run` with the
-    worker, snappyHexMesh with that (each by PR_SET_PDEATHSIG). About 15 s: the kill comes in snappyHexMesh."""
+@pytest.mark.parametrize("signum, code", [(signal.SIGKILL, -signal.SIGKILL), (signal.SIGINT, 130),
+                                          (signal.SIGTERM, 143)])
+def test_a_stopped_local_campaign_leaves_no_tool_running(tmp_path, signum, code):
+    """The campaign on the local cluster stopped while its case meshes: Ctrl-C exits 130 and SIGTERM 143 (the
+    cluster closed, the case's run stopped); after SIGKILL the worker dies with the campaign, its
+    `dragfit cfd run` with the worker and snappyHexMesh with that (each by PR_SET_PDEATHSIG). About 10 s each:
+    the signal comes in snappyHexMesh."""
     path = write(tmp_path, f'[[case]]\nname = "k"\nsetup = "{SMOKE}"\n')
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "dragfit", "cfd", "campaign", str(path), "--out", str(out),
-                             "--poll", "1"], env={**os.environ, "PYTHONPATH": str(ROOT)}, stderr=subprocess.DEVNULL,
-                            preexec_fn=default_signals)
+                             "--poll", "1"], env={**os.environ, "PYTHONPATH": str(ROOT)}, stderr=subprocess.PIPE,
+                            text=True, preexec_fn=default_signals)
     deadline = time.monotonic() + 120
     while not (out / "k" / "log.snappyHexMesh").exists() and time.monotonic() < deadline:
         time.sleep(0.2)
     assert processes_in(out), "the case should be meshing"
-    proc.send_signal(signal.SIGKILL)
-    proc.wait(timeout=30)
+    proc.send_signal(signum)
+    err = proc.communicate(timeout=60)[1]
+    assert proc.returncode == code, err
+    assert "Traceback" not in err
     deadline = time.monotonic() + 30
     while processes_in(out) and time.monotonic() < deadline:
         time.sleep(0.5)

@@ -13,7 +13,6 @@ The scheduler and the workers talk on the loopback (``[cluster] interface = "lo"
 from __future__ import annotations
 
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -26,7 +25,7 @@ from tests import slurm
 from tests.cfd.test_campaign import ROOT, processes_in
 from tests.signals import default_signals
 
-pytestmark = [pytest.mark.slow, pytest.mark.openfoam]
+pytestmark = pytest.mark.openfoam  # and slow (tests/conftest.py, SLOW)
 
 LONG_SMOKE = "straight --set n_sucker_pairs=0 --resolution smoke --no-layers --sweep 15 --omega 1"
 

@@ -57,7 +57,7 @@ def test_a_stopped_run_resumes_to_the_forces_of_an_uninterrupted_one(tmp_path):
     interval = manifest["checkpoint_interval_s"]
     run = stop_after(stopped, 2.2 * interval)  # past the second checkpoint, before the third
     assert run.returncode == 130, run.stderr
-    assert "it resumes from its latest checkpoint" in run.stderr
+    assert f"resumable from its latest checkpoint: dragfit cfd run {stopped} --resume" in run.stderr
     first = json.loads((stopped / "dragfit-run.json").read_text())
     assert first["complete"] is False and first["attempts"][0]["outcome"] == "interrupted"
     meshed = (stopped / "constant" / "polyMesh" / "points").stat().st_mtime_ns
@@ -81,7 +81,7 @@ def test_a_stopped_run_resumes_to_the_forces_of_an_uninterrupted_one(tmp_path):
     assert summary["complete"] is True
     assert a2["start_step"] + a2["steps"] == summary["steps"] == reference["steps"]
     assert summary["solver_steps_run"] == a1["steps"] + a2["steps"] > reference["steps"]
-    assert summary["cpu_s"] > reference["cpu_s"] * 0.5  # both attempts' CPU and the meshing counted
+    assert summary["cpu_s"] > a1["cpu_s"] + a2["cpu_s"]  # both attempts' CPU and the meshing's counted
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")

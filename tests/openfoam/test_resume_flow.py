@@ -16,8 +16,9 @@ import pytest
 
 from dragfit.cfd import checkpoints as ck
 from dragfit.cfd import openfoam_case as oc
-from dragfit.cfd.openfoam_run import RunInterrupted, SolverRunError, run_case
+from dragfit.cfd.openfoam_run import SolverRunError, run_case
 from dragfit.cli import main
+from dragfit.errors import ParameterError
 from dragfit.geometry import ArmParameters
 from tests.openfoam.test_runner import CHECK_OK, fake_tools
 
@@ -112,6 +113,8 @@ def test_a_killed_attempt_is_found_lost_and_its_steps_read_from_its_log(case, mo
     summary["attempts"][-1]["outcome"] = "running"  # as a SIGKILL leaves it: written at the start, never ended
     (case / "dragfit-run.json").write_text(json.dumps(summary))
     monkeypatch.delenv("STOP_AT")
+    with pytest.raises(ParameterError, match=r"ran on 1 rank\(s\); resume it on the same, got 2"):
+        run_case(case, n_ranks=2, resume=True)  # its checkpoints are in the case, not in processor*/
     lost, done = run_case(case, resume=True)["attempts"]
     assert (lost["outcome"], lost["steps"], lost["end_time_s"]) == ("lost", 5, 0.05)
     assert (done["start_time_s"], done["outcome"]) == (0.03, "complete")
