@@ -20,7 +20,10 @@ def register(sub) -> None:
                                    "added mass over the cycles after the first, stroke impulses, the cycle-mean "
                                    "force and the arm's tethered thrust over the offset psi = 0..60 deg. On two-arm "
                                    "cases (dragfit cfd setup --arms 2): the pair's mean axial force over psi beside "
-                                   "twice the isolated arm's (a sculling case of the same motion) and law (1)'s.")
+                                   "twice the isolated arm's (a sculling case of the same motion) and law (1)'s. On towed cases (dragfit cfd "
+                                   "setup --tow): each model's cycle-mean force vector and axial force against the "
+                                   "CFD's, T(U) over the towing speeds and the self-propulsion speed where the arms' "
+                                   "thrust meets the body's drag (docs/model.md, The towed swimmer).")
     p.add_argument("forces", nargs="+", metavar="FORCES.nc", help="forces datasets written by 'dragfit ingest'")
     p.add_argument("--coefficients", required=True, metavar="FILE|NAME",
                    help="coefficient table (JSON) or a bundled name: 'bundled' or 'strip'")
