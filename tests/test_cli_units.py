@@ -17,6 +17,7 @@ import pytest
 from dragfit.cli import COMMANDS, build_parser, docs_path, main, negative_values
 from dragfit.cli.units import ANGLE, RATE, RULE, in_unit, quantity, split_unit
 from dragfit.errors import InputError
+from tests.roundoff import ulps
 
 
 @pytest.mark.parametrize("text, units, default, expected", [
@@ -30,8 +31,8 @@ from dragfit.errors import InputError
     ("1e-3", RATE, "rad/s", 1e-3),
 ])
 def test_quantity_converts_to_si(text, units, default, expected):
-    # exact conversions (one multiplication by the factor): equal to the last bit
-    assert quantity(text, "--x", units, default) == pytest.approx(expected, rel=1e-15)
+    # one multiplication by the factor, against math.radians' own: a few roundings (tests/roundoff.py)
+    assert quantity(text, "--x", units, default) == pytest.approx(expected, rel=ulps(4))
 
 
 @pytest.mark.parametrize("text, message", [
@@ -182,7 +183,7 @@ def test_bare_and_rad_s_give_the_same_run_and_deg_s_needs_its_unit(capsys, tmp_p
         assert main(["simulate", *base, "--omega", omega]) == 0
         runs[label] = json.loads(capsys.readouterr().out)
     assert runs["bare"] == runs["rad/s"]
-    assert runs["deg/s"]["omega_rad_s"] == pytest.approx(0.7, rel=1e-15)
+    assert runs["deg/s"]["omega_rad_s"] == pytest.approx(0.7, rel=ulps(4))  # to degrees and back: a few roundings
     assert main(["sweep", *base[:-1], "--omega", "0.7", "--out", str(tmp_path / "s.nc"), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["runs"][0]["omega_deg_s"] == pytest.approx(math.degrees(0.7), rel=1e-11)
 

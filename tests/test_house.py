@@ -96,3 +96,45 @@ def test_a_named_constant_is_not_repeated_as_a_number():
                 if WATER.search(name) and isinstance(value, ast.Constant) and isinstance(value.value, float):
                     found.append(f"{rel}:{node.lineno}: {name} = {value.value} (dragfit.water)")
     assert found == [], "\n".join(found)
+
+
+TESTS = PACKAGE.parent / "tests"
+#: Keyword arguments that are a comparison's tolerance (pytest.approx, numpy.testing, math.isclose).
+TOLERANCES = {"abs", "atol", "abs_tol", "rel", "rtol", "rel_tol"}
+#: Calls whose rtol/atol are a solver's accuracy, not a comparison's.
+SOLVERS = {"solve_ivp", "steady_state_batch", "swim", "tether"}
+
+
+def few_ulps_tolerances(source: str) -> list[int]:
+    """Return the lines of ``source`` where a comparison takes a literal tolerance below 1e-12.
+
+    Below 1e-12 (some 4500 ulps of 1) a tolerance is a few ulps of a sum, which holds on one CPU
+    and numpy build and fails on another (tests/roundoff.py): such a comparison counts its
+    roundings with ``tests.roundoff.ulps`` or, where the arithmetic is exact, asserts equality.
+    """
+    lines = []
+    for node in ast.walk(ast.parse(source)):
+        if not isinstance(node, ast.Call):
+            continue
+        func = node.func.attr if isinstance(node.func, ast.Attribute) else getattr(node.func, "id", "")
+        if func in SOLVERS:
+            continue
+        for keyword in node.keywords:
+            value = keyword.value
+            if (keyword.arg in TOLERANCES and isinstance(value, ast.Constant)
+                    and isinstance(value.value, (int, float)) and 0 < value.value < 1e-12):
+                lines.append(value.lineno)
+    return sorted(lines)
+
+
+def test_no_test_tolerance_is_a_few_ulps():
+    found = [f"{path.relative_to(TESTS.parent)}:{line}" for path in sorted(TESTS.rglob("*.py"))
+             for line in few_ulps_tolerances(path.read_text(encoding="utf-8"))]
+    assert found == [], "tolerances of a few ulps (count them with tests/roundoff.py's ulps):\n" + "\n".join(found)
+
+
+def test_the_tolerance_check_can_fail():
+    assert few_ulps_tolerances("assert x == pytest.approx(2.0, abs=1e-15)\n"
+                               "np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-13)\n") == [1, 2]
+    assert few_ulps_tolerances("assert x == pytest.approx(2.0, abs=ulps(16, 2.0))\n"
+                               "solve_ivp(f, (0, 1), y0, rtol=1e-13)\nnp.isclose(a, b, rtol=1e-12)\n") == []

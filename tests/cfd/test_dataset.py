@@ -10,6 +10,7 @@ import xarray as xr
 from dragfit.cfd import ingest, read_forces, to_arm_frame, write_forces
 from dragfit.cfd.ingest import UnmappedZoneWarning
 from dragfit.errors import FormatError, InputError
+from tests.roundoff import ulps
 
 
 @pytest.fixture
@@ -28,7 +29,7 @@ def test_contract_of_data_model_section_3(dataset):
     assert ds.attrs["schema"] == "dragfit.forces/1" and ds.attrs["frame"] == "inertial"
     inputs = json.loads(ds.attrs["inputs"])
     assert len(inputs) == 5 and all(len(i["sha256"]) == 64 for i in inputs)
-    np.testing.assert_allclose(ds["theta"].values, 1.5 * ds["time"].values, rtol=1e-15)  # theta = omega t
+    np.testing.assert_array_equal(ds["theta"].values, 1.5 * ds["time"].values)  # theta = omega t, the one product
 
 
 def test_netcdf_round_trip_is_lossless(dataset, tmp_path):
@@ -77,6 +78,7 @@ def test_arm_frame_quarter_turn_and_rotating_identity(dataset):
     ds = dataset.isel(time=[0]).copy(deep=True)
     ds["theta"].values[:] = np.pi / 2
     ds["force"].values[:] = [0.0, 1.0, 0.0]
-    np.testing.assert_allclose(to_arm_frame(ds).values[0, 0], [1.0, 0.0, 0.0], atol=1e-15)
+    # cos(pi/2) is 6e-17 (pi/2 is rounded) and sin, cos are good to a few ulps (tests/roundoff.py)
+    np.testing.assert_allclose(to_arm_frame(ds).values[0, 0], [1.0, 0.0, 0.0], atol=ulps(4))
     ds.attrs["frame"] = "rotating"  # MRF: already in the arm frame
     np.testing.assert_array_equal(to_arm_frame(ds).values, ds["force"].values)

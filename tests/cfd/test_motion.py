@@ -14,6 +14,7 @@ from dragfit.cfd import openfoam_case as oc
 from dragfit.cli import main
 from dragfit.errors import InputError
 from dragfit.geometry import ArmParameters, build_arm
+from tests.roundoff import ulps
 
 PLAIN = ArmParameters(n_sucker_pairs=0)
 MOTIONS = [mo.Sculling(20, 1.0, 3), mo.Sculling(10, 1.0, 2), mo.Sculling(3, 2.0, 1, ramp_s=0.002),
@@ -42,16 +43,20 @@ def test_sculling_is_the_issues_stroke(A_deg, omega):
     s = mo.Sculling(A_deg, omega, cycles=2)
     A = math.radians(A_deg)
     T = 7 * A / (3 * omega)
-    assert s.period == pytest.approx(T, rel=1e-15)
+    # 7A/(3 omega) here and 2A(r + 1)/(r omega) in the code: a few roundings each (tests/roundoff.py)
+    assert s.period == pytest.approx(T, rel=ulps(8))
     ends = np.array([0, T / 7, T, T + T / 7, 2 * T])
     theta, rate, _ = s.state(ends)
-    np.testing.assert_allclose(theta, [0, 2 * A, 0, 2 * A, 0], rtol=0, atol=1e-14)
+    # rate (tau - ramp) is 2A after a few roundings; the end phases (sums of T/7, a mod) err by ulps of T
+    # where the rate is zero, so theta by their square: 16 roundings of 2A (tests/roundoff.py)
+    tol = ulps(16, 2 * A)
+    np.testing.assert_allclose(theta, [0, 2 * A, 0, 2 * A, 0], rtol=0, atol=tol)
     np.testing.assert_allclose(rate, 0, atol=1e-9)  # every stroke starts and ends at rest
     t, theta, rate, accel = dense(s)
-    assert theta.max() <= 2 * A + 1e-14 and theta.min() >= -1e-14  # the excursion is exactly 0..2A
+    assert theta.max() <= 2 * A + tol and theta.min() >= -tol  # the excursion is exactly 0..2A
     # plateau rates: 6 omega and omega scaled by 1 / (1 - 7 ramp / T) and 1 / (1 - 7 ramp / (6 T))
     r = s.ramp_s
-    assert r == pytest.approx(mo.DEFAULT_RAMP_FRACTION * T / 7, rel=1e-15)
+    assert r == pytest.approx(mo.DEFAULT_RAMP_FRACTION * T / 7, rel=ulps(8))  # T and a product, another order
     assert rate.max() == pytest.approx(6 * omega / (1 - 7 * r / T), rel=1e-12)
     assert rate.min() == pytest.approx(-omega / (1 - 7 * r / (6 * T)), rel=1e-12)
     assert rate.max() / (6 * omega) - 1 == pytest.approx(0.0526, abs=1e-4)  # the documented 5.3 %
@@ -76,9 +81,12 @@ def test_oscillation_and_impulsive_closed_forms():
     t = np.linspace(0, o.end_time, 101)
     theta, rate, accel = o.state(t)
     k = 2 * math.pi * 0.5
-    np.testing.assert_allclose(theta, math.radians(20) * np.sin(k * t), rtol=1e-15, atol=1e-16)
-    np.testing.assert_allclose(accel, -k * k * theta, rtol=1e-14, atol=1e-15)
-    assert o.end_time == 4.0 and o.peak_rate == pytest.approx(k * math.radians(20), rel=1e-15)
+    # the code's formula, written again: sin good to a few ulps, the products in another order, on
+    # magnitudes up to Theta (theta) and k^2 Theta (accel) (tests/roundoff.py)
+    Theta = math.radians(20)
+    np.testing.assert_allclose(theta, Theta * np.sin(k * t), rtol=0, atol=ulps(4, Theta))
+    np.testing.assert_allclose(accel, -k * k * theta, rtol=0, atol=ulps(8, k * k * Theta))
+    assert o.end_time == 4.0 and o.peak_rate == pytest.approx(k * Theta, rel=ulps(4))
     theta, rate, accel = mo.Impulsive(2.0).state(t)
     np.testing.assert_array_equal(theta, 2.0 * t)
     assert np.all(rate == 2.0) and np.all(accel == 0.0)
@@ -92,7 +100,9 @@ def test_interpolation_reproduces_openfoams_spline_on_quadratics():
     np.testing.assert_allclose(mo.interpolate_table(t, knots, 2 * knots ** 2 - knots + 1), 2 * t ** 2 - t + 1,
                                rtol=0, atol=1e-12)
     np.testing.assert_allclose(mo.interpolate_table(knots, knots, np.sin(knots)), np.sin(knots),
-                               rtol=0, atol=1e-15)  # it passes through the knots (round-off: mu = 1)
+                               rtol=0, atol=ulps(32, 12))  # it passes through the knots: at mu = 1 the other
+    # knots' terms cancel to round-off: some 32 roundings of the bracket's sums, up to 12 |y| <= 12
+    # (tests/roundoff.py)
 
 
 @pytest.mark.parametrize("motion, name", zip(MOTIONS, IDS), ids=IDS)
@@ -121,7 +131,7 @@ def test_case_times_respect_the_peak_speed(motion, name, written):
     # maxCo finest cells per step at the peak tip speed (the power stroke's >= 6 omega), and
     # resolves each ramp by >= 4 steps
     spec, case = written[name]
-    assert spec.end_time == pytest.approx(motion.cycles * motion.period, rel=1e-15)
+    assert spec.end_time == motion.cycles * motion.period  # exact: the motion's own product
     text = (case / "system/controlDict").read_text()
     entry = {k: float(v) for k, v in (ln.rstrip(";").split() for ln in text.splitlines()
                                       if ln.split()[:1] in (["endTime"], ["deltaT"], ["maxDeltaT"], ["maxCo"]))}

@@ -85,7 +85,7 @@ def test_case_manifest_supplies_metadata_and_map(fixtures, rule):
     assert ds.attrs["solver"] == "OpenFOAM v1912" and ds.attrs["density_kg_m3"] == 998.0
     assert json.loads(ds.attrs["arm_geometry"])["parameters"]["n_segments"] == 2
     np.testing.assert_allclose(ds["force"].values, rule([1, 2, 3]), rtol=1e-12)
-    np.testing.assert_allclose(ds["theta"].values, 2.0 * ds["time"].values, rtol=1e-15)
+    np.testing.assert_array_equal(ds["theta"].values, 2.0 * ds["time"].values)  # theta = omega t, the one product
 
 
 def test_command_line_options_override_the_manifest_where_they_agree(fixtures):

@@ -1,8 +1,8 @@
 """Property-based tests (hypothesis) of the parsers: generated files, parsed values or a typed error.
 
 Reference: each generated number is parsed independently with Python's ``float`` (correctly
-rounded). pandas' C parser is compared with it to 1e-15 relative (a few ulp): both are
-correctly rounded in practice, the tolerance only guards against a last-bit difference.
+rounded). pandas' C parser is compared with it to 4 ulps (tests/roundoff.py): a parse, not a sum; both
+are correctly rounded in practice, the tolerance only guards against a last-bit difference.
 """
 
 import re
@@ -18,6 +18,7 @@ from dragfit.cfd import ingest, openfoam_forces
 from dragfit.cfd.ingest import UnmappedZoneWarning
 from dragfit.errors import FormatError
 from dragfit.geometry import ArmParameters, geometry_record
+from tests.roundoff import ulps
 
 SETTINGS = settings(max_examples=50, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 STYLES = ["f{c}-seg{s:02d}", "seg{s:02d}-f{c}", "force-{c}-segment_{s}", "arm-seg-{s}-f{c}", "seg{s}_{c}"]
@@ -78,8 +79,8 @@ def test_generated_fluent_reports_parse_to_the_written_values(tmp_path, case):
     path = tmp_path / "generated.out"
     expected, time = _write_report(path, *case)
     ds = _ingest(path, n_seg)
-    np.testing.assert_allclose(ds["force"].values, expected, rtol=1e-15, atol=0)
-    np.testing.assert_allclose(ds["time"].values, [float("%.7g" % t) for t in time], rtol=1e-15)
+    np.testing.assert_allclose(ds["force"].values, expected, rtol=ulps(4), atol=0)
+    np.testing.assert_allclose(ds["time"].values, [float("%.7g" % t) for t in time], rtol=ulps(4))
 
 
 @SETTINGS
@@ -133,5 +134,5 @@ def _check_openfoam_restarts(tmp_path, n_time, layout, cuts, final_newline, seed
     np.testing.assert_array_equal(ds["time"].values, time)
     exact = layout != "foundation"  # Foundation: total = pressure + viscous(= 0), still exact
     np.testing.assert_array_equal(ds["force"].values[:, 0, :], expected) if exact else \
-        np.testing.assert_allclose(ds["force"].values[:, 0, :], expected, rtol=1e-15)
+        np.testing.assert_allclose(ds["force"].values[:, 0, :], expected, rtol=ulps(4))
     assert re.search(r"OpenFOAM", ds.attrs["solver"])

@@ -18,6 +18,7 @@ from dragfit.errors import FormatError
 from dragfit.geometry.export import export_arm
 from dragfit.geometry.imported import check_surface, import_arm
 from tests.geometry.tubes import polygon_factor, tapered_tube
+from tests.roundoff import ulps
 
 L, R0, TIP, A = 0.2, 0.01, 0.1, 3.0  # [m], [m], [-], [Pa/m]
 
@@ -66,14 +67,18 @@ def test_analytic_pressure_integrates_to_the_band_volume(tube, tmp_path, n):
 def test_halves_sum_to_the_coarser_segments(tube, tmp_path):
     path = tmp_path / "arm-0.01"
     rng = np.random.default_rng(3)
-    _fluent_export(tube, path, rng.normal(size=len(tube.faces)), rng.normal(size=(len(tube.faces), 3)))
+    pressure, shear = rng.normal(size=len(tube.faces)), rng.normal(size=(len(tube.faces), 3))
+    _fluent_export(tube, path, pressure, shear)
     line = np.array([[0.0, 0, 0], [L, 0, 0]])
     fine = sf.integrate_frames(surface_fluent.frames([path]), line, 10, 1.0, "rotating",
                                rho_pressure=1, rho_shear=1, shear_sign=1)
     coarse = sf.integrate_frames(surface_fluent.frames([path]), line, 5, 1.0, "rotating",
                                  rho_pressure=1, rho_shear=1, shear_sign=1)
+    # two sums of the same face forces in another order, with cancellation (random signs): they differ
+    # by at most about one rounding per face of the sum of |p| dA + |tau| dA (tests/roundoff.py)
+    tol = ulps(len(tube.faces), (tube.area_faces * (np.abs(pressure) + np.abs(shear).sum(axis=1))).sum())
     for f, c in zip(fine[1:], coarse[1:]):
-        np.testing.assert_allclose(f[:, 0::2] + f[:, 1::2], c, rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(f[:, 0::2] + f[:, 1::2], c, rtol=0, atol=tol)
 
 
 VTK = """# vtk DataFile Version 2.0
@@ -107,8 +112,9 @@ def test_vtk_polydata_reader_on_v1912_layout(tmp_path):
     path.write_text(VTK)
     (frame,) = list(surface_vtk.frames(tmp_path))
     assert frame.time == 0.5
-    np.testing.assert_allclose(frame.areas, [[0, 0, 1], [0, 0, 0.5]], atol=1e-15)
-    np.testing.assert_allclose(frame.centres, [[0.5, 0.5, 0], [4 / 3, 1 / 3, 0]], atol=1e-15)
+    # cross products, halvings and an area-weighted mean of coordinates <= 2: a few roundings (tests/roundoff.py)
+    np.testing.assert_allclose(frame.areas, [[0, 0, 1], [0, 0, 0.5]], atol=ulps(8, 2))
+    np.testing.assert_allclose(frame.centres, [[0.5, 0.5, 0], [4 / 3, 1 / 3, 0]], atol=ulps(8, 2))
     np.testing.assert_array_equal(frame.pressure, [1.5, -2])
     np.testing.assert_array_equal(frame.shear, [[1, 2, 3], [4, 5, 6]])
 
@@ -165,5 +171,8 @@ def test_fluent_exports_through_ingest_with_an_imported_arm(tube, tmp_path):
     ten, five = read_forces(tmp_path / "ten.nc"), read_forces(tmp_path / "five.nc")
     f_y = ten.force_pressure.sel(component="y").values
     np.testing.assert_allclose(f_y, np.tile([-A * _band_volume(10, i) for i in range(10)], (2, 1)), rtol=1e-7)
+    # the halves and the coarse segment sum the same face forces in another order (x and z cancel to
+    # zero): about one rounding per face of the sum of |p| dA (tests/roundoff.py)
+    tol = ulps(len(tube.faces), (np.abs(A * tube.triangles_center[:, 1]) * tube.area_faces).sum())
     np.testing.assert_allclose(ten.force.values[:, 0::2] + ten.force.values[:, 1::2], five.force.values,
-                               rtol=1e-12, atol=1e-18)
+                               rtol=0, atol=tol)

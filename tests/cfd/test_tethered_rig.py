@@ -16,6 +16,7 @@ from dragfit.cli import main
 from dragfit.errors import InputError
 from dragfit.geometry import ArmParameters, build_arm
 from dragfit.identify import rotation_about_z
+from tests.roundoff import ulps
 
 PLAIN = ArmParameters(n_sucker_pairs=0)
 D, L = PLAIN.D, PLAIN.L
@@ -33,12 +34,15 @@ def test_the_cfd_arm_is_the_left_arm_at_phi_psi_plus_A_minus_theta(psi_deg, A_de
     # body's frame, the left arm (-cos phi, sin phi): derived from the frames, checked over the stroke
     psi, A = math.radians(psi_deg), math.radians(A_deg)
     forward, lateral = tr.body_axes(psi, A)
-    assert forward @ lateral == pytest.approx(0, abs=1e-15)
+    # -cos sin + sin cos: zero to the round-off of two products of unit magnitude (tests/roundoff.py)
+    assert forward @ lateral == pytest.approx(0, abs=ulps(4))
     assert np.cross(forward, lateral) == pytest.approx([0, 0, 1])  # no reflection: a rotation of the CFD frame
     for theta in np.linspace(0, 2 * A, 7):
         arm = rotation_about_z(np.array([theta]))[0] @ [1.0, 0, 0]
         phi = psi + A - theta
-        assert [arm @ forward, arm @ lateral] == pytest.approx([-math.cos(phi), math.sin(phi)], abs=1e-14)
+        # a rotation matrix of theta times (1, 0, 0), dotted with the axes: cos and sin of three angles and
+        # a few products and sums of unit magnitude (tests/roundoff.py)
+        assert [arm @ forward, arm @ lateral] == pytest.approx([-math.cos(phi), math.sin(phi)], abs=ulps(16))
 
 
 @pytest.mark.parametrize("psi_deg, A_deg", [(30, 10), (20, 20), (20, 10), (55, 10)])

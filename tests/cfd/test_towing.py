@@ -18,6 +18,7 @@ from dragfit.cli import main
 from dragfit.errors import InputError
 from dragfit.geometry import ArmParameters, build_arm
 from dragfit.validate.sculling import axial_thrust
+from tests.roundoff import ulps
 
 PLAIN = ArmParameters(n_sucker_pairs=0)
 D = PLAIN.D
@@ -33,11 +34,13 @@ def test_the_stream_runs_backward_along_the_axis_the_thrust_is_measured_on(psi_d
     forces = np.random.default_rng(3).normal(size=(5, 2))
     e = tow.forward_axis(A)
     for F in forces:
-        assert e[:2] @ F == pytest.approx(axial_thrust(F, A, [psi])[0], rel=1e-12, abs=1e-15)
-    np.testing.assert_allclose(tow.stream(A), -0.1 * e, rtol=0, atol=1e-17)
-    assert np.linalg.norm(e) == pytest.approx(1.0, rel=1e-15) and e[2] == 0
-    # the rig's body axes are the same forward axis (tethered_rig.body_axes)
-    np.testing.assert_allclose(e, tr.body_axes(psi, A)[0], rtol=0, atol=1e-15)
+        # two products and a sum of terms up to |F|_1, cos and sin a few ulps each (tests/roundoff.py)
+        assert e[:2] @ F == pytest.approx(axial_thrust(F, A, [psi])[0], rel=0, abs=ulps(8, np.abs(F).sum()))
+    np.testing.assert_array_equal(tow.stream(A), -0.1 * e)  # exact: the same product (+ 0.0 changes no value)
+    assert np.linalg.norm(e) == pytest.approx(1.0, rel=ulps(4)) and e[2] == 0  # cos^2 + sin^2 and a sqrt
+    # the rig's body axes are the same forward axis (tethered_rig.body_axes): cos and sin of psi + A,
+    # maybe summed in another order (tests/roundoff.py)
+    np.testing.assert_allclose(e, tr.body_axes(psi, A)[0], rtol=0, atol=ulps(4))
 
 
 def test_the_record_round_trips_and_writes_no_negative_zero():
@@ -151,7 +154,8 @@ def test_checkpoints_default_to_a_quarter_cycle_and_keep_two(towed_case, tmp_pat
     control = (case / "system/controlDict").read_text()
     assert re.search(r"writeInterval\s+" + re.escape(f"{spec.motion.period / 4:.9g}") + ";", control)
     assert re.search(r"purgeWrite\s+2;", control)
-    assert oc.read_manifest(case)["checkpoint_interval_s"] == pytest.approx(spec.motion.period / 4, rel=1e-15)
+    # cycles T / (4 cycles) against T / 4: a few roundings (tests/roundoff.py)
+    assert oc.read_manifest(case)["checkpoint_interval_s"] == pytest.approx(spec.motion.period / 4, rel=ulps(4))
     legacy = oc.write_case(oc.make_spec("straight", 1.0, params=PLAIN, resolution="smoke", checkpoint_s=None),
                            tmp_path / "legacy")
     text = (legacy / "system/controlDict").read_text()
@@ -169,8 +173,9 @@ def test_the_rig_is_towed_along_its_symmetry_plane(tmp_path):
     case = oc.write_case(spec, tmp_path / "rig")
     forward, lateral = tr.body_axes(psi, A)
     stream = spec.tow.stream(A)
-    assert stream @ lateral == pytest.approx(0, abs=1e-15)  # along the symmetry plane
-    assert stream @ forward == pytest.approx(-0.08, rel=1e-14)
+    # -U (cos, sin) against the axes' (cos, sin): products and sums on magnitudes up to U (tests/roundoff.py)
+    assert stream @ lateral == pytest.approx(0, abs=ulps(8, 0.08))  # along the symmetry plane
+    assert stream @ forward == pytest.approx(-0.08, rel=ulps(8))
     assert "freestreamVelocity" in field_entry((case / "0.orig/U").read_text(), "farfield")
     lo, _ = tr.domain_box(spec.rig, A, D, PLAIN.L, towed=True)
     assert lo[0] == pytest.approx(-(PLAIN.L + tw.DOWNSTREAM_D * D))  # 20 D of water aft of the tip
@@ -206,4 +211,5 @@ def test_a_tow_with_a_unit_is_in_m_s(tmp_path):
     assert main(["cfd", "setup", "straight", "--set", "n_sucker_pairs=0", "--motion", "sculling", "--amplitude", "20",
                  "--omega", "1", "--resolution", "smoke", "--tow", "5cm/s", "--offset", "30",
                  "--out", str(tmp_path / "c")]) == 0
-    assert oc.read_manifest(tmp_path / "c")["tow"]["speed_m_s"] == pytest.approx(0.05, rel=1e-15)
+    # 5 times the factor 0.01: one rounding of a product of two rounded numbers (tests/roundoff.py)
+    assert oc.read_manifest(tmp_path / "c")["tow"]["speed_m_s"] == pytest.approx(0.05, rel=ulps(2))

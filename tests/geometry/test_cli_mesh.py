@@ -9,6 +9,7 @@ import trimesh
 
 from dragfit.cli import main
 from tests.geometry.test_export import assert_same_triangles
+from tests.roundoff import ulps
 
 MESHES = Path(__file__).resolve().parents[2] / "meshes"
 
@@ -31,7 +32,8 @@ def test_mesh_extra_formats_and_overrides(tmp_path):
     record = json.loads((tmp_path / "convex.json").read_text())
     assert record["parameters"]["D"] == 0.03
     assert record["parameters"]["n_segments"] == 8
-    assert record["bend"]["angle"] == pytest.approx(-0.7853981633974483, rel=1e-15)
+    # -45 deg in radians: a product and a division, maybe in another order (tests/roundoff.py)
+    assert record["bend"]["angle"] == pytest.approx(-0.7853981633974483, rel=ulps(2))
     assert len(pd.read_csv(tmp_path / "convex.segments.csv")) == 8
     assert {p.suffix for p in tmp_path.iterdir()} == {".stl", ".csv", ".json", ".vtu", ".msh", ".obj"}
 

@@ -104,7 +104,7 @@ def test_stl_digest_is_the_geometry_not_the_normals(written, tmp_path):
 def test_vtu_segment_field_round_trip(written):
     arm, files = written
     mesh = meshio.read(files["vtu"])
-    np.testing.assert_allclose(mesh.points, arm.mesh.vertices, atol=1e-15)
+    np.testing.assert_array_equal(mesh.points, arm.mesh.vertices)  # exact: float64 in binary in the file
     np.testing.assert_array_equal(mesh.cells_dict["triangle"], arm.mesh.faces)
     np.testing.assert_array_equal(mesh.cell_data["segment"][0], arm.face_segment)
 
@@ -147,4 +147,6 @@ def test_manifest_and_csv(written):
     csv = pd.read_csv(files["csv"])
     assert list(csv.columns) == list(arm.segments.columns)
     pd.testing.assert_frame_equal(csv, pd.DataFrame(record["segments"]), check_exact=False, check_dtype=False, rtol=1e-11)
-    pd.testing.assert_frame_equal(csv, arm.segments, check_exact=False, check_dtype=False, rtol=1e-11, atol=1e-15)
+    # the CSV holds 12 significant digits (float_format %.12g): 5e-13 relative, also for the components
+    # that are zero to round-off (written as themselves, not as 0)
+    pd.testing.assert_frame_equal(csv, arm.segments, check_exact=False, check_dtype=False, rtol=1e-11, atol=0)

@@ -10,6 +10,7 @@ import scipy.sparse.csgraph
 from dragfit.errors import InputError
 from dragfit.geometry import BASE, DEFAULT_BENDS, ArmParameters, Bend, build_arm, centreline
 from dragfit.geometry.arm import straight_arm_mesh
+from tests.roundoff import ulps
 
 CONFIGS = ["straight", "concave", "convex"]
 
@@ -95,8 +96,9 @@ def test_frames_unit_orthogonal_and_in_plane(arm):
 
 def test_straight_frames():
     t = build_arm("straight").segments
-    np.testing.assert_allclose(t[["tangent_x", "tangent_y"]].to_numpy(), [[1, 0]] * 10, atol=1e-15)
-    np.testing.assert_allclose(t[["normal_x", "normal_y"]].to_numpy(), [[0, 1]] * 10, atol=1e-15)
+    # unit vectors from a normalised difference: a few roundings of 1 (tests/roundoff.py)
+    np.testing.assert_allclose(t[["tangent_x", "tangent_y"]].to_numpy(), [[1, 0]] * 10, atol=ulps(4))
+    np.testing.assert_allclose(t[["normal_x", "normal_y"]].to_numpy(), [[0, 1]] * 10, atol=ulps(4))
     np.testing.assert_allclose(t["centre_x_m"], (np.arange(10) + 0.5) * 0.02, rtol=1e-12)
 
 
@@ -139,7 +141,8 @@ def test_concave_cups_toward_motion_and_convex_tip_away():
     # docs/model.md 1: the concave arm bends toward +y (the direction of motion), the convex tip away.
     assert build_arm("concave").segments["centre_y_m"].iloc[-1] > 0.05
     assert build_arm("convex").segments["centre_y_m"].iloc[-1] < 0
-    assert np.allclose(build_arm("convex").segments["centre_y_m"].iloc[:7], 0, atol=1e-15)
+    # the straight part's centres lie on y = 0 to the round-off of coordinates up to L (tests/roundoff.py)
+    assert np.allclose(build_arm("convex").segments["centre_y_m"].iloc[:7], 0, atol=ulps(8, ArmParameters().L))
 
 
 @pytest.mark.parametrize("changes, field", [

@@ -19,6 +19,7 @@ from dragfit.stats import correlation_block
 from dragfit.laws.added_mass import morison_fit, potential_added_mass, stokes_wang_added_mass
 from dragfit.identify.synthetic import motion_forces
 from tests.motion_cases import write_motion_case
+from tests.roundoff import ulps
 
 PARAMS = ArmParameters()
 C_A = 0.8  # [-] the truth's added-mass coefficient: not potential flow's 1, so the two cannot be confused
@@ -46,7 +47,8 @@ def oscillation(tmp_path_factory):
 
 def test_potential_added_mass_of_a_cylinder():
     # rho pi d^2 l / 4: a 2 cm x 2 cm water cylinder holds 6.283e-3 kg (arithmetic, by hand)
-    assert potential_added_mass([0.02], [0.02], 1000.0)[0] == pytest.approx(1000 * math.pi * 0.02 ** 3 / 4, rel=1e-15)
+    # the same product of five factors, maybe in another order: a few roundings (tests/roundoff.py)
+    assert potential_added_mass([0.02], [0.02], 1000.0)[0] == pytest.approx(1000 * math.pi * 0.02 ** 3 / 4, rel=ulps(8))
 
 
 def test_stokes_wang_added_mass_by_hand_and_its_inviscid_limit():

@@ -18,6 +18,7 @@ from dragfit.errors import InputError
 from dragfit.geometry import DEFAULT_BENDS, ArmParameters, segment_frames
 from dragfit.identify import case_kinematics, rotated_frames, segment_velocities, synthetic_case, tangential_segments
 from dragfit.identify.kinematics import rotation_velocity
+from tests.roundoff import ulps
 
 
 def test_straight_arm_velocities_are_omega_times_distance():
@@ -26,7 +27,8 @@ def test_straight_arm_velocities_are_omega_times_distance():
     centres, tangents, normals = segment_frames(params, DEFAULT_BENDS["straight"])
     v_N, v_T = segment_velocities(1.7, centres, tangents, normals)
     np.testing.assert_allclose(v_N, 1.7 * (np.arange(10) + 0.5) * 0.02, rtol=1e-12)
-    np.testing.assert_allclose(v_T, 0.0, atol=1e-15)
+    # v . t with v perpendicular to t: zero to the round-off of speeds up to omega L (tests/roundoff.py)
+    np.testing.assert_allclose(v_T, 0.0, atol=ulps(8, 1.7 * params.L))
 
 
 @pytest.mark.parametrize("configuration", ["straight", "concave", "convex"])
@@ -37,7 +39,8 @@ def test_velocities_are_a_rigid_rotation(configuration):
     omega = -2.0
     v = rotation_velocity(omega, centres)
     np.testing.assert_allclose(np.linalg.norm(v, axis=1), abs(omega) * np.linalg.norm(centres, axis=1), rtol=1e-12)
-    np.testing.assert_allclose(np.einsum("ia,ia->i", v, centres), 0.0, atol=1e-14)
+    # zero to the round-off of products up to |omega| L^2 (tests/roundoff.py)
+    np.testing.assert_allclose(np.einsum("ia,ia->i", v, centres), 0.0, atol=ulps(8, 2.0 * ArmParameters().L ** 2))
     v_N, v_T = segment_velocities(omega, centres, tangents, normals)
     np.testing.assert_allclose(np.hypot(v_N, v_T), np.linalg.norm(v, axis=1), rtol=1e-12)
 
@@ -113,4 +116,5 @@ def test_paper_segments_of_the_convex_arm_turn():
     # as the paper's convex arm has tangential velocity at segments 8-10 (Section IV-B)
     kin = case_kinematics(synthetic_case(np.ones(10), np.ones(10), "convex", 1.0))
     assert tangential_segments(kin, 0.0).tolist() == [8, 9, 10]
-    assert math.isclose(float(kin["v_T"].sel(segment=7)), 0.0, abs_tol=1e-15)
+    # zero to the round-off of speeds up to omega L = 0.2 m/s (tests/roundoff.py)
+    assert math.isclose(float(kin["v_T"].sel(segment=7)), 0.0, abs_tol=ulps(8, ArmParameters().L))

@@ -20,6 +20,7 @@ from dragfit.geometry import DEFAULT_BENDS, ArmParameters, segment_frames
 from dragfit.identify import case_kinematics, identify, rotated_frames, synthetic_case
 from dragfit.validate.compare import compare_case
 from tests.motion_cases import write_motion_case
+from tests.roundoff import ulps
 
 MOTIONS = {"sculling": Sculling(20.0, 1.0, cycles=2), "oscillation": Oscillation(20.0, 0.5, cycles=1)}
 
@@ -56,9 +57,13 @@ def test_impulsive_cases_keep_their_constant_velocities():
     ds = synthetic_case(np.ones(10), np.ones(10), "convex", 2.0)
     kin = case_kinematics(ds)
     centres, tangents, normals = segment_frames(ArmParameters(), DEFAULT_BENDS["convex"])
+    # the time-resolved path turns the frames by theta(t) (cos, sin: a few ulps) before projecting: a
+    # dozen roundings of speeds up to omega L and accelerations up to omega^2 L (tests/roundoff.py)
+    L = ArmParameters().L
     np.testing.assert_allclose(kin["velocity_N"].values, np.broadcast_to(kin["v_N"].values, kin["velocity_N"].shape),
-                               rtol=1e-15, atol=1e-17)
-    np.testing.assert_allclose(kin["accel_N"].values[0], -4.0 * np.einsum("ia,ia->i", centres, normals), rtol=1e-14)
+                               rtol=0, atol=ulps(16, 2.0 * L))
+    np.testing.assert_allclose(kin["accel_N"].values[0], -4.0 * np.einsum("ia,ia->i", centres, normals),
+                               rtol=0, atol=ulps(16, 4.0 * L))
     assert np.all(kin["omega_dot"].values == 0) and kin.attrs["motion_kind"] == "impulsive"
 
 

@@ -97,12 +97,14 @@ def test_prescribed_kinematics_paths_equal_the_formulas(table, convex_motion, na
     rows = model.rows(kinematic_strokes(kin))
     u = wake_history(time, v_N, rows[:, 5], rows[:, 6]) if model.memory else 0.0
     ref_N, ref_T = by_hand(model, v_T, v_N, u, kin["dvdt_N"].values, kin["omega"].values[:, None])
+    # 1e-13 of the largest load, some 450 roundings: the same formulas in another order, and the wake
+    # history's sums over the time steps (tests/roundoff.py); a wrong term errs by order one
     scale = np.abs(ref_N).max()
     np.testing.assert_allclose(F_N, ref_N, rtol=0, atol=1e-13 * scale)
     np.testing.assert_allclose(F_T, ref_T, rtol=0, atol=1e-13 * scale)
     # the synthetic data's path: the same forces, rotated to the CFD frame (so their norm is kept)
     synthetic = model_motion_forces(motion, time, model, configuration="convex")
-    np.testing.assert_allclose(np.linalg.norm(synthetic, axis=-1), np.hypot(F_N, F_T), rtol=1e-13, atol=1e-15)
+    np.testing.assert_allclose(np.linalg.norm(synthetic, axis=-1), np.hypot(F_N, F_T), rtol=0, atol=1e-13 * scale)
 
 
 def swimmer_state(shape, memory: bool):
@@ -126,6 +128,8 @@ def test_simulator_numpy_kernel_and_mujoco_give_the_same_loads(table, name, tmp_
     n, c, s = STEP, FRACTION, 1
     numpy_rates = integrate.rates(X, c, (shape, n))[0]
     kernel_rates = _kernel.rates_at(shape, X[0], c, n)
+    # 1e-13 of the largest rate (some 450 roundings): the sums over 21 bodies and the momentum map's
+    # solve in another order on each path (tests/roundoff.py); a wrong load errs by order one
     scale = np.abs(numpy_rates[3:]).max()
     np.testing.assert_allclose(kernel_rates, numpy_rates, rtol=1e-12, atol=1e-13 * scale)
     # the loads by hand: the same body velocities through this file's formulas, summed here

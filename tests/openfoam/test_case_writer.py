@@ -16,6 +16,7 @@ from dragfit.cfd.openfoam_run import openfoam_env, run_case
 from dragfit.cli import main
 from dragfit.errors import InputError, SolverNotFoundError
 from dragfit.geometry import ArmParameters, build_arm, read_geometry
+from tests.roundoff import ulps
 
 PLAIN = ArmParameters(n_sucker_pairs=0)  # no suckers: the writer's output does not depend on them
 
@@ -111,7 +112,8 @@ def test_manifest_follows_the_data_model(case):
     assert set(manifest["layers"]) == {"n", "expansion_ratio", "final_thickness_rel", "per_segment"}
     assert manifest["schema"] == "dragfit.case/1" and manifest["case"] == "convex-2rad"
     assert (manifest["frame"], manifest["motion"]) == ("inertial", "mesh-rotation")
-    assert manifest["end_time_s"] == pytest.approx(math.pi / 2 / 2.0, rel=1e-15)  # 90 deg at 2 rad/s
+    # 90 deg at 2 rad/s: radians and a division, against pi / 2 / 2: a few roundings (tests/roundoff.py)
+    assert manifest["end_time_s"] == pytest.approx(math.pi / 2 / 2.0, rel=ulps(4))
     configuration, params, bend = read_geometry(case / oc.MANIFEST)
     assert (configuration, params) == ("convex", PLAIN) and bend.angle == pytest.approx(math.radians(-60))
 

@@ -32,7 +32,10 @@ def assert_same(a, b, where="report"):
         for i, (x, y) in enumerate(zip(a, b)):
             assert_same(x, y, f"{where}[{i}]")
     elif isinstance(a, float) and isinstance(b, float):
-        assert math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-15), where
+        # the committed reports were computed on another machine: the fits (least squares, Richardson
+        # extrapolation) carry the inputs' round-off times their condition, far below 1e-9 relative on
+        # these series. Their zeros are a level's difference from itself: exact, so no abs_tol
+        assert math.isclose(a, b, rel_tol=1e-9), where
     else:
         assert a == b, where
 

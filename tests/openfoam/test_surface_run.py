@@ -55,7 +55,10 @@ def test_resegmenting_needs_no_new_run(user_case, tmp_path):
     out = tmp_path / "five.nc"
     assert main(["ingest", str(case), "--surfaces", "--segments", "5", "--out", str(out)]) == 0
     five = read_forces(out)
-    np.testing.assert_allclose(ten[:, 0::2] + ten[:, 1::2], five.force.values, rtol=1e-12, atol=1e-18)
+    # the same face forces summed in another order; atol: the same 1e-12 of the largest force, for the
+    # components near zero
+    np.testing.assert_allclose(ten[:, 0::2] + ten[:, 1::2], five.force.values, rtol=1e-12,
+                               atol=1e-12 * np.abs(five.force.values).max())
     assert len(json.loads(five.attrs["arm_geometry"])["segments"]) == 5
 
 

@@ -9,6 +9,7 @@ import xarray as xr
 from dragfit.cli import main
 from dragfit.sim import swim, tether
 from dragfit.sim.gaits import FIG9, FIG12
+from tests.roundoff import ulps
 
 BASE = ["--coefficients", "strip", "--amplitude", "20", "--offset", "30", "--omega", "40deg/s"]
 
@@ -27,11 +28,13 @@ def test_simulate_json_matches_the_api(capsys, strip, tmp_path):
     assert got["cycles"] == ref.cycles and got["converged"] is True
     ds = xr.open_dataset(tmp_path / "run.nc", engine="h5netcdf")
     assert ds.attrs["schema"] == "dragfit.run/1" and ds["v_x"].attrs["units"] == "m/s"
-    assert ds.attrs["V_over_L"] == pytest.approx(ref.V_over_L, rel=1e-15)
+    assert ds.attrs["V_over_L"] == ref.V_over_L  # exact: the same run's float64, in the file
     frame = ref.to_pandas()
     # a short single run is integrated on numpy (dragfit.cli.simulate.QUICK_STEPS), swim() on the
-    # compiled kernel: the two engines agree to 1e-12 (tests/sim/test_dynamics.py)
-    np.testing.assert_allclose(ds["v_x"].values, frame["v_x_m_s"].to_numpy(), rtol=1e-12, atol=1e-13)
+    # compiled kernel: the two engines agree to 1e-12 (tests/sim/test_dynamics.py), of the largest speed
+    # where v_x crosses zero
+    ref_v = frame["v_x_m_s"].to_numpy()
+    np.testing.assert_allclose(ds["v_x"].values, ref_v, rtol=1e-12, atol=1e-12 * np.abs(ref_v).max())
     for name in ("velocity.png", "snapshots.png"):
         assert (tmp_path / "p" / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
@@ -39,10 +42,12 @@ def test_simulate_json_matches_the_api(capsys, strip, tmp_path):
 def test_simulate_undulation_and_tethered(capsys, strip):
     und = _json(capsys, ["simulate", "--coefficients", "strip", "--gait", "undulation", "--amplitude", "5",
                          "--offset", "20", "--omega", "40deg/s", "--B", "10", "--k", "0.8", "--chi", "20", "--json"])
-    assert und["V_over_L"] == pytest.approx(swim(FIG12, coefficients=strip).V_over_L, rel=1e-14)
+    # the same integration of the same gait, whose angles come from the options (a degree may convert in
+    # another order, a last bit the integration carries): 1e-12, the engines' own agreement (test_dynamics.py)
+    assert und["V_over_L"] == pytest.approx(swim(FIG12, coefficients=strip).V_over_L, rel=1e-12)
     assert und["direction"] == "tip"
     teth = _json(capsys, ["simulate", *BASE, "--tethered", "--json"])
-    assert teth["mean_axial_force"] == pytest.approx(tether(FIG9, coefficients=strip).mean_axial_force, rel=1e-14)
+    assert teth["mean_axial_force"] == pytest.approx(tether(FIG9, coefficients=strip).mean_axial_force, rel=1e-12)
 
 
 @pytest.mark.parametrize("argv, message", [

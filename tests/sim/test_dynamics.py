@@ -183,12 +183,13 @@ def test_compiled_kernel_equals_the_numpy_integrator(params, strip):
 
 def test_batch_runs_equal_single_runs(params, strip):
     # A batch of two (the size of the arm axis, which once confused the broadcasting) gives each
-    # run's own result, as swim() does one at a time; identical arithmetic, so 1e-13.
+    # run's own result, as swim() does one at a time: the batch on numpy, swim() on the compiled kernel,
+    # which agree to 1e-12 (test_recorded_time_series_are_the_same_on_both_engines).
     gaits = [FIG9, Sculling(deg(10), deg(20), deg(60))]
     batch = steady_state_batch(gaits, params, strip, engine="numpy")
     for i, g in enumerate(gaits):
         one = swim(g, params, strip)
-        assert batch["V"][i] == pytest.approx(one.V, rel=1e-13)
+        assert batch["V"][i] == pytest.approx(one.V, rel=1e-12)
         assert batch["cycles"][i] == one.cycles
 
 
@@ -219,6 +220,7 @@ def test_recorded_time_series_are_the_same_on_both_engines(params, strip, gait):
     a = swim(gait, params, strip, engine="numba", max_cycles=20)
     b = swim(gait, params, strip, engine="numpy", max_cycles=20)
     assert a.cycles == b.cycles and a.converged == b.converged
-    np.testing.assert_allclose(a.pose, b.pose, rtol=1e-12, atol=1e-14 * params.L)
-    np.testing.assert_allclose(a.velocity, b.velocity, rtol=1e-12, atol=1e-13)
-    np.testing.assert_allclose(a.drag_power, b.drag_power, rtol=1e-10, atol=1e-15)
+    # atol: the same 1e-12 (1e-10) of each quantity's largest value, for its components that cross zero
+    np.testing.assert_allclose(a.pose, b.pose, rtol=1e-12, atol=1e-12 * np.abs(b.pose).max())
+    np.testing.assert_allclose(a.velocity, b.velocity, rtol=1e-12, atol=1e-12 * np.abs(b.velocity).max())
+    np.testing.assert_allclose(a.drag_power, b.drag_power, rtol=1e-10, atol=1e-10 * np.abs(b.drag_power).max())

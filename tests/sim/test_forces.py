@@ -8,6 +8,7 @@ from dragfit.errors import InputError
 from dragfit.laws import AddedMass, FluidModel, QuadraticDrag
 from dragfit.sim import drag_from_coefficients, drag_from_table
 from dragfit.sim.integrate import fluid_loads
+from tests.roundoff import ulps
 
 
 def loads(model, w, tangent):
@@ -22,8 +23,9 @@ def test_pure_normal_and_pure_tangential_flow_give_eq1():
     t = np.array([[np.cos(a), np.sin(a)]])
     n = np.array([[-np.sin(a), np.cos(a)]])
     model = FluidModel("law1", (QuadraticDrag(np.array([0.2]), np.array([0.05])),))
-    np.testing.assert_allclose(loads(model, 0.3 * n, t), -0.2 * 0.09 * n, rtol=1e-14)
-    np.testing.assert_allclose(loads(model, -0.3 * t, t), 0.05 * 0.09 * t, rtol=1e-14)
+    # projections on (t, n) and back, a square and products: a dozen roundings (tests/roundoff.py)
+    np.testing.assert_allclose(loads(model, 0.3 * n, t), -0.2 * 0.09 * n, rtol=ulps(16))
+    np.testing.assert_allclose(loads(model, -0.3 * t, t), 0.05 * 0.09 * t, rtol=ulps(16))
 
 
 @settings(max_examples=60, deadline=None)
@@ -34,7 +36,8 @@ def test_drag_never_creates_energy(rows):
     r = np.array(rows)
     w, t = r[:, :2], np.stack([np.cos(r[:, 2]), np.sin(r[:, 2])], -1)
     f = loads(FluidModel("law1", (QuadraticDrag(r[:, 4], r[:, 3]),)), w, t)
-    assert np.all((f * w).sum(-1) <= 1e-15)
+    # <= 0 up to the round-off of the projections and the two-term sum, on |f| |w| (up to 3e2 W here)
+    assert np.all((f * w).sum(-1) <= ulps(16, 1.0) * np.linalg.norm(f, axis=-1) * np.linalg.norm(w, axis=-1))
 
 
 def test_added_mass_is_inertia_only():

@@ -8,6 +8,7 @@ from hypothesis import given, settings, strategies as st
 
 from dragfit.errors import InputError
 from dragfit.sim import Sculling, Undulation
+from tests.roundoff import ulps
 
 deg = math.radians
 
@@ -17,11 +18,12 @@ def test_sculling_stroke_end_points_period_and_rates():
     # inward, 6 omega), back in 6T/7 (recovery, omega), T = 7A / (3 omega).
     g = Sculling(deg(20), deg(30), deg(40))
     T = g.period
-    assert T == pytest.approx(7 * 20 / (3 * 40), rel=1e-14)
+    assert T == pytest.approx(7 * 20 / (3 * 40), rel=ulps(8))  # from radians, in another order (tests/roundoff.py)
     phi = g.phi(np.array([0.0, T / 7, T, 2 * T / 7]))[:, 0]
     np.testing.assert_allclose(phi[:3], [deg(50), deg(10), deg(50)], rtol=1e-12)
     rates = g.phi_dot(np.array([0.0, T / 14, T / 7, T / 2]))[:, 0]
-    np.testing.assert_allclose(rates, [-6 * deg(40), -6 * deg(40), deg(40), deg(40)], rtol=1e-14)
+    # 2A over the stroke's duration, from T: a few roundings (tests/roundoff.py)
+    np.testing.assert_allclose(rates, [-6 * deg(40), -6 * deg(40), deg(40), deg(40)], rtol=ulps(16))
     assert np.all(g.phi(np.linspace(0, T, 50))[:, 1:] == 0)
     assert g.breakpoints == (0.0, T / 7)
 

@@ -8,6 +8,7 @@ import pytest
 from dragfit.errors import InputError
 from dragfit.sim import ArmMount, SwimmerParameters, body_masses, chain_kinematics, momentum_map
 from dragfit.sim.model import arm_angles, segment_diameters
+from tests.roundoff import ulps
 
 
 def test_masses_match_the_documented_defaults(params):
@@ -34,9 +35,11 @@ def test_straight_arm_geometry_and_mirror_symmetry(params):
     c, cd, t, ad = chain_kinematics(params, phi, np.zeros_like(phi))
     s = (np.arange(10) + 0.5) * 0.02
     left = np.array([-0.025, 0.05]) + s[:, None] * np.array([-math.cos(psi), math.sin(psi)])
-    np.testing.assert_allclose(c[1:11], left, atol=1e-15)
-    np.testing.assert_allclose(c[11:], left * [1, -1], atol=1e-15)
-    np.testing.assert_allclose(t[11:], t[1:11] * [1, -1], atol=1e-15)
+    # the chain sums ten segments' offsets (cos, sin: a few ulps each) on coordinates up to 0.25 m, the
+    # mirror arm its own angles: some 32 roundings of 0.25 m, and a few of the unit tangents (tests/roundoff.py)
+    np.testing.assert_allclose(c[1:11], left, atol=ulps(32, 0.25))
+    np.testing.assert_allclose(c[11:], left * [1, -1], atol=ulps(32, 0.25))
+    np.testing.assert_allclose(t[11:], t[1:11] * [1, -1], atol=ulps(4))
     assert np.all(cd == 0) and np.all(ad == 0)
 
 
@@ -72,8 +75,12 @@ def test_momentum_map_equals_direct_sum_of_body_momenta(params, added):
          + aN[:, None, None] * n[:, :, None] * n[:, None, :])
     p = np.einsum("kij,kj->ki", M, w)
     h = (c[:, 0] * p[:, 1] - c[:, 1] * p[:, 0]).sum() + ((inertia + aJ) * (xi[2] + ad)).sum()
-    np.testing.assert_allclose(matrix @ xi + g, [*p.sum(0), h], rtol=1e-12, atol=1e-15)
-    np.testing.assert_allclose(matrix, matrix.T, rtol=1e-14)
+    # two sums over 21 bodies of momenta in another order (BLAS for the map): a few roundings per body of
+    # the largest term, |c| |p| for the angular one (tests/roundoff.py)
+    scale = np.abs(p).max() * (1 + np.abs(c).max()) + np.abs((inertia + aJ) * (xi[2] + ad)).max()
+    np.testing.assert_allclose(matrix @ xi + g, [*p.sum(0), h], rtol=0, atol=ulps(8 * 21, scale))
+    # each entry and its mirror are the same sum over the bodies, maybe in another order
+    np.testing.assert_allclose(matrix, matrix.T, rtol=0, atol=ulps(8 * 21, np.abs(matrix).max()))
     assert np.all(np.linalg.eigvalsh(matrix) > 0)
 
 
@@ -84,7 +91,8 @@ def test_arm_count_and_anchors_are_parameters():
     p = SwimmerParameters(mounts=mounts)
     assert p.n_bodies == 41
     c = chain_kinematics(p, arm_angles(p, np.zeros((1, 10)))[0], np.zeros((4, 10)))[0]
-    np.testing.assert_allclose(c[1::10][:, 1], [0.05, 0.02, -0.02, -0.05], atol=1e-15)
+    # the anchor's y plus half a segment times sin(pi) = 1.2e-16 (pi is rounded): a few roundings of 0.05 m
+    np.testing.assert_allclose(c[1::10][:, 1], [0.05, 0.02, -0.02, -0.05], atol=ulps(8, 0.05))
 
 
 def test_bad_shapes_and_parameters_raise_input_errors(params):

@@ -19,7 +19,8 @@ GRID = {"amplitude": np.radians([10.0, 20.0]), "offset": np.radians([20.0, 30.0]
                                             ("40", [40]), ("1.5, 2,3e0", [1.5, 2, 3]), ("0:0.3:0.1", [0, 0.1, 0.2, 0.3])])
 def test_lists_and_inclusive_ranges(text, expected):
     # START:STOP:STEP includes STOP even when STEP does not divide it exactly in binary (0.1).
-    np.testing.assert_allclose(parse_values(text, "--x"), expected, rtol=1e-12, atol=1e-15)
+    # start + k step: a product and a sum, far inside 1e-12 (tests/roundoff.py); a 0 comes out exact
+    np.testing.assert_allclose(parse_values(text, "--x"), expected, rtol=1e-12, atol=0)
 
 
 @pytest.mark.parametrize("text", ["", "5:x", "1:2", "5:1:1", "1:2:0", "1,,2", "1,1", "nan"])

@@ -9,6 +9,7 @@ from hypothesis import given, settings, strategies as st
 
 from dragfit.sim import ArmMount, Sculling, SwimmerParameters, steady_state_batch, tether
 from dragfit.sim.gaits import FIG9
+from tests.roundoff import ulps
 
 deg = math.radians
 
@@ -53,7 +54,9 @@ def test_single_straight_arm_at_constant_rate_gives_the_summed_quadratic_law(str
     alpha = math.pi - (0.3 + rate * run.time)           # arm direction, body frame
     alpha_dot = -rate
     motion = np.sign(alpha_dot) * np.stack([-np.sin(alpha), np.cos(alpha)], -1)
-    np.testing.assert_allclose(run.force[:, :2], -K2 * rate**2 * motion, rtol=1e-12, atol=1e-15)
+    # atol for the components crossing zero: the sum over 10 segments and sin, cos, some 64 roundings
+    # of the force's magnitude K2 rate^2 (tests/roundoff.py)
+    np.testing.assert_allclose(run.force[:, :2], -K2 * rate**2 * motion, rtol=1e-12, atol=ulps(64, K2 * rate**2))
     np.testing.assert_allclose(run.force[:, 2], -np.sign(alpha_dot) * K3 * rate**2, rtol=1e-12)
 
 
@@ -99,7 +102,8 @@ def test_tethered_thrust_against_offset_follows_sin_psi(params, strip):
     assert np.all(np.diff(F, axis=1) > 0)
     ratio = np.sin(np.radians(offsets[1:])) / np.sin(deg(20))
     np.testing.assert_allclose(F[:, 1:] / F[:, :1], np.broadcast_to(ratio, (2, 3)), rtol=1e-8)
-    assert F[0, 0] == pytest.approx(tether(gaits[0], params, strip).mean_axial_force, rel=1e-13)
+    # the batch and tether() may run on different engines, which agree to 1e-12 (tests/sim/test_dynamics.py)
+    assert F[0, 0] == pytest.approx(tether(gaits[0], params, strip).mean_axial_force, rel=1e-12)
 
 
 def test_tethered_run_has_no_transient(params, strip):

@@ -24,6 +24,7 @@ from dragfit.sim.swim import tether
 from dragfit.validate import validate
 from dragfit.validate.sculling import axial_thrust, validate_sculling, window_integral
 from tests.motion_cases import write_motion_case
+from tests.roundoff import ulps
 
 # the default ramp (5.8 ms, 29 samples of the synthetic run), as a CFD run resolves it
 MOTION = Sculling(20.0, 1.0, cycles=3)
@@ -66,10 +67,12 @@ def test_validation_returns_the_generating_laws_numbers(morison_case):
     np.testing.assert_allclose(r["cycle_mean_force_model_N"]["law1_added_mass"], r["cycle_mean_force_cfd_N"],
                                rtol=1e-12)
     for stroke in ("power", "recovery"):
-        np.testing.assert_allclose(r["impulse_per_stroke_N_s"][stroke]["law1_added_mass"],
-                                   r["impulse_per_stroke_N_s"][stroke]["cfd"], rtol=1e-12, atol=1e-15)
+        cfd = np.asarray(r["impulse_per_stroke_N_s"][stroke]["cfd"])  # atol: 1e-12 of it, for a component near 0
+        np.testing.assert_allclose(r["impulse_per_stroke_N_s"][stroke]["law1_added_mass"], cfd, rtol=1e-12,
+                                   atol=1e-12 * np.abs(cfd).max())
     assert r["thrust_peak_offset_deg"]["cfd"] == r["thrust_peak_offset_deg"]["law1_added_mass"]
-    np.testing.assert_allclose(r["thrust_N"]["law1_added_mass"], r["thrust_N"]["cfd"], rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(r["thrust_N"]["law1_added_mass"], r["thrust_N"]["cfd"], rtol=1e-12,
+                               atol=1e-12 * np.abs(r["thrust_N"]["cfd"]).max())
     # the stroke impulses add up to the cycle-mean force times the period (a second integration path)
     total = np.add(r["impulse_per_stroke_N_s"]["power"]["cfd"], r["impulse_per_stroke_N_s"]["recovery"]["cfd"])
     np.testing.assert_allclose(total, np.asarray(r["cycle_mean_force_cfd_N"]) * r["period_s"], rtol=1e-12)
@@ -115,10 +118,13 @@ def test_thrust_over_the_offset_is_the_simulators_tethered_thrust(tmp_path):
 def test_window_integral_and_thrust_mapping_by_hand():
     # the trapezoid rule is exact on a linear integrand, with the window's ends between samples
     t = np.linspace(0.0, 1.0, 11)
-    assert window_integral(t, 3 * t + 1, 0.25, 0.85) == pytest.approx(1.5 * (0.85 ** 2 - 0.25 ** 2) + 0.6, rel=1e-14)
+    # eight trapezoids and two interpolations of |y| <= 4 over a unit interval: some 32 roundings of 4
+    # (tests/roundoff.py)
+    assert window_integral(t, 3 * t + 1, 0.25, 0.85) == pytest.approx(1.5 * (0.85 ** 2 - 0.25 ** 2) + 0.6,
+                                                                      abs=ulps(32, 4))
     # by construction: a mean force -e_y (the drag of an arm turning toward +y) with A = 0 gives sin(psi)
     psi = np.radians([0.0, 30.0, 90.0])
-    np.testing.assert_allclose(axial_thrust(np.array([0.0, -1.0]), 0.0, psi), np.sin(psi), atol=1e-15)
+    np.testing.assert_allclose(axial_thrust(np.array([0.0, -1.0]), 0.0, psi), np.sin(psi), atol=ulps(4))  # sin's ulps
 
 
 def test_validate_command_writes_the_sculling_report(morison_case, tmp_path):

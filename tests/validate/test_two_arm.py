@@ -16,6 +16,7 @@ from dragfit.validate import validate
 from dragfit.validate.findings import two_arm_findings
 from dragfit.validate.sculling import axial_thrust
 from dragfit.validate.two_arm import pair_series
+from tests.roundoff import ulps
 
 CFD_DATA = Path(__file__).resolve().parents[2] / "cfd_data"
 
@@ -30,10 +31,14 @@ def test_the_mirror_arm_adds_the_same_axial_force_and_cancels_the_lateral(psi_de
     rng = np.random.default_rng(7)
     for F in rng.normal(size=(20, 3)) * [1, 1, 0]:
         mirror = F - 2 * (F @ lateral) * lateral
-        assert mirror @ forward == pytest.approx(F @ forward, abs=1e-15)
-        assert mirror @ lateral == pytest.approx(-(F @ lateral), abs=1e-15)
-        assert tr.pair_axial_force(F, psi, A) == pytest.approx(F @ forward + mirror @ forward, abs=1e-15)
-        assert tr.pair_axial_force(F, psi, A) == pytest.approx(2 * axial_thrust(F[:2], A, [psi])[0], abs=1e-15)
+        # each side is a few dot products and sums of terms up to |F|_1, with cos and sin of psi + A
+        # (a few ulps each) in them: 16 roundings of |F|_1 bound them on any CPU and BLAS
+        # (tests/roundoff.py); a wrong mirror or axis errs by order |F|
+        tol = ulps(16, np.abs(F).sum())
+        assert mirror @ forward == pytest.approx(F @ forward, abs=tol)
+        assert mirror @ lateral == pytest.approx(-(F @ lateral), abs=tol)
+        assert tr.pair_axial_force(F, psi, A) == pytest.approx(F @ forward + mirror @ forward, abs=2 * tol)
+        assert tr.pair_axial_force(F, psi, A) == pytest.approx(2 * axial_thrust(F[:2], A, [psi])[0], abs=2 * tol)
 
 
 def curve(A, offsets, forces, iso=None):
