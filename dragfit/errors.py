@@ -66,3 +66,7 @@ class Terminated(BaseException):
 
 class DragfitWarning(UserWarning):
     """A warning meant for the user (printed on stderr as ``dragfit: warning: ...``)."""
+
+
+class SuspectResultWarning(DragfitWarning):
+    """A result computed as asked that the physics does not vouch for: the message says why and what would."""

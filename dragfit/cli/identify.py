@@ -35,7 +35,9 @@ def register(sub) -> None:
                         f"(default {DEFAULT_WINDOW:g})")
     p.add_argument("--tangential-segments", action="append", default=[], metavar="CASE=LIST",
                    help="segments with tangential data for a case name or a configuration, e.g. concave=6-10 or "
-                        "convex-2rad=9,10 (repeatable); default the paper's: concave 6-10, convex 8-10")
+                        "convex-2rad=9,10 (repeatable); default the paper's: concave 6-10, convex 8-10, used "
+                        "when a straight-arm case is given to subtract the coupling from (without one, none: "
+                        "lambda_T = lambda~_N/3.2; named lists are then used uncorrected, with a warning)")
     p.add_argument("--tangential-threshold", metavar="RATIO",
                    help="instead of the paper's lists (for cases without --tangential-segments): tangential data "
                         "where |v_T|/|v| exceeds RATIO [-], e.g. 0.3")

@@ -8,8 +8,8 @@ segment, in normalised coefficients shared by every case (lambda_case,i = c_case
                                                               cases where the segment has tangential data
 
 so the straight arm's coupling kappa~ is fitted together with lambda~_T instead of being
-subtracted first (without a straight case the kappa term is dropped, as the paper method then
-subtracts nothing). Where the per-angle method averages ratios with equal weight per sample,
+subtracted first (without a straight case the kappa term is dropped, as the per-angle method then
+subtracts nothing, :mod:`dragfit.identify.plausibility`). Where the per-angle method averages ratios with equal weight per sample,
 least squares weights each sample by v^4: the two agree on data that follow the law and part
 ways where the data do not, which is what the comparison is for.
 

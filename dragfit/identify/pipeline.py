@@ -27,6 +27,7 @@ from dragfit.identify.budget import combine, plain_block, replica_cases, uncerta
 from dragfit.identify.kinematics import case_kinematics
 from dragfit.identify.lsq import LeastSquaresResult, joint_least_squares
 from dragfit.identify.normal import after_window, case_mean, lambda_N_per_angle
+from dragfit.identify.plausibility import coupling_fallback, tangential_notes, warn_all
 from dragfit.identify.tangential import (DEFAULT_RATIO_ESTIMATOR, PAPER_SEGMENTS, RATIO_ESTIMATORS,
                                          case_tangential_segments, coupling_per_angle, is_straight,
                                          lambda_T_per_angle)
@@ -288,6 +289,7 @@ def identify(datasets, *, transient_window: float = DEFAULT_WINDOW, tangential_s
     datasets, kins, params, added = _law1_cases(datasets, transient_window, n_boot, confidence, seed)
     n = params.n_segments
     check_segment_count(discretisation, n)
+    tangential_segments, fallback = coupling_fallback(kins, tangential_segments, tangential_threshold)
     results = [_case_result(kin, transient_window, tangential_segments, tangential_threshold) for kin in kins]
     tangential = _tangential_data(results, n, transient_window)
     results = tangential.results
@@ -297,7 +299,8 @@ def identify(datasets, *, transient_window: float = DEFAULT_WINDOW, tangential_s
                     tangential.extrapolated, ratio_estimator, PAPER_RATIO)
     _check_positive(point.lambda_T_norm, tangential.cfd, tangential.bent)
     ratio = float(point.ratio)
-    ratio_source = _ratio_source(tangential, ratio_estimator)
+    ratio_source = _ratio_source(tangential, ratio_estimator, fallback)
+    notes = ([fallback] if fallback else []) + tangential_notes(tangential, ratio, tangential.ratio_segments.size > 0)
 
     rng = np.random.default_rng(seed)
     rep_N, rep_T, blocks = replica_cases(results, tangential.kappa_norm, n, int(n_boot), rng)
@@ -339,6 +342,7 @@ def identify(datasets, *, transient_window: float = DEFAULT_WINDOW, tangential_s
         "uncertainty": uncertainty,
         "least_squares": _least_squares_record(lsq, c),
         "disagreements": disagreements,
+        **({"warnings": notes} if notes else {}),
     }
     if added is not None:
         method["added_mass"] = added.summary()
@@ -348,6 +352,7 @@ def identify(datasets, *, transient_window: float = DEFAULT_WINDOW, tangential_s
                        provenance={"inputs": list(inputs or [])},
                        added_mass_N=None if added is None else added.added_mass_N,
                        C_a_N=None if added is None else added.C_a_N)
+    warn_all(notes)
     return Identification(table=table, cases=results, lambda_N_norm=point.lambda_N_norm,
                           lambda_T_norm=point.lambda_T_norm, kappa_norm=tangential.kappa_norm, ratio=ratio,
                           ratio_source=ratio_source, lsq=lsq, disagreements=disagreements,
@@ -411,10 +416,12 @@ def _tangential_data(results, n: int, window: float) -> _Tangential:
                        np.setdiff1d(np.arange(1, n + 1), cfd))
 
 
-def _ratio_source(tangential: _Tangential, estimator: str) -> str:
+def _ratio_source(tangential: _Tangential, estimator: str, fallback: str | None = None) -> str:
     """Return where r comes from, in words: the estimator over the fully bent arm's segments, or the paper."""
     if not tangential.ratio_segments.size:
-        return "paper's 3.2 (Section IV-B): no bent-arm case with tangential data given"
+        why = "no straight-arm case to subtract the coupling from" if fallback else \
+            "no bent-arm case with tangential data given"
+        return f"paper's {PAPER_RATIO:g} (Section IV-B): {why}"
     how = "sum of lambda~_N / sum of lambda~_T" if estimator == "ratio_of_means" else "mean of lambda~_N / lambda~_T"
     return (f"data: {how} over segments {tangential.ratio_segments.tolist()} of "
             f"{', '.join(r.case for r in tangential.full)}")

@@ -17,7 +17,9 @@ segment's own tangent, so on the bent arm it acts along the bent tangent t_i (no
 straight arm's fixed direction, whose projection on t_i would leak the much larger normal force
 into the tangential one), with the bent segment's own normal velocity: kappa_i v_N,i(bent)^2.
 kappa is normalised by c_i like the drag coefficients, so it carries between arms of slightly
-different proportions. Without a straight case nothing is subtracted, and the method says so.
+different proportions. Without a straight case nothing can be subtracted: by default such bent
+cases then give no tangential data (:mod:`dragfit.identify.plausibility`), and named segments are
+used uncorrected with a warning.
 """
 
 from __future__ import annotations

@@ -119,3 +119,38 @@ def test_missing_forces_file_exits_2(tmp_path, capsys):
     assert main(["identify", str(tmp_path / "absent.nc"), "--out", str(out)]) == 2
     assert "absent.nc" in capsys.readouterr().err
     assert not out.exists()
+
+
+@pytest.fixture(scope="module")
+def convex_2rad(tmp_path_factory):
+    """The bundled convex-2rad case alone, as ``dragfit ingest --bundled`` gives it."""
+    out = tmp_path_factory.mktemp("bundled") / "convex-2rad.nc"
+    with contextlib.redirect_stderr(io.StringIO()):
+        assert main(["ingest", "--bundled", "convex-2rad", "--out", str(out)]) == 0
+    return out
+
+
+def _identify(argv, capsys):
+    code = main(["identify", *argv])
+    err = capsys.readouterr().err
+    return code, [line for line in err.splitlines() if line.startswith("dragfit: warning: ")]
+
+
+def test_one_bent_case_alone_gives_no_tangential_data_and_says_why(convex_2rad, tmp_path, capsys):
+    # docs/coefficients.md: the bundled convex-2rad alone once gave r = 0.35 and lambda_T = 2.9 lambda_N on
+    # segments 1-7 (its F_T still holds the straight arm's coupling); now lambda_T = lambda~_N c / 3.2
+    code, warned = _identify([str(convex_2rad), "--out", str(tmp_path / "t.json")], capsys)
+    assert code == 0 and len(warned) == 1 and "no straight-arm case given" in warned[0]
+    table = read_table(tmp_path / "t.json")
+    assert table.method["tangential_ratio"] == 3.2 and np.all(table.lambda_T < table.lambda_N)
+    assert table.method["warnings"] == [warned[0].removeprefix("dragfit: warning: ")]
+
+
+def test_named_segments_without_the_straight_arm_warn_of_the_coupling_and_of_r_below_one(convex_2rad, tmp_path,
+                                                                                         capsys):
+    code, warned = _identify([str(convex_2rad), "--tangential-segments", "convex=8-10",
+                              "--out", str(tmp_path / "t.json")], capsys)
+    assert code == 0 and len(warned) == 2
+    assert "convex-2rad segments [8, 9, 10] include the normal-to-tangential coupling" in warned[0]
+    assert "r = lambda~_N / lambda~_T = 0.3489 < 1" in warned[1]  # the bundled data's value
+    assert len(read_table(tmp_path / "t.json").method["warnings"]) == 2

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from dragfit.errors import FitError, InputError
+from dragfit.errors import FitError, InputError, SuspectResultWarning
 from dragfit.geometry import ArmParameters
 from dragfit.identify import identify, synthetic_case
 
@@ -141,15 +141,36 @@ def test_without_bent_arms_the_ratio_falls_back_to_the_papers(paper_cases, truth
     np.testing.assert_allclose(result.table.lambda_T, truth["lambda_N"] / 3.2, rtol=1e-6)
 
 
-def test_without_the_straight_arm_nothing_is_subtracted(paper_cases, truth):
-    # Leaving out the straight case leaves the coupling kappa v_N^2 in the bent arms' F_T. With the
-    # coupling along -t it adds to the drag: lambda_T comes out far too large (by more than 10 % at
-    # segment 5, where v_T is smallest), which is why the paper subtracts it; the method records it.
+def test_without_the_straight_arm_the_bent_arms_give_no_tangential_data_by_default(truth):
+    # docs/coefficients.md: without a straight case the coupling kappa v_N^2 cannot be subtracted, so
+    # by default the bent arms' F_T are set aside and lambda_T = lambda~_N c / 3.2 everywhere, with a
+    # warning that says why (the bundled convex-2rad alone would otherwise give r = 0.35)
     bent = [synthetic_case(truth["lambda_N"], truth["lambda_T"], cfg, w, kappa=-truth["kappa"])
             for cfg, w in (("concave", 1.0), ("convex", 1.0))]
-    result = identify(bent, n_boot=20, tangential_threshold=0.3)
+    for lists in (None, {}):  # {}: the command line's default, no --tangential-segments given
+        with pytest.warns(SuspectResultWarning, match="no straight-arm case given") as caught:
+            result = identify(bent, n_boot=20, tangential_segments=lists)
+        assert len(caught) == 1
+        assert result.ratio == 3.2 and "no straight-arm case" in result.table.method["tangential_ratio_source"]
+        assert set(result.table.segments["lambda_T_source"]) == {"extrapolated"}
+        # (lambda~_N / 3.2) c against (lambda~_N c) / 3.2: a few roundings, far inside 1e-12
+        np.testing.assert_allclose(result.table.lambda_T, result.table.lambda_N / 3.2, rtol=1e-12)
+        assert result.table.method["warnings"] == [str(caught[0].message)]
+
+
+def test_without_the_straight_arm_named_segments_are_used_uncorrected_with_a_warning(paper_cases, truth):
+    # Leaving out the straight case leaves the coupling kappa v_N^2 in the bent arms' F_T. With the
+    # coupling along -t it adds to the drag: lambda_T comes out far too large (by more than 10 % at
+    # segment 5, where v_T is smallest), which is why the paper subtracts it; the method records it,
+    # and says so in a warning.
+    bent = [synthetic_case(truth["lambda_N"], truth["lambda_T"], cfg, w, kappa=-truth["kappa"])
+            for cfg, w in (("concave", 1.0), ("convex", 1.0))]
+    with pytest.warns(SuspectResultWarning, match=r"lambda_T of concave-1rad segments \[.*include the "
+                                                  "normal-to-tangential coupling"):
+        result = identify(bent, n_boot=20, tangential_threshold=0.3)
     assert result.table.method["coupling_subtracted"] is False
     assert result.table.lambda_T[4] / truth["lambda_T"][4] - 1 > 0.1
+    assert "include the normal-to-tangential coupling" in result.table.method["warnings"][0]
     # with the coupling along +t it outweighs the drag at segment 5: the fit cannot be done there,
     # and the error names the segment and the case
     with pytest.raises(FitError, match="segment 5, cases concave-1rad: mean lambda~_T"):
