@@ -30,7 +30,8 @@ def register(sub) -> None:
                    help=f"comma-separated extra formats among {','.join(FORMATS)} (STL, CSV, JSON always)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override an ArmParameters field (D=0.03, n_segments=8) or the bend "
-                        "(bend_angle_deg=80, bend_start=0.6)")
+                        "(bend_angle_deg=80, bend_start=0.6): a positive angle turns the tip toward the motion "
+                        "(+y, concave), a negative one away (convex)")
     g = p.add_argument_group("import", "options of 'dragfit mesh import SURFACE' (lengths in m)")
     g.add_argument("--centreline", metavar="LINE.csv", help="centreline, columns x_m,y_m,z_m from base to tip")
     g.add_argument("--segments", metavar="N", help="number of equal-arclength segments [-] (default 10)")

@@ -85,6 +85,7 @@ def build_arm(configuration: str = "straight", params: ArmParameters | None = No
     bend = DEFAULT_BENDS[configuration] if bend is None else bend
     if configuration == "straight" and bend.angle != 0.0:
         raise InputError("bend_angle: the straight configuration has no bend; use concave or convex")
+    _check_bend_side(configuration, bend)
     straight = straight_arm_mesh(params)
     _check_no_fold(straight.vertices, params, bend, configuration)
     labels = label_faces(straight, params)
@@ -92,6 +93,23 @@ def build_arm(configuration: str = "straight", params: ArmParameters | None = No
     areas = np.bincount(labels, weights=mesh.area_faces, minlength=params.n_segments + 1)
     table = segment_table(params, bend, areas[1:])
     return SegmentedArm(configuration, params, bend, mesh, labels, table)
+
+
+def _check_bend_side(configuration: str, bend: Bend) -> None:
+    """Raise unless the bend turns the way its configuration's name says (docs/model.md section 1).
+
+    A positive angle turns the tip toward +y, the oral side that leads the motion: the concave arm,
+    cupped into the flow. A negative angle turns it away: the convex arm. A convex arm with a
+    positive angle would be a concave one labelled convex in every file written after it.
+    """
+    if configuration == "concave" and bend.angle <= 0.0:
+        raise InputError(f"bend_angle: a concave arm bends toward the motion (+y, the sucker side): expected an "
+                         f"angle > 0 (default 90 deg), got {math.degrees(bend.angle):.4g} deg; a bend away from "
+                         "the motion is the convex configuration")
+    if configuration == "convex" and bend.angle >= 0.0:
+        raise InputError(f"bend_angle: a convex arm bends away from the motion (-y): expected an angle < 0 "
+                         f"(default -60 deg), got {math.degrees(bend.angle):.4g} deg; a bend toward the motion "
+                         f"is the concave configuration (with bend_start {bend.start:g} for the same bent part)")
 
 
 def _check_no_fold(points, params: ArmParameters, bend: Bend, configuration: str) -> None:

@@ -175,3 +175,19 @@ def test_other_segment_counts(n_segments):
     assert arm.mesh.is_volume
     assert len(arm.segments) == n_segments
     assert set(np.unique(arm.face_segment)) == set(range(n_segments + 1))
+
+
+@pytest.mark.parametrize("configuration, angle_deg", [("convex", 45.0), ("convex", 0.0), ("concave", -45.0),
+                                                      ("concave", 0.0)])
+def test_a_bend_on_the_other_side_than_its_name_is_refused(configuration, angle_deg):
+    # docs/model.md section 1: + turns toward the motion (concave), - away (convex); a convex arm at +45 deg
+    # bent toward the motion and was written as "convex" in every file after it
+    side = "toward" if configuration == "concave" else "away from"
+    with pytest.raises(InputError, match=rf"bend_angle: a {configuration} arm bends {side} the motion.*got "
+                                         rf"{angle_deg:g} deg"):
+        build_arm(configuration, bend=Bend(math.radians(angle_deg), 0.7))
+    # the same bend under the other name is built, on the side its sign says
+    other = {"convex": "concave", "concave": "convex"}[configuration]
+    if angle_deg:
+        tip_y = build_arm(other, bend=Bend(math.radians(angle_deg), 0.7)).segments["centre_y_m"].iloc[-1]
+        assert np.sign(tip_y) == np.sign(angle_deg)
