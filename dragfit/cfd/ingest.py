@@ -35,6 +35,10 @@ class UnmappedZoneWarning(DragfitWarning):
     """Zones kept as extra variables because they map to no segment."""
 
 
+class AssumedGeometryWarning(DragfitWarning):
+    """No geometry given: the arm is taken as the configuration's default, whose c_i normalise lambda."""
+
+
 class IncompleteRunWarning(DragfitWarning):
     """A run whose forces end before the case manifest's end time (recorded as ``complete = 0``)."""
 
@@ -161,6 +165,12 @@ def _manifest_map(record: dict, source: Path) -> dict[str, tuple[int | None, str
     return result
 
 
+def _folder_name(path: Path) -> str:
+    """Return the case name a path without a manifest gives: its name, or its case folder's for ``postProcessing``."""
+    path = path.resolve()
+    return path.parent.name if path.name == "postProcessing" and path.parent.name else path.name
+
+
 def _geometry(config, geometry, record, manifest_path):
     if geometry is not None:
         if isinstance(geometry, dict):
@@ -173,6 +183,11 @@ def _geometry(config, geometry, record, manifest_path):
         if config is None:
             raise ParameterError("config", "missing; expected one of straight, concave, convex (no case manifest "
                                  f"{MANIFEST} found beside the inputs)")
+        default = ArmParameters()
+        warnings.warn(f"no case manifest and no geometry: the arm is taken as the default {config} arm (D = "
+                      f"{default.D * 1000:g} mm, L = {default.length_ratio:g} D, {default.n_segments} segments), "
+                      "whose segment lengths and diameters give the c_i that normalise lambda; for any other arm "
+                      "pass its mesh or case manifest as the geometry", AssumedGeometryWarning, stacklevel=3)
         return config, geometry_to_attrs(config), None
     configuration, params, bend = g
     if config is not None and config != configuration:
@@ -284,7 +299,7 @@ def ingest(paths, case: str | None = None, config: str | None = None, omega: flo
     record = record or {}
     # the case's folder names it, as the user sees it (cfd_data/straight-1rad), not the name it was set up
     # under (the manifest's 'case', straight-k-1 before it was collected there)
-    case = case or (manifest_path.parent.name if manifest_path else paths[0].resolve().name)
+    case = case or (manifest_path.parent.name if manifest_path else _folder_name(paths[0]))
     motion, omega, config, frame = run_description(record, manifest_path, omega, config, frame)
     configuration, geo_attrs, params = _geometry(config, geometry, record if manifest_path else None, manifest_path)
     params = params or ArmParameters()

@@ -2,10 +2,11 @@
 
 import json
 
+import numpy as np
 import pytest
 
 from dragfit.atomic import sha256_file
-from dragfit.cfd import FORMATS, read_forces
+from dragfit.cfd import FORMATS, openfoam_forces, read_forces
 from dragfit.cli import main
 from dragfit.cli.ingest import FORMAT_CHOICES
 
@@ -119,3 +120,23 @@ def test_missing_config_and_omega_are_named(fixtures, tmp_path, capsys):
     assert main(["ingest", str(fixtures / "openfoam_v1912"), "--omega", "1", "--out", str(out)]) == 2
     assert "--config: missing" in capsys.readouterr().err
     assert not out.exists()
+
+
+
+def test_without_a_geometry_the_default_arm_is_named_and_a_bare_postprocessing_takes_its_case_name(
+        geometry, tmp_path, capsys):
+    # docs/formats.md: with no manifest and no --geometry the c_i come from the default arm, which a warning
+    # names (a 20 mm arm's c_i for a user's 40 mm arm, silently, was the old behaviour); a bare
+    # postProcessing folder takes its case folder's name, not "postProcessing"
+    time = np.arange(1, 4) * 0.01
+    openfoam_forces.write(tmp_path / "myof", time, {f"seg{i:02d}": np.full((3, 3), 0.1 * i) for i in range(1, 11)})
+    argv = ["ingest", str(tmp_path / "myof" / "postProcessing"), "--config", "straight", "--omega", "1",
+            "--out", str(tmp_path / "myof.nc")]
+    assert main(argv) == 0
+    warned = [line for line in capsys.readouterr().err.splitlines() if "warning: " in line]
+    assert len(warned) == 1 and "the default straight arm (D = 20 mm, L = 10 D, 10 segments)" in warned[0]
+    assert read_forces(tmp_path / "myof.nc").attrs["case"] == "myof"
+    # with the arm's manifest: no warning (the 2-segment fixture arm against 10 segments is refused, so the
+    # geometry is read)
+    assert main([*argv, "--geometry", str(geometry)]) == 2
+    assert "no geometry" not in capsys.readouterr().err
