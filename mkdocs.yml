@@ -25,6 +25,7 @@ nav:
   - Data between the stages: data-model.md
   - Command line: cli.md
   - Bad input and limits: limits.md
+  - Results on the bundled data: results.md
   - Notebooks:
       - notebooks.md
       - notebooks/01_arm_meshes.md

@@ -93,3 +93,25 @@ def test_the_expected_numbers_check_can_fail():
     assert mismatches({**expected, "r": 2.52}, expected) == ["expected.r: 2.52 != 2.519384781618705"]
     assert mismatches({**expected, "ci": [1.5]}, expected) and mismatches({**expected, "n": 11}, expected)
     assert mismatches({k: v for k, v in expected.items() if k != "n"}, expected) == ["expected: keys ['n']"]
+
+
+def _bash_blocks(section: str) -> list[str]:
+    text = README.split(f"\n## {section}\n", 1)[1].split("\n## ", 1)[0]
+    return re.findall(r"^```bash\n(.*?)^```$", text, re.M | re.S)
+
+
+def test_the_fresh_machine_commands_make_a_venv_and_ci_runs_them():
+    # PEP 668: Debian's and Ubuntu's own python3 refuse `pip install` outside a virtual environment, so the
+    # README's first commands make one, and say which Python they need; .ci/run runs the same commands
+    first, tests = _bash_blocks("Two commands on a fresh machine")
+    assert first.splitlines()[0] == "python3 -m venv .venv && . .venv/bin/activate"
+    assert first.splitlines()[1].startswith("python3 -m pip install -e . && dragfit demo")
+    assert tests.strip() == "python3 -m pip install -e '.[test]' && python3 -m pytest"
+    minimum = PYPROJECT["project"]["requires-python"].removeprefix(">=")
+    assert minimum == "3.11" and f"Python {minimum} or newer" in README
+    ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8")
+    assert "python3 -m venv .venv" in ci and ". .venv/bin/activate" in ci and "sys.version_info < (3, 11)" in ci
+    assert ci.index(". .venv/bin/activate") < ci.index("python3 -m pip install -q -e '.[test,release]'")
+    # its two parts are the README's test command, each test once
+    assert 'python3 -m pytest -m "not openfoam and not slow"' in ci and 'python3 -m pytest -m "openfoam or slow"' in ci
+    assert "/.venv/" in (ROOT / ".gitignore").read_text(encoding="utf-8").splitlines()

@@ -1,5 +1,5 @@
 """Developer tooling of the source tree, run as ``python3 -m tools.NAME`` from its root.
 
 Not installed with the package (pyproject.toml packages ``dragfit*`` only): these scripts write
-the repository's own files (the compact CFD data, the demo's expected numbers, README.md).
+the repository's own files (the compact CFD data, the demo's expected numbers, docs/results.md, README.md).
 """

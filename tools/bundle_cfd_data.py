@@ -6,7 +6,7 @@
 Run from the root of the source tree. When a case the demo reads changed (the folders of
 :data:`dragfit.demo.GROUPS`: the top level, ``rates/``, ``high-kc/``, ``two-arm/``, ``held-out/``, ``plain-arm/``;
 and ``convergence/convergence.json``), the demo is rerun on the new data and
-its expected numbers rewritten (``tests/demo/expected_results.json`` and README.md's section,
+its expected numbers rewritten (``tests/demo/expected_results.json``, docs/results.md and README.md's summary,
 :mod:`tools.expected_results`; ``--no-expected`` skips that): one command after a new run.
 
 Developer tooling of the source tree (not installed with the package). Every folder under
@@ -166,7 +166,7 @@ def main(argv=None) -> int:
           file=sys.stderr)
     if any(map(demo_reads, (relative for _, relative, _ in todo))) and not args.no_expected:
         expected = write_expected()
-        print(f"tests/demo/expected_results.json and README.md rewritten from the demo on them "
+        print(f"tests/demo/expected_results.json, docs/results.md and README.md rewritten from the demo on them "
               f"({len(expected['cases'])} cases)", file=sys.stderr)
     return 0
 

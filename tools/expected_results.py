@@ -1,10 +1,11 @@
-"""The demo's expected numbers on the bundled data: ``tests/demo/expected_results.json`` and README.md's section.
+"""The demo's expected numbers on the bundled data: ``tests/demo/expected_results.json``, the page
+``docs/results.md`` that quotes every one of them, and README.md's short summary.
 
-    python3 -m tools.expected_results                 # rerun the demo, rewrite both (after new data or a method change)
+    python3 -m tools.expected_results                 # rerun the demo, rewrite all three (after new data or a method change)
     python3 tools/expected_results.py --check REPORT  # compare a demo report's summary.json with the committed numbers
 
 Developer tooling of the source tree (not installed with the package). ``tests/demo/test_demo.py``
-checks that the demo gives the committed numbers and that the README quotes them; ``.ci/run``
+checks that the demo gives the committed numbers and that the page and the README quote them; ``.ci/run``
 checks the demo of the installed wheel with ``--check`` (run as a script from outside the source
 tree, so the wheel's dragfit is the one imported).
 """
@@ -26,19 +27,23 @@ from dragfit.validate.report import MODEL_NAMES
 from dragfit.validate.sculling import OFFSETS_DEG
 
 REPO = Path(__file__).resolve().parents[1]
-#: The command that rewrites the expected results and the README section.
+#: The command that rewrites the expected results, the results page and the README summary.
 COMMAND = "python3 -m tools.expected_results"
-#: The committed expected results of `dragfit demo` on cfd_data/, and the README that quotes them.
+#: The committed expected results of `dragfit demo` on cfd_data/, the page that quotes them all, and the
+#: README that summarises them.
 EXPECTED = REPO / "tests" / "demo" / "expected_results.json"
+RESULTS = REPO / "docs" / "results.md"
 README = REPO / "README.md"
 #: |skill| at or below this is a tie (both tables predict the same force, e.g. F_T = 0 on a straight arm). [-]
 TIE = 1e-9
 BEGIN = f"<!-- expected-results: begin (written by {COMMAND}) -->"
 END = "<!-- expected-results: end -->"
+SUMMARY_BEGIN = f"<!-- results-summary: begin (written by {COMMAND}) -->"
+SUMMARY_END = "<!-- results-summary: end -->"
 
 
 def expected_results(summary: dict) -> dict:
-    """Return every number the README quotes for the bundled data, from a demo summary (JSON-ready)."""
+    """Return every number docs/results.md quotes for the bundled data, from a demo summary (JSON-ready)."""
     c = summary["coefficients"]
     shipped = c["uncertainty"].get("shipped_level")
     segments = [{"index": i + 1, "lambda_N": c["lambda_N"][i], "lambda_N_ci": c["lambda_N_ci"][i],
@@ -84,7 +89,7 @@ def _column(fit: dict | None, key: str) -> list:
 
 
 def _beyond_expected(beyond: dict) -> dict:
-    """Return the added mass, sculling and exponent numbers the README quotes."""
+    """Return the added mass, sculling and exponent numbers docs/results.md quotes."""
     added = beyond.get("added_mass")
     fits = (beyond.get("exponents") or {}).get("fits", {})
     return {
@@ -107,7 +112,7 @@ def _beyond_expected(beyond: dict) -> dict:
 
 
 def _wake_expected(wake: dict) -> dict:
-    """Return the wake model's numbers the README quotes: parameters, held-out errors, tangential skills, speeds."""
+    """Return the wake model's numbers docs/results.md quotes: parameters, held-out errors, tangential skills, speeds."""
     if not wake.get("fit"):
         return {}
     rows = wake["fit"]["segments"]
@@ -128,8 +133,35 @@ def _bound(x) -> str:
     return f"{100 * x:.1f} %"
 
 
+def readme_summary(expected: dict) -> str:
+    """Return README.md's short summary of the results on the bundled data, every number from ``expected``."""
+    e, r = expected, expected["tangential_ratio"]
+    f9, f = e["fig9"], e["findings"]
+    law1 = (e.get("wake") or {}).get("fig9", {}).get("law1_V_over_L")
+    held = [h for h in (e.get("wake") or {}).get("held_out", []) if h["direction"] != UNSEEN][:1]
+    shipped = e["shipped_level"]
+    lines = [f"- identified from {len(e['held_out'])} impulsive OpenFOAM rotations of the suckered arm, the "
+             f"table's r = λ̃_N / λ̃_T = {r['default']:.2f} (95 % {r['ci'][0]:.2f} – {r['ci'][1]:.2f}; the paper: 3.2);",
+             f"- the Fig. 9 gait swims at V/L = {f9['V_over_L']:.3f} 1/s under the table's best model "
+             f"({MODEL_NAMES.get(f9['law'], f9['law'])})" + (f", {law1:.3f} 1/s under law (1)" if law1 else "")
+             + f", {f9['strip_V_over_L']:.3f} 1/s with the strip-theory table, which uses no CFD;",
+             f"- {f['all']} checks of the paper's findings pass ({f['data']} of those that depend on the CFD); "
+             f"not reproduced: {', '.join(f['not_reproduced']) or 'none'};"]
+    if held:
+        m = held[0]["models"]
+        lines.append(f"- held out ({held[0]['case']}, {held[0]['direction']}), the tethered thrust at ψ = 30° errs by "
+                     f"{m['law1']['thrust_30deg_relative']:+.0%} under law (1) and "
+                     f"{m['wake']['thrust_30deg_relative']:+.0%} under the wake model;")
+    if shipped:
+        lines.append(f"- the bundled mesh level's own error: the arm-total normal force "
+                     f"{_bound(shipped['arm_F_N_rel_error'])}, λ_N {_bound(shipped['lambda_N_rel_error_min'])} to "
+                     f"{_bound(shipped['lambda_N_rel_error_max'])} per segment.")
+    lines[-1] = lines[-1].rstrip(";") + ("" if lines[-1].endswith(".") else ".")
+    return "\n".join(lines)
+
+
 def readme_section(expected: dict) -> str:
-    """Return the README's "What the bundled data give" body, every number from ``expected``."""
+    """Return the body of docs/results.md, "What the bundled data give", every number from ``expected``."""
     e = expected
     rows = pipe_table(["segment", "λ_N [kg/m]", "95 % interval", "λ_T [kg/m]", "95 % interval", "λ̃_N [kg/m]",
                        "λ̃_T [kg/m]", "λ_T from", "λ_N mesh error"],
@@ -200,13 +232,13 @@ def readme_section(expected: dict) -> str:
     text += _wake_section(e.get("wake") or {})
     text += _like_for_like_section(e.get("like_for_like") or {})
     text += ["", "`tests/demo/test_demo.py` checks every number here against `tests/demo/expected_results.json`; "
-             f"after a method change `{COMMAND}` rewrites both (after new CFD data, `python3 -m "
-             "tools.bundle_cfd_data` does it too)."]
+             f"after a method change `{COMMAND}` rewrites that file, this page and the README's summary (after new "
+             "CFD data, `python3 -m tools.bundle_cfd_data` does it too)."]
     return "\n".join(text)
 
 
 def _beyond_section(b: dict, v9: float) -> list[str]:
-    """Return the README paragraphs on the added mass, the sculling CFD and the speed exponents."""
+    """Return the results page's paragraphs on the added mass, the sculling CFD and the speed exponents."""
     text = []
     if b.get("C_a_N"):
         worst = max(abs(m / t - 1) for m, t in zip(b["C_a_N"][1:], b["C_a_stokes_wang"][1:]))
@@ -273,7 +305,7 @@ def _like_for_like_expected(study: dict) -> dict:
 
 
 def _like_for_like_section(study: dict) -> list[str]:
-    """Return the README paragraph on law (1) against each arm variant's own sculling CFD."""
+    """Return the results page's paragraph on law (1) against each arm variant's own sculling CFD."""
     if not study.get("comparisons"):
         return []
     rows = "; ".join(f"{c['variant']} ({c['case']}, A = {c['amplitude_deg']:g}°) {c['cfd_over_law1']['thrust_30deg_N']:.2f}"
@@ -288,7 +320,7 @@ def _like_for_like_section(study: dict) -> list[str]:
 
 
 def _wake_section(w: dict) -> list[str]:
-    """Return the README paragraphs on the wake model, the runs it has not seen and the tangential law."""
+    """Return the results page's paragraphs on the wake model, the runs it has not seen and the tangential law."""
     if not w:
         return []
     text = ["", f"The wake model (docs/model.md section 4), fitted on {', '.join(w['cases'])}: the entrained "
@@ -330,30 +362,38 @@ def _skill(value) -> str:
     return "n/a" if value is None else f"{value:+.2f}"
 
 
-def replace_section(readme_text: str, body: str) -> str:
-    """Return ``readme_text`` with the text between :data:`BEGIN` and :data:`END` replaced by ``body``."""
-    start, stop = readme_text.index(BEGIN) + len(BEGIN), readme_text.index(END)
-    return readme_text[:start] + "\n" + body + "\n" + readme_text[stop:]
+def replace_section(text: str, body: str, begin: str = BEGIN, end: str = END) -> str:
+    """Return ``text`` with the text between the markers ``begin`` and ``end`` replaced by ``body``."""
+    start, stop = text.index(begin) + len(begin), text.index(end)
+    return text[:start] + "\n" + body + "\n" + text[stop:]
 
 
-def write_expected(cfd_dir=None, expected_path=EXPECTED, readme=README) -> dict:
-    """Run the demo on ``cfd_dir`` (default the bundled data), write the expected results and the README section."""
+def section(text: str, begin: str = BEGIN, end: str = END) -> str:
+    """Return the text between the markers ``begin`` and ``end``, stripped."""
+    return text[text.index(begin) + len(begin):text.index(end)].strip()
+
+
+def write_expected(cfd_dir=None, expected_path=EXPECTED, readme=README, results=RESULTS) -> dict:
+    """Run the demo on ``cfd_dir`` (default the bundled data); write the expected results, the results page's
+    section and the README's summary."""
     with tempfile.TemporaryDirectory() as tmp:
         summary = run_demo(Path(tmp) / "report", cfd_dir, progress=lambda text: None)
     expected = expected_results(summary)
     with atomic_write(expected_path) as handle:
         json.dump(expected, handle, indent=1)
         handle.write("\n")
-    text = Path(readme).read_text(encoding="utf-8")
-    with atomic_write(readme) as handle:
-        handle.write(replace_section(text, readme_section(expected)))
+    for path, body, markers in ((results, readme_section(expected), (BEGIN, END)),
+                                (readme, readme_summary(expected), (SUMMARY_BEGIN, SUMMARY_END))):
+        text = Path(path).read_text(encoding="utf-8")
+        with atomic_write(path) as handle:
+            handle.write(replace_section(text, body, *markers))
     return expected
 
 
 def mismatches(found, expected, path: str = "expected", rel: float = 1e-6, abs_tol: float = 1e-12) -> list[str]:
     """Return where the JSON-like tree ``found`` differs from ``expected``: numbers beyond ``rel`` (or
     ``abs_tol``), anything else unequal. The demo is deterministic (fixed seeds); 1e-6 is far below
-    the 3-4 digits the README quotes."""
+    the 3-4 digits docs/results.md quotes."""
     if isinstance(expected, dict):
         if not isinstance(found, dict) or set(found) != set(expected):
             return [f"{path}: keys {sorted(set(found) ^ set(expected)) if isinstance(found, dict) else found!r}"]
@@ -368,7 +408,7 @@ def mismatches(found, expected, path: str = "expected", rel: float = 1e-6, abs_t
 
 
 def main(argv=None) -> int:
-    """Rewrite the expected numbers and the README section, or ``--check`` a demo report against them."""
+    """Rewrite the expected numbers, the results page and the README summary, or ``--check`` a demo report."""
     parser = argparse.ArgumentParser(prog=COMMAND, description=__doc__.splitlines()[0])
     parser.add_argument("--check", metavar="REPORT", help="a dragfit demo report folder: compare its summary.json "
                                                           "with the committed expected results; write nothing")
@@ -382,7 +422,7 @@ def main(argv=None) -> int:
         return 1 if found else 0
     expected = write_expected()
     print(f"{EXPECTED}: {len(expected['segments'])} segments, r = {expected['tangential_ratio']['default']:.3f}; "
-          f"{README} section rewritten", file=sys.stderr)
+          f"{RESULTS} and {README}'s summary rewritten", file=sys.stderr)
     return 0
 
 

@@ -17,8 +17,8 @@ from dragfit.identify import identify
 from dragfit.sim.gaits import FIG9
 from dragfit.sim.swim import swim
 from tests.demo.synthetic_cases import PAPER_CASES, write_cases
-from tools.expected_results import (BEGIN, COMMAND, END, EXPECTED, README, REPO, expected_results, mismatches,
-                                    readme_section)
+from tools.expected_results import (COMMAND, EXPECTED, README, REPO, RESULTS, SUMMARY_BEGIN, SUMMARY_END,
+                                    expected_results, mismatches, readme_section, readme_summary, section)
 
 REPORT_FILES = ["report.md", "summary.json", "coefficients/coefficients.json", "coefficients/coefficients.csv",
                 "coefficients/coefficients.nc", "validation/validation.json", "validation/validation.md",
@@ -128,16 +128,29 @@ def test_demo_on_the_bundled_data(bundled_demo):
     assert summary["fig9"]["V_over_L_ci"][0] < summary["fig9"]["V_over_L"] < summary["fig9"]["V_over_L_ci"][1]
 
 
-def test_bundled_numbers_are_the_committed_expected_results_and_the_readme_quotes_them(bundled_demo):
-    # Every number of README.md's "What the bundled data give" comes from tests/demo/expected_results.json
-    # (the section is rendered from it), and that file is what the demo gives today. Both change only
-    # with cfd_data/ or the method: regenerate with `python3 -m tools.expected_results`.
+def test_bundled_numbers_are_the_committed_expected_results_and_the_docs_quote_them(bundled_demo):
+    # Every number of docs/results.md and of README.md's summary comes from tests/demo/expected_results.json
+    # (both are rendered from it), and that file is what the demo gives today. All change only with
+    # cfd_data/ or the method: regenerate with `python3 -m tools.expected_results`.
     summary = json.loads((bundled_demo / "summary.json").read_text())
     committed = json.loads(EXPECTED.read_text())
     assert not mismatches(expected_results(summary), committed), f"stale: {COMMAND}"
-    text = README.read_text(encoding="utf-8")
-    section = text[text.index(BEGIN) + len(BEGIN):text.index(END)]
-    assert section.strip() == readme_section(committed).strip()
+    assert_the_docs_quote(committed)
+
+
+def assert_the_docs_quote(committed: dict) -> None:
+    assert section(RESULTS.read_text(encoding="utf-8")) == readme_section(committed).strip(), f"stale: {COMMAND}"
+    readme = README.read_text(encoding="utf-8")
+    assert section(readme, SUMMARY_BEGIN, SUMMARY_END) == readme_summary(committed).strip(), f"stale: {COMMAND}"
+
+
+def test_the_docs_quote_the_committed_expected_results():
+    # the half of the check above that needs no demo run: a hand edit of the page or
+    # of the README's summary fails here; the numbers themselves quote the committed file
+    committed = json.loads(EXPECTED.read_text())
+    assert_the_docs_quote(committed)
+    assert f"{committed['fig9']['V_over_L']:.3f} 1/s" in section(README.read_text(encoding="utf-8"), SUMMARY_BEGIN,
+                                                                SUMMARY_END)
 
 
 def test_demo_without_cases_is_a_clear_error(tmp_path, capsys):
