@@ -139,8 +139,8 @@ def wake_shifts(tow: Tow, directions, period: float) -> np.ndarray:
 def check_tow(tow: Tow, motion, tank) -> None:
     """Raise :class:`InputError` if the case cannot carry the stream: not sculling, or a tank."""
     if getattr(motion, "kind", None) != "sculling":
-        raise InputError(f"--tow: the towed arm sculls (eq. (3)); expected --motion sculling, "
-                         f"got {getattr(motion, 'kind', motion)}")
+        raise ParameterError("tow", f"the towed arm sculls (eq. (3)); expected motion sculling, "
+                             f"got {getattr(motion, 'kind', motion)}", also=("motion",))
     if tank is not None:
-        raise InputError("--tow: a tank's no-slip walls cannot carry a stream; tow the rig in open water "
-                         "(without --tank)")
+        raise ParameterError("tow", "no-slip walls around the rig cannot carry a stream; tow it in open water "
+                             "(without tank)", also=("tank",))
