@@ -7,6 +7,8 @@ import os
 import warnings
 from pathlib import Path
 
+import numpy as np
+
 from dragfit import limits
 from dragfit.atomic import all_or_nothing
 from dragfit.cli._common import emit_json, parse_float, progress, require_finite
@@ -38,10 +40,12 @@ def add_run_options(p) -> None:
                         f"(default {DEFAULT_RTOL:g})")
     p.add_argument("--max-cycles", type=int, default=DEFAULT_MAX_CYCLES, metavar="N",
                    help=f"give up (converged: false) after N periods [-] (default {DEFAULT_MAX_CYCLES})")
-    p.add_argument("--added-mass", nargs="?", const="strip", default="none", choices=ADDED_MASS, metavar="KIND",
-                   help="added mass of the segments, in the locked inertia: none (the model's own: none for law1, "
-                        "the paper's model, default), strip (strip theory, C_a = 1; also --added-mass alone) or "
-                        "table (added_mass_N of the coefficient table, identified from a sculling or oscillation case)")
+    p.add_argument("--added-mass", nargs="?", const="strip", default=None, choices=ADDED_MASS, metavar="KIND",
+                   help="added mass of the segments, in the locked inertia: none (nothing added to the model, "
+                        "the default: law1 has none, the wake model keeps its own, the table's), strip (strip "
+                        "theory, C_a = 1; also --added-mass alone) or table (added_mass_N of the coefficient table, "
+                        "identified from a sculling or oscillation case), either in place of the model's own; "
+                        "simulate says what the run had")
     p.add_argument("--law", metavar="NAME",
                    help="the force-law model: law1 (eq. 1), law1_added_mass (with the table's added mass), "
                         "law_n (with --exponent), or one the table carries (the bundled table: law1_tangential, "
@@ -173,13 +177,17 @@ def _run(args) -> int:
     rtol = parse_float(args.rtol, "--rtol")
     if warning:
         warnings.warn(warning, DragfitWarning)  # printed after the run succeeds
+    choice, notes = model_choice(table, args, exponents)
+    for note in notes:
+        warnings.warn(note, DragfitWarning)  # printed after the run succeeds
     if args.tethered:
         result = tether(gait, coefficients=table, added_mass=args.added_mass, law=args.law, exponents=exponents,
                         steps_per_cycle=args.steps)
     else:
         result = swim_once(gait, table, args, rtol, exponents)
-    summary = result.summary()
+    summary = {**result.summary(), **choice}
     require_finite(summary, "dragfit simulate")
+    progress(f"dragfit simulate: model {result.law}: {choice['law_choice']}; added mass: {choice['added_mass_note']}")
     if args.tethered:
         progress(f"dragfit simulate: tethered, mean axial force {result.mean_axial_force:.6g} N")
     else:
@@ -197,6 +205,45 @@ def _run(args) -> int:
     if args.json:
         emit_json(summary)
     return 0
+
+
+def model_choice(table, args, exponents=None) -> tuple[dict, list[str]]:
+    """Return ``({"law_choice", "added_mass_note"}, notes)``: why the run's model is the one it is, what its
+    added mass is, and a note for each ``--added-mass`` that leaves the model's own in place or changes
+    nothing (docs/model.md section 4: the table's best model, law (1) without one)."""
+    from dragfit.coefficients import best_model
+    from dragfit.sim.forces import added_mass_kind, segment_model
+
+    name = args.law or ("law_n" if exponents is not None else best_model(table))
+    if args.law:
+        why = "chosen by --law"
+    elif exponents is not None:
+        why = "chosen by --exponent, the fitted power law"
+    elif getattr(table, "laws", None):
+        why = "the table's best (its laws.best; law (1) alone: --law law1)"
+    else:
+        why = "law (1), the paper's: the table carries no other model"
+    own = segment_model(table, name, "none", exponents).added_mass
+    table_mass = getattr(table, "added_mass_N", None)
+    is_table = own is not None and table_mass is not None and np.array_equal(own.m_N, table_mass)
+    own_words = "none" if own is None else ("the model's own, the table's added_mass_N" if is_table
+                                            else "the model's own")
+    kind = added_mass_kind(args.added_mass)
+    notes = []
+    if kind == "none":
+        note = own_words
+        if args.added_mass == "none" and own is not None:
+            notes.append(f"--added-mass none: nothing is added, and the {name} model keeps its own added mass"
+                         + (" (the table's)" if is_table else "") + "; law1 is the model without any (--law law1)")
+    elif kind == "strip":
+        note = "strip theory (C_a = 1)" + ("" if own is None else ", in place of the model's own")
+    else:
+        note = "the table's added_mass_N" + ("" if own is None else ", in place of the model's own")
+        if is_table:
+            note = "the table's added_mass_N, the model's own already"
+            notes.append(f"--added-mass table: the {name} model's own added mass is the table's already; the "
+                         "option changes nothing for it")
+    return {"law_choice": why, "added_mass_note": note}, notes
 
 
 #: integration steps a single run gets on the numpy integrator before the compiled kernel takes it

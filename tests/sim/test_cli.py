@@ -112,3 +112,29 @@ def test_unreachable_scheduler_is_an_input_error(capsys, tmp_path):
         sweep._CONNECT_TIMEOUT_S = old
     err = capsys.readouterr().err
     assert "--scheduler tcp://127.0.0.1:9" in err and not (tmp_path / "x.nc").exists()
+
+
+def test_simulate_says_which_model_ran_its_added_mass_and_why(capsys):
+    # docs/cli.md: the bundled table runs its best model, the wake model, whose own added mass is the
+    # table's; a table without laws runs law (1). The tour's two tables of the same lambda gave 0.298 and
+    # 0.376 with no hint why, and --added-mass none and table the same speed in silence.
+    fig9 = ["simulate", "--amplitude", "20", "--offset", "30", "--omega", "40deg/s", "--json"]
+    runs = {}
+    for label, extra in (("default", []), ("none", ["--added-mass", "none"]), ("table", ["--added-mass", "table"]),
+                         ("strip", ["--coefficients", "strip"])):
+        assert main([*fig9, *extra]) == 0
+        out, err = capsys.readouterr()
+        runs[label] = json.loads(out), err.splitlines()
+    summary, err = runs["default"]
+    assert summary["law"] == "wake" and summary["added_mass"] == "model"
+    assert "the table's best (its laws.best" in summary["law_choice"]
+    assert "dragfit simulate: model wake: the table's best" in err[0] and "the table's added_mass_N" in err[0]
+    assert not [line for line in err if "warning" in line]
+    for label, words in (("none", "--added-mass none: nothing is added, and the wake model keeps its own"),
+                         ("table", "--added-mass table: the wake model's own added mass is the table's already")):
+        assert runs[label][0]["V_over_L"] == summary["V_over_L"]  # the same run, and now it says so
+        assert [line for line in runs[label][1] if line.startswith("dragfit: warning: ")] == \
+            [next(line for line in runs[label][1] if words in line)]
+    strip, err = runs["strip"]
+    assert strip["law"] == "law1" and strip["law_choice"] == "law (1), the paper's: the table carries no other model"
+    assert strip["added_mass_note"] == "none"
