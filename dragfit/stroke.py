@@ -12,8 +12,23 @@ file) all take these numbers from here. Only the standard library is imported.
 
 from __future__ import annotations
 
+import math
+
 #: Eq. (3): the power stroke six times faster than the recovery. [-]
 PAPER_POWER_RATIO = 6.0
+
+#: A bare angular speed above this is far beyond the paper's (0.7-2 rad/s: the gaits' 40-75 deg/s,
+#: the CFD's 1 and 2 rad/s) and most likely meant in deg/s: dragfit and the exported script warn. [rad/s]
+LIKELY_DEGREES = 2.0 * math.pi
+
+
+def likely_degrees_note(field: str, text: str, rate: float) -> str | None:
+    """Return a warning for a bare angular speed ``text``, read as ``rate`` [rad/s], above
+    :data:`LIKELY_DEGREES` (None otherwise). ``field`` names the value as the caller's user sees it."""
+    if abs(rate) <= LIKELY_DEGREES:
+        return None
+    return (f"{field} {text}: read as {abs(rate):g} rad/s ({math.degrees(abs(rate)):.4g} deg/s), as every command "
+            f"reads a bare angular speed; for the paper's degrees per second write {field} {text}deg/s")
 
 
 def sculling_period(amplitude: float, omega: float, power_ratio: float = PAPER_POWER_RATIO) -> float:

@@ -100,6 +100,21 @@ def test_rule_in_top_level_help_and_docs(capsys):
         assert name in out
 
 
+def test_help_of_a_wheel_install_says_where_the_pages_are(monkeypatch, capsys):
+    # a wheel carries no docs/: the help names the sdist of this version, how to fetch it, and the page
+    # this command line's reference prints (it once said "docs/ of the source tree" and no more)
+    import dragfit
+    import dragfit.cli as cli
+
+    monkeypatch.setattr(cli, "docs_path", lambda: None)
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    out = " ".join(capsys.readouterr().out.split())
+    assert f"docs/ of dragfit-{dragfit.__version__}.tar.gz" in out
+    assert f"pip download --no-deps --no-binary :all: dragfit=={dragfit.__version__}" in out
+    assert "python3 -m dragfit.cli.reference" in out
+
+
 def test_help_imports_no_heavy_stack():
     """`dragfit --help` must not import the numeric stack: the cause of its 1.8 s start (issue 14)."""
     code = ("import sys, contextlib, io\nfrom dragfit.cli import main\n"

@@ -77,3 +77,24 @@ def test_the_package_cites_only_pages_that_exist():
             assert bad not in text, f"{path.relative_to(ROOT)}: cites {bad}"
         for page in re.findall(r"docs/([\w-]+\.md)", text):
             assert (DOCS / page).is_file(), f"{path.relative_to(ROOT)}: cites docs/{page}, which does not exist"
+
+
+def test_the_reference_command_takes_help_and_refuses_what_it_cannot_write(tmp_path, monkeypatch, capsys):
+    # `python3 -m dragfit.cli.reference --help` once wrote a file named --help; a folder or a symbolic link
+    # as the page is one error line and exit 2, as for dragfit itself (docs/limits.md section 4)
+    from dragfit.cli import reference
+
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as done:
+        reference.main(["--help"])
+    assert done.value.code == 0 and "PAGE.md" in capsys.readouterr().out and list(tmp_path.iterdir()) == []
+    (tmp_path / "target.md").write_text("kept\n")
+    (tmp_path / "link.md").symlink_to(tmp_path / "target.md")
+    for page in (tmp_path, tmp_path / "link.md"):
+        assert reference.main([str(page)]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and err.startswith("python3 -m dragfit.cli.reference: error: PAGE.md ")
+    assert (tmp_path / "target.md").read_text() == "kept\n"
+    # argparse's %% is shown as --help shows it: a percent sign
+    text = reference.markdown()
+    assert "%%" not in text and "default 5% of the power stroke" in text

@@ -78,3 +78,17 @@ def test_the_fig6_caption_states_the_spread_the_data_show():
                      "mean in the median segment.")
     text = caption("fig6_lambda_N_concave-1rad", {"spread": words})[3]
     assert "hardly" not in text and text.endswith(words)
+
+
+def test_the_validation_reports_tangential_table_keeps_its_columns():
+    """Its header once held `|v_T|^1.5` unescaped, so every row had fewer cells than the header (validation.md)."""
+    from dragfit.validate.report import TANGENTIAL_NAMES, markdown
+
+    skills = {name: 0.1 * k for k, name in enumerate(TANGENTIAL_NAMES)}
+    result = {"table": "t.json", "transient_window_s": 0.2, "leave_one_out": [], "cases": [],
+              "tangential_held_out": [{"case": "convex-1rad", "skill_F_T": skills}]}
+    lines = markdown(result, {}).splitlines()
+    header = next(line for line in lines if line.startswith("| held out |"))
+    rows = [split_row(line) for line in lines[lines.index(header):] if line.startswith("|")]
+    assert rows[0] == ["held out", *TANGENTIAL_NAMES.values()] and any("|v_T|^1.5" in c for c in rows[0])
+    assert len(rows[2]) == len(rows[0]) and rows[2][0] == "convex-1rad"

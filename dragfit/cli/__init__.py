@@ -61,10 +61,13 @@ def docs_path() -> Path | None:
 
 def _epilog() -> str:
     docs = docs_path()
-    where = f"here: {docs}" if docs else "not installed with this copy of the package"
-    return (f"{RULE} Documentation: docs/ of the source tree ({where}): the model and its conventions, the "
-            "file formats, the coefficient schema, this command line, the notebooks; 'mkdocs serve' in the "
-            "source tree renders it as a site. 'dragfit COMMAND --help' for each command.")
+    where = (f"here: {docs}" if docs else
+             f"a wheel installs none: they are in the sdist of this version, docs/ of dragfit-{__version__}.tar.gz "
+             f"('pip download --no-deps --no-binary :all: dragfit=={__version__}' fetches it), and "
+             "'python3 -m dragfit.cli.reference' prints this command line's page")
+    return (f"{RULE} Documentation: the Markdown pages in docs/ of the source tree ({where}): the model and its "
+            "conventions, the file formats, the coefficient schema, this command line, the notebooks; 'mkdocs "
+            "serve' in the source tree renders them as a site. 'dragfit COMMAND --help' for each command.")
 
 
 def build_parser(commands=None) -> argparse.ArgumentParser:

@@ -14,7 +14,9 @@ from pathlib import Path
 from dragfit.atomic import atomic_write
 from dragfit.cli import COMMANDS, build_parser
 from dragfit.cli.units import RULE
+from dragfit.errors import InputError
 from dragfit.markdown import cell
+from dragfit.outputs import check_outputs
 
 
 #: usage lines wrapped at a fixed width, not the terminal's, so that the page is reproducible
@@ -40,6 +42,14 @@ def _option(action: argparse.Action) -> str:
     return f"`{metavar}`" + (" ..." if action.nargs in ("+", "*") else "")
 
 
+def _help(action: argparse.Action) -> str:
+    """Return an option's help as --help prints it: argparse's %-formatting applied (``5%%`` is 5%)."""
+    text = action.help or ""
+    if "%" not in text:
+        return text
+    return text % {**vars(action), "prog": "dragfit", "default": action.default}
+
+
 def _command(prog: str, parser: argparse.ArgumentParser, level: int) -> list[str]:
     parser.formatter_class = functools.partial(argparse.HelpFormatter, width=WIDTH)
     lines = [f"{'#' * level} `{prog}`", "", "```text", parser.format_usage().strip(), "```", ""]
@@ -49,7 +59,7 @@ def _command(prog: str, parser: argparse.ArgumentParser, level: int) -> list[str
     if actions:
         lines += ["| argument | meaning |", "|---|---|"]
         for action in actions:
-            text = action.help or ""
+            text = _help(action)
             if action.choices is not None and not isinstance(action.choices, dict):
                 text += f" (one of: {', '.join(map(str, action.choices))})"
             if action.required and action.option_strings:
@@ -83,12 +93,26 @@ def markdown() -> str:
 
 
 def main(argv: list[str]) -> int:
-    """Write the reference to the path in ``argv`` (stdout without one)."""
-    if not argv:
-        sys.stdout.write(markdown())
+    """Write the reference to the path in ``argv`` (stdout without one); return the exit code.
+
+    A path refused as an output (a folder, a symbolic link, a device; docs/limits.md section 4) or an
+    option is one line on stderr and exit 2, as for dragfit itself; ``--help`` prints the usage.
+    """
+    parser = argparse.ArgumentParser(prog="python3 -m dragfit.cli.reference",
+                                     description="Write the command-line reference (docs/cli.md) from the parser.")
+    parser.add_argument("out", nargs="?", metavar="PAGE.md", help="the page to write (default: stdout)")
+    args = parser.parse_args(argv)
+    text = markdown()
+    if args.out is None:
+        sys.stdout.write(text)
         return 0
-    with atomic_write(Path(argv[0])) as handle:
-        handle.write(markdown())
+    try:
+        check_outputs([], [("PAGE.md", args.out)])
+        with atomic_write(Path(args.out)) as handle:
+            handle.write(text)
+    except InputError as exc:
+        print(f"{parser.prog}: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return 2
     return 0
 
 

@@ -13,6 +13,7 @@ import math
 import re
 
 from dragfit.errors import InputError
+from dragfit.stroke import likely_degrees_note
 
 #: the unit rule, printed by ``dragfit --help`` and quoted in docs/cli.md
 RULE = ("Units: a bare number means the same in every command: angles [deg], angular speeds [rad/s] (every "
@@ -78,20 +79,13 @@ def rounded(value: float) -> float:
     return float(f"{value:.12g}")
 
 
-#: A bare angular speed above this is far beyond the paper's (0.7-2 rad/s: the gaits' 40-75 deg/s,
-#: the CFD's 1 and 2 rad/s) and most likely meant in the deg/s that the gait options once took. [rad/s]
-LIKELY_DEGREES = 2.0 * math.pi
-
-
 def rate_warning(text: str, field: str) -> str | None:
-    """Return a warning for a bare angular speed ``text`` above :data:`LIKELY_DEGREES` (None otherwise)."""
+    """Return a warning for a bare angular speed ``text`` above :data:`dragfit.stroke.LIKELY_DEGREES`, else None."""
     number, unit = split_unit(str(text))
     try:
         values = [abs(float(v)) for v in number.replace(":", ",").split(",") if v.strip()]
     except ValueError:
         return None
-    if unit is not None or not values or max(values) <= LIKELY_DEGREES:
+    if unit is not None or not values:
         return None
-    big = max(values)
-    return (f"{field} {text}: read as {big:g} rad/s ({math.degrees(big):.4g} deg/s), as every command reads a bare "
-            f"angular speed; for the paper's degrees per second write {field} {text}deg/s")
+    return likely_degrees_note(field, text, max(values))

@@ -248,12 +248,13 @@ def ellipsoid_mjcf(path) -> str:
     return ET.tostring(root, encoding="unicode")
 
 
-def _rate(text: str) -> float:
-    """Return an angular speed [rad/s]: a bare number in rad/s, or with a unit, 40deg/s or 0.7rad/s."""
+def _rate(text: str) -> tuple[float, bool]:
+    """Return ``(rate [rad/s], bare)`` of an angular speed: a bare number in rad/s (``bare`` True), or
+    with a unit, 40deg/s or 0.7rad/s. ValueError for anything else."""
     for unit, factor in (("deg/s", math.pi / 180.0), ("rad/s", 1.0)):
         if text.strip().endswith(unit):
-            return float(text.strip()[:-len(unit)]) * factor
-    return float(text)
+            return float(text.strip()[:-len(unit)]) * factor, False
+    return float(text), True
 def model_steps(model, power_ratio: float = stroke.PAPER_POWER_RATIO) -> int:
     """Return the RK4 steps per period for ``model``: dragfit's for it on the paper's stroke (its
     ``steps_per_cycle``), scaled by (r + 1) / 7 where a power ratio r above 6 shortens the step
@@ -275,7 +276,7 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--amplitude", type=float, required=True, metavar="DEG", help="sculling amplitude A [deg]")
     p.add_argument("--offset", type=float, required=True, metavar="DEG", help="sculling offset psi [deg]")
-    p.add_argument("--omega", type=_rate, required=True, metavar="RAD_S",
+    p.add_argument("--omega", required=True, metavar="RAD_S",
                    help="recovery-stroke speed [rad/s], as dragfit reads it, or with a unit: 40deg/s, 0.7rad/s")
     p.add_argument("--power-ratio", type=float, default=stroke.PAPER_POWER_RATIO, metavar="R",
                    help="the power stroke's rate over the recovery's [-] (default 6, eq. 3)")
@@ -289,6 +290,12 @@ def main(argv=None) -> int:
                         "inertia, water) or ellipsoid (fitted to the table's lambdas)")
     p.add_argument("--json", action="store_true", help="print one JSON object (the default output too)")
     args = p.parse_args(argv)
+    try:
+        args.omega, bare = _rate(args.omega)
+    except ValueError:
+        print(f"simulate.py: error: --omega {args.omega!r}: expected a rate such as 0.7, 0.7rad/s or 40deg/s",
+              file=sys.stderr)
+        return 2
     if not (args.amplitude > 0 and args.omega > 0 and math.isfinite(args.offset) and math.isfinite(args.omega)
             and args.power_ratio >= 1):
         print("simulate.py: error: --amplitude and --omega: expected a positive angle [deg] and rate [rad/s]; "
@@ -297,6 +304,9 @@ def main(argv=None) -> int:
     if args.steps is not None and args.steps < 7:
         print("simulate.py: error: --steps: expected at least 7", file=sys.stderr)
         return 2
+    note = stroke.likely_degrees_note("--omega", f"{args.omega:g}", args.omega) if bare else None
+    if note:  # as dragfit simulate warns
+        print(f"simulate.py: warning: {note}", file=sys.stderr)
     model = load_model(args.model, args.builtin_fluid)
     gait = Sculling(math.radians(args.amplitude), math.radians(args.offset), args.omega, args.power_ratio)
     steps = args.steps or model_steps(model, args.power_ratio)

@@ -327,12 +327,10 @@ def markdown(result: dict, figures: dict[str, str]) -> str:
         lines += ["## Out of sample: the tangential law (each case held out)", "",
                   "F_T of the held-out case predicted by each candidate fitted on the other cases only; skill = "
                   "1 − MSE / MSE_strip of F_T. The coupling is the straight arm's normal-to-tangential force "
-                  "κ̃_c c v_N² (Section IV-A): without a straight case in training it is not measured (0).", "",
-                  "| held out | " + " | ".join(TANGENTIAL_NAMES[k] for k in TANGENTIAL_NAMES) + " |",
-                  "|---|" + "---|" * len(TANGENTIAL_NAMES)]
-        for e in result["tangential_held_out"]:
-            lines.append(f"| {e['case']} | " + " | ".join(_fmt(e["skill_F_T"].get(k)) for k in TANGENTIAL_NAMES)
-                         + " |")
+                  "κ̃_c c v_N² (Section IV-A): without a straight case in training it is not measured (0).", ""]
+        lines += pipe_table(["held out", *TANGENTIAL_NAMES.values()],  # escapes the | of |v_T|^1.5
+                            [[e["case"], *(_fmt(e["skill_F_T"].get(k)) for k in TANGENTIAL_NAMES)]
+                             for e in result["tangential_held_out"]])
         lines.append("")
     lines += ["## In sample: the table against the cases it was fitted to", ""]
     for case in result["cases"]:

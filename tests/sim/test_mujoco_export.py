@@ -110,3 +110,20 @@ def test_fitted_ellipsoid_reproduces_the_table_along_the_axes(exported):
         data.qvel[axis] = 0.1
         mujoco.mj_forward(model, data)
         assert -data.qfrc_fluid[axis] == pytest.approx(lam * 0.01, rel=1e-9)
+
+
+def test_the_exported_script_warns_of_a_bare_rate_as_dragfit_simulate_does(tmp_path):
+    # docs/elsewhere.md: `simulate.py --omega 40` is 40 rad/s (V/L 26 with the strip table), not the paper's
+    # 40 deg/s; the script now says so on stderr, in dragfit simulate's words, and runs as asked
+    pytest.importorskip("mujoco", reason="mujoco not installed (pip install 'dragfit[mujoco]')")
+    assert main(["export", "mujoco", "--coefficients", "strip", "--out", str(tmp_path)]) == 0
+    base = [sys.executable, str(tmp_path / "simulate.py"), "--amplitude", "20", "--offset", "30", "--steps", "7",
+            "--rtol", "1"]  # a coarse, short run: the warning is the point
+    bare = subprocess.run([*base, "--omega", "40"], capture_output=True, text=True)
+    assert bare.returncode == 0 and json.loads(bare.stdout)["omega_rad_s"] == 40.0
+    assert bare.stderr.strip() == ("simulate.py: warning: --omega 40: read as 40 rad/s (2292 deg/s), as every command "
+                                   "reads a bare angular speed; for the paper's degrees per second write --omega 40deg/s")
+    unit = subprocess.run([*base, "--omega", "40deg/s"], capture_output=True, text=True)
+    assert unit.returncode == 0 and unit.stderr == ""
+    wrong = subprocess.run([*base, "--omega", "4x"], capture_output=True, text=True)
+    assert wrong.returncode == 2 and wrong.stderr.count("\n") == 1 and "--omega '4x'" in wrong.stderr
