@@ -102,8 +102,14 @@ def analysis(relative: str) -> Path:
 
 
 def describe(name: str) -> dict:
-    """Return one row of the listing of the bundled cases: name, case, configuration, motion, level, steps."""
+    """Return one row of the listing of the bundled cases: name, case, set_up_as, configuration, motion, level, steps.
+
+    ``case`` is the name the forces dataset carries, its folder's (as ``dragfit ingest`` names a case
+    folder); ``set_up_as`` the manifest's name, the one the case was set up under before it was
+    collected into ``cfd_data/`` (``concave-1rad`` was set up as ``concave-k-1``).
+    """
     record = manifest(name)
-    return {"name": name, "case": record["case"], "configuration": record["configuration"],
+    return {"name": name, "case": name.rsplit("/", 1)[-1], "set_up_as": record["case"],
+            "configuration": record["configuration"],
             "frame": record["frame"], "motion": to_record(from_record(record, name)),
             "resolution": record.get("resolution"), "steps": run_summary(name).get("steps")}

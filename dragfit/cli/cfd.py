@@ -31,7 +31,8 @@ def register(sub) -> None:
                                        "a unit, as 'dragfit --help' says).")
     s.add_argument("configuration", metavar="CONFIG|DIR",
                    help=f"arm configuration (Fig. 3a: {', '.join(CONFIGURATIONS)}), or the folder of an arm "
-                        "written by 'dragfit mesh import'")
+                        "written by 'dragfit mesh import', or by 'dragfit mesh CONFIG --set ...' (its manifest's "
+                        "parameters and bend are the case's)")
     s.add_argument("--motion", default="impulsive", choices=KINDS,
                    help="impulsive: constant rate --omega from rest (default); sculling: eq. (3), power stroke "
                         "0 -> 2A at 6 omega in T/7, recovery at omega in 6T/7, T = 7A/(3 omega); oscillation: "
@@ -252,13 +253,45 @@ def _checkpoint(text):
     return parse_float(text, "--checkpoint")
 
 
+def _mesh_folder(folder: Path):
+    """Return ``(manifest, configuration, params, bend)`` of a folder written by ``dragfit mesh CONFIG``, else None.
+
+    The folder's one JSON manifest of a configuration (not ``imported``) gives the geometry; the case
+    rebuilds the same arm from it (the mesh is a function of the parameters). None for anything else
+    (an imported arm's folder, which the case writer reads itself, or no folder).
+    """
+    from dragfit.geometry import read_geometry
+    from dragfit.inputs import read_json
+
+    if not folder.is_dir():
+        return None
+    found = []
+    for path in sorted(folder.glob("*.json")):
+        try:
+            record = read_json(path, "a mesh manifest (JSON)")
+        except InputError:  # another JSON file beside the arm's, or none of dragfit's
+            continue
+        if isinstance(record, dict) and record.get("configuration") in CONFIGURATIONS and "parameters" in record:
+            found.append(path)
+    if len(found) > 1:
+        raise InputError(f"{folder}: {len(found)} manifests of 'dragfit mesh' ({', '.join(p.name for p in found)}); "
+                         "expected one arm per folder")
+    return (found[0], *read_geometry(found[0])) if found else None
+
+
 def run_setup(args) -> int:
     from dragfit.cfd.openfoam_case import MAX_CO, Layers, make_spec, read_manifest, write_case
 
     omega, motion = _motion(args)
     rig = _rig(args)
     sweep = quantity("90" if args.sweep is None else args.sweep, "--sweep", ANGLE, "deg")
-    if args.configuration in CONFIGURATIONS:
+    mesh = _mesh_folder(Path(args.configuration)) if args.configuration not in CONFIGURATIONS else None
+    if mesh is not None:
+        if args.set:
+            raise InputError(f"--set: not with {mesh[0]}, a folder of 'dragfit mesh' (its manifest is the geometry); "
+                             f"expected 'dragfit cfd setup {mesh[1]}' with every --set, or the folder alone")
+        args.configuration, params, bend = mesh[1:]
+    elif args.configuration in CONFIGURATIONS:
         params, bend = parse_overrides(args.set, bend=DEFAULT_BENDS[args.configuration])
     elif Path(args.configuration).is_dir():
         if args.set:

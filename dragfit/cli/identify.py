@@ -28,7 +28,8 @@ def register(sub) -> None:
                                    "give lambda_N and the added mass (dragfit.added-mass/1 JSON).")
     p.add_argument("forces", nargs="+", metavar="FORCES.nc", help="forces datasets written by 'dragfit ingest'")
     p.add_argument("--out", required=True, metavar="COEFFICIENTS.json", help="the coefficient table (JSON)")
-    p.add_argument("--csv", metavar="PATH", help="also write the table as CSV")
+    p.add_argument("--csv", metavar="PATH", help="also write the table as CSV: one row per segment after a first "
+                                                  "'#' line holding the rest as JSON (pandas.read_csv(PATH, skiprows=1))")
     p.add_argument("--netcdf", metavar="PATH", help="also write the table as NetCDF")
     p.add_argument("--transient-window", default=str(DEFAULT_WINDOW), metavar="SECONDS",
                    help=f"leave out samples before this flow time, the impulsive-start transient [s] "

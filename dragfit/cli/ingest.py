@@ -124,18 +124,11 @@ def _list_bundled(as_json: bool) -> int:
     if as_json:
         emit_json({"bundled": rows})
         return 0
-    keys = ("name", "case", "configuration", "frame", "resolution", "steps", "motion")
+    keys = ("name", "case", "set_up_as", "configuration", "frame", "resolution", "steps", "motion")
     table = [[str(r[k]) if k != "motion" else _motion_text(r[k]) for k in keys] for r in rows]
     widths = [max(len(k), *(len(line[i]) for line in table)) for i, k in enumerate(keys)]
     for line in [list(keys), *table]:
         print("  ".join(cell.ljust(w) for cell, w in zip(line, widths)).rstrip())
-    return 0
-    width = max(len(r["name"]) for r in rows)
-    print(f"{'NAME':{width}s}  {'case':16s} {'configuration':13s} {'frame':8s} {'level':6s} {'steps':>6s}  motion")
-    for r in rows:
-        motion = ", ".join(f"{k} {v:g}" if isinstance(v, float) else f"{k} {v}" for k, v in r["motion"].items())
-        print(f"{r['name']:{width}s}  {r['case']:16s} {r['configuration']:13s} {r['frame']:8s} "
-              f"{str(r['resolution']):6s} {r['steps']:>6}  {motion}")
     return 0
 
 

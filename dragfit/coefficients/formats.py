@@ -65,7 +65,8 @@ def write_csv(table: CoefficientTable, path) -> Path:
     """Write one row per segment with the docs/coefficients.md field names (atomic); return the path.
 
     The first line is ``# dragfit.coefficients/1 {JSON of name, units, arm, body, method,
-    provenance}`` so that :func:`read_csv` restores the whole table; ``lambda_*_std`` is empty
+    provenance}`` so that :func:`read_csv` restores the whole table (pandas reads the rows with
+    ``skiprows=1``, docs/coefficients.md); ``lambda_*_std`` is empty
     where undefined. Floats are written in shortest round-trip form (exact round trip).
     """
     path = Path(path)

@@ -198,11 +198,17 @@ def test_list_bundled_names_every_case():
     code, out, _ = _cli(["ingest", "--list-bundled"])
     assert code == 0
     lines = out.splitlines()
-    assert lines[0].split()[:2] == ["name", "case"] and [line.split()[0] for line in lines[1:]] == cfd_data.names()
+    assert lines[0].split()[:3] == ["name", "case", "set_up_as"]
+    assert [line.split()[0] for line in lines[1:]] == cfd_data.names()
     code, out, _ = _cli(["ingest", "--list-bundled", "--json"])
     rows = json.loads(out)["bundled"]
     assert [r["name"] for r in rows] == cfd_data.names()
-    assert next(r for r in rows if r["name"] == "straight-1rad")["case"] == "straight-k-1"
+    # the case is the name the dataset carries, its folder's (the listing once showed the set-up name,
+    # so folder concave-1rad read "concave-k-1" and convergence/concave-k-2 "concave-1rad")
+    for name in ("straight-1rad", "convergence/concave-k-2"):
+        row = next(r for r in rows if r["name"] == name)
+        assert row["case"] == cfd_data.load(name).attrs["case"] == name.rsplit("/", 1)[-1]
+    assert next(r for r in rows if r["name"] == "straight-1rad")["set_up_as"] == "straight-k-1"
 
 
 @pytest.mark.parametrize("args, expected", [

@@ -220,3 +220,17 @@ def test_a_failed_write_leaves_no_file(tmp_path, monkeypatch):
     with pytest.raises(OSError):
         write_netcdf(_identified_like(), tmp_path / "t.nc")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_pandas_reads_the_csv_rows_as_docs_coefficients_md_says(tmp_path):
+    # the first line holds the rest of the table as JSON (20 kB for the bundled one): pandas takes it for the
+    # header (461 junk columns) unless told to skip it, as docs/coefficients.md and --csv's help say
+    import pandas as pd
+
+    table = load_table("bundled")
+    path = write_csv(table, tmp_path / "table.csv")
+    assert len(path.read_text().splitlines()[0]) > 10_000
+    rows = pd.read_csv(path, skiprows=1)
+    assert list(rows.columns) == list(table.columns) and len(rows) == table.n_segments
+    np.testing.assert_array_equal(rows["lambda_N"], table.lambda_N)  # shortest round-trip form: exact
+    assert list(pd.read_csv(path, comment="#").columns) == list(table.columns)

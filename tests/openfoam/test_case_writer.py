@@ -206,3 +206,23 @@ def test_run_without_openfoam_names_the_install_command(case, tmp_path, monkeypa
 def test_run_of_a_folder_without_manifest(tmp_path, capsys):
     assert main(["cfd", "run", str(tmp_path)]) == 2
     assert "dragfit-case.json: no such file" in capsys.readouterr().err
+
+
+def test_a_folder_of_dragfit_mesh_sets_up_the_case_its_set_flags_made(tmp_path, capsys):
+    # docs/cfd.md: only 'mesh import' folders went to cfd setup; a folder of 'dragfit mesh convex --set ...'
+    # was refused without saying to repeat the --set flags. Now its manifest is the case's geometry, the
+    # same case as the configuration with those flags
+    flags = ["--set", "n_sucker_pairs=0", "--set", "D=0.03", "--set", "bend_angle_deg=-45"]
+    assert main(["mesh", "convex", *flags, "--out", str(tmp_path / "arm")]) == 0
+    common = ["--omega", "1", "--resolution", "smoke"]
+    assert main(["cfd", "setup", str(tmp_path / "arm"), *common, "--out", str(tmp_path / "from-folder")]) == 0
+    assert main(["cfd", "setup", "convex", *flags, *common, "--out", str(tmp_path / "from-flags")]) == 0
+    a, b = (json.loads((tmp_path / c / oc.MANIFEST).read_text()) for c in ("from-folder", "from-flags"))
+    assert a["geometry"] == b["geometry"] and a["configuration"] == "convex"
+    assert a["geometry"]["parameters"]["D"] == 0.03 and a["geometry"]["bend"]["angle"] == pytest.approx(-math.pi / 4)
+    assert (tmp_path / "from-folder" / "constant/triSurface/arm.stl").read_bytes() == \
+        (tmp_path / "from-flags" / "constant/triSurface/arm.stl").read_bytes()
+    capsys.readouterr()
+    assert main(["cfd", "setup", str(tmp_path / "arm"), "--set", "D=0.04", *common, "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "expected 'dragfit cfd setup convex' with every --set" in err
