@@ -14,7 +14,9 @@ import hashlib
 import json
 import os
 import shutil
+import signal
 import tempfile
+import threading
 from pathlib import Path
 from typing import Iterable, Iterator
 
@@ -23,6 +25,55 @@ from dragfit.outputs import MARKER, check_replace_folder, guard_replace, marker_
 
 #: The files of the running :func:`all_or_nothing` block, ``[(temporary, final)]``; None outside one.
 _GROUP: contextvars.ContextVar[list | None] = contextvars.ContextVar("dragfit_atomic_group", default=None)
+
+
+#: The longest file name most file systems take (NAME_MAX). [bytes]
+NAME_MAX = 255
+#: What :func:`tempfile.mkstemp` adds to a prefix and suffix: its random part. [characters]
+_RANDOM = 8
+#: Signals held back while a clean-up runs, so that a second Ctrl-C or SIGTERM cannot cut it short.
+_HELD = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
+@contextlib.contextmanager
+def _held() -> Iterator[None]:
+    """Within the block, the signals of :data:`_HELD` wait, and the first is raised again at its end.
+
+    A clean-up (removing a temporary file or folder) interrupted by a signal would leave half of
+    it behind; held, the signal arrives after it and unwinds as usual. Python runs every handler
+    in the main thread whichever thread the signal reached (a mask would hold it in one thread
+    only), so the handlers are swapped for a recorder; main thread only, and only for signals
+    whose handler Python knows (None: one set outside Python, left alone).
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught = []
+
+    def record(number, frame):
+        caught.append(number)
+
+    previous = {number: signal.getsignal(number) for number in _HELD}
+    previous = {number: handler for number, handler in previous.items() if handler is not None}
+    for number in previous:
+        signal.signal(number, record)
+    try:
+        yield
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, handler)
+        if caught:
+            signal.raise_signal(caught[0])
+
+
+def _prefix(name: str, around: str = "..") -> str:
+    """Return the prefix ``.<name>.`` (``around`` split at its middle dot) of a temporary name, ``name`` cut
+    so that the temporary's whole name, ``around``, mkstemp's random part and the ``name`` left, stays
+    within :data:`NAME_MAX` bytes: an output name of 250 characters is legal, so its temporary must be."""
+    room = NAME_MAX - len(os.fsencode(around)) - _RANDOM
+    while len(os.fsencode(name)) > room:
+        name = name[:-1]
+    return f".{name}."
 
 
 @contextlib.contextmanager
@@ -38,7 +89,7 @@ def _named_write_errors(path: Path) -> Iterator[None]:
 
 
 @contextlib.contextmanager
-def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
+def atomic_path(path: str | os.PathLike, executable: bool = False) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; rename it onto ``path`` if the block succeeds.
 
     For libraries that write to a path themselves (NetCDF, meshio). The temporary file keeps
@@ -46,7 +97,9 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     (also Ctrl-C, SIGTERM, SIGHUP: dragfit.outputs.signals_raise) the temporary file is removed
     and ``path`` is left untouched; a full disk, a read-only folder or a folder in the way
     becomes one :class:`~dragfit.errors.OutputError` line naming ``path``. Within
-    :func:`all_or_nothing` the rename waits for the end of that block.
+    :func:`all_or_nothing` the rename waits for the end of that block. ``executable``: the file gets
+    the umask's mode of a program (0755 under umask 022), set on the temporary, so that it is in
+    place with it.
     """
     path = Path(path)
     tmp = None
@@ -55,11 +108,13 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
         with _named_write_errors(path):
             guard_replace(path)
             path.parent.mkdir(parents=True, exist_ok=True)
-            fd, name = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=f".tmp{path.suffix}", dir=path.parent)
-            os.close(fd)
-            tmp = Path(name)
+            suffix = f".tmp{path.suffix}"
+            with _held():  # the name is recorded before any signal can leave the file unnamed
+                fd, name = tempfile.mkstemp(prefix=_prefix(path.stem, f"..{suffix}"), suffix=suffix, dir=path.parent)
+                os.close(fd)
+                tmp = Path(name)
             yield tmp
-            os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the file the usual mode
+            os.chmod(tmp, (0o777 if executable else 0o666) & ~_umask())  # mkstemp makes 0600: the usual mode
             if group is None:
                 guard_replace(path)
                 os.replace(tmp, path)
@@ -67,8 +122,9 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
                 group.append((tmp, path))
                 tmp = None  # the block's to rename or remove
     finally:
-        if tmp is not None and tmp.exists():
-            tmp.unlink()
+        with _held():
+            if tmp is not None and tmp.exists():
+                tmp.unlink()
 
 
 @contextlib.contextmanager
@@ -106,12 +162,13 @@ def all_or_nothing() -> Iterator[None]:
 
 
 @contextlib.contextmanager
-def atomic_write(path: str | os.PathLike, mode: str = "w", **open_kwargs) -> Iterator:
-    """Open a temporary file for writing that replaces ``path`` when the block succeeds."""
+def atomic_write(path: str | os.PathLike, mode: str = "w", executable: bool = False, **open_kwargs) -> Iterator:
+    """Open a temporary file for writing that replaces ``path`` when the block succeeds (``executable``:
+    as :func:`atomic_path`)."""
     if "b" not in mode:
         open_kwargs.setdefault("encoding", "utf-8")
         open_kwargs.setdefault("newline", "\n")
-    with atomic_path(path) as tmp:
+    with atomic_path(path, executable) as tmp:
         with open(tmp, mode, **open_kwargs) as handle:
             yield handle
 
@@ -129,18 +186,22 @@ def atomic_folder(path: str | os.PathLike, option: str, command: str, inputs: It
     messages; ``inputs`` are the command's inputs, which ``path`` must not hold.
     """
     path = Path(path)
-    tmp = temporary_dir(path)
+    tmp = None
     token = _GROUP.set(None)  # the folder is the unit: its files go straight into the temporary folder
     try:
         with _named_write_errors(path):
+            with _held():  # recorded before a signal can leave it behind unnamed
+                tmp = temporary_dir(path)
             yield tmp
             record = marker_record(tmp, command)
             (tmp / MARKER).write_text(json.dumps(record, indent=1) + "\n", encoding="utf-8")
             _replace_folder(tmp, path, option, inputs, command)
+            path.chmod(0o777 & ~_umask())  # the umask's mode only now: the folder was the owner's to fill
     finally:
         _GROUP.reset(token)
-        if tmp.exists():
-            shutil.rmtree(tmp)
+        with _held():
+            if tmp is not None and tmp.exists():
+                shutil.rmtree(tmp)
 
 
 def _replace_folder(new: Path, path: Path, option: str, inputs, command: str) -> None:
@@ -149,7 +210,7 @@ def _replace_folder(new: Path, path: Path, option: str, inputs, command: str) ->
     aside = None
     if os.path.lexists(path):
         check_replace_folder(option, path, inputs, command)
-        aside = Path(tempfile.mkdtemp(prefix=f".{path.name}.old.", dir=path.parent))
+        aside = Path(tempfile.mkdtemp(prefix=_prefix(path.name, "..old.") + "old.", dir=path.parent))
         os.replace(path, aside / "old")
     try:
         os.replace(new, path)
@@ -237,12 +298,14 @@ def save_figure(fig, path: str | os.PathLike, dpi: int) -> Path:
 
 
 def temporary_dir(path: str | os.PathLike) -> Path:
-    """Return a new empty folder beside ``path``, to be renamed onto it, with the usual mode
-    (``tempfile.mkdtemp`` makes 0700, which would keep the finished folder private)."""
+    """Return a new empty folder beside ``path``, to be renamed onto it, with the usual mode and always
+    the owner's (``tempfile.mkdtemp`` makes 0700, which would keep the finished folder private; under
+    ``umask 777`` the usual mode is 000, in which nothing could be written, nor the folder removed).
+    :func:`atomic_folder` gives the finished folder the umask's mode."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", dir=path.parent))
-    tmp.chmod(0o777 & ~_umask())
+    tmp = Path(tempfile.mkdtemp(prefix=_prefix(path.name), dir=path.parent))
+    tmp.chmod(0o700 | (0o777 & ~_umask()))
     return tmp
 
 

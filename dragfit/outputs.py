@@ -119,6 +119,18 @@ def protecting_inputs() -> Iterator[None]:
         _PROTECTED.reset(token)
 
 
+def package_data() -> list[Path]:
+    """Return the data dragfit ships inside its package: the bundled CFD cases, the bundled table, the schema.
+
+    Every command reads them (``--bundled``, ``--coefficients bundled``) and none may write onto
+    them (an output there once replaced a bundled case's forces, exit 0); the developer tools that
+    regenerate them (``python3 -m tools.bundle_cfd_data``, ``python3 -m dragfit.identify.bundle``)
+    run outside the command line.
+    """
+    package = Path(__file__).resolve().parent
+    return [package / "cfd_data", package / "coefficients" / "data", package / "coefficients" / "schema.json"]
+
+
 def protect(inputs: Iterable) -> None:
     """Add ``inputs`` (files or folders) to the running command's protected inputs (if any)."""
     protected = _PROTECTED.get()

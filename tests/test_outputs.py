@@ -194,3 +194,98 @@ def test_all_or_nothing_renames_together(tmp_path):
                 handle.write(f"new {name}")
         assert (tmp_path / "a").read_text() == "old a"  # nothing in place before the end
     assert (tmp_path / "a").read_text() == "new a" and (tmp_path / "b").read_text() == "new b"
+
+
+def test_an_output_name_of_250_characters_gets_a_temporary_that_fits(tmp_path):
+    # NAME_MAX is 255 bytes: a 248-251 character name was refused, because its temporary (a dot, the
+    # name, mkstemp's 8 characters, ".tmp" and the suffix) passed 255, and the error named that temporary
+    for length in (248, 251, 255):
+        path = tmp_path / ("a" * (length - 3) + ".nc")
+        with atomic.atomic_write(path) as handle:
+            handle.write("x")
+        assert path.read_text() == "x"
+    folder = tmp_path / ("f" * 255)
+    with atomic.atomic_folder(folder, "--out", "dragfit test") as tmp:
+        (tmp / "a.txt").write_text("y")
+    assert (folder / "a.txt").read_text() == "y"
+    assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith(".")) == []  # nothing left behind
+
+
+def test_the_temporary_folder_stays_the_owners_under_any_umask(tmp_path):
+    # under `umask 777` the temporary folder was made 000: nothing could be written into it, nor could it be
+    # removed (as any user but root). It is the owner's while it is filled and gets the umask's mode at the end
+    old = os.umask(0o777)
+    try:
+        with atomic.atomic_folder(tmp_path / "out", "--out", "dragfit test") as tmp:
+            assert stat.S_IMODE(tmp.stat().st_mode) == 0o700
+            (tmp / "a.txt").write_text("y")
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE((tmp_path / "out").stat().st_mode) == 0o000
+    (tmp_path / "out").chmod(0o700)
+
+
+def test_a_signal_during_a_clean_up_waits_for_it(tmp_path):
+    # SIGTERM during cfd setup could leave .CASE.XXXX: the clean-up of a temporary runs with the signals held,
+    # and the signal unwinds after it (the handler here stands in for dragfit's, which raises Terminated)
+    import signal
+
+    seen = []
+    previous = signal.signal(signal.SIGTERM, lambda number, frame: seen.append(number))
+    try:
+        with atomic._held():
+            os.kill(os.getpid(), signal.SIGTERM)
+            assert seen == []  # held
+        assert seen == [signal.SIGTERM]  # delivered at the end of the block
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+@pytest.mark.parametrize("target, files", [("elastica", ("table.json", "arm_forcing.py", "sculling_arm.py",
+                                                         "README.md")),
+                                           ("mujoco", ("swimmer.xml", "simulate.py", "dragfit_formulas.py",
+                                                       "dragfit_stroke.py"))])
+def test_an_export_writes_all_its_files_or_none(tmp_path, target, files):
+    # docs/limits.md section 4: an export wrote file by file, so a refusal of one output (here a pipe in
+    # the place of each file in turn) left the others behind; now nothing appears
+    for blocked in files:
+        out = tmp_path / f"{target}-{blocked}"
+        out.mkdir()
+        os.mkfifo(out / blocked)
+        before = snapshot(tmp_path)
+        outcome = run_inprocess(["export", target, "--coefficients", "bundled", "--out", str(out)])
+        assert_refused(outcome, before, snapshot(tmp_path), expect=blocked)
+    # a refused export into a new folder leaves no folder (here the model is unknown, found after the checks)
+    outcome = run_inprocess(["export", target, "--coefficients", "bundled", "--out", str(tmp_path / "new")]
+                            + (["--law", "nope"] if target == "mujoco" else ["--coefficients", "nope"]))
+    assert outcome.code == 2 and not (tmp_path / "new").exists()
+    # and a complete one has every file, the script runnable
+    outcome = run_inprocess(["export", target, "--coefficients", "bundled", "--out", str(tmp_path / "ok")])
+    assert outcome.code == 0 and sorted(p.name for p in (tmp_path / "ok").iterdir()) == sorted(files)
+    script = tmp_path / "ok" / ("sculling_arm.py" if target == "elastica" else "simulate.py")
+    assert os.access(script, os.X_OK)
+
+
+def test_export_elastica_does_not_replace_its_own_input_table(tmp_path):
+    # the table a user passed as --coefficients, inside --out, was replaced by the export's copy, exit 0
+    shutil.copy(ROOT / "dragfit" / "coefficients" / "data" / "bundled.json", tmp_path / "table.json")
+    before = snapshot(tmp_path)
+    outcome = run_inprocess(["export", "elastica", "--coefficients", str(tmp_path / "table.json"),
+                             "--out", str(tmp_path)])
+    assert_refused(outcome, before, snapshot(tmp_path), expect="is the input")
+
+
+def test_no_command_writes_onto_the_data_of_the_installed_package(tmp_path):
+    # `ingest --bundled NAME --out` onto a bundled case's forces.nc or onto coefficients/data/bundled.json
+    # replaced it, exit 0; the package's data are every command's inputs now (dragfit.outputs.package_data)
+    package = ROOT / "dragfit"
+    targets = [package / "cfd_data" / "straight-1rad" / "forces.nc", package / "cfd_data" / "straight-1rad" /
+               "dragfit-case.json", package / "coefficients" / "data" / "bundled.json"]
+    before = {path: path.read_bytes() for path in targets}
+    for path in targets:
+        outcome = run_inprocess(["ingest", "--bundled", "sculling-A10", "--out", str(path)])
+        assert outcome.code == 2 and "inside the input folder" in outcome.err and outcome.err.count("\n") == 1
+    outcome = run_inprocess(["simulate", *SIM, "--coefficients", "strip", "--out", str(targets[0])])
+    assert outcome.code == 2 and "is an input of this command" in outcome.lines[-1]
+    assert {path: path.read_bytes() for path in targets} == before
+    assert not [p for p in (package / "cfd_data" / "straight-1rad").iterdir() if p.name.startswith(".")]

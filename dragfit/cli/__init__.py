@@ -19,7 +19,8 @@ from pathlib import Path
 from dragfit import __version__
 from dragfit.cli.units import RULE
 from dragfit.errors import DragfitError, InputError, Terminated
-from dragfit.outputs import input_error, protecting_inputs, quiet_warnings, signals_raise, symlink_loop
+from dragfit.outputs import (input_error, package_data, protect, protecting_inputs, quiet_warnings, signals_raise,
+                              symlink_loop)
 
 #: Subcommand modules, in the order of the data flow, with the one-line summary of each.
 COMMANDS = {
@@ -184,6 +185,7 @@ def main(argv: list[str] | None = None) -> int:
     flags: dict[str, str] = {}
     try:
         with signals_raise(), quiet_warnings(debug), protecting_inputs():
+            protect(package_data())  # the bundled data are every command's inputs
             argv = negative_values(argv)
             parser = build_parser(_chosen(argv))
             unknown = unknown_option(parser, argv)

@@ -335,7 +335,9 @@ def run_run(args) -> int:
     summary = run_case(args.case, n_ranks=ranks, report=progress, mesh_only=args.mesh_only)
     progress(f"dragfit cfd run: {args.case}: {summary['cells']} cells, "
              + (f"{summary['steps']} steps, " if "steps" in summary else "")
-             + f"{summary['wall_total_s']:.0f} s wall; forces in {Path(args.case) / 'postProcessing'}")
+             + f"{summary['wall_total_s']:.0f} s wall; "
+             + (f"the mesh only (no solver run, no forces); next: dragfit cfd run {args.case}" if args.mesh_only
+                else f"forces in {Path(args.case) / 'postProcessing'}"))
     if args.json:
         emit_json(summary)
     return 0

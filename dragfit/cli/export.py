@@ -6,8 +6,11 @@
 
 from __future__ import annotations
 
+import contextlib
 from pathlib import Path
+from typing import Iterator
 
+from dragfit.atomic import all_or_nothing
 from dragfit.cli._common import emit_json, progress
 from dragfit.cli.simulate import coefficient_inputs
 from dragfit.outputs import check_folder_target, check_outputs
@@ -34,7 +37,7 @@ def register(sub) -> None:
                         "default the table's best")
     m.add_argument("--out", required=True, metavar="DIR", help="output folder")
     m.add_argument("--json", action="store_true", help="print one JSON object with the files written")
-    m.set_defaults(func=run_mujoco)
+    m.set_defaults(func=run_mujoco, parameters={"exponents": "--exponent FILE of simulate or sweep (export takes none)"})
     e = targets.add_parser("elastica", help="PyElastica forcing module and a sculling-arm example (one soft arm)",
                            description="Write DIR/table.json, DIR/arm_forcing.py (a thin module: TABLE and "
                                        "dragfit's TableForcing, which applies each segment's law (1) to a Cosserat "
@@ -51,14 +54,32 @@ def register(sub) -> None:
     e.set_defaults(func=run_elastica)
 
 
+@contextlib.contextmanager
+def exported(out: str) -> Iterator[None]:
+    """Within the block, the export's files into ``out`` appear together at its end, or none (a refused
+    file, a full disk or a signal between two files leaves none of them), and a folder the block made
+    is gone again after a failure."""
+    folder = Path(out)
+    made = not folder.exists()
+    try:
+        with all_or_nothing():
+            yield
+    except BaseException:
+        if made and folder.is_dir() and not any(folder.iterdir()):
+            folder.rmdir()
+        raise
+
+
 def run_mujoco(args) -> int:
     from dragfit.coefficients import load_table
-    from dragfit.sim.mujoco_export import MODEL, SCRIPT, export_mujoco
+    from dragfit.sim.mujoco_export import MODEL, MODULES, SCRIPT, export_mujoco
 
     check_folder_target("--out", args.out)
-    check_outputs(coefficient_inputs(args), [("--out", Path(args.out) / name) for name in (MODEL, SCRIPT)])
+    names = (MODEL, SCRIPT, *MODULES)
+    check_outputs(coefficient_inputs(args), [("--out", Path(args.out) / name) for name in names])
     table = load_table(args.coefficients)
-    written = export_mujoco(table, args.out, law=args.law)
+    with exported(args.out):
+        written = export_mujoco(table, args.out, law=args.law)
     progress(f"dragfit export mujoco: {table.name}, model {args.law or 'the table best'}, "
              f"{len(table.lambda_N)} segments per arm -> "
              f"{', '.join(str(p) for p in written.values())}; run: python3 {written['script']} "
@@ -70,10 +91,14 @@ def run_mujoco(args) -> int:
 
 def run_elastica(args) -> int:
     from dragfit.coefficients import load_table
-    from dragfit.sim.elastica_export import export_elastica
+    from dragfit.sim.elastica_export import MODULE, README, SCRIPT, TABLE, export_elastica
 
+    check_folder_target("--out", args.out)
+    names = (TABLE, MODULE, SCRIPT, README)
+    check_outputs(coefficient_inputs(args), [("--out", Path(args.out) / name) for name in names])
     table = load_table(args.coefficients)
-    written = export_elastica(table, args.out)
+    with exported(args.out):
+        written = export_elastica(table, args.out)
     progress(f"dragfit export elastica: {table.name}, {table.n_segments} segments -> "
              f"{', '.join(str(p) for p in written.values())}; run: python3 {written['script']} --offset 30")
     if args.json:

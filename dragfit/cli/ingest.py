@@ -10,6 +10,7 @@ from dragfit.cli.units import RATE, RATE_UNIT, quantity
 from dragfit.errors import InputError
 from dragfit.outputs import check_outputs
 from dragfit.geometry import CONFIGURATIONS
+from dragfit.outputs import package_data
 
 #: the layouts of dragfit.cfd.registry.FORMATS, spelled out so that building the parser of every
 #: subcommand does not import pandas and xarray (tests/cfd/test_cli.py checks they agree)
@@ -76,7 +77,7 @@ def run(args) -> int:
     if args.out is None:
         raise InputError("--out: missing; expected the output NetCDF file")
     omega = None if args.omega is None else quantity(args.omega, "--omega", RATE, RATE_UNIT)
-    check_outputs(args.paths, [("--out", args.out)])
+    check_outputs([*args.paths, *package_data()], [("--out", args.out)])
     rho = None if args.rho is None else parse_float(args.rho, "--rho")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")

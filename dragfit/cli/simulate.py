@@ -93,7 +93,7 @@ def register(sub) -> None:
     add_run_options(p)
     p.add_argument("--out", metavar="RUN.nc", help="write the run (time series, cycle means) as NetCDF")
     p.add_argument("--plots", metavar="DIR", help="write the run's figures (velocity, snapshots or force) as PNG")
-    p.set_defaults(func=run, parameters={"steps_per_cycle": "--steps"})
+    p.set_defaults(func=run, parameters={"steps_per_cycle": "--steps", "exponents": "--exponent FILE"})
 
 
 def check_run_options(args) -> None:

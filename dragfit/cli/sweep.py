@@ -43,7 +43,7 @@ def register(sub) -> None:
                    help=f"refuse a grid of more runs than N [-] (default {limits.LIMITS['runs'].default:,})")
     p.add_argument("--out", required=True, metavar="SWEEP.nc", help="output NetCDF file")
     p.add_argument("--plots", metavar="DIR", help="write the figure that fits the grid (Fig. 10, 11, tethered force)")
-    p.set_defaults(func=run, parameters={"steps_per_cycle": "--steps"})
+    p.set_defaults(func=run, parameters={"steps_per_cycle": "--steps", "exponents": "--exponent FILE"})
 
 
 def grid_values(args) -> dict:

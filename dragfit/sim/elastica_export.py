@@ -106,10 +106,9 @@ def export_elastica(table, out_dir) -> dict[str, Path]:
     write_table(table, out_dir / TABLE)
     with atomic_write(out_dir / MODULE) as handle:
         handle.write(module_text(table))
-    with atomic_write(out_dir / SCRIPT) as handle:
+    with atomic_write(out_dir / SCRIPT, executable=True) as handle:
         # the example's source, not an import of it: the folder is self-describing
         handle.write(Path(__file__).with_name("sculling_arm.py").read_text(encoding="utf-8"))
-    (out_dir / SCRIPT).chmod(0o755)
     with atomic_write(out_dir / README) as handle:
         handle.write(readme_text(table))
     return {"table": out_dir / TABLE, "module": out_dir / MODULE, "script": out_dir / SCRIPT,

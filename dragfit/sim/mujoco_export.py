@@ -147,8 +147,7 @@ def export_mujoco(table, out_dir, params: SwimmerParameters | None = None, **mod
         handle.write(text)
     # the sources, not imports of them: exporting needs no mujoco, running needs no dragfit
     for name, source in {SCRIPT: Path(__file__).with_name("mujoco_simulate.py"), **MODULES}.items():
-        with atomic_write(out_dir / name) as handle:
+        with atomic_write(out_dir / name, executable=name == SCRIPT) as handle:
             handle.write(Path(source).read_text(encoding="utf-8"))
-    (out_dir / SCRIPT).chmod(0o755)
     return {"mjcf": out_dir / MODEL, "script": out_dir / SCRIPT,
             **{Path(name).stem: out_dir / name for name in MODULES}}

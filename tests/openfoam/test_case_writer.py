@@ -226,3 +226,19 @@ def test_a_folder_of_dragfit_mesh_sets_up_the_case_its_set_flags_made(tmp_path, 
     assert main(["cfd", "setup", str(tmp_path / "arm"), "--set", "D=0.04", *common, "--out", str(tmp_path / "x")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "expected 'dragfit cfd setup convex' with every --set" in err
+
+
+@pytest.mark.parametrize("mesh_only, ends", [(True, "the mesh only (no solver run, no forces); next: dragfit cfd run"),
+                                             (False, "forces in")])
+def test_the_run_line_says_what_a_mesh_only_run_made(tmp_path, capsys, monkeypatch, mesh_only, ends):
+    # `cfd run --mesh-only` once ended "forces in .../postProcessing", where it wrote none (the runner is
+    # stood in for: this is the command's last line, not OpenFOAM)
+    import dragfit.cfd.openfoam_run as runner
+
+    def summary(case, n_ranks=None, report=None, mesh_only=False):
+        return {"cells": 31000, "wall_total_s": 12.0, **({} if mesh_only else {"steps": 40})}
+
+    monkeypatch.setattr(runner, "run_case", summary)
+    assert main(["cfd", "run", str(tmp_path), *(["--mesh-only"] if mesh_only else [])]) == 0
+    last = capsys.readouterr().err.strip().splitlines()[-1]
+    assert last.startswith(f"dragfit cfd run: {tmp_path}: 31000 cells") and ends in last

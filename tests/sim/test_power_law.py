@@ -64,3 +64,18 @@ def test_simulate_takes_an_exponent_file(strip, tmp_path, capsys):
     assert out["law"] == "law_n"
     assert main([*args, "--exponent", str(tmp_path / "missing.json")]) == 2
     assert "missing.json: no such file; expected a speed-exponent fit" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("command", [["simulate", "--amplitude", "20", "--offset", "30", "--omega", "1"],
+                                     ["sweep", "--amplitude", "20", "--offset", "30", "--omega", "1", "--out", "s.nc"],
+                                     ["export", "mujoco", "--coefficients", "bundled", "--out", "mj"]])
+def test_law_n_without_its_exponents_names_the_option(command, tmp_path, monkeypatch, capsys):
+    # the message once ended "...: exponents", a library parameter; the command line names its option
+    from dragfit.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    assert main([*command, "--law", "law_n"]) == 2
+    lines = capsys.readouterr().err.splitlines()  # sweep's count of runs may come first
+    assert lines[-1].startswith("dragfit: error: --law: 'law_n' needs the exponent fit (dragfit.exponent/1): "
+                                "--exponent FILE") and len(lines) <= 2
+    assert list(tmp_path.iterdir()) == []
