@@ -139,8 +139,11 @@ def plot_water_velocity(datasets, table, path) -> Path:
         ax.set_title(f"{kin.attrs['case']}: the water law (1) needs")
         ax.set_ylim(-6, 6)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, markerscale=4, ncol=2)
-    fig.tight_layout()
+    # one legend under the panels, in a size that survives the page width (the figure is 13 in wide and
+    # shown at half that): inside each panel at 7 pt it covered the points and could not be read
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=12, markerscale=8, frameon=False)
+    fig.tight_layout(rect=(0.0, 0.14, 1.0, 1.0))
     return _save(fig, path)
 
 
@@ -205,6 +208,10 @@ def plot_sculling(result: dict, ds, table, path) -> Path:
     return _save(fig, path)
 
 
+#: The offsets of the paper's Fig. 14, its axis. [deg]
+FIG14_OFFSETS_DEG = (20.0, 35.0)
+
+
 def plot_pair(series: list[dict], path) -> Path:
     """Write the two-arm rig's figure in the layout of the paper's Fig. 14: the pair's mean axial force [mN]
     over the offset psi [deg], one panel per amplitude, beside twice the isolated arm's (CFD) and law (1)'s."""
@@ -221,8 +228,12 @@ def plot_pair(series: list[dict], path) -> Path:
         ax.plot(psi, isolated, "s--", color="tab:orange", lw=1.2, label="2 × isolated arm, CFD")
         ax.plot(psi, np.asarray(curve["twice_law1_N"]) * 1e3, "^:", color="tab:blue", lw=1.2, label="2 × law (1)")
         where = "at the grid's edge" if curve["peak_at_edge"] else "interior"
-        ax.set_title(f"A = {curve['amplitude_deg']:g}° ({curve['resolution']}): CFD largest at ψ = "
-                     f"{curve['peak_offset_deg']:g}° ({where})", fontsize=9)
+        title = (f"CFD at one offset only, ψ = {psi[0]:g}°: no curve" if len(psi) == 1 else
+                 f"CFD largest at ψ = {curve['peak_offset_deg']:g}° ({where})")
+        ax.set_title(f"A = {curve['amplitude_deg']:g}° ({curve['resolution']}): {title}", fontsize=9)
+        # the paper's Fig. 14 axis, 20-35 deg (widened to the offsets computed): a single point once sat
+        # alone on a 28.5-31.5 deg axis, which looked like a curve's close-up
+        ax.set_xlim(min(FIG14_OFFSETS_DEG[0], min(psi)) - 2.5, max(FIG14_OFFSETS_DEG[1], max(psi)) + 2.5)
         ax.set_xlabel("offset ψ [deg]")
         ax.grid(alpha=0.3)
     axes[0][0].set_ylabel("mean axial force of the pair [mN]")

@@ -105,7 +105,7 @@ def test_interpolation_reproduces_openfoams_spline_on_quadratics():
     # (tests/roundoff.py)
 
 
-@pytest.mark.parametrize("motion, name", zip(MOTIONS, IDS), ids=IDS)
+@pytest.mark.parametrize("motion, name", list(zip(MOTIONS, IDS)), ids=IDS)  # a list: pytest deprecates an iterator
 def test_written_table_reproduces_the_motion(motion, name, written):
     # the table the case writer really writes (constant/motion.dat), read back: at its samples it
     # is the formula to the 15 digits written; between them both OpenFOAM v1912's Catmull-Rom
@@ -125,7 +125,7 @@ def test_written_table_reproduces_the_motion(motion, name, written):
     assert np.abs(np.interp(t, times, theta) - exact).max() <= bound * (1 + 1e-6)
 
 
-@pytest.mark.parametrize("motion, name", zip(MOTIONS, IDS), ids=IDS)
+@pytest.mark.parametrize("motion, name", list(zip(MOTIONS, IDS)), ids=IDS)  # a list: pytest deprecates an iterator
 def test_case_times_respect_the_peak_speed(motion, name, written):
     # end time = cycles * T (sculling), cycles / f (oscillation); maxDeltaT lets the tip move at most
     # maxCo finest cells per step at the peak tip speed (the power stroke's >= 6 omega), and
