@@ -40,6 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dragfit.cfd.towing import DOWNSTREAM_D
+from dragfit import limits
 from dragfit.errors import InputError
 
 #: the paper's rig (Section VI): pivots 25 mm apart, tank 40 x 50 x 50 cm [m]
@@ -170,9 +171,17 @@ def block_corners(rig: TwoArmRig, amplitude: float, D: float, L: float, towed: b
 
 def block_counts(rig: TwoArmRig, amplitude: float, D: float, L: float, cell: float,
                  towed: bool = False) -> np.ndarray:
-    """Return the background block's cell counts along X, Y, z for cells of about ``cell`` [m], (3,) int."""
+    """Return the background block's cell counts along X, Y, z for cells of about ``cell`` [m], (3,) int.
+
+    LimitError beyond the limit ``cells`` (a spacing or tank of 1e6 m asked for 2.5e9 cells; 1e308 m
+    overflowed into negative counts in the blockMeshDict).
+    """
     lo, hi = domain_box(rig, amplitude, D, L, towed)
-    return np.maximum(1, np.ceil((hi - lo) / cell - 1e-9)).astype(int)
+    counts = np.maximum(1.0, np.ceil((hi - lo) / cell - 1e-9))
+    total = float(np.prod(counts))
+    limits.check("cells", int(total) if math.isfinite(total) else math.inf,
+                 f"the rig's background mesh ({'x'.join(f'{v:.4g}' for v in hi - lo)} m in cells of {cell:.4g} m)")
+    return counts.astype(int)
 
 
 def location_in_water(rig: TwoArmRig, amplitude: float, D: float, L: float, towed: bool = False) -> np.ndarray:

@@ -9,7 +9,7 @@ from pathlib import Path
 from dragfit.atomic import atomic_write
 from dragfit.cfd.motion import KINDS, PAPER_POWER_RATIO, Oscillation, Sculling, to_record
 from dragfit.cli._common import emit_json, parse_count, parse_float, progress
-from dragfit.cli.units import ANGLE, RATE, RATE_UNIT, SPEED, SPEED_UNIT, quantity, rate_warning
+from dragfit.cli.units import ANGLE, RATE, RATE_UNIT, SPEED, SPEED_UNIT, in_unit, quantity, rate_warning
 from dragfit.errors import DragfitWarning, InputError
 from dragfit.outputs import check_outputs
 from dragfit.geometry import CONFIGURATIONS, DEFAULT_BENDS, parse_overrides
@@ -225,7 +225,13 @@ def _rig(args):
             raise InputError(f"--tank: expected LxWxH in m, e.g. 0.4x0.5x0.5, got {args.tank!r}")
         tank = tuple(parse_float(v, "--tank") for v in parts)
     spacing = PAPER_SPACING if args.spacing is None else parse_float(args.spacing, "--spacing")
-    return TwoArmRig(parse_float(args.offset, "--offset"), spacing, tank)
+    return TwoArmRig(offset_deg(args.offset), spacing, tank)
+
+
+def offset_deg(text: str) -> float:
+    """Return ``--offset`` in degrees, as the rig and the tow take it: a bare number in deg, or with a unit
+    (30deg, 0.52rad), as simulate reads an angle."""
+    return in_unit(quantity(text, "--offset", ANGLE, "deg"), ANGLE, "deg")
 
 
 def _tow(args):
@@ -241,7 +247,7 @@ def _tow(args):
     speed = quantity(args.tow, "--tow", SPEED, SPEED_UNIT)
     if speed < 0:
         raise InputError(f"--tow: expected a towing speed >= 0 m/s (the body moving forward), got {args.tow!r}")
-    return Tow(speed, parse_float(args.offset, "--offset"))
+    return Tow(speed, offset_deg(args.offset))
 
 
 def _checkpoint(text):

@@ -12,7 +12,7 @@ from typing import Iterator
 
 from dragfit.atomic import all_or_nothing
 from dragfit.cli._common import emit_json, progress
-from dragfit.cli.simulate import coefficient_inputs
+from dragfit.cli.simulate import coefficient_inputs, law_name
 from dragfit.outputs import check_folder_target, check_outputs
 
 
@@ -32,7 +32,7 @@ def register(sub) -> None:
                                        "dragfit[mujoco]' (or mujoco) to run, not to export.")
     m.add_argument("--coefficients", required=True, metavar="TABLE",
                    help="a coefficient table file, or 'bundled' / 'strip'")
-    m.add_argument("--law", metavar="NAME",
+    m.add_argument("--law", metavar="NAME", type=law_name,
                    help="the force-law model to export: law1, law1_added_mass or one the table carries (wake); "
                         "default the table's best")
     m.add_argument("--out", required=True, metavar="DIR", help="output folder")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import math
 import os
 import warnings
@@ -18,6 +19,14 @@ from dragfit.outputs import check_folder_target, check_outputs
 
 COEFFICIENTS_HELP = ("coefficient table: a dragfit.coefficients/1 file (JSON, CSV or NetCDF) or a bundled name: "
                      "'bundled' (identified from cfd_data/, the default) or 'strip' (the strip-theory estimate)")
+
+
+def law_name(text: str) -> str:
+    """Return a ``--law`` name; an empty one is refused (it once ran the default model in silence)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("empty; expected a model's name: law1, law1_added_mass, law_n or one the "
+                                         "table carries")
+    return text
 
 
 def add_run_options(p) -> None:
@@ -46,7 +55,7 @@ def add_run_options(p) -> None:
                         "theory, C_a = 1; also --added-mass alone) or table (added_mass_N of the coefficient table, "
                         "identified from a sculling or oscillation case), either in place of the model's own; "
                         "simulate says what the run had")
-    p.add_argument("--law", metavar="NAME",
+    p.add_argument("--law", metavar="NAME", type=law_name,
                    help="the force-law model: law1 (eq. 1), law1_added_mass (with the table's added mass), "
                         "law_n (with --exponent), or one the table carries (the bundled table: law1_tangential, "
                         "wake); default the table's best (wake for the bundled table, law1 for one that carries "

@@ -16,6 +16,50 @@ from dragfit.laws import AddedMass, FluidModel, QuadraticDrag, model_from_json
 
 #: The model a table without a ``laws`` field is simulated with.
 DEFAULT_MODEL = "law1"
+#: The names of the models every table (or an exponent fit) gives: a carried model may not take one,
+#: or it would replace the table's own law (1) in silence.
+RESERVED = ("law1", "law1_added_mass", "law_n")
+
+
+def check_laws(laws, source: str, n_segments: int, has_added_mass: bool, max_lambda: float) -> None:
+    """Raise FormatError unless a table's ``laws`` field is sound, naming the field (docs/coefficients.md).
+
+    laws : the field as read: an object with ``models`` (a list of FluidModel JSON, each named
+        once, none a :data:`RESERVED` name, each of ``n_segments`` bodies, its fields the law's
+        own with their declared units) and ``best`` (the name of a model the table gives).
+    max_lambda : the largest drag coefficient a table may hold [kg/m]; a carried law's fields in
+        kg/m are held to it as the table's are.
+    """
+    if not isinstance(laws, dict):
+        raise FormatError(f"{source}: field 'laws': expected an object with 'models' (a list) and 'best' (a model's "
+                          f"name), got {type(laws).__name__}")
+    models = laws.get("models", [])
+    if not isinstance(models, list):
+        raise FormatError(f"{source}: field 'laws.models': expected a list of models, got {type(models).__name__}")
+    names = ["law1", *(["law1_added_mass"] if has_added_mass else [])]
+    for k, doc in enumerate(models):
+        where = f"laws.models[{k}]"
+        try:
+            model = model_from_json(doc, f"{source}: field '{where}'")
+        except InputError as exc:
+            raise FormatError(str(exc)) from None
+        if model.name in RESERVED or model.name in names:
+            why = "a name every table gives to its own models" if model.name in RESERVED else "another model's"
+            raise FormatError(f"{source}: field '{where}.name': {model.name!r} is {why}; expected a name of its own")
+        if model.n != n_segments:
+            raise FormatError(f"{source}: field '{where}': {model.n} segments; the table has {n_segments}")
+        for j, law in enumerate(model.laws):
+            for field, unit in law.UNITS.items():
+                values = np.asarray(getattr(law, field), dtype=float)
+                if unit == "kg/m" and np.any(np.abs(values) > max_lambda):
+                    raise FormatError(f"{source}: field '{where}.laws[{j}].{field}': "
+                                      f"{float(np.max(np.abs(values))):g} kg/m; expected a drag coefficient below "
+                                      f"{max_lambda:g} kg/m, as the table's own")
+        names.append(model.name)
+    best = laws.get("best", DEFAULT_MODEL)
+    if best not in names:
+        raise FormatError(f"{source}: field 'laws.best': {best!r}; expected one of the table's models, "
+                          f"{', '.join(names)}")
 
 
 def table_models(table) -> dict:

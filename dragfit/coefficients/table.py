@@ -20,6 +20,7 @@ from importlib import resources
 import numpy as np
 import pandas as pd
 
+from dragfit.coefficients.laws import check_laws
 from dragfit.errors import FormatError
 from dragfit.laws.base import BODY_LAMBDA  # the main body's drag of Section V [kg/m], a table's default
 from dragfit.limits import check
@@ -380,6 +381,9 @@ def _check_relations(row: dict, arm: dict, where: str, which: str) -> None:
 def table_from_dict(doc, source: str = "table") -> CoefficientTable:
     """Return the :class:`CoefficientTable` of a validated ``dragfit.coefficients/1`` document."""
     validate_document(doc, source)
+    if "laws" in doc:
+        mass = [row.get("added_mass_N") for row in doc["segments"]]
+        check_laws(doc["laws"], source, doc["arm"]["n_segments"], all(m is not None for m in mass), MAX_LAMBDA)
     body = doc.get("body") or {}
     return CoefficientTable(
         name=doc["name"], D=float(doc["arm"]["D"]), L=float(doc["arm"]["L"]),

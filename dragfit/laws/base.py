@@ -69,9 +69,12 @@ def read_array(doc: dict, key: str, source: str, n: int | None = None, none=None
     if not isinstance(values, list) or (n is not None and len(values) != n):
         raise InputError(f"{source}: field {key!r}: expected a list of {n if n is not None else ''} numbers, "
                          f"got {values!r}"[:300])
+    if not all(v is None or (isinstance(v, (int, float)) and not isinstance(v, bool)) for v in values):
+        # "0.2" and true once read as 0.2 and 1.0: a number written as text or a flag is no number
+        raise InputError(f"{source}: field {key!r}: expected numbers, got {values!r}"[:300])
     try:
         return np.array([none if v is None else float(v) for v in values], dtype=float)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):  # OverflowError: a 401-digit integer
         raise InputError(f"{source}: field {key!r}: expected numbers, got {values!r}"[:300]) from None
 
 
@@ -119,7 +122,11 @@ class Law(abc.ABC):
         """Return the law of its JSON form (:meth:`to_json`); InputError naming the field."""
         if not isinstance(doc, dict) or doc.get("law") != cls.name:
             raise InputError(f"{source}: field 'law': expected {cls.name!r}, got {doc.get('law') if isinstance(doc, dict) else doc!r}")
-        n = len(doc.get(next(iter(cls.UNITS))) or [])
+        if "units" in doc and doc["units"] != cls.UNITS:  # a law in other units would be read as SI in silence
+            raise InputError(f"{source}: field 'units': {doc['units']!r}; expected {cls.UNITS!r} (SI, as written "
+                             "by dragfit)"[:400])
+        first = doc.get(next(iter(cls.UNITS)))
+        n = len(first) if isinstance(first, list) else 0
         return cls(**{f: read_array(doc, f, source, n, none=cls.NULL.get(f, np.nan)) for f in cls.UNITS})
 
     #: What a JSON null reads as, per field (default NaN, rejected by the checks).

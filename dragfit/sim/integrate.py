@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dragfit import limits
 from dragfit.errors import InputError, ParameterError
 from dragfit.laws import formulas
 from dragfit.laws.formulas import ROW
@@ -115,7 +116,9 @@ def cycle_shape(params, gaits, fluid, steps_per_cycle: int | None) -> CycleShape
         need = steps_needed(shape, AUTO_RELAXATION_STEP)
         if need <= shape.steps_per_cycle:
             return shape
-        shape = _cycle_shape(params, gaits, fluid, -(-need // multiple) * multiple, True)
+        steps = -(-need // multiple) * multiple  # a wake of kappa near 0 asked for gigabytes, unchecked
+        limits.check("steps", steps, f"fluid model {fluid.name!r}: the steps per period its wake's relaxation needs")
+        shape = _cycle_shape(params, gaits, fluid, steps, True)
     check_relaxation(shape)
     return shape
 
