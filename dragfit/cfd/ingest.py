@@ -237,20 +237,33 @@ def _read(layout: str, paths: list[Path], cumulative_bins: bool) -> list[RawForc
     return [module.read(paths[0])]
 
 
+#: The densities a fluid around the arm may have [kg/m^3]: from a rarefied gas to ten times the densest
+#: liquid (mercury, 1.35e4); beyond them a value is a unit error (1e300 overflowed every force to inf).
+DENSITY_RANGE = (1e-3, 1e5)
+
+
 def check_density(rho) -> float | None:
-    """Return the density ``rho`` [kg/m^3] if it is a positive finite number (or None); ParameterError otherwise.
+    """Return the density ``rho`` [kg/m^3] if it is a finite number in :data:`DENSITY_RANGE` (or None);
+    ParameterError otherwise.
 
     A negative density flips every force it multiplies and zero erases them: refused on every
     path that uses one (kinematic forces, OpenFOAM surface fields).
     """
+    low, high = DENSITY_RANGE
     if rho is not None and (isinstance(rho, bool) or not isinstance(rho, (int, float)) or not math.isfinite(rho)
-                            or rho <= 0):
-        raise ParameterError("rho", f"expected a positive density [kg/m^3], got {rho!r}")
+                            or not low <= rho <= high):
+        raise ParameterError("rho", f"expected a density of a fluid, {low:g} to {high:g} kg/m^3, got {rho!r}")
     return None if rho is None else float(rho)
 
 
-def _density(record: dict, rho: float | None, kinematic: bool) -> tuple[float | None, float]:
-    """Return ``(density [kg/m^3] to record or None, factor on the forces)``: rho multiplies only kinematic input."""
+def _density(record: dict, rho: float | None, kinematic: bool, manifest_path=None) -> tuple[float | None, float]:
+    """Return ``(density [kg/m^3] to record or None, factor on the forces)``: rho multiplies only kinematic input.
+
+    A rho that contradicts the case manifest's density is refused (1.2 against a water case once
+    made its forces 833 times too small, exit 0).
+    """
+    if rho is not None:
+        _agree("rho", rho, record, "density_kg_m3", manifest_path, _same_omega)
     density = record.get("density_kg_m3")
     if not kinematic:
         if rho is not None:
@@ -307,7 +320,7 @@ def ingest(paths, case: str | None = None, config: str | None = None, omega: flo
     user_map = parse_map(mapping)
     explicit.update(user_map)
     compiled = parse_patterns(patterns)
-    density, scale = _density(record, rho, kinematic) if not surfaces else (None, 1.0)
+    density, scale = _density(record, rho, kinematic, manifest_path) if not surfaces else (None, 1.0)
 
     if surfaces:
         raws, geo_attrs, params, density, scale = _surface_inputs(paths, record, manifest_path, geo_attrs, params,
@@ -424,6 +437,7 @@ def _surface_inputs(paths, record, manifest_path, geo_attrs, params, n_segments,
             raise InputError(f"{paths[0]}: no surface output in the case manifest; expected a case set up with "
                              "surface output ('dragfit cfd setup', docs/cfd.md) and run")
         folder = manifest_path.parent / "postProcessing" / record["surface_output"]["function_object"]
+        rho = _agree("rho", rho, record, "density_kg_m3", manifest_path, _same_omega)
         density = float(rho if rho is not None else record.get("density_kg_m3", DENSITY))
         raw = surface_fields.surface_forces(surface_fields.OPENFOAM, folder, line, n, omega, frame, density)
         return [raw], geo_attrs, params, density, density

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from dragfit.atomic import all_or_nothing
@@ -52,6 +53,19 @@ def run(args) -> int:
         return _run(args)
 
 
+def check_same_arm(path, ds, table, name) -> None:
+    """Raise InputError if a case's arm (its D and L) is not the table's: a table of a 0.4 m arm once scored
+    the 0.2 m arm's runs as if it were theirs."""
+    from dragfit.geometry import geometry_from_attrs
+    from dragfit.sim.forces import SAME_ARM_RTOL
+
+    params = geometry_from_attrs(ds.attrs, str(path))[1]
+    for what, mine, theirs in (("D", params.D, float(table.D)), ("L", params.L, float(table.L))):
+        if not math.isclose(mine, theirs, rel_tol=SAME_ARM_RTOL):
+            raise InputError(f"{path}: the arm's {what} is {mine:g} m, the table {name}'s {theirs:g} m; expected a table "
+                             "of the same arm")
+
+
 def _run(args) -> int:
     from dragfit.cfd import read_forces
     from dragfit.cli.simulate import coefficient_inputs, load_exponents
@@ -74,6 +88,7 @@ def _run(args) -> int:
         if ds.sizes["segment"] != table.n_segments:
             raise InputError(f"{path}: {ds.sizes['segment']} segments, but the table {args.coefficients} has "
                              f"{table.n_segments}; expected a table of the same arm")
+        check_same_arm(path, ds, table, args.coefficients)
     result = validate(datasets, table, transient_window=window, leave_out=not args.no_leave_one_out,
                       table_name=str(args.coefficients), exponents=exponents, cfd_band=band)
     for case in result["cases"]:

@@ -322,6 +322,10 @@ def validate_document(doc, source: str) -> dict:
         more = f" (and {len(errors) - 1} more problems)" if len(errors) > 1 else ""
         raise FormatError(f"{source}: {_schema_message(errors[0])}{_which(doc, errors[0].absolute_path)}{more}")
     indices = [row["index"] for row in doc["segments"]]
+    for where, value in (("arm.n_segments", doc["arm"]["n_segments"]),
+                         *((f"segments[{k}].index", index) for k, index in enumerate(indices))):
+        if isinstance(value, bool) or not isinstance(value, int):  # JSON Schema's integer takes 10.0
+            raise FormatError(f"{source}: field '{where}': {value!r}; expected a whole number written as one (10)")
     seen = set()
     for k, index in enumerate(indices):
         if index in seen:
@@ -338,6 +342,10 @@ def validate_document(doc, source: str) -> dict:
         raise FormatError(f"{source}: field 'segments': expected segments ordered base (1) to tip ({n}), got {indices}")
     for k, row in enumerate(doc["segments"]):
         _check_relations(row, doc["arm"], f"{source}: field 'segments[{k}]", f" (segment index {row['index']})")
+    total = sum(row["l"] for row in doc["segments"])
+    if not _agrees(total, doc["arm"]["L"]):
+        raise FormatError(f"{source}: field 'segments': the segment lengths l sum to {total:.6g} m, but the arm's L is "
+                          f"{doc['arm']['L']:.6g} m; expected the segments to cover the arm once")
     return doc
 
 

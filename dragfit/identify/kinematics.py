@@ -22,6 +22,7 @@ components onto the rotated frames or rotates the forces into the arm frame firs
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 import xarray as xr
@@ -165,6 +166,21 @@ def _motion_state(motion, time, theta, source: str):
     return rate, accel
 
 
+def _check_rates(ds: xr.Dataset, motion, omega: float, rate, source: str) -> None:
+    """Raise InputError where the dataset's rates contradict its motion: the ``omega_rad_s`` of an
+    impulsive case (its velocities' rate) against the motion's, and the ``omega(time)`` it recorded
+    against the motion's rate (an attribute of 5 rad/s on a 1 rad/s run once validated, R^2 -767)."""
+    if isinstance(motion, Impulsive) and not math.isclose(omega, motion.omega_rad_s, rel_tol=1e-9):
+        raise InputError(f"{source}: attribute 'omega_rad_s' is {omega:g} rad/s, but attribute 'motion' turns at "
+                         f"{motion.omega_rad_s:g} rad/s; expected the same rate")
+    if "omega" in ds:
+        recorded = ds["omega"].values.astype(float)
+        worst = float(np.max(np.abs(recorded - rate))) if recorded.size else 0.0
+        if worst > 1e-6 * max(1.0, float(np.max(np.abs(rate)))):
+            raise InputError(f"{source}: variable 'omega' differs from the rate of its motion by up to {worst:.3g} "
+                             "rad/s; expected omega(t) of the motion")
+
+
 def _segment_geometry(attrs: dict, params, bend):
     """Return ``(centres, tangents, normals, l, d)`` of the segments at theta = 0: an imported arm's own
     table, else the parametric arm's. (n, 3) [m], (n, 3), (n, 3) [-], (n,), (n,) [m]."""
@@ -222,6 +238,7 @@ def case_kinematics(ds: xr.Dataset, source: str | None = None) -> xr.Dataset:
     time = ds["time"].values.astype(float)
     theta = ds["theta"].values.astype(float)
     rate, accel = _motion_state(motion, time, theta, source)
+    _check_rates(ds, motion, omega, rate, source)
     centres, tangents, normals, l, d = _segment_geometry(ds.attrs, params, bend)
     v_N, v_T = segment_velocities(omega, centres, tangents, normals)
     g_N, g_T = segment_velocities(1.0, centres, tangents, normals)  # [m/rad]: v = omega(t) g

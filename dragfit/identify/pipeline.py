@@ -133,6 +133,23 @@ def _same_arm(kins: list[xr.Dataset], params_list) -> None:
                                  f"{kins[0].attrs['case']}'s {a}; expected cases of one arm (identify one arm at a time)")
 
 
+#: How far the densities of the cases of one table may part [-]: 998 and 1000 kg/m^3 are one water;
+#: air (1.2) and water are not, and lambda, proportional to rho, would average the two fluids'.
+DENSITY_RTOL = 0.01
+
+
+def _same_fluid(datasets, names) -> None:
+    """Raise InputError if the cases' recorded densities (``density_kg_m3``) are of different fluids."""
+    known = [(name, float(ds.attrs["density_kg_m3"])) for ds, name in zip(datasets, names)
+             if ds.attrs.get("density_kg_m3") is not None]
+    if known:
+        low, high = min(known, key=lambda item: item[1]), max(known, key=lambda item: item[1])
+        if high[1] > low[1] * (1 + DENSITY_RTOL):
+            raise InputError(f"case {high[0]}: density {high[1]:g} kg/m^3, case {low[0]}: {low[1]:g} kg/m^3; "
+                             "expected cases in one fluid (lambda is proportional to its density: identify each "
+                             "fluid apart)")
+
+
 def _check_options(window, threshold, n_boot, confidence, estimator=DEFAULT_RATIO_ESTIMATOR):
     if not (np.isfinite(window) and window >= 0):
         raise InputError(f"transient window: expected a time >= 0 s, got {window}")
@@ -368,6 +385,7 @@ def _law1_cases(datasets, window: float, n_boot: int, confidence: float, seed):
         raise InputError(f"identify: case names {names} repeat; expected each case once")
     params_list = [geometry_from_attrs(ds.attrs, k.attrs["source"])[1] for ds, k in zip(datasets, kins)]
     _same_arm(kins, params_list)
+    _same_fluid(datasets, names)
     moving = [k.attrs["motion_kind"] != "impulsive" for k in kins]
     if all(moving):
         raise InputError(f"identify: cases {', '.join(names)} all have a prescribed motion; law (1)'s per-angle "

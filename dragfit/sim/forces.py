@@ -19,6 +19,7 @@ builds the swimmer's model from a coefficient table and the option values of ``s
 
 from __future__ import annotations
 
+import math
 
 import numpy as np
 
@@ -55,7 +56,32 @@ def on_swimmer(params, model: FluidModel, table=None) -> FluidModel:
     n = params.n_segments
     if model.n != n:
         raise InputError(f"coefficients: the table has {model.n} segments, the swimmer's arms have {n}")
+    _check_same_arm(params, table)
     return model.swimmer(params.n_arms, *_body_lambdas(table))
+
+
+#: How far a table's arm may be from the swimmer's and still be that arm [-]: an arm imported from a
+#: faceted surface measures D 0.14 % below the parametric arm it was cut from (the README's own arm).
+SAME_ARM_RTOL = 0.02
+
+
+def _check_same_arm(params, table) -> None:
+    """Raise InputError if a table's arm (D, L, segment lengths) is not the swimmer's: its lambda belong to
+    that arm, and on another they would drive a swimmer they were never measured on (a table of a 0.4 m
+    arm once ran on the 0.2 m swimmer in silence)."""
+    if table is None or not hasattr(table, "D"):
+        return
+    arm = params.arm
+    name = getattr(table, "name", "table")
+    for what, mine, theirs in (("D", arm.D, float(table.D)), ("L", arm.L, float(table.L))):
+        if not math.isclose(mine, theirs, rel_tol=SAME_ARM_RTOL):
+            raise InputError(f"coefficients: table {name!r} is of an arm with {what} = {theirs:g} m, the swimmer's "
+                             f"arms have {what} = {mine:g} m (docs/model.md section 5); expected a table of the "
+                             "swimmer's arm")
+    lengths = np.asarray(table.segments["l"], dtype=float)
+    if not np.allclose(lengths, arm.segment_length, rtol=SAME_ARM_RTOL, atol=0.0):
+        raise InputError(f"coefficients: table {name!r}: segment lengths {lengths.min():.4g}-{lengths.max():.4g} m, "
+                         f"the swimmer's are {arm.segment_length:.4g} m each; expected a table of the swimmer's arm")
 
 
 def drag_from_coefficients(params, lambda_T, lambda_N, body_lambda_T=BODY_LAMBDA,
