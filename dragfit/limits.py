@@ -12,7 +12,7 @@ from __future__ import annotations
 import dataclasses
 import os
 
-from dragfit.errors import FormatError, InputError
+from dragfit.errors import FormatError, InputError, ParameterError
 
 
 class LimitError(InputError):
@@ -96,6 +96,21 @@ def check(name: str, value: int, where: str, option: str | None = None, bound: i
 #: Arm diameter and length bounds [m]: a sucker of 1e-6 m is still 1e9 float64 ulps wide, and
 #: 1e3 m keeps every mesh coordinate and area (1e6 m^2) far from overflow.
 MIN_SIZE, MAX_SIZE = 1e-6, 1e3
+
+#: Angular speed bounds [rad/s]: one turn in 72 days to 1,600 turns a second, the paper's 0.7-2 rad/s
+#: in the middle. Outside them a period, a time step or an end time under- or overflows (1e-300 rad/s
+#: swam at V/L 1.9e-311; 1e300 wrote an end time of 1.6e-300 s; a frequency of 1e300 Hz overflowed).
+MIN_RATE, MAX_RATE = 1e-6, 1e4
+
+
+def check_rate(name: str, value: float, unit: str = "rad/s", factor: float = 1.0) -> float:
+    """Return ``value`` if ``|value|`` [``unit``, ``factor`` rad/s each] lies in [MIN_RATE, MAX_RATE]; else
+    ParameterError naming ``name`` (a zero or a sign is the caller's to refuse first)."""
+    low, high = MIN_RATE / factor, MAX_RATE / factor
+    if not low <= abs(value) <= high:
+        raise ParameterError(name, f"{value:g} {unit}; expected {low:.3g} to {high:.3g} {unit} in magnitude (an "
+                                   "angular speed of a sculling arm, far beyond the paper's on either side)")
+    return value
 
 
 def check_arm(params) -> None:

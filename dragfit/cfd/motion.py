@@ -41,6 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dragfit import limits
+from dragfit.limits import check_rate
 from dragfit.errors import InputError, ParameterError
 from dragfit.stroke import PAPER_POWER_RATIO, sculling_period, stroke_durations
 
@@ -80,6 +81,7 @@ class Impulsive:
         value = self.omega_rad_s
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value == 0:
             raise ParameterError("omega_rad_s", f"expected a finite non-zero rate in rad/s, got {value!r}")
+        check_rate("omega_rad_s", value)
         if self.mesh not in MESHES:
             raise InputError(f"motion mesh: expected one of {', '.join(MESHES)}, got {self.mesh!r}")
 
@@ -124,7 +126,7 @@ class Sculling:
         _positive("amplitude_deg", self.amplitude_deg)
         if self.amplitude_deg > 90:
             raise ParameterError("amplitude_deg", f"expected A in (0, 90] deg, got {self.amplitude_deg!r}")
-        _positive("omega_rad_s", self.omega_rad_s)
+        check_rate("omega_rad_s", _positive("omega_rad_s", self.omega_rad_s))
         object.__setattr__(self, "cycles", _cycles(self.cycles))
         ratio = self.power_ratio
         if isinstance(ratio, bool) or not isinstance(ratio, (int, float)) or not 1.0 <= ratio <= 20.0:
@@ -234,7 +236,7 @@ class Oscillation:
         _positive("amplitude_deg", self.amplitude_deg)
         if self.amplitude_deg > 90:
             raise ParameterError("amplitude_deg", f"expected Theta in (0, 90] deg, got {self.amplitude_deg!r}")
-        _positive("frequency_hz", self.frequency_hz)
+        check_rate("frequency_hz", _positive("frequency_hz", self.frequency_hz), "Hz", 2.0 * math.pi)
         object.__setattr__(self, "cycles", _cycles(self.cycles))
 
     @property

@@ -6,6 +6,7 @@ import json
 import os
 from pathlib import Path
 
+from dragfit import limits
 from dragfit.atomic import all_or_nothing
 from dragfit.cli._common import emit_json, parse_float, progress
 from dragfit.errors import InputError
@@ -70,13 +71,18 @@ def parse_segment_lists(items) -> dict:
         if not sep or not key.strip():
             raise InputError(f"--tangential-segments {item!r}: expected CASE=LIST, e.g. concave=6-10")
         segments = []
+        most = limits.limit("segments")
         for part in text.split(","):
             lo, dash, hi = part.strip().partition("-")
             try:
-                segments += list(range(int(lo), int(hi) + 1)) if dash else [int(lo)]
+                first, last = int(lo), int(hi) if dash else int(lo)
             except ValueError:
                 raise InputError(f"--tangential-segments {item!r}: expected segment numbers such as 6-10 or "
                                  f"8,9,10, got {part.strip()!r}") from None
+            if not 1 <= first <= last <= most:  # 1-100000000000 once built a list of 1e11 numbers
+                raise InputError(f"--tangential-segments {item!r}: {part.strip()!r}; expected segments from 1 to at "
+                                 f"most {most} (the segments limit), the first of a range not after its last")
+            segments += list(range(first, last + 1))
         if not segments:
             raise InputError(f"--tangential-segments {item!r}: the list is empty; expected e.g. {key}=6-10")
         out[key.strip()] = segments

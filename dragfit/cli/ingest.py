@@ -6,7 +6,7 @@ import warnings
 from pathlib import Path
 
 from dragfit.cli._common import emit_json, parse_count, parse_float, progress
-from dragfit.cli.units import RATE, RATE_UNIT, quantity
+from dragfit.cli.units import RATE, RATE_UNIT, quantity, rate_warning
 from dragfit.errors import InputError
 from dragfit.outputs import check_outputs
 from dragfit.geometry import CONFIGURATIONS
@@ -58,7 +58,7 @@ def register(sub) -> None:
     p.add_argument("--out", metavar="FORCES.nc", help="output NetCDF file (required, except with --list-bundled)")
     p.add_argument("--json", action="store_true", help="print one JSON object summarising the dataset")
     p.set_defaults(func=run, parameters={"fmt": "--format", "mapping": "--map", "patterns": "--map-pattern",
-                                         "n_segments": "--segments"})
+                                         "n_segments": "--segments", "omega_rad_s": "--omega"})
 
 
 #: The reading options, which a bundled case (ingested already, from its manifest) does not take.
@@ -77,6 +77,7 @@ def run(args) -> int:
     if args.out is None:
         raise InputError("--out: missing; expected the output NetCDF file")
     omega = None if args.omega is None else quantity(args.omega, "--omega", RATE, RATE_UNIT)
+    note = None if args.omega is None else rate_warning(args.omega, "--omega")  # 57.3 is deg/s, read as rad/s
     check_outputs([*args.paths, *package_data()], [("--out", args.out)])
     rho = None if args.rho is None else parse_float(args.rho, "--rho")
     with warnings.catch_warnings(record=True) as caught:
@@ -89,6 +90,8 @@ def run(args) -> int:
     out = write_forces(ds, Path(args.out))
     for w in caught:  # after the write: a failed one prints its error line alone
         progress(f"dragfit ingest: warning: {w.message}")
+    if note:
+        progress(f"dragfit ingest: warning: {note}")
     progress(f"dragfit ingest: {ds.attrs['case']}: {ds.sizes['time']} times x {ds.sizes['segment']} segments "
              f"({ds.attrs['format']}, frame {ds.attrs['frame']}) -> {out}")
     if args.json:

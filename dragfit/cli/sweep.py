@@ -142,6 +142,10 @@ def _run(args) -> int:
         check_folder_target("--plots", args.plots)
     table, exponents = load_run_table(args)
     rtol = parse_float(args.rtol, "--rtol")
+    if args.scheduler:
+        from dragfit.sim.sweep import check_scheduler
+
+        check_scheduler(args.scheduler)  # before the first progress line: an address that cannot work
     total = math.prod(len(v) for v in grid.values())
     tty = sys.stderr.isatty()
     progress(f"dragfit sweep: {total} runs" + (f" on {args.scheduler}" if args.scheduler else

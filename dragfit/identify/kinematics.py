@@ -112,7 +112,10 @@ def dataset_motion(attrs: dict, source: str) -> Motion:
         raise InputError(f"{source}: attribute 'omega_rad_s' missing or not a number") from None
     if not np.isfinite(omega) or omega == 0.0:
         raise InputError(f"{source}: attribute 'omega_rad_s' is {omega}; expected a finite non-zero angular speed")
-    return Impulsive(omega)
+    try:
+        return Impulsive(omega)
+    except InputError as exc:  # beyond the rates a run may have (1e-300)
+        raise InputError(f"{source}: attribute {exc}") from None
 
 
 

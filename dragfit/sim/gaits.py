@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dragfit.errors import InputError
+from dragfit.limits import check_rate
 from dragfit.stroke import PAPER_POWER_RATIO, sculling_period, stroke_durations
 
 
@@ -55,6 +56,7 @@ class Sculling:
         _check("amplitude", self.amplitude, positive=True)
         _check("offset", self.offset)
         _check("omega", self.omega, positive=True)
+        check_rate("omega", self.omega)
         _check("power_ratio", self.power_ratio, positive=True)
         if int(self.n_joints) != self.n_joints or self.n_joints < 1:
             raise InputError(f"n_joints: expected a whole number >= 1, got {self.n_joints!r}")

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import socket
 from dataclasses import dataclass
 
 import numpy as np
@@ -20,6 +21,32 @@ from dragfit.sim.swim import DEFAULT_ATOL, DEFAULT_MAX_CYCLES, DEFAULT_RTOL, ste
 
 #: Seconds to wait for a Dask scheduler before giving up.
 _CONNECT_TIMEOUT_S = 30
+#: Seconds a first plain TCP connection to the scheduler may take: a closed port answers at once,
+#: and Dask itself would retry it for the whole _CONNECT_TIMEOUT_S.
+_PROBE_TIMEOUT_S = 5
+#: The address schemes of Dask's communications a scheduler listens on.
+_SCHEMES = ("tcp", "tls", "ws", "wss", "inproc", "ucx")
+
+
+def check_scheduler(address: str) -> None:
+    """Raise ParameterError unless ``address`` is a scheduler address (``tcp://HOST:PORT``) where something
+    listens: a text that is no address, or a closed port, is one line at once, not Dask's error or a
+    30 s wait."""
+    text = str(address).strip()
+    scheme, _, rest = text.partition("://") if "://" in text else ("tcp", "", text)
+    host, colon, port = rest.rpartition(":")
+    network = scheme != "inproc"  # an in-process scheduler's address has no port
+    if scheme not in _SCHEMES or not rest or any(c.isspace() for c in text) or \
+            (network and (not colon or not host or not port.isdigit() or not 0 < int(port) < 65536)):
+        raise ParameterError("scheduler", f" {address!r}: expected a Dask scheduler's address, tcp://HOST:PORT "
+                             "(e.g. tcp://127.0.0.1:8786)")
+    if scheme != "tcp":
+        return
+    try:
+        socket.create_connection((host.strip("[]"), int(port)), timeout=_PROBE_TIMEOUT_S).close()
+    except OSError as exc:
+        raise ParameterError("scheduler", f" {address}: cannot connect ({exc.strerror or exc}); expected a running "
+                             "Dask scheduler there") from None
 
 #: Parameters of each gait, in dimension order, with units (SI) for the Dataset.
 GAIT_PARAMETERS = {"sculling": ("amplitude", "offset", "omega"),
@@ -204,6 +231,7 @@ def _execute(jobs, workers, scheduler, progress, total):
             from dask.distributed import Client, as_completed
         except ImportError:
             raise ParameterError("scheduler", "needs dask[distributed] (pip install 'dragfit[dask]')") from None
+        check_scheduler(scheduler)
         try:
             client = Client(scheduler, timeout=_CONNECT_TIMEOUT_S)
         except (OSError, TimeoutError) as exc:
