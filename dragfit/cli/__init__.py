@@ -11,12 +11,14 @@ from __future__ import annotations
 import argparse
 import difflib
 import importlib
+import os
 import re
 import sys
 import traceback
 from pathlib import Path
 
 from dragfit import __version__
+from dragfit.cli._common import WRITE_ERRNOS, flush_stdout, stdout_error
 from dragfit.cli.units import RULE
 from dragfit.errors import DragfitError, InputError, Terminated
 from dragfit.outputs import (input_error, package_data, protect, protecting_inputs, quiet_warnings, signals_raise,
@@ -178,14 +180,51 @@ def as_options(exc: InputError, flags: dict[str, str]) -> str:
     return text
 
 
+def standard_streams() -> None:
+    """Give a closed stdin, stdout or stderr /dev/null, before anything opens a file.
+
+    With file descriptor 2 closed, Python's ``sys.stderr`` is None and ``print(file=None)`` writes to
+    stdout (progress and errors once broke ``--json``'s one object), and the next file opened would
+    take descriptor 2, where any library's messages would land in an output file.
+    """
+    for fd in (0, 1, 2):
+        try:
+            os.fstat(fd)
+        except OSError:
+            null = os.open(os.devnull, os.O_RDWR)
+            if null != fd:
+                os.dup2(null, fd)
+                os.close(null)
+    if sys.stdout is None:
+        sys.stdout = open(1, "w", closefd=False, encoding="utf-8")
+    if sys.stderr is None:
+        sys.stderr = open(2, "w", closefd=False, encoding="utf-8")
+
+
+def non_utf8(argv) -> str | None:
+    """Return the first argument that is not UTF-8 (a file name of other bytes), else None: dragfit records
+    every input's name in its outputs' provenance (JSON, NetCDF attributes), which are UTF-8."""
+    for arg in argv:
+        try:
+            str(arg).encode("utf-8")
+        except UnicodeEncodeError:
+            return str(arg)
+    return None
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; return the exit code (also used as the console script)."""
+    standard_streams()
     argv = sys.argv[1:] if argv is None else argv
     debug = "--debug" in argv
     flags: dict[str, str] = {}
     try:
         with signals_raise(), quiet_warnings(debug), protecting_inputs():
             protect(package_data())  # the bundled data are every command's inputs
+            bad = non_utf8(argv)
+            if bad is not None:
+                raise InputError(f"{ascii(bad)}: not UTF-8; expected a name dragfit can record in its outputs' "
+                                 "provenance (rename it, or link to it under a UTF-8 name)")
             argv = negative_values(argv)
             parser = build_parser(_chosen(argv))
             unknown = unknown_option(parser, argv)
@@ -193,7 +232,9 @@ def main(argv: list[str] | None = None) -> int:
                 raise InputError(unknown)
             args = parser.parse_args(argv)
             flags = options_of(parser, args)
-            return int(args.func(args) or 0)
+            code = int(args.func(args) or 0)
+            flush_stdout()  # a full stdout is this command's failure, not one at exit
+            return code
     except InputError as exc:
         print(f"dragfit: error: {_one_line(as_options(exc, flags))}", file=sys.stderr)
         return 2
@@ -207,6 +248,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"dragfit: error: {_one_line(exc)}", file=sys.stderr)
         return 2
     except OSError as exc:
+        if exc.filename is None and exc.errno in WRITE_ERRNOS:  # every file dragfit writes names its path
+            print(f"dragfit: error: {_one_line(stdout_error(exc))}", file=sys.stderr)
+            return 2
         if exc.filename is None:  # not about a path the user gave: a bug
             return _internal(exc, debug)
         print(f"dragfit: error: {_one_line(input_error(exc))}", file=sys.stderr)  # a symlink loop, a permission

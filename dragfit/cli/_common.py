@@ -2,19 +2,24 @@
 
 from __future__ import annotations
 
+import errno
 import json
 import math
+import os
 import sys
 
-
-from dragfit.errors import InputError, NonFiniteError
+from dragfit.errors import InputError, NonFiniteError, OutputError
 from dragfit.outputs import first_non_finite
 
 
 def emit_json(obj) -> None:
     """Print exactly one JSON object on stdout (numpy scalars and arrays converted); never NaN."""
     require_finite(obj, "the JSON output")
-    print(json.dumps(obj, default=_to_builtin, allow_nan=False))
+    text = json.dumps(obj, default=_to_builtin, allow_nan=False)
+    try:
+        print(text)
+    except OSError as exc:
+        raise stdout_error(exc) from None
 
 
 def require_finite(obj, what: str) -> None:
@@ -32,6 +37,35 @@ def _to_builtin(value):
     if hasattr(value, "item"):
         return value.item()
     return str(value)
+
+
+def flush_stdout() -> None:
+    """Flush stdout; OutputError if it cannot take the output (a full disk, /dev/full, a closed pipe).
+
+    Its file descriptor is then pointed at /dev/null, so that the interpreter's own flush at exit
+    does not fail a second time (an ignored exception and exit code 120 after dragfit's line).
+    """
+    try:
+        sys.stdout.flush()
+    except OSError as exc:
+        raise stdout_error(exc) from None
+
+
+#: The errors of a write that cannot go on: a full disk or /dev/full, a quota, a file-size limit, a
+#: closed pipe, a device error.
+WRITE_ERRNOS = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EPIPE, errno.EIO)
+
+
+def stdout_error(exc: OSError) -> OutputError:
+    """Return the OutputError of a failed write to stdout, its file descriptor pointed at /dev/null
+    first (the interpreter flushes stdout again at exit, which would fail a second time)."""
+    try:
+        null = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(null, sys.stdout.fileno())
+        os.close(null)
+    except (OSError, ValueError, AttributeError):  # a stdout of no file descriptor (a test's capture)
+        pass
+    return OutputError(f"stdout: {exc.strerror or exc}; the command's output could not be written")
 
 
 def progress(message: str) -> None:
