@@ -135,7 +135,7 @@ def _same_arm(kins: list[xr.Dataset], params_list) -> None:
 
 #: How far the densities of the cases of one table may part [-]: 998 and 1000 kg/m^3 are one water;
 #: air (1.2) and water are not, and lambda, proportional to rho, would average the two fluids'.
-DENSITY_RTOL = 0.01
+SAME_FLUID_RTOL = 0.01
 
 
 def _same_fluid(datasets, names) -> None:
@@ -144,7 +144,7 @@ def _same_fluid(datasets, names) -> None:
              if ds.attrs.get("density_kg_m3") is not None]
     if known:
         low, high = min(known, key=lambda item: item[1]), max(known, key=lambda item: item[1])
-        if high[1] > low[1] * (1 + DENSITY_RTOL):
+        if high[1] > low[1] * (1 + SAME_FLUID_RTOL):
             raise InputError(f"case {high[0]}: density {high[1]:g} kg/m^3, case {low[0]}: {low[1]:g} kg/m^3; "
                              "expected cases in one fluid (lambda is proportional to its density: identify each "
                              "fluid apart)")
