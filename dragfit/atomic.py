@@ -151,9 +151,10 @@ def all_or_nothing() -> Iterator[None]:
             final[path] = tmp
         for path in final:
             guard_replace(path)
-        for path, tmp in final.items():
-            with _named_write_errors(path):
-                os.replace(tmp, path)
+        with _held():  # a signal between two renames would leave the first file new beside an old second
+            for path, tmp in final.items():
+                with _named_write_errors(path):
+                    os.replace(tmp, path)
     finally:
         _GROUP.reset(token)
         for tmp, _ in pending:

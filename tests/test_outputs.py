@@ -289,3 +289,30 @@ def test_no_command_writes_onto_the_data_of_the_installed_package(tmp_path):
     assert outcome.code == 2 and "is an input of this command" in outcome.lines[-1]
     assert {path: path.read_bytes() for path in targets} == before
     assert not [p for p in (package / "cfd_data" / "straight-1rad").iterdir() if p.name.startswith(".")]
+
+
+def test_a_signal_between_two_renames_of_a_command_waits_for_the_last(tmp_path, monkeypatch):
+    # SIGTERM between the files of `mesh --format ...` or `identify --csv --netcdf` left some new, some old:
+    # the renames of all_or_nothing run with the signals held, and the signal arrives after the last
+    import signal
+
+    seen, renamed, real = [], [], os.replace
+
+    def replace(source, target):
+        real(source, target)
+        renamed.append(Path(target).name)
+        if len(renamed) == 1:
+            os.kill(os.getpid(), signal.SIGTERM)
+            assert seen == []  # held
+
+    previous = signal.signal(signal.SIGTERM, lambda number, frame: seen.append(number))
+    monkeypatch.setattr(os, "replace", replace)
+    try:
+        with atomic.all_or_nothing():
+            for name in ("a.txt", "b.txt"):
+                with atomic.atomic_write(tmp_path / name) as handle:
+                    handle.write(name)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    assert renamed == ["a.txt", "b.txt"] and seen == [signal.SIGTERM]
+    assert [(tmp_path / n).read_text() for n in ("a.txt", "b.txt")] == ["a.txt", "b.txt"]
