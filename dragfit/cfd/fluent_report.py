@@ -61,6 +61,15 @@ def _header_blocks(data: bytes) -> list[tuple[int, int]]:
     return [tuple(b) for b in blocks]
 
 
+def _step_spelling(name: str) -> str:
+    """Return the step column's canonical name (:data:`STEP_COLUMNS`) for any spelling of it: Fluent
+    versions and users write ``Timestep``, ``time-step``, ``TIME STEP``, ``iter``. ``Timestep`` once read
+    as a report, the time-step-0 row of initial values kept as a sample."""
+    key = "".join(ch for ch in name.lower() if ch.isalnum())
+    return {"timestep": "Time Step", "iteration": "Iteration", "iter": "Iteration", "iterations": "Iteration"}.get(
+        key, name)
+
+
 def _columns(header: bytes, path: Path, line: int) -> list[str]:
     numbered = [(line + i, ln.strip()) for i, ln in enumerate(header.split(b"\n")) if ln.strip()]
     listed = [(n, ln) for n, ln in numbered if ln.startswith(b"(")]
@@ -75,6 +84,7 @@ def _columns(header: bytes, path: Path, line: int) -> list[str]:
                           '("Time Step" "report-1" ...) or a line of quoted column names')
     if len(names) < 2:
         raise FormatError(f"{path}: line {line}: header lists {names}; expected a step or time column and reports")
+    names[0] = _step_spelling(names[0])
     duplicates = sorted({n for n in names if names.count(n) > 1})
     if duplicates:
         raise FormatError(f"{path}: line {line}: duplicate column names {duplicates}; expected unique report names")
@@ -184,6 +194,14 @@ def _transient(paths, columns, values, lines, time_name) -> pd.DataFrame:
     rows = np.arange(len(values))
     if not legacy:
         rows = rows[step != 0]  # the time-step-0 row holds initial values, not a solution
+        _check_repeats(paths, lines, step, values[:, t_col], rows)
+    if legacy:  # no step: nothing tells a restart's repeated time from a shuffled or doubled row
+        back = np.flatnonzero(np.diff(step) <= 0)
+        if back.size:
+            i = int(back[0]) + 1
+            raise FormatError(f"{_where(paths, lines, i)}: flow time {float(step[i])!r} does not exceed "
+                              f"{float(step[i - 1])!r} of the row before; expected a history without a step column "
+                              "to increase in time (unsorted or repeated times)")
     if np.any(np.diff(step[rows]) <= 0):  # restarts: the last occurrence of a step wins, sorted by step
         order = np.lexsort((-rows, step[rows]))
         sorted_rows = rows[order]
@@ -199,6 +217,25 @@ def _transient(paths, columns, values, lines, time_name) -> pd.DataFrame:
     reports = [c for c in columns[int(not legacy):] if c != time_name]
     picked = _take(values, rows, [columns.index(c) for c in reports])
     return make_table(time, picked, [(c, "", "") for c in reports], source=where)
+
+
+#: How far a repeated step's flow times may part [-]: the report writes 7 to 12 digits of the same time.
+REPEAT_RTOL = 1e-6
+
+
+def _check_repeats(paths, lines, step, time, rows) -> None:
+    """Raise FormatError if a step that occurs more than once (a restart, a numbered sibling) does not
+    repeat its flow time: the same step at another time is another run, not this one resumed."""
+    order = np.lexsort((rows, step[rows]))
+    ordered = rows[order]
+    same = np.flatnonzero(np.diff(step[ordered]) == 0)
+    scale = max(1.0, float(np.max(np.abs(time[rows])))) if rows.size else 1.0
+    for k in same:
+        first, again = int(ordered[k]), int(ordered[k + 1])
+        if abs(time[again] - time[first]) > REPEAT_RTOL * scale:
+            raise FormatError(f"{_where(paths, lines, again)}: step {float(step[again]):g} at flow time "
+                              f"{float(time[again])!r}, but {_where(paths, lines, first)} has it at "
+                              f"{float(time[first])!r}; expected a repeated step (a restart) at its own time")
 
 
 def _take(values: np.ndarray, rows: np.ndarray, cols: list[int]) -> np.ndarray:

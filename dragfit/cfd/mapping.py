@@ -11,18 +11,20 @@ from __future__ import annotations
 
 import dataclasses
 import re
+from re import _parser  # the re module's own parser (Python >= 3.11): the pattern's structure
 
 import numpy as np
 
 from dragfit.errors import InputError, ParameterError
 from dragfit.geometry import patch_name
 
-_SEGMENT = re.compile(r"(?<![a-z0-9])(?:arm[-_ ]?)?seg(?:ment)?[-_ ]?0*(\d+)(?![0-9])")
+# ASCII digits only: \d also takes '٣' (Arabic-Indic three), which int() reads as 3
+_SEGMENT = re.compile(r"(?<![a-z0-9])(?:arm[-_ ]?)?seg(?:ment)?[-_ ]?0*(\d+)(?![0-9])", re.ASCII)
 _TOKEN_SPLIT = re.compile(r"[-_ .:/]+")
 _FORCE_TOKENS = {"force", "forces", "f"}
 _MOMENT_TOKENS = {"moment", "moments", "m", "torque"}
 _PART_TOKENS = {"pressure": "pressure", "viscous": "viscous", "porous": "porous"}
-_BIN = re.compile(r"^(?P<object>.+):bin(?P<k>\d+)$")
+_BIN = re.compile(r"^(?P<object>.+):bin(?P<k>\d+)$", re.ASCII)
 _NO_SEGMENT = {"none", "-", "unmapped", ""}
 
 
@@ -130,16 +132,51 @@ def parse_patterns(patterns: list[str] | None) -> list[re.Pattern]:
             raise ParameterError("patterns", f" {text!r}: not a regular expression ({exc})") from None
         if "segment" not in pattern.groupindex:
             raise ParameterError("patterns", f" {text!r}: expected a named group (?P<segment>...) for the segment number")
+        if nested_repeat(text):
+            raise ParameterError("patterns", f" {text!r}: a repeat inside a repeat (such as (\\d+)+), which can take "
+                                 "exponential time on a zone name; expected a pattern without nested quantifiers")
         compiled.append(pattern)
     return compiled
+
+
+def nested_repeat(text: str) -> bool:
+    """Return True if the regular expression ``text`` repeats (``*``, ``+``, ``{m,n}``, n > 1) a part that
+    itself holds such a repeat: the shape of catastrophic backtracking, ``(?P<segment>(\\d+)+)x``, which
+    hung on a zone name of 30 digits."""
+    def walk(items, inside: bool) -> bool:
+        for op, value in items:
+            name = str(op)
+            if name in ("MAX_REPEAT", "MIN_REPEAT", "POSSESSIVE_REPEAT"):
+                low, high, sub = value
+                repeats = high is _parser.MAXREPEAT or high > 1
+                if repeats and inside:
+                    return True
+                if walk(sub, inside or repeats):
+                    return True
+            elif name in ("SUBPATTERN", "ASSERT", "ASSERT_NOT"):  # (..., subpattern)
+                if walk(value[-1], inside):
+                    return True
+            elif name == "ATOMIC_GROUP":
+                if walk(value, inside):
+                    return True
+            elif name == "BRANCH":
+                if any(walk(branch, inside) for branch in value[1]):
+                    return True
+        return False
+
+    return walk(_parser.parse(text), False)
 
 
 def _by_pattern(zone: str, patterns: list[re.Pattern]) -> tuple[int, str | None] | None:
     for pattern in patterns:
         match = pattern.fullmatch(zone)
         if match:
+            text = match["segment"]
+            if text is None or not re.fullmatch(r"[0-9]+", text):  # an empty group, or digits of another script
+                raise InputError(f"zone {zone!r}: patterns {pattern.pattern!r} gives segment {text!r}; expected a "
+                                 "number in ASCII digits (0-9)", options=("patterns",))
             try:
-                segment = int(match["segment"])
+                segment = int(text)
             except ValueError:
                 raise InputError(f"zone {zone!r}: patterns {pattern.pattern!r} gives segment "
                                  f"{match['segment']!r}; expected an integer", options=("patterns",)) from None

@@ -174,3 +174,67 @@ def test_stdout_on_a_full_device_and_a_closed_stderr(tmp_path):
     assert closed.returncode == 0 and json.loads(closed.stdout)["tethered"] is True  # one object, nothing else
     refused = _shell(f"{dragfit} {' '.join(run[:-1])} --omega x --json 2>&-", tmp_path)
     assert refused.returncode == 2 and refused.stdout == ""
+
+
+# --- the readers: inputs of the previous round that still read, silently wrong --------------------
+
+FIXTURES = ROOT / "tests" / "fixtures" / "cfd"
+GEOMETRY = ["--config", "straight", "--omega", "1", "--geometry", str(FIXTURES / "geometry_two_segments.json")]
+
+
+def _csv(path, header, rows=3):
+    """Write a plain CSV force file: ``time`` and the columns ``header``, segment k's values k."""
+    lines = [",".join(["time", *header])] + [",".join([f"{0.01 * (i + 1):g}", *("1" for _ in header)])
+                                             for i in range(rows)]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def test_a_step_column_spelled_timestep_drops_its_initial_row(tmp_path):
+    # "Timestep" was no step column: the file read as a history, the step-0 row of initial values a sample
+    text = (FIXTURES / "fluent_transient_step0.out").read_text().replace('"Time Step"', '"Timestep"')
+    (tmp_path / "ts.out").write_text(text)
+    for name, path in (("ts", tmp_path / "ts.out"), ("t0", FIXTURES / "fluent_transient_step0.out")):
+        assert run_inprocess(["ingest", path, *GEOMETRY, "--out", tmp_path / f"{name}.nc"]).code == 0
+    a, b = (xr.open_dataset(tmp_path / f"{n}.nc", engine="h5netcdf") for n in ("ts", "t0"))
+    assert a["time"].values.tolist() == b["time"].values.tolist() and (a["force"] == b["force"]).all()
+
+
+@pytest.mark.parametrize("name, make, expect", [
+    ("sibling-repeats-a-step-earlier",
+     lambda d: (shutil.copy(FIXTURES / "fluent_numbered_siblings" / "report.out", d / "report.out"),
+                (d / "report_2.out").write_text((FIXTURES / "fluent_numbered_siblings" / "report_2.out").read_text()
+                                                .replace("1 0.02\n", "1 0.015\n", 1)))[0],
+     "step 2 at flow time 0.015, but"),
+    ("legacy-unsorted", lambda d: _legacy_swapped(d / "h"), "expected a history without a step column to increase"),
+    ("non-ascii-digits", lambda d: _csv(d / "n.csv", ["seg01_x", "seg01_y", "seg01_z", "seg\u0660\u0662_x",
+                                                      "seg\u0660\u0662_y", "seg\u0660\u0662_z"]),
+     "missing segment/component 2x"),
+])
+def test_a_restart_a_shuffle_and_foreign_digits_are_refused(tmp_path, name, make, expect):
+    path = make(tmp_path)
+    before = snapshot(tmp_path)
+    argv = ["ingest", path, *GEOMETRY, *(["--map", "cd=1:x"] if name.startswith("legacy") else []),
+            "--out", tmp_path / "x.nc"]
+    assert_refused(run_inprocess(argv), before, snapshot(tmp_path), expect=expect)
+
+
+def _legacy_swapped(path):
+    """Write the legacy force-monitor history with its first two data rows swapped; return the path."""
+    lines = (FIXTURES / "legacy_cd-1-history").read_text().splitlines(keepends=True)
+    lines[2], lines[3] = lines[3], lines[2]
+    path.write_text("".join(lines))
+    return path
+
+
+@pytest.mark.parametrize("pattern, expect", [
+    (r"wall(?P<segment>\d*)_(?P<component>[xyz])", "gives segment ''; expected a number in ASCII digits"),
+    (r"(?P<segment>(\d+)+)x", "a repeat inside a repeat"),
+])
+def test_a_map_pattern_that_can_match_nothing_or_backtrack_forever_is_one_line(tmp_path, pattern, expect):
+    path = _csv(tmp_path / "w.csv", ["wall1_x", "wall1_y", "wall1_z", "wall2_x", "wall2_y", "wall2_z", "wall_x",
+                                     "1" * 30 + "y"])
+    before = snapshot(tmp_path)
+    outcome = run_inprocess(["ingest", path, *GEOMETRY, "--map-pattern", pattern, "--out", tmp_path / "x.nc"])
+    assert_refused(outcome, before, snapshot(tmp_path), expect=expect)
+    assert outcome.seconds < 20
