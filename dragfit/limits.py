@@ -59,6 +59,8 @@ LIMITS = {limit.name: limit for limit in (
                                          "allocated up front, 9 floats a step, 10 M steps = 0.7 GB"),
     Limit("segments", 100, "segments", "segments per arm (n_segments of a geometry, a table, a dataset)"),
     Limit("mesh_faces", 5_000_000, "triangles", "estimated faces of a generated arm mesh"),
+    Limit("centreline_points", 100_000, "points", "points of an imported arm's centreline, on which every face "
+                                                  "is placed; a CAD export samples it with hundreds"),
     Limit("cells", 20_000_000, "cells", "cells of a case's background block before snappyHexMesh refines it; "
                                         "the bundled rig's hold some 10,000, and a cell takes about 1 kB in OpenFOAM"),
     Limit("file_bytes", 1024 ** 3, "bytes", "size of one force file or dataset a reader accepts (read whole: "

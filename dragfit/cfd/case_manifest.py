@@ -79,6 +79,21 @@ def read_case_manifest(path) -> dict:
     return record
 
 
+#: What ``dragfit cfd run`` reads of a manifest beside the files of the case.
+RUN_NEEDS = ("configuration", "motion", "omega_rad_s", "frame", "end_time_s")
+
+
+def check_runnable(path) -> dict:
+    """Return the manifest at ``path`` if a run can follow it; FormatError naming the missing fields (a manifest of
+    only its schema once ended the run in an internal KeyError)."""
+    record = read_case_manifest(path)
+    missing = [name for name in RUN_NEEDS if name not in record]
+    if missing:
+        raise FormatError(f"{path}: fields {missing} missing; expected the manifest of a case set up by "
+                          "`dragfit cfd setup` (set the case up again)")
+    return record
+
+
 def load_run_summary(path) -> dict:
     """Return the run summary at ``path`` (``dragfit-run.json`` or ``run-summary.json``), its fields checked."""
     return check_fields(read_json_object(path, "a run summary written by `dragfit cfd run`"), RUN_FIELDS, path)

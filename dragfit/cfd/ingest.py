@@ -368,11 +368,27 @@ def ingest(paths, case: str | None = None, config: str | None = None, omega: flo
     return ds
 
 
+def _frame_of_motion(record: dict, motion, manifest_path) -> None:
+    """Raise FormatError where a manifest's frame contradicts its motion: a moving mesh writes its forces
+    in the inertial frame, MRF in the rotating one (docs/data-model.md section 2). The wrong frame turns
+    every force by theta, in silence."""
+    frame = record.get("frame")
+    if motion is None or frame is None:
+        return
+    expected = "rotating" if isinstance(motion, Impulsive) and motion.mesh == "mrf" else "inertial"
+    if frame != expected:
+        how = "an MRF run (a static mesh in a rotating frame)" if expected == "rotating" else \
+            f"{'an' if motion.kind[0] in 'aeiou' else 'a'} {motion.kind} run on a moving mesh"
+        raise FormatError(f"{manifest_path}: field 'frame': {frame!r}, but its motion is {how}, whose forces are "
+                          f"in the {expected} frame; expected the two to agree")
+
+
 def run_description(record: dict, manifest_path, omega, config, frame):
     """Return ``(motion or None, omega [rad/s], configuration, frame)`` of the run: the options where the
     case manifest ``record`` says nothing, refused where they contradict it (a prescribed motion gives
     theta(t) itself; an impulsive one, theta = omega t, needs omega; None: the impulsive motion)."""
     motion = from_record(record, str(manifest_path)) if "motion" in record else None
+    _frame_of_motion(record, motion, manifest_path)
     if motion is not None and not isinstance(motion, Impulsive):
         if omega is not None:
             raise ParameterError("omega", f"the case manifest {manifest_path} prescribes a {motion.kind} motion, "

@@ -60,7 +60,8 @@ def _positive(name: str, value) -> float:
 
 
 def _cycles(value) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or value != int(value) or value < 1:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
+            or value != int(value) or value < 1:  # finite first: int(1e999) overflows
         raise ParameterError("cycles", f"expected a whole number >= 1, got {value!r}")
     return int(value)
 

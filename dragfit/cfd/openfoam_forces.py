@@ -250,7 +250,7 @@ def read_object(name: str, files: list[Path], *, cumulative_bins: bool = False, 
             raise FormatError(f"{paths[0]}: times differ from the other files of function object {name!r}; "
                               "expected force and moment files written at the same times")
         if stem.endswith("Bin") and cumulative_bins:
-            values = _uncumulate(values, cols)
+            values = _uncumulate(values, cols, paths[0])
         for j, (bin_, quantity, component) in enumerate(cols):
             zone = f"{name}:bin{int(bin_) + 1}" if bin_ != "" else name
             columns[(zone, quantity, component)] = values[:, j]
@@ -260,8 +260,18 @@ def read_object(name: str, files: list[Path], *, cumulative_bins: bool = False, 
                      solver=f"OpenFOAM ({layout})", digests=digests)
 
 
-def _uncumulate(values: np.ndarray, cols) -> np.ndarray:
-    """Return per-bin values from running sums over the bins (``cumulative yes``)."""
+def _uncumulate(values: np.ndarray, cols, source) -> np.ndarray:
+    """Return per-bin values from running sums over the bins (``cumulative yes``); FormatError naming
+    ``source`` if a bin is missing (each bin is its running sum less the one before: a gap would
+    leave it without one, a ValueError once)."""
+    bins = sorted({int(b) for b, _, _ in cols if b != ""})
+    missing = sorted(set(range(bins[-1] + 1)) - set(bins)) if bins else []
+    columns = {(b, q, c) for b, q, c in cols}
+    absent = [(str(k), q, c) for k in bins for _, q, c in cols if (str(k), q, c) not in columns]
+    if missing or absent:
+        where = f"bins {missing}" if missing else f"bin {absent[0][0]}'s {absent[0][1]} {absent[0][2]}"
+        raise FormatError(f"{source}: cumulative bins 0..{bins[-1]} lack {where}; expected every bin's running "
+                          "sum (a bin is its sum less the one before)")
     out = values.copy()
     for j, (bin_, quantity, component) in enumerate(cols):
         if bin_ not in ("", "0"):

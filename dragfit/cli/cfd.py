@@ -337,7 +337,11 @@ NO_LAYERS = ("--no-layers: no prism layers on the arm. Measured at k = -1 (cfd_d
 def run_run(args) -> int:
     from dragfit.cfd.openfoam_run import run_case
 
+    from dragfit.cfd.case_manifest import check_runnable
+
     ranks = None if args.np is None else parse_count(args.np, "--np")
+    if Path(args.case).is_dir() and (Path(args.case) / "dragfit-case.json").exists():
+        check_runnable(Path(args.case) / "dragfit-case.json")  # before the tools are looked for
     summary = run_case(args.case, n_ranks=ranks, report=progress, mesh_only=args.mesh_only)
     progress(f"dragfit cfd run: {args.case}: {summary['cells']} cells, "
              + (f"{summary['steps']} steps, " if "steps" in summary else "")

@@ -179,13 +179,38 @@ def read_centreline(path) -> np.ndarray:
     return check_centreline(points, str(path))
 
 
+#: The most an imported centreline may turn from base to tip [rad], a parametric bend's limit (270 deg):
+#: beyond it the line loops, and its arclength is no arm's length.
+MAX_TOTAL_TURN = 1.5 * math.pi
+
+
 def check_centreline(points, source: str) -> np.ndarray:
-    """Return ``points`` (m, 3) [m] with repeated points removed; at least two distinct points."""
+    """Return ``points`` (m, 3) [m] with repeated points removed; at least two distinct points.
+
+    Refused (InputError naming ``source``): more points than the limit ``centreline_points`` (3
+    million once took minutes per face), a step that turns back on the one before (by 90 deg or
+    more: a zigzag or a reversal, whose arclength counts the arm twice), and a total turn beyond
+    :data:`MAX_TOTAL_TURN` (a loop).
+    """
     points = np.asarray(points, dtype=float)
+    check("centreline_points", len(points), f"{source}: the centreline")
     step = np.linalg.norm(np.diff(points, axis=0), axis=1)
     points = points[np.concatenate([[True], step > 0])]
     if len(points) < 2:
         raise InputError(f"{source}: the centreline has fewer than two distinct points; expected base to tip")
+    steps = np.diff(points, axis=0)
+    units = steps / np.linalg.norm(steps, axis=1, keepdims=True)
+    cosines = np.clip(np.einsum("ka,ka->k", units[:-1], units[1:]), -1.0, 1.0)
+    back = np.flatnonzero(cosines <= 0.0)
+    if back.size:
+        k = int(back[0]) + 1
+        raise InputError(f"{source}: the centreline turns back by {math.degrees(math.acos(cosines[k - 1])):.0f} deg "
+                         f"at point {k + 1} ({np.array2string(points[k], precision=4)} m); expected a line that "
+                         "advances from base to tip (no zigzag, no reversal)")
+    total = float(np.sum(np.arccos(cosines)))
+    if total > MAX_TOTAL_TURN:
+        raise InputError(f"{source}: the centreline turns by {math.degrees(total):.0f} deg in all; expected at most "
+                         f"{math.degrees(MAX_TOTAL_TURN):.0f} deg from base to tip (a loop or a zigzag is no arm's centreline)")
     return points
 
 

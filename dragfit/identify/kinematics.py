@@ -101,10 +101,10 @@ def segment_accelerations(omega, omega_dot, centres, tangents, normals):
 def dataset_motion(attrs: dict, source: str) -> Motion:
     """Return the rotation of a forces dataset: its ``motion`` attribute, else theta = omega_rad_s t."""
     if "motion" in attrs:
-        try:
-            record = json.loads(attrs["motion"])
-        except (TypeError, json.JSONDecodeError):
-            raise InputError(f"{source}: attribute 'motion' is not JSON; expected a motion record") from None
+        if not isinstance(attrs["motion"], str):
+            raise InputError(f"{source}: attribute 'motion' is not JSON; expected a motion record")
+        # the one loader's limits: a 50,000-deep object once ran the parser out of stack
+        record = loads_json(attrs["motion"], f"{source}: attribute 'motion'")
         return from_record({"motion": record}, f"{source}: attribute")
     try:
         omega = float(attrs["omega_rad_s"])

@@ -17,6 +17,8 @@ from pathlib import Path
 import pytest
 
 from dragfit.cfd import ingest, write_forces
+from dragfit.coefficients import strip_theory_table, write_table
+from dragfit.geometry import ArmParameters
 
 ROOT = Path(__file__).resolve().parents[2]
 FIXTURES = ROOT / "tests" / "fixtures" / "cfd"
@@ -56,10 +58,8 @@ def workspace(tmp_path_factory) -> Path:
     huge = json.loads(BUNDLED.read_text())
     huge["segments"][0]["lambda_N"] = 1e300
     _table(huge, ws / "huge-lambda.json")
-    nine = json.loads(BUNDLED.read_text())
-    nine["segments"] = nine["segments"][:9]
-    nine["arm"]["n_segments"] = 9
-    _table(nine, ws / "nine-segments.json")
+    # a sound table of a 9-segment arm (the bundled one cut to 9 rows no longer covers its arm)
+    write_table(strip_theory_table(ArmParameters(n_segments=9)), ws / "nine-segments.json")
     (ws / "deep.json").write_text("[" * 100_000 + "]" * 100_000)
     os.symlink("loop-b.out", ws / "loop-a.out")
     os.symlink("loop-a.out", ws / "loop-b.out")

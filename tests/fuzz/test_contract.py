@@ -111,7 +111,7 @@ CASES = [
     ("run-user-time-folder", ["cfd", "run", "{ws}/folder"], "dragfit-case.json"),
     # issue 22: silent wrong answers, unbounded inputs, what a new user trips on
     ("simulate-omega-denormal", ["simulate", "--amplitude", "20", "--offset", "30", "--omega", "1e-320"],
-     "finite time"),
+     "expected 1e-06 to 1e+04 rad/s"),  # refused by the rate range now, before its period overflows
     ("simulate-mistyped-option", ["simulate", "--amplitude", "20", "--ofset", "30", "--omega", "1"],
      "did you mean --offset?"),
     ("ingest-not-a-force-file", ["ingest", "{ws}/notes.txt", "--out", "{ws}/x.nc"], "not a force file"),

@@ -238,3 +238,74 @@ def test_a_map_pattern_that_can_match_nothing_or_backtrack_forever_is_one_line(t
     outcome = run_inprocess(["ingest", path, *GEOMETRY, "--map-pattern", pattern, "--out", tmp_path / "x.nc"])
     assert_refused(outcome, before, snapshot(tmp_path), expect=expect)
     assert outcome.seconds < 20
+
+
+def test_a_cumulative_bin_file_with_a_bin_missing_is_one_line(tmp_path):
+    # each bin is its running sum less the one before: without bin 0 that was a ValueError
+    case = tmp_path / "bins"
+    shutil.copytree(FIXTURES / "openfoam_v1912_binned_cumulative", case)
+    path = case / "postProcessing" / "forces_arm" / "0" / "forceBin.dat"
+    lines = []
+    for line in path.read_text().splitlines():
+        parts = line.split("\t")
+        lines.append("\t".join(parts if line.startswith("#") and not line.startswith("# Time") else
+                               [parts[0], *parts[4:]]))  # bin 0's three vectors gone
+    path.write_text("\n".join(lines) + "\n")
+    before = snapshot(tmp_path)
+    outcome = run_inprocess(["ingest", case, *GEOMETRY, "--cumulative-bins", "--kinematic", "--rho", "998",
+                             "--out", tmp_path / "x.nc"])
+    assert_refused(outcome, before, snapshot(tmp_path), expect="cumulative bins 0..1 lack bins [0]")
+
+
+def test_a_manifest_whose_frame_contradicts_its_motion_is_one_line(workspace, tmp_path):
+    shutil.copytree(workspace / "straight", tmp_path / "case")
+    manifest = tmp_path / "case" / "dragfit-case.json"
+    manifest.write_text(json.dumps({**json.loads(manifest.read_text()), "frame": "rotating"}))
+    before = snapshot(tmp_path)
+    outcome = run_inprocess(["ingest", tmp_path / "case", "--out", tmp_path / "x.nc"])
+    assert_refused(outcome, before, snapshot(tmp_path),
+                   expect="field 'frame': 'rotating', but its motion is an impulsive run on a moving mesh")
+
+
+def test_a_case_manifest_of_only_its_schema_is_one_line_for_cfd_run(tmp_path):
+    (tmp_path / "case").mkdir()
+    (tmp_path / "case" / "dragfit-case.json").write_text('{"schema": "dragfit.case/1"}')
+    before = snapshot(tmp_path)
+    assert_refused(run_inprocess(["cfd", "run", tmp_path / "case"]), before, snapshot(tmp_path),
+                   expect="fields ['configuration', 'motion', 'omega_rad_s', 'frame', 'end_time_s'] missing")
+
+
+@pytest.mark.parametrize("motion, expect", [
+    ('{"kind": "sculling", "amplitude_deg": 20, "omega_rad_s": 1, "cycles": 1e999, "ramp_s": 0.01}',
+     "field 'cycles': NaN or Infinity"),
+    ('{"kind": "impulsive", "omega_rad_s": 1, "x": ' + "[" * 50_000 + "]" * 50_000 + "}", "DRAGFIT_MAX_JSON_DEPTH"),
+])
+def test_a_dataset_motion_beyond_the_loaders_limits_is_one_line(workspace, tmp_path, motion, expect):
+    path = _dataset(workspace, tmp_path, "m", lambda ds: ds.attrs.update(motion=motion))
+    before = snapshot(tmp_path)
+    assert_refused(run_inprocess(["identify", path, "--out", tmp_path / "t.json"]), before, snapshot(tmp_path),
+                   expect=expect)
+
+
+def _centreline(path, points):
+    path.write_text("x_m,y_m,z_m\n" + "".join(f"{x!r},{y!r},0.0\n" for x, y in points))
+    return path
+
+
+@pytest.mark.parametrize("name, points, expect", [
+    ("loop", [(0.2 * k / 49, 0.0) for k in range(50)] + [(0.2 * k / 49, 0.0) for k in range(48, 0, -1)],
+     "turns back by 180 deg"),
+    ("zigzag", [(0.2 * k / 49, 0.0005 * (-1) ** k) for k in range(50)], "turns by 1322 deg in all"),
+    ("too-many", [(0.2 * k / 100_000, 0.0) for k in range(100_001)], "DRAGFIT_MAX_CENTRELINE_POINTS"),
+])
+def test_a_centreline_that_loops_zigzags_or_is_too_long_is_one_line(tmp_path, name, points, expect):
+    from dragfit.geometry import ArmParameters, build_arm
+    from dragfit.geometry.export import export_arm
+
+    export_arm(build_arm("straight", ArmParameters(n_sucker_pairs=0)), tmp_path / "cad")
+    line = _centreline(tmp_path / "line.csv", points)
+    before = snapshot(tmp_path)
+    outcome = run_inprocess(["mesh", "import", tmp_path / "cad" / "straight.stl", "--centreline", line,
+                             "--out", tmp_path / "arm"])
+    assert_refused(outcome, before, snapshot(tmp_path), expect=expect)
+    assert outcome.seconds < 30
