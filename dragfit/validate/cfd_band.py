@@ -37,18 +37,36 @@ def sculling_band(analysis: dict, source: str) -> dict:
                          "(dragfit cfd convergence on sculling cases)")
     try:
         shipped, totals = analysis["shipped"], analysis["totals"]
+        if not isinstance(shipped.get("level"), str):
+            raise InputError(f"{source}: field 'shipped.level': {shipped.get('level')!r}; expected a level's name "
+                             "such as 'k-1'")
         band = {"level": shipped["level"], "source": source}
         for key in RELATIVE:
-            band[key] = max(float(shipped[key]["error_bound"]), float(totals[key]["gci_fine"]))
+            band[key] = max(_bound(shipped, key, "error_bound", source), _bound(totals, key, "gci_fine", source))
         for key in ANGLES:
-            gci_deg = float(totals[key]["gci_fine"]) * abs(float(totals[key]["reference"]))
-            band[key] = max(float(shipped[key]["error_bound"]), gci_deg)
-    except (KeyError, TypeError, ValueError) as exc:
-        raise InputError(f"{source}: {exc} missing or not a number; expected the shipped and totals blocks of "
+            reference = _number(totals[key]["reference"], f"totals.{key}.reference", source)
+            gci_deg = _bound(totals, key, "gci_fine", source) * abs(reference)
+            band[key] = max(_bound(shipped, key, "error_bound", source), gci_deg)
+    except (KeyError, TypeError, AttributeError) as exc:
+        raise InputError(f"{source}: {exc} missing; expected the shipped and totals blocks of "
                          "a dragfit.convergence/1 sculling analysis") from None
-    if not all(math.isfinite(band[key]) and band[key] >= 0 for key in (*RELATIVE, *ANGLES)):
-        raise InputError(f"{source}: a band is negative or not finite; expected bounds >= 0")
     return band
+
+
+def _number(value, field: str, source: str) -> float:
+    """Return ``value`` if it is a finite JSON number (not text, not a flag); InputError naming the field."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise InputError(f"{source}: field {field!r}: {value!r}; expected a finite number")
+    return float(value)
+
+
+def _bound(block: dict, key: str, name: str, source: str) -> float:
+    """Return ``block[key][name]``, an error bound: a finite number >= 0 ("0.05", true or -0.1 once passed)."""
+    value = _number(block[key][name], f"{'shipped' if name == 'error_bound' else 'totals'}.{key}.{name}", source)
+    if value < 0:
+        raise InputError(f"{source}: field '{'shipped' if name == 'error_bound' else 'totals'}.{key}.{name}': "
+                         f"{value:g}; expected a bound >= 0")
+    return value
 
 
 def ratio_interval(ratio: float, band: float) -> list[float] | None:

@@ -309,3 +309,20 @@ def test_a_centreline_that_loops_zigzags_or_is_too_long_is_one_line(tmp_path, na
                              "--out", tmp_path / "arm"])
     assert_refused(outcome, before, snapshot(tmp_path), expect=expect)
     assert outcome.seconds < 30
+
+
+@pytest.mark.parametrize("field, value, expect", [
+    (("shipped", "thrust_30deg_N", "error_bound"), "0.05", "expected a finite number"),
+    (("shipped", "thrust_30deg_N", "error_bound"), True, "expected a finite number"),
+    (("shipped", "thrust_30deg_N", "error_bound"), -0.1, "expected a bound >= 0"),
+    (("shipped", "level"), ["k-1"], "field 'shipped.level'"),
+])
+def test_a_cfd_band_of_the_wrong_type_or_sign_is_one_line(workspace, tmp_path, field, value, expect):
+    # --cfd-band took text, flags and negative bounds (a max() with the GCI hid the sign) and a list as its level
+    doc = json.loads((ROOT / "cfd_data" / "convergence" / "sculling.json").read_text())
+    _set(field, value)(doc)
+    (tmp_path / "band.json").write_text(json.dumps(doc))
+    before = snapshot(tmp_path)
+    outcome = run_inprocess(["validate", workspace / "straight.nc", "--coefficients", "bundled", "--cfd-band",
+                             tmp_path / "band.json", "--out", tmp_path / "v"])
+    assert_refused(outcome, before, snapshot(tmp_path), expect=expect)
