@@ -11,6 +11,7 @@ interval that covers by being vacuous says nothing).
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -52,7 +53,7 @@ def through_files(ds, folder, fmt: str):
     else:
         raise ValueError(f"fmt: expected openfoam, fluent-report or csv, got {fmt!r}")
     ingested = ingest(paths, case=ds.attrs["case"], config=ds.attrs["configuration"], omega=ds.attrs["omega_rad_s"],
-                      frame=ds.attrs["frame"])
+                      frame=ds.attrs["frame"], geometry=json.loads(ds.attrs["arm_geometry"]))  # the arm it was made on
     return read_forces(write_forces(ingested, folder / "forces.nc"))
 
 
