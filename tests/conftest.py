@@ -47,6 +47,7 @@ SLOW = {
     "tests/test_cli_units.py::test_single_run_starts_on_numpy_and_hands_long_runs_to_the_kernel": "numba compilation",
     "tests/identify/test_added_mass.py::test_intervals_cover_on_correlated_noise": "a coverage study",
     "tests/geometry/test_imported.py": "boolean mesh operations on imported surfaces",
+    "tests/fuzz/test_second_round.py::test_stdout_on_a_full_device_and_a_closed_stderr": "dragfit runs as processes",
 }
 
 

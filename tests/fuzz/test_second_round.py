@@ -279,7 +279,7 @@ def test_a_case_manifest_of_only_its_schema_is_one_line_for_cfd_run(tmp_path):
     ('{"kind": "sculling", "amplitude_deg": 20, "omega_rad_s": 1, "cycles": 1e999, "ramp_s": 0.01}',
      "field 'cycles': NaN or Infinity"),
     ('{"kind": "impulsive", "omega_rad_s": 1, "x": ' + "[" * 50_000 + "]" * 50_000 + "}", "DRAGFIT_MAX_JSON_DEPTH"),
-])
+], ids=["cycles-1e999", "50000-levels-deep"])
 def test_a_dataset_motion_beyond_the_loaders_limits_is_one_line(workspace, tmp_path, motion, expect):
     path = _dataset(workspace, tmp_path, "m", lambda ds: ds.attrs.update(motion=motion))
     before = snapshot(tmp_path)
