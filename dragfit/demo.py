@@ -530,7 +530,8 @@ def _report(summary: dict, ident, out: Path, figures) -> str:
     lines = ["# dragfit demo report", "",
              "The pipeline of Sfakiotakis et al. (ICRA 2012) on the bundled OpenFOAM cases: meshes, "
              "per-segment forces, identified drag coefficients, validation, and swimming.", "",
-             "Open `report.html` beside this file for the same report in a browser, figures included.", "",
+             "This folder holds the report twice: `report.md`, and `report.html` with the figures embedded "
+             "(one file for a browser).", "",
              "## Findings of the paper (docs/model.md section 7)", "",
              f"Findings that depend on the CFD reproduced: {summary['data_findings_reproduced']}. Structural checks, "
              f"which hold or fail for any positive table by the model's symmetry or scaling: "

@@ -191,7 +191,9 @@ def test_report_captions_every_figure_and_embeds_it_in_html(bundled_demo):
     assert len(images) == len(list((out / "figures").glob("*.png"))) == 18
     for number, target in images:
         assert f"![{number}: " in report and f"*{number}.* " in report.split(target, 1)[1].split("###")[0]
-    page = parse((out / "report.html").read_text())
+    html = (out / "report.html").read_text()
+    assert "beside this file" not in html  # the page once told its reader to open itself
+    page = parse(html)
     assert [base64.b64decode(src.split(",", 1)[1]) for src in page.images] == \
         [(out / target).read_bytes() for _, target in images]
     assert len(page.captions) == len(images) and all(c.startswith(("Fig. ", "Wake")) for c in page.captions)
