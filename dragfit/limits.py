@@ -12,7 +12,7 @@ from __future__ import annotations
 import dataclasses
 import os
 
-from dragfit.errors import FormatError, InputError
+from dragfit.errors import FormatError, InputError, ParameterError
 
 
 class LimitError(InputError):
@@ -39,7 +39,7 @@ class Limit:
             return self.default
         try:
             value = int(float(text))
-        except ValueError:
+        except (ValueError, OverflowError):  # OverflowError: inf, 1e400
             raise InputError(f"{self.variable}={text!r}: expected a whole number > 0") from None
         if value <= 0:
             raise InputError(f"{self.variable}={text!r}: expected a whole number > 0")
@@ -59,6 +59,10 @@ LIMITS = {limit.name: limit for limit in (
                                          "allocated up front, 9 floats a step, 10 M steps = 0.7 GB"),
     Limit("segments", 100, "segments", "segments per arm (n_segments of a geometry, a table, a dataset)"),
     Limit("mesh_faces", 5_000_000, "triangles", "estimated faces of a generated arm mesh"),
+    Limit("centreline_points", 100_000, "points", "points of an imported arm's centreline, on which every face "
+                                                  "is placed; a CAD export samples it with hundreds"),
+    Limit("cells", 20_000_000, "cells", "cells of a case's background block before snappyHexMesh refines it; "
+                                        "the bundled rig's hold some 10,000, and a cell takes about 1 kB in OpenFOAM"),
     Limit("file_bytes", 1024 ** 3, "bytes", "size of one force file or dataset a reader accepts (read whole: "
                                             "about 2x its size in memory, parsed at 130-190 MB/s)"),
     Limit("line_bytes", 1024 ** 2, "bytes", "length of one line in a force file"),
@@ -97,6 +101,21 @@ def check(name: str, value: int, where: str, option: str | None = None, bound: i
 #: Arm diameter and length bounds [m]: a sucker of 1e-6 m is still 1e9 float64 ulps wide, and
 #: 1e3 m keeps every mesh coordinate and area (1e6 m^2) far from overflow.
 MIN_SIZE, MAX_SIZE = 1e-6, 1e3
+
+#: Angular speed bounds [rad/s]: one turn in 72 days to 1,600 turns a second, the paper's 0.7-2 rad/s
+#: in the middle. Outside them a period, a time step or an end time under- or overflows (1e-300 rad/s
+#: swam at V/L 1.9e-311; 1e300 wrote an end time of 1.6e-300 s; a frequency of 1e300 Hz overflowed).
+MIN_RATE, MAX_RATE = 1e-6, 1e4
+
+
+def check_rate(name: str, value: float, unit: str = "rad/s", factor: float = 1.0) -> float:
+    """Return ``value`` if ``|value|`` [``unit``, ``factor`` rad/s each] lies in [MIN_RATE, MAX_RATE]; else
+    ParameterError naming ``name`` (a zero or a sign is the caller's to refuse first)."""
+    low, high = MIN_RATE / factor, MAX_RATE / factor
+    if not low <= abs(value) <= high:
+        raise ParameterError(name, f"{value:g} {unit}; expected {low:.3g} to {high:.3g} {unit} in magnitude (an "
+                                   "angular speed of a sculling arm, far beyond the paper's on either side)")
+    return value
 
 
 def check_arm(params) -> None:

@@ -48,6 +48,7 @@ SLOW = {
     "tests/identify/test_added_mass.py::test_intervals_cover_on_correlated_noise": "a coverage study",
     "tests/geometry/test_imported.py": "boolean mesh operations on imported surfaces",
     "tests/cfd/test_slurm.py": "a real SLURM's daemons and batch jobs, a wall-time kill and a resumed smoke case",
+    "tests/fuzz/test_second_round.py::test_stdout_on_a_full_device_and_a_closed_stderr": "dragfit runs as processes",
 }
 
 

@@ -10,7 +10,7 @@ from pathlib import Path
 from dragfit.atomic import atomic_write
 from dragfit.cfd.motion import KINDS, PAPER_POWER_RATIO, Oscillation, Sculling, to_record
 from dragfit.cli._common import emit_json, parse_count, parse_float, progress
-from dragfit.cli.units import ANGLE, RATE, RATE_UNIT, SPEED, SPEED_UNIT, quantity, rate_warning
+from dragfit.cli.units import ANGLE, RATE, RATE_UNIT, SPEED, SPEED_UNIT, in_unit, quantity, rate_warning
 from dragfit.errors import DragfitWarning, InputError
 from dragfit.outputs import check_outputs
 from dragfit.geometry import CONFIGURATIONS, DEFAULT_BENDS, parse_overrides
@@ -32,7 +32,8 @@ def register(sub) -> None:
                                        "a unit, as 'dragfit --help' says).")
     s.add_argument("configuration", metavar="CONFIG|DIR",
                    help=f"arm configuration (Fig. 3a: {', '.join(CONFIGURATIONS)}), or the folder of an arm "
-                        "written by 'dragfit mesh import'")
+                        "written by 'dragfit mesh import', or by 'dragfit mesh CONFIG --set ...' (its manifest's "
+                        "parameters and bend are the case's)")
     s.add_argument("--motion", default="impulsive", choices=KINDS,
                    help="impulsive: constant rate --omega from rest (default); sculling: eq. (3), power stroke "
                         "0 -> 2A at 6 omega in T/7, recovery at omega in 6T/7, T = 7A/(3 omega); oscillation: "
@@ -244,7 +245,13 @@ def _rig(args):
             raise InputError(f"--tank: expected LxWxH in m, e.g. 0.4x0.5x0.5, got {args.tank!r}")
         tank = tuple(parse_float(v, "--tank") for v in parts)
     spacing = PAPER_SPACING if args.spacing is None else parse_float(args.spacing, "--spacing")
-    return TwoArmRig(parse_float(args.offset, "--offset"), spacing, tank)
+    return TwoArmRig(offset_deg(args.offset), spacing, tank)
+
+
+def offset_deg(text: str) -> float:
+    """Return ``--offset`` in degrees, as the rig and the tow take it: a bare number in deg, or with a unit
+    (30deg, 0.52rad), as simulate reads an angle."""
+    return in_unit(quantity(text, "--offset", ANGLE, "deg"), ANGLE, "deg")
 
 
 def _tow(args):
@@ -260,7 +267,7 @@ def _tow(args):
     speed = quantity(args.tow, "--tow", SPEED, SPEED_UNIT)
     if speed < 0:
         raise InputError(f"--tow: expected a towing speed >= 0 m/s (the body moving forward), got {args.tow!r}")
-    return Tow(speed, parse_float(args.offset, "--offset"))
+    return Tow(speed, offset_deg(args.offset))
 
 
 def _checkpoint(text):
@@ -272,13 +279,45 @@ def _checkpoint(text):
     return parse_float(text, "--checkpoint")
 
 
+def _mesh_folder(folder: Path):
+    """Return ``(manifest, configuration, params, bend)`` of a folder written by ``dragfit mesh CONFIG``, else None.
+
+    The folder's one JSON manifest of a configuration (not ``imported``) gives the geometry; the case
+    rebuilds the same arm from it (the mesh is a function of the parameters). None for anything else
+    (an imported arm's folder, which the case writer reads itself, or no folder).
+    """
+    from dragfit.geometry import read_geometry
+    from dragfit.inputs import read_json
+
+    if not folder.is_dir():
+        return None
+    found = []
+    for path in sorted(folder.glob("*.json")):
+        try:
+            record = read_json(path, "a mesh manifest (JSON)")
+        except InputError:  # another JSON file beside the arm's, or none of dragfit's
+            continue
+        if isinstance(record, dict) and record.get("configuration") in CONFIGURATIONS and "parameters" in record:
+            found.append(path)
+    if len(found) > 1:
+        raise InputError(f"{folder}: {len(found)} manifests of 'dragfit mesh' ({', '.join(p.name for p in found)}); "
+                         "expected one arm per folder")
+    return (found[0], *read_geometry(found[0])) if found else None
+
+
 def run_setup(args) -> int:
     from dragfit.cfd.openfoam_case import MAX_CO, Layers, make_spec, read_manifest, write_case
 
     omega, motion = _motion(args)
     rig = _rig(args)
     sweep = quantity("90" if args.sweep is None else args.sweep, "--sweep", ANGLE, "deg")
-    if args.configuration in CONFIGURATIONS:
+    mesh = _mesh_folder(Path(args.configuration)) if args.configuration not in CONFIGURATIONS else None
+    if mesh is not None:
+        if args.set:
+            raise InputError(f"--set: not with {mesh[0]}, a folder of 'dragfit mesh' (its manifest is the geometry); "
+                             f"expected 'dragfit cfd setup {mesh[1]}' with every --set, or the folder alone")
+        args.configuration, params, bend = mesh[1:]
+    elif args.configuration in CONFIGURATIONS:
         params, bend = parse_overrides(args.set, bend=DEFAULT_BENDS[args.configuration])
     elif Path(args.configuration).is_dir():
         if args.set:
@@ -318,7 +357,11 @@ NO_LAYERS = ("--no-layers: no prism layers on the arm. Measured at k = -1 (cfd_d
 def run_run(args) -> int:
     from dragfit.cfd.openfoam_run import RunInterrupted, run_case
 
+    from dragfit.cfd.case_manifest import check_runnable
+
     ranks = None if args.np is None else parse_count(args.np, "--np")
+    if Path(args.case).is_dir() and (Path(args.case) / "dragfit-case.json").exists():
+        check_runnable(Path(args.case) / "dragfit-case.json")  # before the tools are looked for
     try:
         summary = run_case(args.case, n_ranks=ranks, report=progress, mesh_only=args.mesh_only, resume=args.resume)
     except RunInterrupted as exc:
@@ -327,7 +370,9 @@ def run_run(args) -> int:
         raise RunInterrupted(f"{exc}: dragfit cfd run {args.case} --resume") from None
     progress(f"dragfit cfd run: {args.case}: {summary['cells']} cells, "
              + (f"{summary['steps']} steps, " if "steps" in summary else "")
-             + f"{summary['wall_total_s']:.0f} s wall; forces in {Path(args.case) / 'postProcessing'}")
+             + f"{summary['wall_total_s']:.0f} s wall; "
+             + (f"the mesh only (no solver run, no forces); next: dragfit cfd run {args.case}" if args.mesh_only
+                else f"forces in {Path(args.case) / 'postProcessing'}"))
     if args.json:
         emit_json(summary)
     return 0

@@ -6,6 +6,7 @@ import json
 import os
 from pathlib import Path
 
+from dragfit import limits
 from dragfit.atomic import all_or_nothing
 from dragfit.cli._common import emit_json, parse_float, progress
 from dragfit.errors import InputError
@@ -28,14 +29,17 @@ def register(sub) -> None:
                                    "give lambda_N and the added mass (dragfit.added-mass/1 JSON).")
     p.add_argument("forces", nargs="+", metavar="FORCES.nc", help="forces datasets written by 'dragfit ingest'")
     p.add_argument("--out", required=True, metavar="COEFFICIENTS.json", help="the coefficient table (JSON)")
-    p.add_argument("--csv", metavar="PATH", help="also write the table as CSV")
+    p.add_argument("--csv", metavar="PATH", help="also write the table as CSV: one row per segment after a first "
+                                                  "'#' line holding the rest as JSON (pandas.read_csv(PATH, skiprows=1))")
     p.add_argument("--netcdf", metavar="PATH", help="also write the table as NetCDF")
     p.add_argument("--transient-window", default=str(DEFAULT_WINDOW), metavar="SECONDS",
                    help=f"leave out samples before this flow time, the impulsive-start transient [s] "
                         f"(default {DEFAULT_WINDOW:g})")
     p.add_argument("--tangential-segments", action="append", default=[], metavar="CASE=LIST",
                    help="segments with tangential data for a case name or a configuration, e.g. concave=6-10 or "
-                        "convex-2rad=9,10 (repeatable); default the paper's: concave 6-10, convex 8-10")
+                        "convex-2rad=9,10 (repeatable); default the paper's: concave 6-10, convex 8-10, used "
+                        "when a straight-arm case is given to subtract the coupling from (without one, none: "
+                        "lambda_T = lambda~_N/3.2; named lists are then used uncorrected, with a warning)")
     p.add_argument("--tangential-threshold", metavar="RATIO",
                    help="instead of the paper's lists (for cases without --tangential-segments): tangential data "
                         "where |v_T|/|v| exceeds RATIO [-], e.g. 0.3")
@@ -67,13 +71,18 @@ def parse_segment_lists(items) -> dict:
         if not sep or not key.strip():
             raise InputError(f"--tangential-segments {item!r}: expected CASE=LIST, e.g. concave=6-10")
         segments = []
+        most = limits.limit("segments")
         for part in text.split(","):
             lo, dash, hi = part.strip().partition("-")
             try:
-                segments += list(range(int(lo), int(hi) + 1)) if dash else [int(lo)]
+                first, last = int(lo), int(hi) if dash else int(lo)
             except ValueError:
                 raise InputError(f"--tangential-segments {item!r}: expected segment numbers such as 6-10 or "
                                  f"8,9,10, got {part.strip()!r}") from None
+            if not 1 <= first <= last <= most:  # 1-100000000000 once built a list of 1e11 numbers
+                raise InputError(f"--tangential-segments {item!r}: {part.strip()!r}; expected segments from 1 to at "
+                                 f"most {most} (the segments limit), the first of a range not after its last")
+            segments += list(range(first, last + 1))
         if not segments:
             raise InputError(f"--tangential-segments {item!r}: the list is empty; expected e.g. {key}=6-10")
         out[key.strip()] = segments

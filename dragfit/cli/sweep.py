@@ -43,7 +43,7 @@ def register(sub) -> None:
                    help=f"refuse a grid of more runs than N [-] (default {limits.LIMITS['runs'].default:,})")
     p.add_argument("--out", required=True, metavar="SWEEP.nc", help="output NetCDF file")
     p.add_argument("--plots", metavar="DIR", help="write the figure that fits the grid (Fig. 10, 11, tethered force)")
-    p.set_defaults(func=run, parameters={"steps_per_cycle": "--steps"})
+    p.set_defaults(func=run, parameters={"steps_per_cycle": "--steps", "exponents": "--exponent FILE"})
 
 
 def grid_values(args) -> dict:
@@ -142,6 +142,10 @@ def _run(args) -> int:
         check_folder_target("--plots", args.plots)
     table, exponents = load_run_table(args)
     rtol = parse_float(args.rtol, "--rtol")
+    if args.scheduler:
+        from dragfit.sim.sweep import check_scheduler
+
+        check_scheduler(args.scheduler)  # before the first progress line: an address that cannot work
     total = math.prod(len(v) for v in grid.values())
     tty = sys.stderr.isatty()
     progress(f"dragfit sweep: {total} runs" + (f" on {args.scheduler}" if args.scheduler else

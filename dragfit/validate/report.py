@@ -139,8 +139,11 @@ def plot_water_velocity(datasets, table, path) -> Path:
         ax.set_title(f"{kin.attrs['case']}: the water law (1) needs")
         ax.set_ylim(-6, 6)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, markerscale=4, ncol=2)
-    fig.tight_layout()
+    # one legend under the panels, in a size that survives the page width (the figure is 13 in wide and
+    # shown at half that): inside each panel at 7 pt it covered the points and could not be read
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=12, markerscale=8, frameon=False)
+    fig.tight_layout(rect=(0.0, 0.14, 1.0, 1.0))
     return _save(fig, path)
 
 
@@ -205,6 +208,10 @@ def plot_sculling(result: dict, ds, table, path) -> Path:
     return _save(fig, path)
 
 
+#: The offsets of the paper's Fig. 14, its axis. [deg]
+FIG14_OFFSETS_DEG = (20.0, 35.0)
+
+
 def plot_pair(series: list[dict], path) -> Path:
     """Write the two-arm rig's figure in the layout of the paper's Fig. 14: the pair's mean axial force [mN]
     over the offset psi [deg], one panel per amplitude, beside twice the isolated arm's (CFD) and law (1)'s."""
@@ -220,10 +227,14 @@ def plot_pair(series: list[dict], path) -> Path:
         isolated = [np.nan if v is None else v * 1e3 for v in curve["twice_isolated_cfd_N"]]
         ax.plot(psi, isolated, "s--", color="tab:orange", lw=1.2, label="2 × isolated arm, CFD")
         ax.plot(psi, np.asarray(curve["twice_law1_N"]) * 1e3, "^:", color="tab:blue", lw=1.2, label="2 × law (1)")
-        ax.set_title(f"A = {curve['amplitude_deg']:g}° ({curve['resolution']}): {peak_words(curve)}", fontsize=9)
+        title = (f"CFD at one offset only, ψ = {psi[0]:g}°: no curve" if len(psi) == 1 else peak_words(curve))
+        ax.set_title(f"A = {curve['amplitude_deg']:g}° ({curve['resolution']}): {title}", fontsize=9)
         peak = curve.get("peak")
         if peak is not None and peak.get("band_deg"):
             ax.axvspan(*peak["band_deg"], color="0.85", zorder=0, label="the CFD peak's band")
+        # the paper's Fig. 14 axis, 20-35 deg (widened to the offsets computed): a single point once sat
+        # alone on a 28.5-31.5 deg axis, which looked like a curve's close-up
+        ax.set_xlim(min(FIG14_OFFSETS_DEG[0], min(psi)) - 2.5, max(FIG14_OFFSETS_DEG[1], max(psi)) + 2.5)
         ax.set_xlabel("offset ψ [deg]")
         ax.grid(alpha=0.3)
     axes[0][0].set_ylabel("mean axial force of the pair [mN]")
@@ -441,12 +452,10 @@ def markdown(result: dict, figures: dict[str, str]) -> str:
         lines += ["## Out of sample: the tangential law (each case held out)", "",
                   "F_T of the held-out case predicted by each candidate fitted on the other cases only; skill = "
                   "1 − MSE / MSE_strip of F_T. The coupling is the straight arm's normal-to-tangential force "
-                  "κ̃_c c v_N² (Section IV-A): without a straight case in training it is not measured (0).", "",
-                  "| held out | " + " | ".join(TANGENTIAL_NAMES[k] for k in TANGENTIAL_NAMES) + " |",
-                  "|---|" + "---|" * len(TANGENTIAL_NAMES)]
-        for e in result["tangential_held_out"]:
-            lines.append(f"| {e['case']} | " + " | ".join(_fmt(e["skill_F_T"].get(k)) for k in TANGENTIAL_NAMES)
-                         + " |")
+                  "κ̃_c c v_N² (Section IV-A): without a straight case in training it is not measured (0).", ""]
+        lines += pipe_table(["held out", *TANGENTIAL_NAMES.values()],  # escapes the | of |v_T|^1.5
+                            [[e["case"], *(_fmt(e["skill_F_T"].get(k)) for k in TANGENTIAL_NAMES)]
+                             for e in result["tangential_held_out"]])
         lines.append("")
     lines += ["## In sample: the table against the cases it was fitted to", ""]
     for case in result["cases"]:

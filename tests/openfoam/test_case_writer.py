@@ -16,6 +16,7 @@ from dragfit.cfd.openfoam_run import openfoam_env, run_case
 from dragfit.cli import main
 from dragfit.errors import InputError, SolverNotFoundError
 from dragfit.geometry import ArmParameters, build_arm, read_geometry
+from tests.roundoff import ulps
 
 PLAIN = ArmParameters(n_sucker_pairs=0)  # no suckers: the writer's output does not depend on them
 
@@ -111,7 +112,8 @@ def test_manifest_follows_the_data_model(case):
     assert set(manifest["layers"]) == {"n", "expansion_ratio", "final_thickness_rel", "per_segment"}
     assert manifest["schema"] == "dragfit.case/1" and manifest["case"] == "convex-2rad"
     assert (manifest["frame"], manifest["motion"]) == ("inertial", "mesh-rotation")
-    assert manifest["end_time_s"] == pytest.approx(math.pi / 2 / 2.0, rel=1e-15)  # 90 deg at 2 rad/s
+    # 90 deg at 2 rad/s: radians and a division, against pi / 2 / 2: a few roundings (tests/roundoff.py)
+    assert manifest["end_time_s"] == pytest.approx(math.pi / 2 / 2.0, rel=ulps(4))
     configuration, params, bend = read_geometry(case / oc.MANIFEST)
     assert (configuration, params) == ("convex", PLAIN) and bend.angle == pytest.approx(math.radians(-60))
 
@@ -204,3 +206,39 @@ def test_run_without_openfoam_names_the_install_command(case, tmp_path, monkeypa
 def test_run_of_a_folder_without_manifest(tmp_path, capsys):
     assert main(["cfd", "run", str(tmp_path)]) == 2
     assert "dragfit-case.json: no such file" in capsys.readouterr().err
+
+
+def test_a_folder_of_dragfit_mesh_sets_up_the_case_its_set_flags_made(tmp_path, capsys):
+    # docs/cfd.md: only 'mesh import' folders went to cfd setup; a folder of 'dragfit mesh convex --set ...'
+    # was refused without saying to repeat the --set flags. Now its manifest is the case's geometry, the
+    # same case as the configuration with those flags
+    flags = ["--set", "n_sucker_pairs=0", "--set", "D=0.03", "--set", "bend_angle_deg=-45"]
+    assert main(["mesh", "convex", *flags, "--out", str(tmp_path / "arm")]) == 0
+    common = ["--omega", "1", "--resolution", "smoke"]
+    assert main(["cfd", "setup", str(tmp_path / "arm"), *common, "--out", str(tmp_path / "from-folder")]) == 0
+    assert main(["cfd", "setup", "convex", *flags, *common, "--out", str(tmp_path / "from-flags")]) == 0
+    a, b = (json.loads((tmp_path / c / oc.MANIFEST).read_text()) for c in ("from-folder", "from-flags"))
+    assert a["geometry"] == b["geometry"] and a["configuration"] == "convex"
+    assert a["geometry"]["parameters"]["D"] == 0.03 and a["geometry"]["bend"]["angle"] == pytest.approx(-math.pi / 4)
+    assert (tmp_path / "from-folder" / "constant/triSurface/arm.stl").read_bytes() == \
+        (tmp_path / "from-flags" / "constant/triSurface/arm.stl").read_bytes()
+    capsys.readouterr()
+    assert main(["cfd", "setup", str(tmp_path / "arm"), "--set", "D=0.04", *common, "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "expected 'dragfit cfd setup convex' with every --set" in err
+
+
+@pytest.mark.parametrize("mesh_only, ends", [(True, "the mesh only (no solver run, no forces); next: dragfit cfd run"),
+                                             (False, "forces in")])
+def test_the_run_line_says_what_a_mesh_only_run_made(tmp_path, capsys, monkeypatch, mesh_only, ends):
+    # `cfd run --mesh-only` once ended "forces in .../postProcessing", where it wrote none (the runner is
+    # stood in for: this is the command's last line, not OpenFOAM)
+    import dragfit.cfd.openfoam_run as runner
+
+    def summary(case, n_ranks=None, report=None, mesh_only=False):
+        return {"cells": 31000, "wall_total_s": 12.0, **({} if mesh_only else {"steps": 40})}
+
+    monkeypatch.setattr(runner, "run_case", summary)
+    assert main(["cfd", "run", str(tmp_path), *(["--mesh-only"] if mesh_only else [])]) == 0
+    last = capsys.readouterr().err.strip().splitlines()[-1]
+    assert last.startswith(f"dragfit cfd run: {tmp_path}: 31000 cells") and ends in last
