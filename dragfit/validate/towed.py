@@ -61,7 +61,8 @@ def towed_case(ds, table) -> dict:
     """
     case = str(ds.attrs.get("case"))
     if tow_record(ds) is None:
-        raise InputError(f"case {case}: not a towed case (no attribute 'tow'); expected a case set up with --tow")
+        raise InputError(f"case {case}: not a towed case (no attribute 'tow'); expected a case set up towed "
+                         "(docs/cfd.md, Towed cases)")
     result = validate_sculling(ds, table)
     towed = result["towed"]
     motion = dataset_motion(ds.attrs, case)

@@ -95,7 +95,8 @@ def test_a_towed_case_adds_the_stream_to_every_segments_velocity_exactly(tmp_pat
     # arm frame sees the stream as R(-theta) u_inf:
     #   v_N = omega x_i - (-sin(theta) u_x + cos(theta) u_y),  v_T = -(cos(theta) u_x + sin(theta) u_y)
     # (the arm's own velocity omega e_z x r is along n only). Both are the same sums of a few
-    # products: rtol 1e-12 covers their rounding on any CPU.
+    # products: rtol 1e-12 covers their rounding on any CPU, and 16 roundings of terms under 1 m/s
+    # (0.1 N for the forces) the values near 0.
     from dragfit.cfd.towing import Tow
     from dragfit.laws import FluidModel, QuadraticDrag
 
@@ -109,12 +110,12 @@ def test_a_towed_case_adds_the_stream_to_every_segments_velocity_exactly(tmp_pat
     x = kin["centre_x"].values
     v_N = rate[:, None] * x[None] - (-np.sin(theta) * ux + np.cos(theta) * uy)[:, None]
     v_T = -(np.cos(theta) * ux + np.sin(theta) * uy)[:, None] * np.ones_like(x)[None]
-    np.testing.assert_allclose(kin["velocity_N"].values, v_N, rtol=1e-12, atol=1e-15)
-    np.testing.assert_allclose(kin["velocity_T"].values, v_T, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(kin["velocity_N"].values, v_N, rtol=1e-12, atol=ulps(16, 1.0))
+    np.testing.assert_allclose(kin["velocity_T"].values, v_T, rtol=1e-12, atol=ulps(16, 1.0))
     lam_N, lam_T = np.linspace(0.5, 0.1, 10), np.linspace(0.05, 0.01, 10)
     F_N, F_T = FluidModel("law1", (QuadraticDrag(lam_N, lam_T),)).forces(kin)
-    np.testing.assert_allclose(F_N, -lam_N * v_N * np.abs(v_N), rtol=1e-12, atol=1e-18)
-    np.testing.assert_allclose(F_T, -lam_T * v_T * np.abs(v_T), rtol=1e-12, atol=1e-18)
+    np.testing.assert_allclose(F_N, -lam_N * v_N * np.abs(v_N), rtol=1e-12, atol=ulps(16, 0.1))
+    np.testing.assert_allclose(F_T, -lam_T * v_T * np.abs(v_T), rtol=1e-12, atol=ulps(16, 0.1))
     # the rate of v_N in the segment frame, against central differences of the closed form
     # (error h^2 |v'''| ~ 1e-10 m/s^2 away from the ramps' kinks; 1e-6 m/s^2 covers it)
     h = 1e-6
@@ -128,7 +129,7 @@ def test_a_towed_case_adds_the_stream_to_every_segments_velocity_exactly(tmp_pat
     np.testing.assert_allclose(kin["dvdt_N"].values[smooth], numeric[smooth], atol=1e-6)
     # the tethered case of the same motion: the same without the stream terms
     still = case_kinematics(ingest([write_motion_case(tmp_path / "still", motion)]))
-    np.testing.assert_allclose(still["velocity_N"].values, rate[:, None] * x[None], rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(still["velocity_N"].values, rate[:, None] * x[None], rtol=1e-12, atol=ulps(16, 1.0))
     assert "tow" not in still.attrs
 
 

@@ -235,7 +235,7 @@ def test_the_run_line_says_what_a_mesh_only_run_made(tmp_path, capsys, monkeypat
     # stood in for: this is the command's last line, not OpenFOAM)
     import dragfit.cfd.openfoam_run as runner
 
-    def summary(case, n_ranks=None, report=None, mesh_only=False):
+    def summary(case, n_ranks=None, report=None, mesh_only=False, resume=False):
         return {"cells": 31000, "wall_total_s": 12.0, **({} if mesh_only else {"steps": 40})}
 
     monkeypatch.setattr(runner, "run_case", summary)

@@ -21,6 +21,7 @@ from dragfit.cli import main
 from dragfit.errors import ParameterError
 from dragfit.geometry import ArmParameters
 from tests.openfoam.test_runner import CHECK_OK, fake_tools
+from tests.roundoff import ulps
 
 SOLVER = '''#!{python}
 """Stand-in pimpleFoam: steps of 0.01 s from the latest time (startFrom latestTime) or 0; writes every 0.03 s."""
@@ -99,7 +100,7 @@ def test_a_failed_run_resumes_from_its_latest_checkpoint_with_a_log_of_its_own(c
     x0, y0, z0 = ck.reference_point(case)
     angle = 2.0 * 0.06
     assert (x, y, z) == pytest.approx((x0 * math.cos(angle) - y0 * math.sin(angle),
-                                       x0 * math.sin(angle) + y0 * math.cos(angle), z0), rel=1e-12, abs=1e-15)
+                                       x0 * math.sin(angle) + y0 * math.cos(angle), z0), rel=1e-12, abs=ulps(8, 1.0))
     # and both dictionaries set back as set up, byte for byte (collect's provenance)
     assert {name: (case / "system" / name).read_bytes() for name in set_up} == set_up
     assert run_case(case, resume=True)["attempts"] == summary["attempts"]  # done: left as it is
@@ -147,4 +148,4 @@ def test_ascii_and_binary_points_read_alike(tmp_path):
                             + np.array(points, dtype="<f8").tobytes() + b")\n")
     assert ck.read_points(ascii_file).tolist() == ck.read_points(binary_file).tolist() == [list(p) for p in points]
     turned = ck.read_points(ascii_file) @ np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
-    assert ck.turn_about_z(ck.read_points(ascii_file), turned) == pytest.approx(math.pi / 2, abs=1e-15)
+    assert ck.turn_about_z(ck.read_points(ascii_file), turned) == pytest.approx(math.pi / 2, abs=ulps(8, math.pi))

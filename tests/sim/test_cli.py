@@ -52,7 +52,7 @@ def test_simulate_undulation_and_tethered(capsys, strip):
 
 def test_simulate_towed_reports_every_model_and_matches_the_api(capsys, strip):
     got = _json(capsys, ["simulate", *BASE, "--towed", "6cm/s", "--json"])
-    assert got["towed_speed"] == pytest.approx(0.06, rel=1e-15) and list(got["models"]) == ["law1"]
+    assert got["towed_speed"] == pytest.approx(0.06, rel=ulps(2)) and list(got["models"]) == ["law1"]
     ref = tether(FIG9, coefficients=strip, towed=0.06)
     row = got["models"]["law1"]
     assert row["whole_N"] == ref.mean_force[0] and row["arms_N"] + row["body_N"] == pytest.approx(row["whole_N"])

@@ -29,6 +29,7 @@ from dragfit.validate import towed as tw
 from dragfit.validate import validate
 from dragfit.validate.report import write_report
 from tests.motion_cases import write_motion_case
+from tests.roundoff import ulps
 
 A, PSI, OMEGA = 20.0, 30.0, 1.0
 GAIT = Sculling(math.radians(A), math.radians(PSI), OMEGA)
@@ -59,10 +60,11 @@ def test_towing_at_zero_is_the_tethered_run_and_the_vectorised_curve_is_the_scal
     curve = towed_forces(GAIT, [0.0, 0.04, 0.11], coefficients=table)
     for U, whole, arms, body in zip(curve["speed_m_s"], curve["whole_N"], curve["arms_N"], curve["body_N"]):
         one = tether(GAIT, coefficients=table, towed=float(U))
-        assert whole == pytest.approx(one.mean_force[0], rel=1e-12, abs=1e-15)
-        assert arms == pytest.approx(one.mean_axial_parts["arms"], rel=1e-12, abs=1e-15)
+        # Simpson's sums over some 500 samples of forces under 0.05 N, in another array shape
+        assert whole == pytest.approx(one.mean_force[0], rel=1e-12, abs=ulps(500, 0.05))
+        assert arms == pytest.approx(one.mean_axial_parts["arms"], rel=1e-12, abs=ulps(500, 0.05))
         # the block moves straight at U: its drag is -lambda_T U^2 at every sample (0.19 kg/m)
-        assert body == pytest.approx(-0.19 * U ** 2, rel=1e-12, abs=1e-18)
+        assert body == pytest.approx(-0.19 * U ** 2, rel=1e-12, abs=ulps(500, 0.19 * 0.11 ** 2))
     # thrust falls with the speed: the arms meet the stream
     assert curve["arms_N"][0] > curve["arms_N"][1] > curve["arms_N"][2]
     with pytest.raises(InputError, match="towing speed"):
