@@ -835,7 +835,9 @@ def case_files(spec: CaseSpec, arm) -> dict[str, str]:
     delta_t, max_delta_t = time_steps(spec, finest, tip_radius)
     rig, tow = spec.rig, spec.tow
     stream = shift = None
-    if tow is not None:
+    # U = 0 is still water: the tethered far field (v1912's freestreamVelocity divides by the local
+    # speed, a floating-point exception in still water at the first step)
+    if tow is not None and tow.speed_m_s > 0:
         A = spec.motion.amplitude
         stream = tow.stream(A)
         directions = stroke_directions(tow, A, turns_with_arm=rig is None)
@@ -872,7 +874,7 @@ def case_files(spec: CaseSpec, arm) -> dict[str, str]:
                                                    location="constant"),
         "0.orig/U": foam_file("U", field_u(names, spec.mesh_motion, outer, rig is not None, stream),
                               cls="volVectorField", location="0"),
-        "0.orig/p": foam_file("p", field_p(names, outer, rig is not None, tow is not None), cls="volScalarField",
+        "0.orig/p": foam_file("p", field_p(names, outer, rig is not None, stream is not None), cls="volScalarField",
                               location="0"),
         "Allrun": ALLRUN % {"topo": "topoSet > log.topoSet 2>&1" if spec.mesh_motion == "mrf" else "",
                             "premove": PREMOVE % {"settle": " ".join(settle_times())} if rig is not None else ""},

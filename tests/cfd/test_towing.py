@@ -110,6 +110,20 @@ def test_the_far_field_is_a_free_stream_and_the_water_starts_as_the_stream(towed
         assert "movingWallVelocity" in field_entry(U, n)
 
 
+def test_a_tow_of_zero_keeps_the_tethered_far_field(tmp_path):
+    # still water: v1912's freestreamVelocity divides by the local speed (a floating-point exception
+    # at the first step, measured), so U = 0 writes the tethered case's far field; the manifest
+    # still records the tow (its forward axis) and the checkpoints
+    motion = mo.Sculling(20, 1.0, 2)
+    towed = oc.write_case(oc.make_spec("straight", None, params=PLAIN, resolution="smoke", motion=motion,
+                                       tow=tw.Tow(0.0, 30.0)), tmp_path / "towed")
+    still = oc.write_case(oc.make_spec("straight", None, params=PLAIN, resolution="smoke", motion=motion),
+                          tmp_path / "still")
+    for rel in ("0.orig/U", "0.orig/p", "system/blockMeshDict", "system/snappyHexMeshDict", "system/controlDict"):
+        assert (towed / rel).read_text() == (still / rel).read_text(), rel
+    assert oc.read_manifest(towed)["tow"]["speed_m_s"] == 0.0
+
+
 def test_the_manifest_records_the_tow_and_the_setup_reproduces_it(towed_case, tmp_path):
     spec, case = towed_case
     manifest = oc.read_manifest(case)
