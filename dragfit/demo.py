@@ -441,7 +441,8 @@ def _towed_summary(studies, table, runs, band=None) -> list[dict]:
     is given under the same model beside it. ``mesh_check``: a towed run of the same stroke at another
     level and speed, against the series' run at that speed (the arm's axial force). The band on
     V_CFD (:func:`~dragfit.validate.towed.self_propulsion_band`) puts on one arm's T(U) at every speed
-    the larger of the sculling series' thrust band at the level times the tethered thrust (``band``:
+    the larger of the sculling series' thrust band at the level times the curve's scale, its largest |T|
+    (the tethered thrust where U = 0 is run; ``band``:
     docs/cfd.md "Sculling runs") and the mesh check's difference (the coarser level's distance from
     this one bounds this one's error where the series converges monotonically at a ratio r^p > 2).
     """
@@ -462,6 +463,7 @@ def _towed_summary(studies, table, runs, band=None) -> list[dict]:
                             "V_towed_simulator_m_s": None if towed is None else towed["speed_m_s"],
                             "V_free_m_s": curve["free"]["V_m_s"],
                             "thrust_errors": study["errors"][name],
+                            "thrust_errors_over_scale": study["errors_over_scale"][name],
                             "force_error_relative": [c["force_error_relative"][name] for c in study["cases"]],
                             "fig9_V_over_L": swim(FIG9, coefficients=table, law=name).V_over_L}
         checks = []
@@ -473,15 +475,22 @@ def _towed_summary(studies, table, runs, band=None) -> list[dict]:
                     checks.append({"case": other["case"], "resolution": other["resolution"],
                                    "speed_m_s": other["speed_m_s"], "axial_N": other["axial_N"]["cfd"],
                                    "series_axial_N": by_speed[other["speed_m_s"]],
-                                   "difference_over_tethered": (other["axial_N"]["cfd"] - by_speed[other["speed_m_s"]])
-                                   / abs(study["thrust_N"]["cfd"][0]) if study["speeds_m_s"][0] == 0 else None})
-        thrust0 = abs(study["thrust_N"]["cfd"][0]) if study["speeds_m_s"][0] == 0 else None
+                                   "difference_over_scale": (other["axial_N"]["cfd"] - by_speed[other["speed_m_s"]])
+                                   / max(abs(v) for v in study["thrust_N"]["cfd"])})
+        thrust0 = max(abs(v) for v in study["thrust_N"]["cfd"])  # the curve's scale: the tethered thrust, U = 0
         relative = level_band(band, study["resolution"])
         parts = [abs(c["axial_N"] - c["series_axial_N"]) for c in checks]
         if relative is not None and thrust0 is not None:
             parts.append(relative * thrust0)
         band_N = max(parts) if parts else None
-        out.append({"band_N": band_N, "band_sources": {"series_thrust_band": relative, "tethered_thrust_N": thrust0,
+        scale = FIG9.omega / study["omega_rad_s"] / study["L_m"]  # V/L at Fig. 9's rate per m/s at the study's
+        gaps = [1 - m["V_free_m_s"] / m["V_towed_simulator_m_s"] for m in models.values()
+                if m["V_towed_simulator_m_s"]]
+        out.append({"fig9_towed_cfd_V_over_L": None if V is None else V * scale,
+                    "free_below_towed_range": [min(gaps), max(gaps)] if gaps else None,
+                    "fig9_free_cfd_V_over_L_range": None if V is None or not gaps else
+                    [V * scale * (1 - max(gaps)), V * scale * (1 - min(gaps))],
+                    "band_N": band_N, "band_sources": {"series_thrust_band": relative, "scale_N": thrust0,
                                                        "mesh_check_N": [abs(c["axial_N"] - c["series_axial_N"])
                                                                         for c in checks]},
                     "V_cfd_band_m_s": None if band_N is None else self_propulsion_band(
@@ -489,6 +498,7 @@ def _towed_summary(studies, table, runs, band=None) -> list[dict]:
                         band_N),
                     "amplitude_deg": study["amplitude_deg"], "offset_deg": study["offset_deg"],
                     "omega_rad_s": study["omega_rad_s"], "resolution": study["resolution"], "L_m": study["L_m"],
+                    "n_arms": study["n_arms"], "body_lambda_kg_m": study["body_lambda_kg_m"],
                     "speeds_m_s": study["speeds_m_s"], "cases": [c["case"] for c in study["cases"]],
                     "thrust_cfd_N": study["thrust_N"]["cfd"], "V_cfd_m_s": V, "cfd_crossing": study["cfd"]["crossing"],
                     "cycle_change_relative": [c["cycle_change_relative"] for c in study["cases"]],
@@ -516,23 +526,30 @@ def _towed_lines(towed: list[dict]) -> list[str]:
         rows = []
         for name, m in t["models"].items():
             err = m["V_error_at_self_propulsion"]
-            worst = max((abs(e) for e in m["thrust_errors"] if e is not None), default=None)
+            worst = max(abs(e) for e in m["thrust_errors_over_scale"])
             rows.append([MODEL_NAMES.get(name, name), _opt(m["V_on_cfd_kinematics_m_s"], ".4f"),
                          "n/a" if err is None else f"{100 * err:+.1f} %",
-                         "n/a" if worst is None else f"{100 * worst:.0f} %",
+                         f"{100 * worst:.0f} %",
                          f"{100 * max(m['force_error_relative']):.0f} %",
                          _opt(m["V_towed_simulator_m_s"], ".4f"), f"{m['V_free_m_s']:.4f}", f"{m['fig9_V_over_L']:.4f}"])
-        lines += pipe_table(["model", "V on the CFD's kinematics [m/s]", "over V_CFD", "worst T(U) error",
+        lines += pipe_table(["model", "V on the CFD's kinematics [m/s]", "over V_CFD", "worst T(U) error (of max |T_CFD|)",
                              "worst |ΔF|/|F|", "V towed, simulator [m/s]", "V free [m/s]", "Fig. 9 V/L [1/s]"], rows)
         lines += ["", "Fig. 9's speed under each model (last column, 40°/s) carries that model's error at the "
                   "self-propulsion point (third column; the same stroke at 1 rad/s, where every law here scales as "
                   "ω). The towed construction holds the swimmer at a constant speed, without its body's flow: "
                   "docs/model.md, 'The towed swimmer'."]
+        if t["fig9_towed_cfd_V_over_L"] is not None:
+            lo, hi = t["fig9_free_cfd_V_over_L_range"]
+            lines += ["", f"Scaled to Fig. 9's rate (V ∝ ω), the towed CFD balances at V/L = "
+                      f"{t['fig9_towed_cfd_V_over_L']:.3f} 1/s; a free swimmer surges within each cycle and so swims "
+                      f"below its towed balance, by {100 * t['free_below_towed_range'][0]:.0f}-"
+                      f"{100 * t['free_below_towed_range'][1]:.0f} % under the models here (the simulator's free V "
+                      f"against its own towed V): V/L ≈ {lo:.3f}-{hi:.3f} 1/s, the CFD's speed for Fig. 9 as far as "
+                      "the towed construction and the models' surge carry it."]
         for check in t["mesh_check"]:
             lines += ["", f"Mesh check: {check['case']} ({check['resolution']}) at U = {check['speed_m_s']:g} m/s gives "
                       f"{check['axial_N'] * 1e3:.3f} mN against {check['series_axial_N'] * 1e3:.3f} mN"
-                      + ("" if check["difference_over_tethered"] is None else
-                         f" ({100 * check['difference_over_tethered']:+.1f} % of the tethered thrust)") + "."]
+                      + f" ({100 * check['difference_over_scale']:+.1f} % of the curve's scale)."]
     return lines
 
 

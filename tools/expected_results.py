@@ -73,6 +73,7 @@ def expected_results(summary: dict) -> dict:
         "beyond_quasi_steady": _beyond_expected(summary.get("beyond_quasi_steady") or {}),
         "wake": _wake_expected(summary.get("wake") or {}),
         "like_for_like": _like_for_like_expected(summary.get("like_for_like") or {}),
+        "towed": [_towed_expected(t) for t in summary.get("towed") or []],
         "shipped_level": None if shipped is None else {
             "level": shipped["level"], "reference": sorted(set(shipped["reference"])),
             "lambda_N_rel_error_min": min(shipped["lambda_N_rel_error"]),
@@ -152,6 +153,15 @@ def readme_summary(expected: dict) -> str:
         lines.append(f"- held out ({held[0]['case']}, {held[0]['direction']}), the tethered thrust at ψ = 30° errs by "
                      f"{m['law1']['thrust_30deg_relative']:+.0%} under law (1) and "
                      f"{m['wake']['thrust_30deg_relative']:+.0%} under the wake model;")
+    for t in e.get("towed") or []:
+        if t["V_cfd_m_s"] is None:
+            continue
+        errors = ", ".join(f"{MODEL_NAMES.get(k, k)} {m['V_error_at_self_propulsion']:+.0%}"
+                           for k, m in t["models"].items() if m["V_error_at_self_propulsion"] is not None)
+        lines.append(f"- towed through the CFD (the Fig. 9 stroke at {t['omega_rad_s']:g} rad/s, {len(t['speeds_m_s'])} "
+                     f"speeds), the arms' thrust meets the body's drag at V_CFD = {t['V_cfd_m_s']:.3f} m/s; every model "
+                     f"balances below it ({errors}): V/L {t['fig9_towed_cfd_V_over_L']:.2f} 1/s at Fig. 9's rate, "
+                     "towed;")
     if shipped:
         lines.append(f"- the bundled mesh level's own error: the arm-total normal force "
                      f"{_bound(shipped['arm_F_N_rel_error'])}, λ_N {_bound(shipped['lambda_N_rel_error_min'])} to "
@@ -231,6 +241,7 @@ def readme_section(expected: dict) -> str:
                             .get("law1_V_over_L", f9["V_over_L"]))
     text += _wake_section(e.get("wake") or {})
     text += _like_for_like_section(e.get("like_for_like") or {})
+    text += _towed_section(e.get("towed") or [])
     text += ["", "`tests/demo/test_demo.py` checks every number here against `tests/demo/expected_results.json`; "
              f"after a method change `{COMMAND}` rewrites that file, this page and the README's summary (after new "
              "CFD data, `python3 -m tools.bundle_cfd_data` does it too)."]
@@ -293,6 +304,46 @@ def _peak_words(where: float, verb: str = "peak") -> str:
         return (f"still rises at the grid's edge, {where:g}°: no peak inside the grid" if verb == "peaks" else
                 f"largest at the grid's edge, {where:g}°")
     return f"{verb} at {where:g}°"
+
+
+def _towed_expected(t: dict) -> dict:
+    """Return the towed study's numbers docs/results.md and the README quote (dragfit.demo's towed summary)."""
+    keys = ("V_on_cfd_kinematics_m_s", "V_error_at_self_propulsion", "V_towed_simulator_m_s", "V_free_m_s",
+            "fig9_V_over_L", "thrust_errors_over_scale")
+    return {"omega_rad_s": t["omega_rad_s"], "amplitude_deg": t["amplitude_deg"], "offset_deg": t["offset_deg"],
+            "resolution": t["resolution"], "speeds_m_s": t["speeds_m_s"], "thrust_cfd_N": t["thrust_cfd_N"],
+            "n_arms": t["n_arms"], "body_lambda_kg_m": t["body_lambda_kg_m"],
+            "V_cfd_m_s": t["V_cfd_m_s"], "V_cfd_band_m_s": t["V_cfd_band_m_s"],
+            "fig9_towed_cfd_V_over_L": t["fig9_towed_cfd_V_over_L"],
+            "fig9_free_cfd_V_over_L_range": t["fig9_free_cfd_V_over_L_range"],
+            "models": {k: {key: m[key] for key in keys} for k, m in t["models"].items()}}
+
+
+def _towed_section(towed: list[dict]) -> list[str]:
+    """Return docs/results.md's paragraph on the towed arm."""
+    out = []
+    for t in towed:
+        thrust = ", ".join(f"{u:g} m/s {v * 1e3:.2f} mN" for u, v in zip(t["speeds_m_s"], t["thrust_cfd_N"]))
+        band = t["V_cfd_band_m_s"]
+        models = "; ".join(
+            f"{MODEL_NAMES.get(k, k)} {m['V_on_cfd_kinematics_m_s']:.4f} m/s ({m['V_error_at_self_propulsion']:+.1%}), "
+            f"T(U) off by up to {max(abs(x) for x in m['thrust_errors_over_scale']):.0%} of the curve's scale"
+            for k, m in t["models"].items() if m["V_on_cfd_kinematics_m_s"] is not None)
+        out += ["", f"Towed through the CFD (`cfd_data/towed/`: the Fig. 9 stroke, A = {t['amplitude_deg']:g}°, "
+                f"ψ = {t['offset_deg']:g}°, at ω = {t['omega_rad_s']:g} rad/s, {t['resolution']}), one arm's thrust is "
+                f"{thrust}. The swimmer's {t['n_arms']} arms' thrust meets the body's drag "
+                f"{t['body_lambda_kg_m']:.3g} U² [N] at V_CFD = {t['V_cfd_m_s']:.4f} m/s"
+                + ("" if band is None else f" ({band[0]:.4f} – {band[1]:.4f} with the CFD's band)")
+                + f". Each model on the same runs' kinematics balances at: {models}. At Fig. 9's rate the towed CFD "
+                f"balances at V/L = {t['fig9_towed_cfd_V_over_L']:.3f} 1/s"
+                + ("" if t["fig9_free_cfd_V_over_L_range"] is None else
+                   f", a free swimmer ({t['fig9_free_cfd_V_over_L_range'][0]:.3f} – "
+                   f"{t['fig9_free_cfd_V_over_L_range'][1]:.3f} 1/s) a little below it by the models' own surge")
+                + "; the models' Fig. 9 V/L: " + ", ".join(f"{MODEL_NAMES.get(k, k)} {m['fig9_V_over_L']:.3f}"
+                                                         for k, m in t["models"].items()) + " 1/s."]
+    return out
+
+
 def _like_for_like_expected(study: dict) -> dict:
     """Return each arm variant's CFD / law (1) ratios and what the suckers and the layers move."""
     return {"comparisons": [{"variant": c["variant"], "impulsive_cases": c["impulsive_cases"], "case": row["case"],

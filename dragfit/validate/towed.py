@@ -217,9 +217,10 @@ def towed_study(datasets, table, params=None) -> list[dict]:
             # tethered CFD thrust (the scale of the curve; T(U) passes near 0 close to the crossing)
             "errors": {m: [_relative(v, c) for v, c in zip(values, thrust["cfd"])] for m, values in thrust.items()
                        if m != "cfd"},
-            "errors_over_tethered": ({m: [(v - c) / abs(thrust["cfd"][0]) for v, c in zip(values, thrust["cfd"])]
-                                      for m, values in thrust.items() if m != "cfd"}
-                                     if speeds[0] == 0 and thrust["cfd"][0] != 0 else None),
+            # ... and over the curve's scale, the CFD's largest |T| over the speeds (the tethered thrust
+            # when U = 0 is run): the measure of the whole curve, finite where T(U) crosses 0
+            "errors_over_scale": {m: [(v - c) / max(abs(x) for x in thrust["cfd"]) for v, c in
+                                      zip(values, thrust["cfd"])] for m, values in thrust.items() if m != "cfd"},
             "body_lambda_kg_m": body_lambda, "n_arms": n_arms, "L_m": params.L, "cfd": cfd,
             "models": curves})
     return studies

@@ -186,9 +186,10 @@ def test_report_captions_every_figure_and_embeds_it_in_html(bundled_demo):
 
     out = bundled_demo
     report = (out / "report.md").read_text()
-    # the paper's numbers, and the one figure of no paper's (the water velocity behind the wake model)
-    images = re.findall(r"^!\[(Fig\. [0-9]+[ab]?|Wake): [^\]]+\]\(([^)]+)\)$", report, re.M)
-    assert len(images) == len(list((out / "figures").glob("*.png"))) == 18
+    # the paper's numbers, and two figures of no paper's (the water velocity behind the wake model, the
+    # towed arm's thrust over the tow speed)
+    images = re.findall(r"^!\[(Fig\. [0-9]+[ab]?|Wake|Towed): [^\]]+\]\(([^)]+)\)$", report, re.M)
+    assert len(images) == len(list((out / "figures").glob("*.png"))) == 19
     for number, target in images:
         assert f"![{number}: " in report and f"*{number}.* " in report.split(target, 1)[1].split("###")[0]
     html = (out / "report.html").read_text()
@@ -196,7 +197,7 @@ def test_report_captions_every_figure_and_embeds_it_in_html(bundled_demo):
     page = parse(html)
     assert [base64.b64decode(src.split(",", 1)[1]) for src in page.images] == \
         [(out / target).read_bytes() for _, target in images]
-    assert len(page.captions) == len(images) and all(c.startswith(("Fig. ", "Wake")) for c in page.captions)
+    assert len(page.captions) == len(images) and all(c.startswith(("Fig. ", "Wake", "Towed")) for c in page.captions)
     assert "validation/validation.html" in page.links and (out / "validation" / "validation.html").is_file()
     mask = os.umask(0)
     os.umask(mask)
