@@ -61,6 +61,8 @@ SLOW = {
         "every model of the bundled table towed, as processes",
     "tests/fuzz/test_inputs.py::test_a_field_of_the_wrong_type_is_one_line_never_an_internal_error[coefficient table]":
         "twelve simulate runs of the bundled table's best model (a memory)",
+    "tests/cfd/test_slurm.py": "a real SLURM's daemons and batch jobs, a wall-time kill and a resumed smoke case",
+    "tests/fuzz/test_second_round.py::test_stdout_on_a_full_device_and_a_closed_stderr": "dragfit runs as processes",
 }
 
 

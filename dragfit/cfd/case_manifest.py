@@ -60,6 +60,8 @@ RUN_FIELDS = {
     "peak_rss_mb": Field("number", "MB", low=0.0),
     "layers": Field("object"),
     "written": Field("array"),
+    "attempts": Field("array"),
+    "n_ranks": Field("integer", "-", low=1),
 }
 
 
@@ -76,6 +78,21 @@ def read_case_manifest(path) -> dict:
     for name, patch in (record.get("function_objects") or {}).items():
         if not isinstance(patch, str):
             raise FormatError(f"{path}: field 'function_objects.{name}': expected a patch name, got {patch!r}")
+    return record
+
+
+#: What ``dragfit cfd run`` reads of a manifest beside the files of the case.
+RUN_NEEDS = ("configuration", "motion", "omega_rad_s", "frame", "end_time_s")
+
+
+def check_runnable(path) -> dict:
+    """Return the manifest at ``path`` if a run can follow it; FormatError naming the missing fields (a manifest of
+    only its schema once ended the run in an internal KeyError)."""
+    record = read_case_manifest(path)
+    missing = [name for name in RUN_NEEDS if name not in record]
+    if missing:
+        raise FormatError(f"{path}: fields {missing} missing; expected the manifest of a case set up by "
+                          "`dragfit cfd setup` (set the case up again)")
     return record
 
 

@@ -35,6 +35,10 @@ class UnmappedZoneWarning(DragfitWarning):
     """Zones kept as extra variables because they map to no segment."""
 
 
+class AssumedGeometryWarning(DragfitWarning):
+    """No geometry given: the arm is taken as the configuration's default, whose c_i normalise lambda."""
+
+
 class IncompleteRunWarning(DragfitWarning):
     """A run whose forces end before the case manifest's end time (recorded as ``complete = 0``)."""
 
@@ -161,6 +165,12 @@ def _manifest_map(record: dict, source: Path) -> dict[str, tuple[int | None, str
     return result
 
 
+def _folder_name(path: Path) -> str:
+    """Return the case name a path without a manifest gives: its name, or its case folder's for ``postProcessing``."""
+    path = path.resolve()
+    return path.parent.name if path.name == "postProcessing" and path.parent.name else path.name
+
+
 def _geometry(config, geometry, record, manifest_path):
     if geometry is not None:
         if isinstance(geometry, dict):
@@ -173,6 +183,11 @@ def _geometry(config, geometry, record, manifest_path):
         if config is None:
             raise ParameterError("config", "missing; expected one of straight, concave, convex (no case manifest "
                                  f"{MANIFEST} found beside the inputs)")
+        default = ArmParameters()
+        warnings.warn(f"no case manifest and no geometry: the arm is taken as the default {config} arm (D = "
+                      f"{default.D * 1000:g} mm, L = {default.length_ratio:g} D, {default.n_segments} segments), "
+                      "whose segment lengths and diameters give the c_i that normalise lambda; for any other arm "
+                      "pass its mesh or case manifest as the geometry", AssumedGeometryWarning, stacklevel=3)
         return config, geometry_to_attrs(config), None
     configuration, params, bend = g
     if config is not None and config != configuration:
@@ -222,20 +237,33 @@ def _read(layout: str, paths: list[Path], cumulative_bins: bool) -> list[RawForc
     return [module.read(paths[0])]
 
 
+#: The densities a fluid around the arm may have [kg/m^3]: from a rarefied gas to ten times the densest
+#: liquid (mercury, 1.35e4); beyond them a value is a unit error (1e300 overflowed every force to inf).
+DENSITY_RANGE = (1e-3, 1e5)
+
+
 def check_density(rho) -> float | None:
-    """Return the density ``rho`` [kg/m^3] if it is a positive finite number (or None); ParameterError otherwise.
+    """Return the density ``rho`` [kg/m^3] if it is a finite number in :data:`DENSITY_RANGE` (or None);
+    ParameterError otherwise.
 
     A negative density flips every force it multiplies and zero erases them: refused on every
     path that uses one (kinematic forces, OpenFOAM surface fields).
     """
+    low, high = DENSITY_RANGE
     if rho is not None and (isinstance(rho, bool) or not isinstance(rho, (int, float)) or not math.isfinite(rho)
-                            or rho <= 0):
-        raise ParameterError("rho", f"expected a positive density [kg/m^3], got {rho!r}")
+                            or not low <= rho <= high):
+        raise ParameterError("rho", f"expected a density of a fluid, {low:g} to {high:g} kg/m^3, got {rho!r}")
     return None if rho is None else float(rho)
 
 
-def _density(record: dict, rho: float | None, kinematic: bool) -> tuple[float | None, float]:
-    """Return ``(density [kg/m^3] to record or None, factor on the forces)``: rho multiplies only kinematic input."""
+def _density(record: dict, rho: float | None, kinematic: bool, manifest_path=None) -> tuple[float | None, float]:
+    """Return ``(density [kg/m^3] to record or None, factor on the forces)``: rho multiplies only kinematic input.
+
+    A rho that contradicts the case manifest's density is refused (1.2 against a water case once
+    made its forces 833 times too small, exit 0).
+    """
+    if rho is not None:
+        _agree("rho", rho, record, "density_kg_m3", manifest_path, _same_omega)
     density = record.get("density_kg_m3")
     if not kinematic:
         if rho is not None:
@@ -284,7 +312,7 @@ def ingest(paths, case: str | None = None, config: str | None = None, omega: flo
     record = record or {}
     # the case's folder names it, as the user sees it (cfd_data/straight-1rad), not the name it was set up
     # under (the manifest's 'case', straight-k-1 before it was collected there)
-    case = case or (manifest_path.parent.name if manifest_path else paths[0].resolve().name)
+    case = case or (manifest_path.parent.name if manifest_path else _folder_name(paths[0]))
     motion, omega, config, frame = run_description(record, manifest_path, omega, config, frame)
     configuration, geo_attrs, params = _geometry(config, geometry, record if manifest_path else None, manifest_path)
     params = params or ArmParameters()
@@ -292,7 +320,7 @@ def ingest(paths, case: str | None = None, config: str | None = None, omega: flo
     user_map = parse_map(mapping)
     explicit.update(user_map)
     compiled = parse_patterns(patterns)
-    density, scale = _density(record, rho, kinematic) if not surfaces else (None, 1.0)
+    density, scale = _density(record, rho, kinematic, manifest_path) if not surfaces else (None, 1.0)
 
     if surfaces:
         raws, geo_attrs, params, density, scale = _surface_inputs(paths, record, manifest_path, geo_attrs, params,
@@ -342,11 +370,27 @@ def ingest(paths, case: str | None = None, config: str | None = None, omega: flo
     return ds
 
 
+def _frame_of_motion(record: dict, motion, manifest_path) -> None:
+    """Raise FormatError where a manifest's frame contradicts its motion: a moving mesh writes its forces
+    in the inertial frame, MRF in the rotating one (docs/data-model.md section 2). The wrong frame turns
+    every force by theta, in silence."""
+    frame = record.get("frame")
+    if motion is None or frame is None:
+        return
+    expected = "rotating" if isinstance(motion, Impulsive) and motion.mesh == "mrf" else "inertial"
+    if frame != expected:
+        how = "an MRF run (a static mesh in a rotating frame)" if expected == "rotating" else \
+            f"{'an' if motion.kind[0] in 'aeiou' else 'a'} {motion.kind} run on a moving mesh"
+        raise FormatError(f"{manifest_path}: field 'frame': {frame!r}, but its motion is {how}, whose forces are "
+                          f"in the {expected} frame; expected the two to agree")
+
+
 def run_description(record: dict, manifest_path, omega, config, frame):
     """Return ``(motion or None, omega [rad/s], configuration, frame)`` of the run: the options where the
     case manifest ``record`` says nothing, refused where they contradict it (a prescribed motion gives
     theta(t) itself; an impulsive one, theta = omega t, needs omega; None: the impulsive motion)."""
     motion = from_record(record, str(manifest_path)) if "motion" in record else None
+    _frame_of_motion(record, motion, manifest_path)
     if motion is not None and not isinstance(motion, Impulsive):
         if omega is not None:
             raise ParameterError("omega", f"the case manifest {manifest_path} prescribes a {motion.kind} motion, "
@@ -411,6 +455,7 @@ def _surface_inputs(paths, record, manifest_path, geo_attrs, params, n_segments,
             raise InputError(f"{paths[0]}: no surface output in the case manifest; expected a case set up with "
                              "surface output ('dragfit cfd setup', docs/cfd.md) and run")
         folder = manifest_path.parent / "postProcessing" / record["surface_output"]["function_object"]
+        rho = _agree("rho", rho, record, "density_kg_m3", manifest_path, _same_omega)
         density = float(rho if rho is not None else record.get("density_kg_m3", DENSITY))
         raw = surface_fields.surface_forces(surface_fields.OPENFOAM, folder, line, n, omega, frame, density)
         return [raw], geo_attrs, params, density, density

@@ -6,10 +6,11 @@ import warnings
 from pathlib import Path
 
 from dragfit.cli._common import emit_json, parse_count, parse_float, progress
-from dragfit.cli.units import RATE, RATE_UNIT, quantity
+from dragfit.cli.units import RATE, RATE_UNIT, quantity, rate_warning
 from dragfit.errors import InputError
 from dragfit.outputs import check_outputs
 from dragfit.geometry import CONFIGURATIONS
+from dragfit.outputs import package_data
 
 #: the layouts of dragfit.cfd.registry.FORMATS, spelled out so that building the parser of every
 #: subcommand does not import pandas and xarray (tests/cfd/test_cli.py checks they agree)
@@ -57,7 +58,7 @@ def register(sub) -> None:
     p.add_argument("--out", metavar="FORCES.nc", help="output NetCDF file (required, except with --list-bundled)")
     p.add_argument("--json", action="store_true", help="print one JSON object summarising the dataset")
     p.set_defaults(func=run, parameters={"fmt": "--format", "mapping": "--map", "patterns": "--map-pattern",
-                                         "n_segments": "--segments"})
+                                         "n_segments": "--segments", "omega_rad_s": "--omega"})
 
 
 #: The reading options, which a bundled case (ingested already, from its manifest) does not take.
@@ -76,7 +77,8 @@ def run(args) -> int:
     if args.out is None:
         raise InputError("--out: missing; expected the output NetCDF file")
     omega = None if args.omega is None else quantity(args.omega, "--omega", RATE, RATE_UNIT)
-    check_outputs(args.paths, [("--out", args.out)])
+    note = None if args.omega is None else rate_warning(args.omega, "--omega")  # 57.3 is deg/s, read as rad/s
+    check_outputs([*args.paths, *package_data()], [("--out", args.out)])
     rho = None if args.rho is None else parse_float(args.rho, "--rho")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -88,6 +90,8 @@ def run(args) -> int:
     out = write_forces(ds, Path(args.out))
     for w in caught:  # after the write: a failed one prints its error line alone
         progress(f"dragfit ingest: warning: {w.message}")
+    if note:
+        progress(f"dragfit ingest: warning: {note}")
     progress(f"dragfit ingest: {ds.attrs['case']}: {ds.sizes['time']} times x {ds.sizes['segment']} segments "
              f"({ds.attrs['format']}, frame {ds.attrs['frame']}) -> {out}")
     if args.json:
@@ -124,18 +128,11 @@ def _list_bundled(as_json: bool) -> int:
     if as_json:
         emit_json({"bundled": rows})
         return 0
-    keys = ("name", "case", "configuration", "frame", "resolution", "steps", "motion")
+    keys = ("name", "case", "set_up_as", "configuration", "frame", "resolution", "steps", "motion")
     table = [[str(r[k]) if k != "motion" else _motion_text(r[k]) for k in keys] for r in rows]
     widths = [max(len(k), *(len(line[i]) for line in table)) for i, k in enumerate(keys)]
     for line in [list(keys), *table]:
         print("  ".join(cell.ljust(w) for cell, w in zip(line, widths)).rstrip())
-    return 0
-    width = max(len(r["name"]) for r in rows)
-    print(f"{'NAME':{width}s}  {'case':16s} {'configuration':13s} {'frame':8s} {'level':6s} {'steps':>6s}  motion")
-    for r in rows:
-        motion = ", ".join(f"{k} {v:g}" if isinstance(v, float) else f"{k} {v}" for k, v in r["motion"].items())
-        print(f"{r['name']:{width}s}  {r['case']:16s} {r['configuration']:13s} {r['frame']:8s} "
-              f"{str(r['resolution']):6s} {r['steps']:>6}  {motion}")
     return 0
 
 

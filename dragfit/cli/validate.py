@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from dragfit.atomic import all_or_nothing
@@ -20,7 +21,10 @@ def register(sub) -> None:
                                    "added mass over the cycles after the first, stroke impulses, the cycle-mean "
                                    "force and the arm's tethered thrust over the offset psi = 0..60 deg. On two-arm "
                                    "cases (dragfit cfd setup --arms 2): the pair's mean axial force over psi beside "
-                                   "twice the isolated arm's (a sculling case of the same motion) and law (1)'s.")
+                                   "twice the isolated arm's (a sculling case of the same motion) and law (1)'s. On towed cases (dragfit cfd "
+                                   "setup --tow): each model's cycle-mean force vector and axial force against the "
+                                   "CFD's, T(U) over the towing speeds and the self-propulsion speed where the arms' "
+                                   "thrust meets the body's drag (docs/model.md, The towed swimmer).")
     p.add_argument("forces", nargs="+", metavar="FORCES.nc", help="forces datasets written by 'dragfit ingest'")
     p.add_argument("--coefficients", required=True, metavar="FILE|NAME",
                    help="coefficient table (JSON) or a bundled name: 'bundled' or 'strip'")
@@ -52,6 +56,19 @@ def run(args) -> int:
         return _run(args)
 
 
+def check_same_arm(path, ds, table, name) -> None:
+    """Raise InputError if a case's arm (its D and L) is not the table's: a table of a 0.4 m arm once scored
+    the 0.2 m arm's runs as if it were theirs."""
+    from dragfit.geometry import geometry_from_attrs
+    from dragfit.sim.forces import SAME_ARM_RTOL
+
+    params = geometry_from_attrs(ds.attrs, str(path))[1]
+    for what, mine, theirs in (("D", params.D, float(table.D)), ("L", params.L, float(table.L))):
+        if not math.isclose(mine, theirs, rel_tol=SAME_ARM_RTOL):
+            raise InputError(f"{path}: the arm's {what} is {mine:g} m, the table {name}'s {theirs:g} m; expected a table "
+                             "of the same arm")
+
+
 def _run(args) -> int:
     from dragfit.cfd import read_forces
     from dragfit.cli.simulate import coefficient_inputs, load_exponents
@@ -74,6 +91,7 @@ def _run(args) -> int:
         if ds.sizes["segment"] != table.n_segments:
             raise InputError(f"{path}: {ds.sizes['segment']} segments, but the table {args.coefficients} has "
                              f"{table.n_segments}; expected a table of the same arm")
+        check_same_arm(path, ds, table, args.coefficients)
     result = validate(datasets, table, transient_window=window, leave_out=not args.no_leave_one_out,
                       table_name=str(args.coefficients), exponents=exponents, cfd_band=band)
     for case in result["cases"]:

@@ -22,6 +22,7 @@ components onto the rotated frames or rotates the forces into the arm frame firs
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 import xarray as xr
@@ -120,10 +121,10 @@ def segment_accelerations(omega, omega_dot, centres, tangents, normals):
 def dataset_motion(attrs: dict, source: str) -> Motion:
     """Return the rotation of a forces dataset: its ``motion`` attribute, else theta = omega_rad_s t."""
     if "motion" in attrs:
-        try:
-            record = json.loads(attrs["motion"])
-        except (TypeError, json.JSONDecodeError):
-            raise InputError(f"{source}: attribute 'motion' is not JSON; expected a motion record") from None
+        if not isinstance(attrs["motion"], str):
+            raise InputError(f"{source}: attribute 'motion' is not JSON; expected a motion record")
+        # the one loader's limits: a 50,000-deep object once ran the parser out of stack
+        record = loads_json(attrs["motion"], f"{source}: attribute 'motion'")
         return from_record({"motion": record}, f"{source}: attribute")
     try:
         omega = float(attrs["omega_rad_s"])
@@ -131,7 +132,10 @@ def dataset_motion(attrs: dict, source: str) -> Motion:
         raise InputError(f"{source}: attribute 'omega_rad_s' missing or not a number") from None
     if not np.isfinite(omega) or omega == 0.0:
         raise InputError(f"{source}: attribute 'omega_rad_s' is {omega}; expected a finite non-zero angular speed")
-    return Impulsive(omega)
+    try:
+        return Impulsive(omega)
+    except InputError as exc:  # beyond the rates a run may have (1e-300)
+        raise InputError(f"{source}: attribute {exc}") from None
 
 
 
@@ -183,6 +187,21 @@ def _motion_state(motion, time, theta, source: str):
         raise InputError(f"{source}: variable 'theta' differs from {law} by up to {mismatch:.3g} rad; "
                          "expected theta(t) of the motion")
     return rate, accel
+
+
+def _check_rates(ds: xr.Dataset, motion, omega: float, rate, source: str) -> None:
+    """Raise InputError where the dataset's rates contradict its motion: the ``omega_rad_s`` of an
+    impulsive case (its velocities' rate) against the motion's, and the ``omega(time)`` it recorded
+    against the motion's rate (an attribute of 5 rad/s on a 1 rad/s run once validated, R^2 -767)."""
+    if isinstance(motion, Impulsive) and not math.isclose(omega, motion.omega_rad_s, rel_tol=1e-9):
+        raise InputError(f"{source}: attribute 'omega_rad_s' is {omega:g} rad/s, but attribute 'motion' turns at "
+                         f"{motion.omega_rad_s:g} rad/s; expected the same rate")
+    if "omega" in ds:
+        recorded = ds["omega"].values.astype(float)
+        worst = float(np.max(np.abs(recorded - rate))) if recorded.size else 0.0
+        if worst > 1e-6 * max(1.0, float(np.max(np.abs(rate)))):
+            raise InputError(f"{source}: variable 'omega' differs from the rate of its motion by up to {worst:.3g} "
+                             "rad/s; expected omega(t) of the motion")
 
 
 def _segment_geometry(attrs: dict, params, bend):
@@ -244,6 +263,7 @@ def case_kinematics(ds: xr.Dataset, source: str | None = None) -> xr.Dataset:
     time = ds["time"].values.astype(float)
     theta = ds["theta"].values.astype(float)
     rate, accel = _motion_state(motion, time, theta, source)
+    _check_rates(ds, motion, omega, rate, source)
     centres, tangents, normals, l, d = _segment_geometry(ds.attrs, params, bend)
     v_N, v_T = segment_velocities(omega, centres, tangents, normals)
     g_N, g_T = segment_velocities(1.0, centres, tangents, normals)  # [m/rad]: v = omega(t) g

@@ -38,14 +38,23 @@ def sculling_band(analysis: dict, source: str) -> dict:
                          "(dragfit cfd convergence on sculling cases)")
     try:
         shipped, totals = analysis["shipped"], analysis["totals"]
+        if not isinstance(shipped.get("level"), str):
+            raise InputError(f"{source}: field 'shipped.level': {shipped.get('level')!r}; expected a level's name "
+                             "such as 'k-1'")
         band = {"level": shipped["level"], "source": source}
         for key in RELATIVE:
-            band[key] = max(float(shipped[key]["error_bound"]), float(totals[key]["gci_fine"]))
+            band[key] = max(_bound(shipped, key, "error_bound", source), _bound(totals, key, "gci_fine", source))
         for key in ANGLES:
-            gci_deg = float(totals[key]["gci_fine"]) * abs(float(totals[key]["reference"]))
-            band[key] = max(float(shipped[key]["error_bound"]), gci_deg)
-    except (KeyError, TypeError, ValueError) as exc:
-        raise InputError(f"{source}: {exc} missing or not a number; expected the shipped and totals blocks of "
+            reference = _number(totals[key]["reference"], f"totals.{key}.reference", source)
+            gci_deg = _bound(totals, key, "gci_fine", source) * abs(reference)
+            band[key] = max(_bound(shipped, key, "error_bound", source), gci_deg)
+        # every level's own error bound (the goal block of the analysis): the band of a coarser level
+        goal = analysis.get("goal", {})
+        band["levels"] = {level: {key: float(goal[key]["levels"][level]["error_bound"]) for key in RELATIVE
+                                  if level in goal.get(key, {}).get("levels", {})}
+                          for level in goal.get("thrust_30deg_N", {}).get("levels", {})}
+    except (KeyError, TypeError, AttributeError, ValueError) as exc:
+        raise InputError(f"{source}: {exc} missing; expected the shipped and totals blocks of "
                          "a dragfit.convergence/1 sculling analysis") from None
     if not all(math.isfinite(band[key]) and band[key] >= 0 for key in (*RELATIVE, *ANGLES)):
         raise InputError(f"{source}: a band is negative or not finite; expected bounds >= 0")
@@ -85,6 +94,22 @@ def _name(level: str) -> str:
     return resolution_name(resolution_mesh(level))
 
 
+def _number(value, field: str, source: str) -> float:
+    """Return ``value`` if it is a finite JSON number (not text, not a flag); InputError naming the field."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise InputError(f"{source}: field {field!r}: {value!r}; expected a finite number")
+    return float(value)
+
+
+def _bound(block: dict, key: str, name: str, source: str) -> float:
+    """Return ``block[key][name]``, an error bound: a finite number >= 0 ("0.05", true or -0.1 once passed)."""
+    value = _number(block[key][name], f"{'shipped' if name == 'error_bound' else 'totals'}.{key}.{name}", source)
+    if value < 0:
+        raise InputError(f"{source}: field '{'shipped' if name == 'error_bound' else 'totals'}.{key}.{name}': "
+                         f"{value:g}; expected a bound >= 0")
+    return value
+
+
 def ratio_interval(ratio: float, band: float) -> list[float] | None:
     """Return [ratio / (1 + band), ratio / (1 - band)]: a model-over-CFD ratio under the CFD's relative band.
 
@@ -104,6 +129,17 @@ def describe(band: dict | None) -> str:
               ("power_impulse_N_s", "power impulse"), ("recovery_impulse_N_s", "recovery impulse"),
               ("force_magnitude_N", "|mean force|")) if key in band]
     return ", ".join(parts) + f", direction ±{band['force_direction_deg']:.1f}° (level {band['level']}, {band['source']})"
+
+
+def level_band(band: dict | None, level, quantity: str = "thrust_30deg_N") -> float | None:
+    """Return the relative error bound of ``quantity`` at mesh level ``level`` from a series' band, or None.
+
+    The level's own bound against the series' reference (its ``levels`` block), measured on the
+    series' stroke and arm and carried to other runs of that level as an assumption.
+    """
+    if band is None:
+        return None
+    return band.get("levels", {}).get(str(level), {}).get(quantity)
 
 
 def band_of(ds, band: dict | None) -> dict | None:

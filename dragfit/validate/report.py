@@ -142,8 +142,11 @@ def plot_water_velocity(datasets, table, path) -> Path:
         ax.set_title(f"{kin.attrs['case']}: the water law (1) needs")
         ax.set_ylim(-6, 6)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, markerscale=4, ncol=2)
-    fig.tight_layout()
+    # one legend under the panels, in a size that survives the page width (the figure is 13 in wide and
+    # shown at half that): inside each panel at 7 pt it covered the points and could not be read
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=12, markerscale=8, frameon=False)
+    fig.tight_layout(rect=(0.0, 0.14, 1.0, 1.0))
     return _save(fig, path)
 
 
@@ -209,6 +212,10 @@ def plot_sculling(result: dict, ds, table, path) -> Path:
     return _save(fig, path)
 
 
+#: The offsets of the paper's Fig. 14, its axis. [deg]
+FIG14_OFFSETS_DEG = (20.0, 35.0)
+
+
 def plot_pair(series: list[dict], path) -> Path:
     """Write the two-arm rig's figure in the layout of the paper's Fig. 14: the pair's mean axial force [mN]
     over the offset psi [deg], one panel per amplitude, beside twice the isolated arm's (CFD) and law (1)'s."""
@@ -224,9 +231,14 @@ def plot_pair(series: list[dict], path) -> Path:
         isolated = [np.nan if v is None else v * 1e3 for v in curve["twice_isolated_cfd_N"]]
         ax.plot(psi, isolated, "s--", color="tab:orange", lw=1.2, label="2 × isolated arm, CFD")
         ax.plot(psi, np.asarray(curve["twice_law1_N"]) * 1e3, "^:", color="tab:blue", lw=1.2, label="2 × law (1)")
-        where = "at the grid's edge" if curve["peak_at_edge"] else "interior"
-        ax.set_title(f"A = {curve['amplitude_deg']:g}° ({curve['resolution']}): CFD largest at ψ = "
-                     f"{curve['peak_offset_deg']:g}° ({where})", fontsize=9)
+        title = (f"CFD at one offset only, ψ = {psi[0]:g}°: no curve" if len(psi) == 1 else peak_words(curve))
+        ax.set_title(f"A = {curve['amplitude_deg']:g}° ({curve['resolution']}): {title}", fontsize=9)
+        peak = curve.get("peak")
+        if peak is not None and peak.get("band_deg"):
+            ax.axvspan(*peak["band_deg"], color="0.85", zorder=0, label="the CFD peak's band")
+        # the paper's Fig. 14 axis, 20-35 deg (widened to the offsets computed): a single point once sat
+        # alone on a 28.5-31.5 deg axis, which looked like a curve's close-up
+        ax.set_xlim(min(FIG14_OFFSETS_DEG[0], min(psi)) - 2.5, max(FIG14_OFFSETS_DEG[1], max(psi)) + 2.5)
         ax.set_xlabel("offset ψ [deg]")
         ax.grid(alpha=0.3)
     axes[0][0].set_ylabel("mean axial force of the pair [mN]")
@@ -263,10 +275,16 @@ def pair_markdown(two_arm: dict, figure: str | None) -> list[str]:
                   + ("" if iso is None else f", the isolated arm's ({far['isolated_case']}) {iso * 1e3:.3f} mN "
                      f"({100 * (far['arm_axial_force_cfd_N'] / iso - 1):+.1f} %)") + "."]
     for curve in two_arm["series"]:
-        lines += ["", f"A = {curve['amplitude_deg']:g}° ({curve['resolution']}): over ψ = {', '.join(f'{v:g}' for v in curve['offsets_deg'])}° "
-                  f"the pair's CFD force is largest at ψ = {curve['peak_offset_deg']:g}°"
-                  + (" (at the edge of the offsets computed: a maximum of the grid, not a located peak)."
-                     if curve["peak_at_edge"] else " (an interior maximum).")]
+        lines += ["", f"A = {curve['amplitude_deg']:g}° ({curve['resolution']}): over ψ = "
+                  f"{', '.join(f'{v:g}' for v in curve['offsets_deg'])}° the pair's CFD force is largest at ψ = "
+                  f"{curve['peak_offset_deg']:g}°: {peak_words(curve)}."]
+        factors = [(o, f, like) for o, f, like in zip(curve["offsets_deg"], curve.get("interaction", []),
+                                                      curve.get("isolated_like_for_like", [])) if f is not None]
+        if factors:
+            lines += ["", "Interaction factor (the pair over twice the isolated arm"
+                      + (", like for like: the same arm and level" if all(like for _, _, like in factors)
+                         else "; not like for like where marked *") + "): "
+                      + ", ".join(f"ψ = {o:g}° {f:.3f}{'' if like else '*'}" for o, f, like in factors) + "."]
     if figure:
         lines += ["", f"![two-arm rig]({figure})"]
     return lines + [""]
@@ -368,6 +386,17 @@ def _speed(crossing: dict | None) -> str:
     return f"{crossing['speed_m_s']:.4f}" + ("" if quadratic is None else f" ({quadratic:.4f})")
 
 
+def peak_words(curve: dict) -> str:
+    """Return where a two-arm curve peaks, in words: the located peak and its band, or the grid's edge."""
+    peak = curve.get("peak")
+    if peak is None:
+        return f"largest at ψ = {curve['peak_offset_deg']:g}°, the grid's edge: no peak"
+    band = peak.get("band_deg")
+    return (f"peak at ψ = {peak['offset_deg']:.1f}°"
+            + ("" if band is None else f" ({band[0]:.1f}–{band[1]:.1f}° with the level's ±"
+                                       f"{100 * curve['thrust_band']:.1f} % thrust band)"))
+
+
 def sculling_markdown(result: dict, figure: str) -> list[str]:
     """Return the Markdown lines of one sculling case."""
     mean, models = result["cycle_mean_force_cfd_N"], result["cycle_mean_force_model_N"]
@@ -434,12 +463,10 @@ def markdown(result: dict, figures: dict[str, str]) -> str:
         lines += ["## Out of sample: the tangential law (each case held out)", "",
                   "F_T of the held-out case predicted by each candidate fitted on the other cases only; skill = "
                   "1 − MSE / MSE_strip of F_T. The coupling is the straight arm's normal-to-tangential force "
-                  "κ̃_c c v_N² (Section IV-A): without a straight case in training it is not measured (0).", "",
-                  "| held out | " + " | ".join(TANGENTIAL_NAMES[k] for k in TANGENTIAL_NAMES) + " |",
-                  "|---|" + "---|" * len(TANGENTIAL_NAMES)]
-        for e in result["tangential_held_out"]:
-            lines.append(f"| {e['case']} | " + " | ".join(_fmt(e["skill_F_T"].get(k)) for k in TANGENTIAL_NAMES)
-                         + " |")
+                  "κ̃_c c v_N² (Section IV-A): without a straight case in training it is not measured (0).", ""]
+        lines += pipe_table(["held out", *TANGENTIAL_NAMES.values()],  # escapes the | of |v_T|^1.5
+                            [[e["case"], *(_fmt(e["skill_F_T"].get(k)) for k in TANGENTIAL_NAMES)]
+                             for e in result["tangential_held_out"]])
         lines.append("")
     lines += ["## In sample: the table against the cases it was fitted to", ""]
     for case in result["cases"]:
@@ -563,6 +590,13 @@ CAPTIONS = (
      "Cycle-mean axial force [mN] (positive forward) on the mechanism held in place, against the offset ψ "
      "[deg], for two amplitudes. The paper's peak at ψ = 30° is not reproduced: with rigid straight arms "
      "under law (1) the thrust grows as sin ψ over this range (see the findings table)."),
+    (r"towed_thrust_(?P<n>\d+)", "Towed", "the sculling arm towed through the water",
+     "Left: one arm's cycle-mean axial force T(U) [mN] (positive forward) against the towing speed U [m/s]: the "
+     "towed CFD runs (black), each model on the runs' own kinematics (open squares) and in the simulator's "
+     "towed mode (lines: its periodic state, the stroke's reversals instant). Right: the whole swimmer's force, "
+     "two arms' thrust less the body's drag 0.19 U²; where a curve crosses zero is that model's (or the "
+     "CFD's, dashed) self-propulsion speed; dotted: each model's free-swimming speed, below the towed balance by "
+     "the surge within a cycle."),
     (r"wake_water_velocity", "Wake", "the water velocity law (1) needs on the sculling runs",
      "The velocity u of the water each segment meets, u = v_N + sgn(F) √(|F| / λ_N), from the CFD's normal "
      "force less the added mass, over the cycles after the first (points, segments 3, 6, 9), in units of the "

@@ -17,8 +17,8 @@ from dragfit.identify import identify
 from dragfit.sim.gaits import FIG9
 from dragfit.sim.swim import swim
 from tests.demo.synthetic_cases import PAPER_CASES, write_cases
-from tools.expected_results import (BEGIN, COMMAND, END, EXPECTED, README, REPO, expected_results, mismatches,
-                                    readme_section)
+from tools.expected_results import (COMMAND, EXPECTED, README, REPO, RESULTS, SUMMARY_BEGIN, SUMMARY_END,
+                                    expected_results, mismatches, readme_section, readme_summary, section)
 
 REPORT_FILES = ["report.md", "summary.json", "coefficients/coefficients.json", "coefficients/coefficients.csv",
                 "coefficients/coefficients.nc", "validation/validation.json", "validation/validation.md",
@@ -133,16 +133,29 @@ def test_demo_on_the_bundled_data(bundled_demo):
     assert summary["fig9"]["V_over_L_ci"][0] < summary["fig9"]["V_over_L"] < summary["fig9"]["V_over_L_ci"][1]
 
 
-def test_bundled_numbers_are_the_committed_expected_results_and_the_readme_quotes_them(bundled_demo):
-    # Every number of README.md's "What the bundled data give" comes from tests/demo/expected_results.json
-    # (the section is rendered from it), and that file is what the demo gives today. Both change only
-    # with cfd_data/ or the method: regenerate with `python3 -m tools.expected_results`.
+def test_bundled_numbers_are_the_committed_expected_results_and_the_docs_quote_them(bundled_demo):
+    # Every number of docs/results.md and of README.md's summary comes from tests/demo/expected_results.json
+    # (both are rendered from it), and that file is what the demo gives today. All change only with
+    # cfd_data/ or the method: regenerate with `python3 -m tools.expected_results`.
     summary = json.loads((bundled_demo / "summary.json").read_text())
     committed = json.loads(EXPECTED.read_text())
     assert not mismatches(expected_results(summary), committed), f"stale: {COMMAND}"
-    text = README.read_text(encoding="utf-8")
-    section = text[text.index(BEGIN) + len(BEGIN):text.index(END)]
-    assert section.strip() == readme_section(committed).strip()
+    assert_the_docs_quote(committed)
+
+
+def assert_the_docs_quote(committed: dict) -> None:
+    assert section(RESULTS.read_text(encoding="utf-8")) == readme_section(committed).strip(), f"stale: {COMMAND}"
+    readme = README.read_text(encoding="utf-8")
+    assert section(readme, SUMMARY_BEGIN, SUMMARY_END) == readme_summary(committed).strip(), f"stale: {COMMAND}"
+
+
+def test_the_docs_quote_the_committed_expected_results():
+    # the half of the check above that needs no demo run: a hand edit of the page or
+    # of the README's summary fails here; the numbers themselves quote the committed file
+    committed = json.loads(EXPECTED.read_text())
+    assert_the_docs_quote(committed)
+    assert f"{committed['fig9']['V_over_L']:.3f} 1/s" in section(README.read_text(encoding="utf-8"), SUMMARY_BEGIN,
+                                                                SUMMARY_END)
 
 
 def test_demo_without_cases_is_a_clear_error(tmp_path, capsys):
@@ -178,15 +191,18 @@ def test_report_captions_every_figure_and_embeds_it_in_html(bundled_demo):
 
     out = bundled_demo
     report = (out / "report.md").read_text()
-    # the paper's numbers, and the one figure of no paper's (the water velocity behind the wake model)
-    images = re.findall(r"^!\[(Fig\. [0-9]+[ab]?|Wake): [^\]]+\]\(([^)]+)\)$", report, re.M)
-    assert len(images) == len(list((out / "figures").glob("*.png"))) == 18
+    # the paper's numbers, and two figures of no paper's (the water velocity behind the wake model, the
+    # towed arm's thrust over the tow speed)
+    images = re.findall(r"^!\[(Fig\. [0-9]+[ab]?|Wake|Towed): [^\]]+\]\(([^)]+)\)$", report, re.M)
+    assert len(images) == len(list((out / "figures").glob("*.png"))) == 19
     for number, target in images:
         assert f"![{number}: " in report and f"*{number}.* " in report.split(target, 1)[1].split("###")[0]
-    page = parse((out / "report.html").read_text())
+    html = (out / "report.html").read_text()
+    assert "beside this file" not in html  # the page once told its reader to open itself
+    page = parse(html)
     assert [base64.b64decode(src.split(",", 1)[1]) for src in page.images] == \
         [(out / target).read_bytes() for _, target in images]
-    assert len(page.captions) == len(images) and all(c.startswith(("Fig. ", "Wake")) for c in page.captions)
+    assert len(page.captions) == len(images) and all(c.startswith(("Fig. ", "Wake", "Towed")) for c in page.captions)
     assert "validation/validation.html" in page.links and (out / "validation" / "validation.html").is_file()
     mask = os.umask(0)
     os.umask(mask)

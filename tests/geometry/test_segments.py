@@ -10,6 +10,7 @@ import scipy.sparse.csgraph
 from dragfit.errors import InputError
 from dragfit.geometry import BASE, DEFAULT_BENDS, ArmParameters, Bend, build_arm, centreline
 from dragfit.geometry.arm import straight_arm_mesh
+from tests.roundoff import ulps
 
 CONFIGS = ["straight", "concave", "convex"]
 
@@ -95,8 +96,9 @@ def test_frames_unit_orthogonal_and_in_plane(arm):
 
 def test_straight_frames():
     t = build_arm("straight").segments
-    np.testing.assert_allclose(t[["tangent_x", "tangent_y"]].to_numpy(), [[1, 0]] * 10, atol=1e-15)
-    np.testing.assert_allclose(t[["normal_x", "normal_y"]].to_numpy(), [[0, 1]] * 10, atol=1e-15)
+    # unit vectors from a normalised difference: a few roundings of 1 (tests/roundoff.py)
+    np.testing.assert_allclose(t[["tangent_x", "tangent_y"]].to_numpy(), [[1, 0]] * 10, atol=ulps(4))
+    np.testing.assert_allclose(t[["normal_x", "normal_y"]].to_numpy(), [[0, 1]] * 10, atol=ulps(4))
     np.testing.assert_allclose(t["centre_x_m"], (np.arange(10) + 0.5) * 0.02, rtol=1e-12)
 
 
@@ -139,7 +141,8 @@ def test_concave_cups_toward_motion_and_convex_tip_away():
     # docs/model.md 1: the concave arm bends toward +y (the direction of motion), the convex tip away.
     assert build_arm("concave").segments["centre_y_m"].iloc[-1] > 0.05
     assert build_arm("convex").segments["centre_y_m"].iloc[-1] < 0
-    assert np.allclose(build_arm("convex").segments["centre_y_m"].iloc[:7], 0, atol=1e-15)
+    # the straight part's centres lie on y = 0 to the round-off of coordinates up to L (tests/roundoff.py)
+    assert np.allclose(build_arm("convex").segments["centre_y_m"].iloc[:7], 0, atol=ulps(8, ArmParameters().L))
 
 
 @pytest.mark.parametrize("changes, field", [
@@ -172,3 +175,19 @@ def test_other_segment_counts(n_segments):
     assert arm.mesh.is_volume
     assert len(arm.segments) == n_segments
     assert set(np.unique(arm.face_segment)) == set(range(n_segments + 1))
+
+
+@pytest.mark.parametrize("configuration, angle_deg", [("convex", 45.0), ("convex", 0.0), ("concave", -45.0),
+                                                      ("concave", 0.0)])
+def test_a_bend_on_the_other_side_than_its_name_is_refused(configuration, angle_deg):
+    # docs/model.md section 1: + turns toward the motion (concave), - away (convex); a convex arm at +45 deg
+    # bent toward the motion and was written as "convex" in every file after it
+    side = "toward" if configuration == "concave" else "away from"
+    with pytest.raises(InputError, match=rf"bend_angle: a {configuration} arm bends {side} the motion.*got "
+                                         rf"{angle_deg:g} deg"):
+        build_arm(configuration, bend=Bend(math.radians(angle_deg), 0.7))
+    # the same bend under the other name is built, on the side its sign says
+    other = {"convex": "concave", "concave": "convex"}[configuration]
+    if angle_deg:
+        tip_y = build_arm(other, bend=Bend(math.radians(angle_deg), 0.7)).segments["centre_y_m"].iloc[-1]
+        assert np.sign(tip_y) == np.sign(angle_deg)

@@ -9,6 +9,7 @@ import xarray as xr
 from dragfit.cli import main
 from dragfit.sim import swim, tether
 from dragfit.sim.gaits import FIG9, FIG12
+from tests.roundoff import ulps
 
 BASE = ["--coefficients", "strip", "--amplitude", "20", "--offset", "30", "--omega", "40deg/s"]
 
@@ -27,11 +28,13 @@ def test_simulate_json_matches_the_api(capsys, strip, tmp_path):
     assert got["cycles"] == ref.cycles and got["converged"] is True
     ds = xr.open_dataset(tmp_path / "run.nc", engine="h5netcdf")
     assert ds.attrs["schema"] == "dragfit.run/1" and ds["v_x"].attrs["units"] == "m/s"
-    assert ds.attrs["V_over_L"] == pytest.approx(ref.V_over_L, rel=1e-15)
+    assert ds.attrs["V_over_L"] == ref.V_over_L  # exact: the same run's float64, in the file
     frame = ref.to_pandas()
     # a short single run is integrated on numpy (dragfit.cli.simulate.QUICK_STEPS), swim() on the
-    # compiled kernel: the two engines agree to 1e-12 (tests/sim/test_dynamics.py)
-    np.testing.assert_allclose(ds["v_x"].values, frame["v_x_m_s"].to_numpy(), rtol=1e-12, atol=1e-13)
+    # compiled kernel: the two engines agree to 1e-12 (tests/sim/test_dynamics.py), of the largest speed
+    # where v_x crosses zero
+    ref_v = frame["v_x_m_s"].to_numpy()
+    np.testing.assert_allclose(ds["v_x"].values, ref_v, rtol=1e-12, atol=1e-12 * np.abs(ref_v).max())
     for name in ("velocity.png", "snapshots.png"):
         assert (tmp_path / "p" / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
@@ -39,15 +42,17 @@ def test_simulate_json_matches_the_api(capsys, strip, tmp_path):
 def test_simulate_undulation_and_tethered(capsys, strip):
     und = _json(capsys, ["simulate", "--coefficients", "strip", "--gait", "undulation", "--amplitude", "5",
                          "--offset", "20", "--omega", "40deg/s", "--B", "10", "--k", "0.8", "--chi", "20", "--json"])
-    assert und["V_over_L"] == pytest.approx(swim(FIG12, coefficients=strip).V_over_L, rel=1e-14)
+    # the same integration of the same gait, whose angles come from the options (a degree may convert in
+    # another order, a last bit the integration carries): 1e-12, the engines' own agreement (test_dynamics.py)
+    assert und["V_over_L"] == pytest.approx(swim(FIG12, coefficients=strip).V_over_L, rel=1e-12)
     assert und["direction"] == "tip"
     teth = _json(capsys, ["simulate", *BASE, "--tethered", "--json"])
-    assert teth["mean_axial_force"] == pytest.approx(tether(FIG9, coefficients=strip).mean_axial_force, rel=1e-14)
+    assert teth["mean_axial_force"] == pytest.approx(tether(FIG9, coefficients=strip).mean_axial_force, rel=1e-12)
 
 
 def test_simulate_towed_reports_every_model_and_matches_the_api(capsys, strip):
     got = _json(capsys, ["simulate", *BASE, "--towed", "6cm/s", "--json"])
-    assert got["towed_speed"] == pytest.approx(0.06, rel=1e-15) and list(got["models"]) == ["law1"]
+    assert got["towed_speed"] == pytest.approx(0.06, rel=ulps(2)) and list(got["models"]) == ["law1"]
     ref = tether(FIG9, coefficients=strip, towed=0.06)
     row = got["models"]["law1"]
     assert row["whole_N"] == ref.mean_force[0] and row["arms_N"] + row["body_N"] == pytest.approx(row["whole_N"])
@@ -126,3 +131,29 @@ def test_unreachable_scheduler_is_an_input_error(capsys, tmp_path):
         sweep._CONNECT_TIMEOUT_S = old
     err = capsys.readouterr().err
     assert "--scheduler tcp://127.0.0.1:9" in err and not (tmp_path / "x.nc").exists()
+
+
+def test_simulate_says_which_model_ran_its_added_mass_and_why(capsys):
+    # docs/cli.md: the bundled table runs its best model, the wake model, whose own added mass is the
+    # table's; a table without laws runs law (1). The tour's two tables of the same lambda gave 0.298 and
+    # 0.376 with no hint why, and --added-mass none and table the same speed in silence.
+    fig9 = ["simulate", "--amplitude", "20", "--offset", "30", "--omega", "40deg/s", "--json"]
+    runs = {}
+    for label, extra in (("default", []), ("none", ["--added-mass", "none"]), ("table", ["--added-mass", "table"]),
+                         ("strip", ["--coefficients", "strip"])):
+        assert main([*fig9, *extra]) == 0
+        out, err = capsys.readouterr()
+        runs[label] = json.loads(out), err.splitlines()
+    summary, err = runs["default"]
+    assert summary["law"] == "wake" and summary["added_mass"] == "model"
+    assert "the table's best (its laws.best" in summary["law_choice"]
+    assert "dragfit simulate: model wake: the table's best" in err[0] and "the table's added_mass_N" in err[0]
+    assert not [line for line in err if "warning" in line]
+    for label, words in (("none", "--added-mass none: nothing is added, and the wake model keeps its own"),
+                         ("table", "--added-mass table: the wake model's own added mass is the table's already")):
+        assert runs[label][0]["V_over_L"] == summary["V_over_L"]  # the same run, and now it says so
+        assert [line for line in runs[label][1] if line.startswith("dragfit: warning: ")] == \
+            [next(line for line in runs[label][1] if words in line)]
+    strip, err = runs["strip"]
+    assert strip["law"] == "law1" and strip["law_choice"] == "law (1), the paper's: the table carries no other model"
+    assert strip["added_mass_note"] == "none"
