@@ -163,7 +163,9 @@ def readme_summary(expected: dict) -> str:
     e, r = expected, expected["tangential_ratio"]
     f9, f = e["fig9"], e["findings"]
     law1 = (e.get("models") or {}).get("fig9", {}).get("law1_V_over_L")
-    held = [h for h in (e.get("models") or {}).get("held_out", []) if h["status"] == "predicted"]
+    # the tethered runs no fit has seen (the towed ones have their own line: their force passes near 0)
+    held = [h for h in (e.get("models") or {}).get("held_out", []) if h["status"] == "predicted"
+            and not h["folder"].startswith("towed/")]
     shipped = e["shipped_level"]
     lines = [f"- identified from {len(e['held_out'])} impulsive OpenFOAM rotations of the suckered arm, the "
              f"table's r = λ̃_N / λ̃_T = {r['default']:.2f} (95 % {r['ci'][0]:.2f} – {r['ci'][1]:.2f}; the paper: 3.2);",

@@ -18,8 +18,9 @@ from dragfit.laws import AddedMass, FluidModel, QuadraticDrag, model_from_json
 #: The model a table without a ``laws`` field is simulated with.
 DEFAULT_MODEL = "law1"
 #: The names of the models every table (or an exponent fit) gives: a carried model may not take one,
-#: or it would replace the table's own law (1) in silence.
-RESERVED = ("law1", "law1+added_mass", "law_n")
+#: or it would replace the table's own law (1) in silence. (A carried ``law1+added_mass``, the
+#: protocol's sum of those two terms, takes the place of the one built from ``added_mass_N``.)
+RESERVED = ("law1", "law_n")
 
 
 def check_laws(laws, source: str, n_segments: int, has_added_mass: bool, max_lambda: float) -> None:
@@ -37,7 +38,8 @@ def check_laws(laws, source: str, n_segments: int, has_added_mass: bool, max_lam
     models = laws.get("models", [])
     if not isinstance(models, list):
         raise FormatError(f"{source}: field 'laws.models': expected a list of models, got {type(models).__name__}")
-    names = ["law1", *(["law1+added_mass"] if has_added_mass else [])]
+    carried = {doc.get("name") for doc in models if isinstance(doc, dict)}
+    names = ["law1", *(["law1+added_mass"] if has_added_mass and "law1+added_mass" not in carried else [])]
     for k, doc in enumerate(models):
         where = f"laws.models[{k}]"
         try:

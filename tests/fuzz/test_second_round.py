@@ -40,7 +40,10 @@ def _set(path, value):
     return edit
 
 
-WAKE = ("laws", "models", 1, "laws", 0)
+#: The memory term of the table's best model (the one simulate runs): its fields are the ones edited
+_BEST = next(i for i, m in enumerate(BUNDLED["laws"]["models"]) if m["name"] == BUNDLED["laws"]["best"])
+WAKE = ("laws", "models", _BEST, "laws",
+        next(j for j, law in enumerate(BUNDLED["laws"]["models"][_BEST]["laws"]) if "alpha" in law))
 
 #: (name, the table's edit, a fragment of the error line)
 TABLES = [

@@ -134,8 +134,9 @@ def test_unreachable_scheduler_is_an_input_error(capsys, tmp_path):
 
 
 def test_simulate_says_which_model_ran_its_added_mass_and_why(capsys):
-    # docs/cli.md: the bundled table runs its best model, the wake model, whose own added mass is the
-    # table's; a table without laws runs law (1). The tour's two tables of the same lambda gave 0.298 and
+    from dragfit.coefficients import load_table
+
+    # docs/cli.md: the bundled table runs its best model (a sum of terms with the table's added mass); a table without laws runs law (1). The tour's two tables of the same lambda gave 0.298 and
     # 0.376 with no hint why, and --added-mass none and table the same speed in silence.
     fig9 = ["simulate", "--amplitude", "20", "--offset", "30", "--omega", "40deg/s", "--json"]
     runs = {}
@@ -145,12 +146,13 @@ def test_simulate_says_which_model_ran_its_added_mass_and_why(capsys):
         out, err = capsys.readouterr()
         runs[label] = json.loads(out), err.splitlines()
     summary, err = runs["default"]
-    assert summary["law"] == "wake" and summary["added_mass"] == "model"
+    best = summary["law"]
+    assert best == load_table("bundled").laws["best"] and summary["added_mass"] == "model"
     assert "the table's best (its laws.best" in summary["law_choice"]
-    assert "dragfit simulate: model wake: the table's best" in err[0] and "the table's added_mass_N" in err[0]
+    assert f"dragfit simulate: model {best}: the table's best" in err[0] and "the table's added_mass_N" in err[0]
     assert not [line for line in err if "warning" in line]
-    for label, words in (("none", "--added-mass none: nothing is added, and the wake model keeps its own"),
-                         ("table", "--added-mass table: the wake model's own added mass is the table's already")):
+    for label, words in (("none", f"--added-mass none: nothing is added, and the {best} model keeps its own"),
+                         ("table", f"--added-mass table: the {best} model's own added mass is the table's already")):
         assert runs[label][0]["V_over_L"] == summary["V_over_L"]  # the same run, and now it says so
         assert [line for line in runs[label][1] if line.startswith("dragfit: warning: ")] == \
             [next(line for line in runs[label][1] if words in line)]
