@@ -90,9 +90,22 @@ def require_tools(names, env: dict | None = None) -> dict[str, str]:
     return found
 
 
+#: A run whose time step stays below COLLAPSE_FRACTION of the largest it took for COLLAPSE_STEPS steps
+#: in a row is stopped as diverging (docs/cfd.md "Checkpoints and resuming"): adjustTimeStep holds the
+#: Courant number at maxCo, so a step 50 times shorter than the run's longest means a flow 50 times
+#: faster somewhere, a few cells at unphysical speed, and a run that would hold its core for ever
+#: (a sculling stroke's speed varies by its power ratio, about 6, over a cycle).
+COLLAPSE_FRACTION, COLLAPSE_STEPS = 0.02, 200
+
+
 @dataclass
 class SolverProgress:
-    """Progress of a pimpleFoam log, fed line by line. Times in s, Courant numbers [-]."""
+    """Progress of a pimpleFoam log, fed line by line. Times in s, Courant numbers [-].
+
+    ``feed`` raises :class:`SolverRunError` when the time step collapses (:data:`COLLAPSE_FRACTION`
+    of the longest for :data:`COLLAPSE_STEPS` steps; ``watch_collapse`` False for reading a log after
+    the fact).
+    """
 
     end_time: float
     report: object = None  # callable(str) or None
@@ -103,6 +116,9 @@ class SolverProgress:
     courant_max: float = float("nan")
     delta_t: float = float("nan")
     first_step: int = 0  # [-] the time index the run started from (a resume continues it)
+    watch_collapse: bool = True
+    delta_t_max: float = 0.0  # [s] the longest step so far
+    collapsed_steps: int = 0  # [-] steps in a row below COLLAPSE_FRACTION of delta_t_max
     _last: float = field(default=0.0, repr=False)
     _start: tuple | None = field(default=None, repr=False)  # (wall clock [s], simulated time [s]) of step 1
 
@@ -112,6 +128,14 @@ class SolverProgress:
             self.courant_mean, self.courant_max = float(m.group(1)), float(m.group(2))
         elif m := _DELTA_T.match(line):
             self.delta_t = float(m.group(1))
+            self.delta_t_max = max(self.delta_t_max, self.delta_t)
+            self.collapsed_steps = self.collapsed_steps + 1 if self.delta_t < COLLAPSE_FRACTION * self.delta_t_max else 0
+            if self.watch_collapse and self.collapsed_steps >= COLLAPSE_STEPS:
+                raise SolverRunError(
+                    f"pimpleFoam diverges: its time step collapsed to {self.delta_t:.3g} s, below "
+                    f"{COLLAPSE_FRACTION:g} of its longest ({self.delta_t_max:.3g} s), for {self.collapsed_steps} steps "
+                    f"in a row at t = {self.time:.6g} s (Courant max {self.courant_max:.3g}): a few cells at unphysical "
+                    "speed; stopped. Expected a stable run: try another mesh level or a lower maxCo")
         elif m := _TIME.match(line):
             self.time = float(m.group(1))
             self.steps += 1
@@ -528,7 +552,9 @@ def _solve(case: Path, manifest: dict, n_ranks: int, say, env: dict, summary: di
     except KeyboardInterrupt:
         outcome = "interrupted"
     except SolverRunError as exc:
-        outcome, error = "failed", str(exc)
+        outcome, error = "failed", str(exc) if "(see " in str(exc) else f"{exc} (see {case / log})"
+        if error != str(exc):
+            raise SolverRunError(error) from None
         raise
     finally:
         elapsed = time.monotonic() - solver_start
@@ -557,7 +583,7 @@ def _children_cpu() -> float:
 
 def log_progress(path: Path, end_time: float) -> SolverProgress:
     """Return the progress a solver log records (steps, last simulated time), read after the fact."""
-    progress = SolverProgress(end_time)
+    progress = SolverProgress(end_time, watch_collapse=False)
     for line in read_text(path, "a pimpleFoam log", error=InputError).splitlines():
         progress.feed(line)
     return progress

@@ -98,6 +98,41 @@ def test_progress_reports_time_step_and_courant():
     assert lines[-1].startswith("pimpleFoam: t = 0.006 s of 1 s (1%), step 2, Courant max 0.9, deltaT 0.004 s, ETA ")
 
 
+def _steps(deltas, t0=0.0):
+    """Return pimpleFoam's log lines of steps of the given lengths [s]."""
+    lines, t = [], t0
+    for dt in deltas:
+        t += dt
+        lines += ["Courant Number mean: 0.001 max: 0.9", f"deltaT = {dt!r}", f"Time = {t!r}"]
+    return lines
+
+
+def test_a_collapsing_time_step_stops_the_run_as_diverging():
+    # docs/cfd.md "Checkpoints and resuming": measured on the two-arm rig at k = -3 (psi = 20 deg), the step
+    # fell from 4.7e-4 s to 1e-9..2e-7 s at t = 0.069 s and the run would have held its core for ever.
+    # A sculling stroke's own range of steps (its power stroke 6x the recovery's speed, and a first step
+    # 100x below the later ones) never stops a run; a step below 0.02 of the longest for 200 in a row does.
+    from dragfit.cfd.openfoam_run import COLLAPSE_FRACTION, COLLAPSE_STEPS
+
+    healthy = SolverProgress(end_time=10.0)
+    for line in _steps([1e-6] * 50 + [4.7e-4] * 300 + [4.7e-4 / 6.5] * 1000 + [4.7e-4] * 300):
+        healthy.feed(line)
+    assert healthy.collapsed_steps == 0 and healthy.delta_t_max == 4.7e-4
+    dying = SolverProgress(end_time=10.0)
+    lines = _steps([4.7e-4] * 100 + [0.99 * COLLAPSE_FRACTION * 4.7e-4] * COLLAPSE_STEPS)
+    for line in lines[:-2]:
+        dying.feed(line)  # one step short of the limit: still running
+    with pytest.raises(SolverRunError, match=r"pimpleFoam diverges: its time step collapsed to 9.3\de-06 s, below "
+                                             r"0.02 of its longest \(0.00047 s\), for 200 steps in a row"):
+        for line in lines[-2:]:
+            dying.feed(line)
+    # a log read after the fact reports, never raises
+    recorded = SolverProgress(end_time=10.0, watch_collapse=False)
+    for line in lines:
+        recorded.feed(line)
+    assert recorded.collapsed_steps == COLLAPSE_STEPS
+
+
 # --- earlier results: set aside, restored on failure, removed once the new mesh stands (issue 22) --
 
 #: What the stand-in tools write, as the real ones do: blockMesh and snappyHexMesh a mesh, pimpleFoam
