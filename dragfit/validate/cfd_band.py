@@ -135,11 +135,21 @@ def level_band(band: dict | None, level, quantity: str = "thrust_30deg_N") -> fl
     """Return the relative error bound of ``quantity`` at mesh level ``level`` from a series' band, or None.
 
     The level's own bound against the series' reference (its ``levels`` block), measured on the
-    series' stroke and arm and carried to other runs of that level as an assumption.
+    series' stroke and arm and carried to other runs of that level as an assumption. ``level`` is
+    a series' name (``k-3``) or the resolution a dataset records for it (``smoke``).
     """
     if band is None:
         return None
-    return band.get("levels", {}).get(str(level), {}).get(quantity)
+    levels = {_level_name(name): bounds for name, bounds in band.get("levels", {}).items()}
+    return levels.get(_level_name(str(level)), {}).get(quantity)
+
+
+def _level_name(level: str) -> str:
+    """Return :func:`_name` of a level, or the text itself where it names no level of the ladder."""
+    try:
+        return _name(level)
+    except InputError:
+        return level
 
 
 def band_of(ds, band: dict | None) -> dict | None:

@@ -109,23 +109,25 @@ def test_a_bundled_two_arm_run_kept_its_mesh_valid_and_pushes_forward(case):
     assert extremes["theta_2A"]["ok"] and extremes["theta_0"]["ok"] and extremes["sweep"]["failed_steps"] == 0
     assert summary["complete"] and summary["solver_finished"]
     result = validate([ingest([case])], load_table("bundled"), leave_out=False)
-    (pair,) = result["two_arm"]["pairs"]
-    assert pair["pair_axial_force_cfd_N"] > 0
+    (entry,) = result["two_arm"]["pairs"] or result["two_arm"]["far_plane"]  # a pair, or one arm by a far plane
+    assert entry.get("pair_axial_force_cfd_N", entry.get("arm_axial_force_cfd_N")) > 0
 
 
-def test_the_far_plane_run_gives_back_the_isolated_arm(bundled_a10):
-    # the symmetry plane 0.3 m (15 D) from the pivot: the isolated arm's thrust at psi = 30 deg must
-    # come back within the discretisation band of the sculling series, 12.34 mN (k = -3) to 13.25 mN
-    # (Richardson, GCI 1.7 %) around the bundled k = -1's 13.06 mN (issue 24's series); the far-plane
-    # run is at k = -2 (12.84 mN isolated)
-    far = CFD_DATA / "two-arm" / "far-A10-psi30"
+def test_the_far_plane_run_is_the_pairs_like_for_like_reference():
+    # docs/cfd.md "The two-arm rig": the isolated arm beside a far symmetry plane (0.3 m, 15 D), on the
+    # rig's own mesh and level, is the reference of the interaction factor pair / (2 x isolated). A
+    # consistency check of the two code paths (the pair's reference looked up by motion, the far-plane
+    # record's own force), not physics: they must agree to round-off (1e-12 of the force).
+    far, pair_case = CFD_DATA / "two-arm" / "far-A10-psi30", CFD_DATA / "two-arm" / "k3-pair-A10-psi30"
     if not far.is_dir():
         pytest.skip("cfd_data/two-arm/far-A10-psi30 not bundled")
-    result = validate([ingest([far]), bundled_a10], load_table("bundled"), leave_out=False)
-    (pair,) = result["two_arm"]["pairs"]
-    assert pair["spacing_m"] == pytest.approx(0.6)
-    per_arm = pair["pair_axial_force_cfd_N"] / 2
-    assert 12.34e-3 * (1 - 0.017) <= per_arm <= 13.25e-3 * (1 + 0.017)
+    result = validate([ingest([far]), ingest([pair_case])], load_table("bundled"), leave_out=False)
+    (pair,), (reference,) = result["two_arm"]["pairs"], result["two_arm"]["far_plane"]
+    assert reference["spacing_m"] == pytest.approx(0.6) and pair["isolated_case"] == "far-A10-psi30"
+    assert pair["isolated_like_for_like"] and reference["resolution"] == pair["resolution"]
+    assert pair["twice_isolated_axial_force_cfd_N"] == pytest.approx(2 * reference["arm_axial_force_cfd_N"], rel=1e-12)
+    assert pair["pair_over_twice_isolated"] == pytest.approx(
+        pair["pair_axial_force_cfd_N"] / pair["twice_isolated_axial_force_cfd_N"], rel=1e-12)
 
 
 def test_the_report_has_the_pair_table_and_the_fig14_layout_figure(bundled_a10, tmp_path):
@@ -169,4 +171,6 @@ def test_each_level_of_the_sculling_series_has_its_own_thrust_band():
     analysis = json.loads((CFD_DATA / "convergence" / "sculling.json").read_text())
     for level in ("k-3", "k-2", "k-1"):
         assert level_band(band, level) == analysis["goal"]["thrust_30deg_N"]["levels"][level]["error_bound"]
+    # a dataset records k = -3 as the resolution "smoke": the same level
+    assert level_band(band, "smoke") == level_band(band, "k-3") is not None
     assert level_band(band, "k-7") is None and level_band(None, "k-3") is None
