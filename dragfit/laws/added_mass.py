@@ -38,14 +38,17 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
-import xarray as xr
 
 from dragfit.errors import FitError
 from dragfit.laws.base import Law, after_window, as_array
 from dragfit.stats import ILL_CONDITIONED, block_bootstrap_weights, correlation_block
 from dragfit.water import DENSITY, KINEMATIC_VISCOSITY
+
+if TYPE_CHECKING:  # annotations only: xarray is not imported with the laws
+    import xarray as xr
 
 #: The schema of the Morison fit's JSON document.
 SCHEMA = "dragfit.added-mass/1"

@@ -23,7 +23,6 @@ import dataclasses
 import math
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from dragfit.errors import FitError
 from dragfit.laws import formulas
@@ -145,6 +144,8 @@ def _residual(law, runs, lam, observed):
 
 
 def _solve(residual, starts, bounds, segment: int):
+    from scipy.optimize import least_squares  # here: a simulation never fits (keeps `import dragfit.sim` fast)
+
     sol = min((least_squares(residual, start, bounds=bounds, x_scale=[0.1, 1.0]) for start in starts),
               key=lambda s: s.cost)
     if not sol.success:
@@ -158,6 +159,8 @@ def _bootstrap(residual_of, runs, sol, bounds, n_boot: int, rng) -> tuple[np.nda
     The residual r = (F_model - F) w of the fitted samples; a replica's data are F_model - r* / w,
     r* each run's r resampled in circular blocks (every sample equally likely to be drawn).
     """
+    from scipy.optimize import least_squares
+
     sizes = [int(r.mask.sum()) for r in runs]
     edges = np.cumsum([0, *sizes])
     parts = [sol.fun[lo:hi] for lo, hi in zip(edges[:-1], edges[1:])]

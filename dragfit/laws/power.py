@@ -28,14 +28,17 @@ The fit's JSON form is ``dragfit.exponent/1`` (:func:`exponent_document`, writte
 from __future__ import annotations
 
 import dataclasses
+from typing import TYPE_CHECKING
 
 import numpy as np
-import xarray as xr
 
 from dragfit.errors import FitError, FormatError, InputError
 from dragfit.inputs import Field, check_fields, read_json_object
 from dragfit.laws.base import Law, after_window, as_array
 from dragfit.stats import block_bootstrap_weights, correlation_block
+
+if TYPE_CHECKING:  # annotations only: xarray is not imported with the laws
+    import xarray as xr
 
 #: The schema of the exponent fit's JSON document.
 SCHEMA = "dragfit.exponent/1"
