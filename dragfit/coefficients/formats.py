@@ -13,9 +13,9 @@ import io
 import json
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from dragfit import atomic
 from dragfit.atomic import atomic_write
@@ -24,6 +24,9 @@ from dragfit.coefficients.table import (ADDED_MASS, BODY_LAMBDA, COLUMNS, NUMERI
                                         table_from_dict)
 from dragfit.errors import FormatError, InputError
 from dragfit.inputs import loads_json, read_json, read_text
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 _UNITS = {"index": "1", "l": "m", "d": "m", "c": "1", "lambda_T_source": "", "added_mass_N": "kg", "C_a_N": "1"}
 
@@ -81,6 +84,8 @@ def write_csv(table: CoefficientTable, path) -> Path:
 
 def read_csv(path) -> CoefficientTable:
     """Return the table of a CSV written by :func:`write_csv`, validated like a JSON table."""
+    import pandas as pd  # here: a JSON table (the bundled ones) needs no CSV reader
+
     path = Path(path)
     text = read_text(path, "a coefficient table file (CSV)", "json_bytes", InputError)
     first, _, body = text.partition("\n")
@@ -155,6 +160,8 @@ def write_netcdf(table: CoefficientTable, path) -> Path:
 
 def read_netcdf(path) -> CoefficientTable:
     """Return the table of a NetCDF written by :func:`write_netcdf`, validated like a JSON table."""
+    import pandas as pd
+
     path = Path(path)
     if not path.exists():
         raise InputError(f"{path}: no such file")

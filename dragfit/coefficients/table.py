@@ -16,14 +16,17 @@ from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from functools import lru_cache
 from importlib import resources
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from dragfit.coefficients.laws import check_laws
 from dragfit.errors import FormatError
 from dragfit.laws.base import BODY_LAMBDA  # the main body's drag of Section V [kg/m], a table's default
 from dragfit.limits import check
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 SCHEMA = "dragfit.coefficients/1"
 
@@ -182,6 +185,8 @@ class CoefficientTable:
 
 def _normalise_segments(segments) -> pd.DataFrame:
     """Return the segment table with every column of :data:`COLUMNS` (and of :data:`ADDED_MASS` given), sorted."""
+    import pandas as pd  # here, where a table is made: importing dragfit.coefficients does not load pandas
+
     if not isinstance(segments, pd.DataFrame):
         segments = pd.DataFrame(segments)
     frame = segments.copy().reset_index(drop=True)
@@ -388,6 +393,8 @@ def _check_relations(row: dict, arm: dict, where: str, which: str) -> None:
 
 def table_from_dict(doc, source: str = "table") -> CoefficientTable:
     """Return the :class:`CoefficientTable` of a validated ``dragfit.coefficients/1`` document."""
+    import pandas as pd
+
     validate_document(doc, source)
     if "laws" in doc:
         mass = [row.get("added_mass_N") for row in doc["segments"]]
@@ -423,6 +430,8 @@ def make_table(name: str, params, lambda_N, lambda_T, *, lambda_N_std=None, lamb
     ``c`` and the normalised values are computed here; ``provenance`` gets ``dragfit_version``
     and ``created`` unless it has them.
     """
+    import pandas as pd
+
     from dragfit import __version__
     from dragfit.geometry import aspect_factor
 
