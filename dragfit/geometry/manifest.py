@@ -11,8 +11,6 @@ import dataclasses
 import json
 from pathlib import Path
 
-import pandas as pd
-
 from dragfit.errors import InputError
 from dragfit.inputs import loads_json, read_json
 from dragfit.geometry.parameters import CONFIGURATIONS, DEFAULT_BENDS, ArmParameters, Bend
@@ -96,6 +94,8 @@ def recorded_segments(attrs: dict):
 
     Columns of :data:`dragfit.geometry.segments.COLUMNS` (lengths [m], unit vectors [-]).
     """
+    import pandas as pd  # here: dragfit.geometry's parameters (all a simulation uses) need no pandas
+
     record = json.loads(attrs.get("arm_geometry", "{}"))
     if record.get("configuration") != IMPORTED:
         return None
