@@ -1,7 +1,8 @@
 """The command line's unit rule, its help, its start-up and the small JSON defects of issue 14.
 
 Each check names what it guards. No timing here (benchmarks/bench_cli.py measures the start-up);
-what is checked is the cause of a slow start: which modules `dragfit --help` imports.
+what is checked is the cause of a slow start: which modules `dragfit --help`, `import dragfit.sim`
+and `dragfit simulate` import.
 """
 
 from __future__ import annotations
@@ -9,11 +10,14 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
+import dragfit
 from dragfit.cli import COMMANDS, build_parser, docs_path, main, negative_values
 from dragfit.cli.units import ANGLE, RATE, RULE, in_unit, quantity, split_unit
 from dragfit.errors import InputError
@@ -123,6 +127,53 @@ def test_help_imports_no_heavy_stack():
             " if m in sys.modules)))")
     out = subprocess.run([sys.executable, "-c", "import json\n" + code], capture_output=True, text=True, check=True)
     assert json.loads(out.stdout) == []
+
+
+#: What a simulation never uses: the fits (scipy.optimize), the statistics (scipy.stats) and NetCDF
+#: (xarray, which brings its file engines). Imported at start-up they cost over 1 s (-X importtime),
+#: all that a whole `dragfit simulate` process of the Fig. 9 gait may take (benchmarks/bench_cli.py).
+NOT_FOR_A_SIMULATION = ("scipy.optimize", "scipy.stats", "xarray")
+
+
+def _modules_after(code: str) -> list[str]:
+    """Return ``sorted(sys.modules)`` of a fresh interpreter after ``code``, on the dragfit under test."""
+    root = str(Path(dragfit.__file__).resolve().parents[1])
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH")) if p)}
+    code += "\nimport json, sys\nprint(json.dumps(sorted(m for m in sys.modules)))"
+    out = subprocess.run([sys.executable, "-c", code], env=env, cwd=root, capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.splitlines()[-1])
+
+
+def test_import_sim_loads_no_fit_statistics_or_netcdf():
+    """`import dragfit.sim` (the swimmer of docs/model.md sections 5-6) imports none of
+    NOT_FOR_A_SIMULATION: the laws it evaluates import their fits' scipy.optimize, and the
+    coefficient package its NetCDF reader's xarray, inside the functions that fit or read.
+    ``python3 -X importtime -c "import dragfit.sim"`` shows what brought one in."""
+    modules = _modules_after("import dragfit.sim")
+    assert "dragfit.sim" in modules
+    assert [m for m in NOT_FOR_A_SIMULATION if m in modules] == []
+
+
+def test_simulate_loads_no_fit_statistics_or_netcdf_under_any_bundled_model():
+    """`dragfit simulate` (docs/cli.md, dragfit simulate) of the Fig. 9 gait, through the console
+    script's entry point (``dragfit.cli:main`` reading sys.argv), under the table's best model and
+    under every model the bundled table carries (``--law NAME``), imports none of
+    NOT_FOR_A_SIMULATION: it reads the JSON table and integrates, it fits nothing, makes no
+    interval and writes no NetCDF. Each run takes two periods (``--max-cycles 2``): the same
+    short-run path on the numpy integrator as the Fig. 9 run to steady state, in a fraction of
+    its time."""
+    from dragfit.coefficients import load_table, table_models
+
+    runs = [[], *(["--law", name] for name in table_models(load_table("bundled")))]
+    fig9 = ["simulate", "--amplitude", "20", "--offset", "30", "--omega", "40deg/s", "--max-cycles", "2", "--json"]
+    code = ("import contextlib, io, sys\nfrom dragfit.cli import main\n"
+            f"for extra in {runs!r}:\n"
+            f"    sys.argv = ['dragfit', *{fig9!r}, *extra]\n"
+            "    with contextlib.redirect_stdout(io.StringIO()):\n"
+            "        assert main() == 0, extra")
+    modules = _modules_after(code)
+    assert "dragfit.sim.swim" in modules and len(runs) > 2
+    assert [m for m in NOT_FOR_A_SIMULATION if m in modules] == []
 
 
 def test_units_give_the_same_run(capsys):
