@@ -313,11 +313,20 @@ def _report_towed(gait, table, args, speed: float, exponents) -> int:
 
 
 def swim_once(gait, table, args, rtol: float, exponents=None):
-    """Return one free run for ``dragfit simulate``: on numpy while it is short, else compiled."""
-    from dragfit.sim.swim import DEFAULT_STEPS, swim
+    """Return one free run for ``dragfit simulate``: on numpy while it is short, else compiled.
+
+    A model with a memory goes to the compiled kernel at once: its state's automatic steps (532 a
+    period for the bundled inflow model on Fig. 9, against law (1)'s 140) each cost several of law
+    (1)'s on numpy, so numba's start-up is repaid within the first periods.
+    """
+    from dragfit.sim.model import SwimmerParameters
+    from dragfit.sim.swim import DEFAULT_STEPS, resolve_fluid, swim
 
     options = dict(coefficients=table, added_mass=args.added_mass, law=args.law, exponents=exponents,
                    steps_per_cycle=args.steps, rtol=rtol)
+    model, _ = resolve_fluid(SwimmerParameters(), table, None, args.added_mass, args.law, exponents)
+    if model.memory_law is not None:
+        return swim(gait, max_cycles=args.max_cycles, **options)
     quick = max(2, QUICK_STEPS // (args.steps or DEFAULT_STEPS))
     if args.max_cycles <= quick:
         return swim(gait, max_cycles=args.max_cycles, engine="numpy", **options)
