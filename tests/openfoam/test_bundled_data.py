@@ -57,8 +57,16 @@ def test_bundled_case_is_complete(case):
     assert summary["check_mesh"]["ok"] and summary["solver_finished"]
     for fo in manifest["function_objects"]:
         for kind in ("force.dat", "moment.dat"):
-            text = (case / "postProcessing" / fo / "0" / kind).read_text()
-            rows = [ln for ln in text.splitlines() if ln and not ln.startswith("#")]
+            # a resumed run (docs/cfd.md "Checkpoints and resuming") has a folder per start: a later start
+            # replaces the earlier rows from its first time on, and the merged rows are one per time step
+            rows = []
+            starts = sorted((p for p in (case / "postProcessing" / fo).iterdir() if p.is_dir()),
+                            key=lambda p: float(p.name))
+            for start in starts:
+                text = (start / kind).read_text()
+                new = [ln for ln in text.splitlines() if ln and not ln.startswith("#")]
+                first = float(new[0].split()[0])
+                rows = [ln for ln in rows if float(ln.split()[0]) < first] + new
             assert len(rows) == summary["steps"]  # one row per time step, as OpenFOAM wrote them
             last = float(rows[-1].split()[0])
             assert last == pytest.approx(manifest["end_time_s"], rel=1e-6)  # the full 90 deg
