@@ -24,8 +24,8 @@ import contextlib, sys, time
 import dragfit.atomic as atomic
 real = atomic.atomic_path
 @contextlib.contextmanager
-def held(path):
-    with real(path) as tmp:
+def held(path, *args, **kwargs):
+    with real(path, *args, **kwargs) as tmp:
         yield tmp
         print("written", flush=True)
         time.sleep(60)
