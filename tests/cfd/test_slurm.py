@@ -27,7 +27,9 @@ from tests.signals import default_signals
 
 pytestmark = pytest.mark.openfoam  # and slow (tests/conftest.py, SLOW)
 
-LONG_SMOKE = "straight --set n_sucker_pairs=0 --resolution smoke --no-layers --sweep 15 --omega 1"
+#: A case that outlives a one-minute wall time on an idle machine: 45 deg of the smoke case, about 120 s
+#: of solver on 2 idle cores (15 deg ran in 40 s and finished before SLURM's limit took effect)
+LONG_SMOKE = "straight --set n_sucker_pairs=0 --resolution smoke --no-layers --sweep 45 --omega 1"
 
 
 @pytest.fixture(scope="module")

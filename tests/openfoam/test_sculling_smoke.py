@@ -34,7 +34,9 @@ def sculling_case(tmp_path_factory):
     control = case / "system/controlDict"
     text = re.sub(r"^writeInterval\s+\S+;", f"writeInterval   {MOTION.period / WRITES:.12g};",
                   control.read_text(), flags=re.M)
-    control.write_text(re.sub(r"^writeFormat\s+\S+;", "writeFormat     ascii;", text, flags=re.M))
+    text = re.sub(r"^writeFormat\s+\S+;", "writeFormat     ascii;", text, flags=re.M)
+    # every written time kept, not the checkpoints' last two (docs/cfd.md "Checkpoints and resuming")
+    control.write_text(re.sub(r"^purgeWrite\s+\S+;", "purgeWrite      0;", text, flags=re.M))
     assert main(["cfd", "run", str(case), "--np", "2"]) == 0
     return case
 
